@@ -1,0 +1,344 @@
+"""Scene -> OpenFOAM case: mesh, transport, schemes, solver settings, driving force, initial field.
+
+The case is an ordinary OpenFOAM case with its own ``Allrun``/``Allclean``. erosim copies the
+template dictionaries (``openfoam_case/template``) once and then *edits* them with PyFoam: it
+sets only the entries it owns (listed in :data:`OWNED_ENTRIES`), so every other entry a user
+edits by hand (schemes, extra solver settings, function objects) survives regeneration. The
+initial fields are written by Python (thesis eq. 4.18, or a saved turbulent state) the first
+time a case is written and never overwritten after that unless asked.
+
+The mesh is one blockMesh block of uniform cubic cells, so cell index = i + nx*(j + ny*k) and
+the centre of cell (i, j, k) is ((i+1/2) dx, (j+1/2) dx, (k+1/2) dx).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import stat
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PyFoam.Basics.DataStructures import Vector
+from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
+
+from . import __version__
+from .scene import Scene, SceneError
+
+__all__ = [
+    "write_case",
+    "initial_velocity",
+    "cell_centres",
+    "read_case_info",
+    "CASE_INFO",
+    "OWNED_ENTRIES",
+    "TEMPLATE_DIR",
+    "save_state",
+    "load_state",
+]
+
+TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "openfoam_case" / "template"
+CASE_INFO = "erosim_case.json"
+
+#: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
+OWNED_ENTRIES: dict[str, list[str]] = {
+    "system/controlDict": ["endTime", "deltaT", "writeInterval", "purgeWrite", "maxCo",
+                           "maxDeltaT"],
+    "system/blockMeshDict": ["vertices", "blocks"],
+    "system/fvSolution": ["solvers.p", "solvers.pFinal.tolerance", "solvers.U.tolerance",
+                          "PIMPLE.nOuterCorrectors", "PIMPLE.nCorrectors"],
+    "system/decomposeParDict": ["numberOfSubdomains", "method", "coeffs.n"],
+    "constant/transportProperties": ["nu"],
+    "constant/fvOptions": ["momentumSource.Ubar"],
+}
+_TEMPLATE_FILES = [*OWNED_ENTRIES, "system/fvSchemes", "constant/turbulenceProperties"]
+
+
+def cell_centres(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cell-centre coordinates (x, y, z), each of shape (ncells,), in blockMesh order."""
+    d = scene["domain"]
+    dx = scene.cell_size
+    k, j, i = np.meshgrid(np.arange(d["nz"]), np.arange(d["ny"]), np.arange(d["nx"]), indexing="ij")
+    return ((i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx, (k.ravel() + 0.5) * dx)
+
+
+def initial_velocity(scene: Scene) -> np.ndarray:
+    """The initial velocity field, shape (ncells, 3).
+
+    ``thesis`` is eq. 4.18 with z from the bottom wall and L_z the fluid height:
+    u = 6 z (L_z - z) / L_z^2 (bulk velocity 1; the thesis's form for L_z = 1),
+    v = A_y cos(pi z / 2) sin(2 pi y / L_y), w = A_z sin(pi z / 2) cos(2 pi y / L_y).
+    """
+    f, d = scene["flow"], scene["domain"]
+    x, y, z = cell_centres(scene)
+    lz, ly = d["lz"], d["ly"]
+    u = np.zeros((x.size, 3))
+    kind = f["initial"]
+    if kind in ("thesis", "laminar"):
+        u[:, 0] = 6.0 * z * (lz - z) / lz**2
+    elif kind == "uniform":
+        u[:, 0] = 1.0
+    if kind == "thesis":
+        u[:, 1] = f["perturbation_y"] * np.cos(np.pi * z / 2) * np.sin(2 * np.pi * y / ly)
+        u[:, 2] = f["perturbation_z"] * np.sin(np.pi * z / 2) * np.cos(2 * np.pi * y / ly)
+    if kind == "state":
+        u = load_state(scene.resolve(f["initial_state"]), scene)["U"].astype(np.float64)
+    if f["noise_amplitude"] > 0:
+        rng = np.random.default_rng(f["noise_seed"])
+        u += f["noise_amplitude"] * rng.uniform(-1.0, 1.0, size=u.shape)
+    return u
+
+
+def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
+    """Save the velocity and pressure of one written time of a case as a compressed .npz."""
+    from .foamio import read_internal_field
+
+    info = read_case_info(case_dir)
+    mesh = info["mesh"]
+    n = mesh["nx"] * mesh["ny"] * mesh["nz"]
+    u = read_internal_field(case_dir / time_name / "U", n)
+    p = read_internal_field(case_dir / time_name / "p", n)
+    meta = {**mesh, "reynolds_bulk": info["reynolds_bulk"], "time": float(time_name)}
+    np.savez_compressed(path, U=u.astype(np.float32), p=p.astype(np.float32),
+                        meta=json.dumps(meta))
+    return meta
+
+
+def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
+    """Load a state saved by :func:`save_state`, checking that it fits the scene's mesh."""
+    with np.load(path) as data:
+        meta = json.loads(str(data["meta"]))
+        d = scene["domain"]
+        for key in ("nx", "ny", "nz", "lx", "ly", "lz"):
+            if not np.isclose(meta[key], d[key]):
+                raise SceneError(
+                    f"[flow] initial_state = {path.name}: its mesh has {key} = {meta[key]}, "
+                    f"the scene has [domain] {key} = {d[key]}; use a state of the same box and grid"
+                )
+        return {"U": data["U"], "p": data["p"], "meta": meta}
+
+
+def _get(d: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        d = d[part]
+    return d
+
+
+def _set(d: Any, dotted: str, value: Any) -> None:
+    *head, last = dotted.split(".")
+    for part in head:
+        d = d[part]
+    d[last] = value
+
+
+def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
+    """The value of every owned entry for this scene."""
+    d, t, s, par = scene["domain"], scene["time"], scene["solver"], scene["parallel"]
+    lx, ly, lz = d["lx"], d["ly"], d["lz"]
+    vertices = [Vector(*v) for v in [(0, 0, 0), (lx, 0, 0), (lx, ly, 0), (0, ly, 0),
+                                     (0, 0, lz), (lx, 0, lz), (lx, ly, lz), (0, ly, lz)]]
+    if s["pressure_solver"] == "GAMG":
+        p_solver = {"solver": "GAMG", "smoother": "DIC"}
+    else:
+        p_solver = {"solver": "PCG", "preconditioner": "DIC"}
+    p_solver.update({"tolerance": s["pressure_tolerance"], "relTol": 0.01})
+    return {
+        "system/controlDict": {
+            "endTime": t["end_time"], "deltaT": t["initial_dt"],
+            "writeInterval": t["write_interval"], "purgeWrite": t["purge_write"],
+            "maxCo": t["max_courant"], "maxDeltaT": t["max_dt"],
+        },
+        "system/blockMeshDict": {
+            "vertices": vertices,
+            "blocks": ["hex", list(range(8)), Vector(d["nx"], d["ny"], d["nz"]), "simpleGrading",
+                       Vector(1, 1, 1)],
+        },
+        "system/fvSolution": {
+            "solvers.p": p_solver,
+            "solvers.pFinal.tolerance": s["pressure_tolerance"],
+            "solvers.U.tolerance": s["velocity_tolerance"],
+            "PIMPLE.nOuterCorrectors": s["outer_correctors"],
+            "PIMPLE.nCorrectors": s["pressure_correctors"],
+        },
+        "system/decomposeParDict": {
+            "numberOfSubdomains": nranks, "method": par["method"],
+            "coeffs.n": Vector(*decomposition(scene, nranks)),
+        },
+        "constant/transportProperties": {"nu": scene.nu},
+        "constant/fvOptions": {"momentumSource.Ubar": Vector(1, 0, 0)},
+    }
+
+
+def decomposition(scene: Scene, nranks: int) -> tuple[int, int, int]:
+    """Split into ``nranks`` slabs along the direction with the most cells per rank."""
+    d = scene["domain"]
+    counts = [d["nx"], d["ny"], d["nz"]]
+    axis = int(np.argmax(counts))
+    if counts[axis] < 2 * nranks:
+        raise SceneError(
+            f"--np {nranks}: the largest direction has only {counts[axis]} cells; "
+            f"each rank needs at least 2 (use fewer ranks)"
+        )
+    n = [1, 1, 1]
+    n[axis] = nranks
+    return n[0], n[1], n[2]
+
+
+def _same(a: Any, b: Any) -> bool:
+    return str(a) == str(b)
+
+
+def _edit_dictionaries(case_dir: Path, scene: Scene, nranks: int) -> list[str]:
+    """Copy missing template files, then set the owned entries; return the entries changed."""
+    changed = []
+    for rel, entries in _owned_values(scene, nranks).items():
+        target = case_dir / rel
+        if not target.exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(TEMPLATE_DIR / rel, target)
+        dictionary = ParsedParameterFile(str(target))
+        edits = []
+        for dotted, value in entries.items():
+            try:
+                old = _get(dictionary.content, dotted)
+            except (KeyError, TypeError):
+                old = None
+            if old is None or not _same(old, value):
+                _set(dictionary.content, dotted, value)
+                edits.append(f"{rel}:{dotted}")
+        if edits:
+            dictionary.writeFile()
+            changed += edits
+    for rel in _TEMPLATE_FILES:
+        if not (case_dir / rel).exists():
+            shutil.copyfile(TEMPLATE_DIR / rel, case_dir / rel)
+    return changed
+
+
+def _write_field(path: Path, values: np.ndarray, template: Path) -> None:
+    """Write a field file: the template's header and boundaryField, the given internalField."""
+    field = ParsedParameterFile(str(template))
+    field["internalField"] = "uniform 0"  # placeholder replaced below: PyFoam is slow on lists
+    text = str(field)
+    n = values.shape[0]
+    if values.ndim == 2:
+        body = "\n".join(f"({a:.10g} {b:.10g} {c:.10g})" for a, b, c in values)
+        kind = "vector"
+    else:
+        body = "\n".join(f"{a:.10g}" for a in values)
+        kind = "scalar"
+    text = text.replace("internalField uniform 0;",
+                        f"internalField nonuniform List<{kind}>\n{n}\n(\n{body}\n)\n;", 1)
+    path.write_text(text)
+
+
+def _write_initial_fields(case_dir: Path, scene: Scene) -> None:
+    zero = case_dir / "0"
+    zero.mkdir(exist_ok=True)
+    u = initial_velocity(scene)
+    _write_field(zero / "U", u, TEMPLATE_DIR / "0/U")
+    if scene["flow"]["initial"] == "state":
+        p = load_state(scene.resolve(scene["flow"]["initial_state"]), scene)["p"]
+        _write_field(zero / "p", p.astype(np.float64), TEMPLATE_DIR / "0/p")
+    else:
+        shutil.copyfile(TEMPLATE_DIR / "0/p", zero / "p")
+
+
+_ALLRUN = """#!/usr/bin/env bash
+# Run this case without erosim: mesh, (decompose), pimpleFoam, (reconstruct). Logs: log.<app>.
+# Needs the OpenFOAM v1912 environment: erosim's workflows/env.sh is sourced when EROSIM_ROOT is set.
+set -euo pipefail
+cd "$(dirname "$0")"
+if [ -n "${{EROSIM_ROOT:-}}" ]; then . "$EROSIM_ROOT/workflows/env.sh"; fi
+command -v pimpleFoam >/dev/null || {{ echo "pimpleFoam not found: source workflows/env.sh" >&2; exit 1; }}
+run() {{ local app=$1; shift; echo "running $app"; "$app" "$@" > "log.$app" 2>&1 || {{ tail -20 "log.$app"; exit 1; }}; }}
+[ -f constant/polyMesh/faces ] || run blockMesh
+n=$(foamDictionary -entry numberOfSubdomains -value system/decomposeParDict 2>/dev/null || echo 1)
+if [ "$n" -gt 1 ]; then
+    run decomposePar -force -latestTime
+    echo "running pimpleFoam on $n ranks"
+    mpirun -np "$n" pimpleFoam -parallel > log.pimpleFoam 2>&1 || {{ tail -20 log.pimpleFoam; exit 1; }}
+    run reconstructPar -newTimes
+else
+    run pimpleFoam
+fi
+"""
+
+_ALLCLEAN = """#!/usr/bin/env bash
+# Remove everything a run wrote; keep the dictionaries and the initial fields in 0/.
+set -euo pipefail
+cd "$(dirname "$0")"
+rm -rf processor* constant/polyMesh postProcessing log.*
+for d in [0-9]* ; do
+    case "$d" in 0) ;; *) [ -d "$d" ] && rm -rf "$d" ;; esac
+done
+"""
+
+
+def _write_scripts(case_dir: Path) -> None:
+    for name, text in (("Allrun", _ALLRUN.format()), ("Allclean", _ALLCLEAN)):
+        path = case_dir / name
+        if not path.exists():
+            path.write_text(text)
+            path.chmod(path.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+
+
+def read_case_info(case_dir: Path) -> dict[str, Any]:
+    """The erosim record of a case (``erosim_case.json``)."""
+    path = Path(case_dir) / CASE_INFO
+    if not path.is_file():
+        raise FileNotFoundError(f"{case_dir} is not an erosim case: {CASE_INFO} is missing")
+    return json.loads(path.read_text())
+
+
+def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
+               new_initial_fields: bool = False) -> list[str]:
+    """Write or update the OpenFOAM case for ``scene`` in ``case_dir``.
+
+    Parameters
+    ----------
+    scene
+        The validated scene.
+    case_dir
+        Target folder; created if missing. An existing case is edited in place: only the owned
+        entries change, hand edits elsewhere are kept.
+    nranks
+        MPI ranks to decompose for (default: the scene's ``[parallel] ranks``).
+    new_initial_fields
+        Rewrite ``0/U`` and ``0/p`` even if they exist.
+
+    Returns
+    -------
+    list of str
+        The owned entries whose values changed ("file:entry"), empty if the case was up to date.
+    """
+    case_dir = Path(case_dir)
+    nranks = nranks or scene["parallel"]["ranks"]
+    if nranks > 1:
+        decomposition(scene, nranks)  # raises a SceneError if the grid cannot be split
+    fresh = not (case_dir / CASE_INFO).exists()
+    case_dir.mkdir(parents=True, exist_ok=True)
+    changed = _edit_dictionaries(case_dir, scene, nranks)
+    if fresh or new_initial_fields or not (case_dir / "0" / "U").exists():
+        _write_initial_fields(case_dir, scene)
+    _write_scripts(case_dir)
+    d = scene["domain"]
+    old = json.loads((case_dir / CASE_INFO).read_text()) if not fresh else {}
+    if old and any(old["mesh"][k] != d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz")):
+        shutil.rmtree(case_dir / "constant" / "polyMesh", ignore_errors=True)
+    info = {
+        "erosim_version": __version__,
+        "scene_name": scene.name,
+        "scene_file": str(scene.source) if scene.source else None,
+        "scene_digest": scene.digest(),
+        "scene": scene.values,
+        "mesh": {**{k: d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz")}, "dx": scene.cell_size},
+        "reynolds_bulk": scene["flow"]["reynolds_bulk"],
+        "nu": scene.nu,
+        "bulk_velocity": 1.0,
+        "walls": {"bottom_z": 0.0, "top_z": d["lz"]},
+        "ranks": nranks,
+    }
+    (case_dir / CASE_INFO).write_text(json.dumps(info, indent=2))
+    return changed

@@ -1,0 +1,145 @@
+"""The ``erosim`` command.
+
+Subcommands
+-----------
+case   SCENE -o DIR [--np N]         write (or update) the OpenFOAM case of a scene
+run    SCENE -o DIR [--np N]         write the case if needed, then run it with progress
+stats  DIR [--from T] [--to T]       plane- and time-averaged channel statistics, HDF5 + PNG
+save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import __version__
+
+__all__ = ["main"]
+
+
+def _cmd_case(args: argparse.Namespace) -> int:
+    from .case import write_case
+    from .scene import load_scene
+
+    scene = load_scene(args.scene)
+    out = Path(args.output)
+    changed = write_case(scene, out, nranks=args.np, new_initial_fields=args.new_initial)
+    print(f"[erosim] case '{scene.name}' in {out}: {scene['domain']['nx']} x "
+          f"{scene['domain']['ny']} x {scene['domain']['nz']} = {scene.ncells} cells, "
+          f"dx = {scene.cell_size:.5g}, Re = {scene['flow']['reynolds_bulk']:g}")
+    for entry in changed:
+        print(f"[erosim]   set {entry}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .case import CASE_INFO, read_case_info, write_case
+    from .foam import run_case
+    from .scene import load_scene
+
+    scene = load_scene(args.scene)
+    out = Path(args.output)
+    nranks = args.np or scene["parallel"]["ranks"]
+    if (out / CASE_INFO).exists():
+        info = read_case_info(out)
+        if info["scene_digest"] == scene.digest() and info.get("ranks") == nranks:
+            print(f"[erosim] {out}: case up to date with the scene; running it as it is on disk")
+        else:
+            changed = write_case(scene, out, nranks=nranks)
+            print(f"[erosim] {out}: scene changed; updated {len(changed)} owned entries "
+                  "(hand edits elsewhere kept)")
+            for entry in changed:
+                print(f"[erosim]   set {entry}")
+    else:
+        write_case(scene, out, nranks=nranks)
+        print(f"[erosim] wrote case '{scene.name}' to {out} ({scene.ncells} cells)")
+    print(f"[erosim] running pimpleFoam on {nranks} rank(s); log: {out / 'log.pimpleFoam'}")
+    run_case(out, nranks=nranks, report_every=args.report_every)
+    return 0
+
+
+def _cmd_stats(args: argparse.Namespace) -> int:
+    from .stats import run_stats
+
+    run_stats(Path(args.case), t_start=args.t_from, t_end=args.t_to,
+              output=Path(args.output) if args.output else None)
+    return 0
+
+
+def _cmd_save_state(args: argparse.Namespace) -> int:
+    from .case import save_state
+    from .foamio import list_time_directories
+
+    case = Path(args.case)
+    times = list_time_directories(case)
+    if not times:
+        raise FileNotFoundError(f"{case} has no written times")
+    time_name = args.time or times[-1][1].name
+    meta = save_state(case, time_name, Path(args.output))
+    print(f"[erosim] saved t = {meta['time']:g} of {case} to {args.output}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="erosim", description="Turbulent-flow wall erosion: OpenFOAM DNS, immersed "
+        "boundary, bond-based peridynamics.")
+    parser.add_argument("--version", action="version", version=f"erosim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("case", help="write or update the OpenFOAM case of a scene")
+    p.add_argument("scene", help="scene TOML file (see workflows/scenes/)")
+    p.add_argument("-o", "--output", required=True, help="case folder")
+    p.add_argument("--np", type=int, default=None, help="MPI ranks to decompose for")
+    p.add_argument("--new-initial", action="store_true",
+                   help="rewrite the initial fields in 0/ even if they exist")
+    p.set_defaults(func=_cmd_case)
+
+    p = sub.add_parser("run", help="write the case if needed and run it")
+    p.add_argument("scene", help="scene TOML file")
+    p.add_argument("-o", "--output", required=True, help="case folder")
+    p.add_argument("--np", type=int, default=None, help="MPI ranks (default: [parallel] ranks)")
+    p.add_argument("--report-every", type=float, default=5.0,
+                   help="seconds between progress lines (default 5)")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("stats", help="channel statistics of a run (HDF5 and PNG)")
+    p.add_argument("case", help="case folder")
+    p.add_argument("--from", dest="t_from", type=float, default=None,
+                   help="start of the averaging window (default: second half of the run)")
+    p.add_argument("--to", dest="t_to", type=float, default=None, help="end of the window")
+    p.add_argument("-o", "--output", default=None,
+                   help="HDF5 file (default DIR/postProcessing/erosim_stats/stats.h5)")
+    p.set_defaults(func=_cmd_stats)
+
+    p = sub.add_parser("save-state", help="save a written flow state as .npz")
+    p.add_argument("case", help="case folder")
+    p.add_argument("--time", default=None, help="time folder name (default: the latest)")
+    p.add_argument("-o", "--output", required=True, help=".npz file to write")
+    p.set_defaults(func=_cmd_save_state)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``erosim`` console command."""
+    from .foam import FoamError
+    from .scene import SceneError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SceneError as exc:
+        print(f"erosim: scene error: {exc}", file=sys.stderr)
+        return 2
+    except (FoamError, FileNotFoundError, ValueError) as exc:
+        print(f"erosim: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("erosim: interrupted; everything written so far is kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,273 @@
+"""Running OpenFOAM: the environment, mesh, decomposition, mpirun, log parsing and progress.
+
+The OpenFOAM environment comes from ``workflows/env.sh`` (which repairs Debian's broken
+bashrc); it is read once per process by sourcing that script in bash. Every application writes
+``log.<app>`` in the case; a solver failure raises :class:`FoamError` with the log's tail, and
+an unstable run (NaN or a Courant number far above the requested maximum) is stopped, with a
+message saying what to change; everything written before stays on disk.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+from time import monotonic
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable, TextIO
+
+from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
+
+__all__ = [
+    "FoamError",
+    "SolverProgress",
+    "foam_environment",
+    "run_application",
+    "run_case",
+    "project_root",
+]
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+class FoamError(RuntimeError):
+    """An OpenFOAM application failed or became unstable."""
+
+
+def project_root() -> Path:
+    """The erosim checkout (holds workflows/env.sh)."""
+    return Path(os.environ.get("EROSIM_ROOT", PROJECT_ROOT))
+
+
+@lru_cache(maxsize=1)
+def foam_environment() -> dict[str, str]:
+    """The process environment with OpenFOAM v1912 set up by ``workflows/env.sh``."""
+    env_sh = project_root() / "workflows" / "env.sh"
+    if not env_sh.is_file():
+        raise FoamError(f"{env_sh} not found: is EROSIM_ROOT the erosim checkout?")
+    out = subprocess.run(
+        ["bash", "-c", f'. "{env_sh}" && env -0'], capture_output=True, check=False
+    )
+    if out.returncode != 0:
+        raise FoamError(
+            f"sourcing {env_sh} failed: {out.stderr.decode(errors='replace').strip()}\n"
+            "run workflows/setup.sh (or `make setup`) first"
+        )
+    env = dict(item.split("=", 1) for item in out.stdout.decode().split("\0") if "=" in item)
+    if shutil.which("pimpleFoam", path=env.get("PATH")) is None:
+        raise FoamError("pimpleFoam not found: install Debian's openfoam (workflows/setup.sh)")
+    return env
+
+
+_RE_TIME = re.compile(r"^Time = ([-+0-9.eE]+)\s*$")
+_RE_COURANT = re.compile(r"^Courant Number mean: (\S+) max: (\S+)")
+_RE_GRADIENT = re.compile(r"pressure gradient = (\S+)")
+_RE_FATAL = re.compile(r"FOAM FATAL|FOAM aborting|Floating point exception \(core dumped\)|^#\d+  Foam::error::printStack", re.M)
+
+
+@dataclass
+class SolverProgress:
+    """What the solver log has said so far."""
+
+    start_time: float | None = None
+    time: float | None = None
+    end_time: float | None = None
+    steps: int = 0
+    courant_max: float = 0.0
+    pressure_gradient: float | None = None
+    wall_start: float = field(default_factory=monotonic)
+
+    def update(self, line: str) -> None:
+        if m := _RE_TIME.match(line):
+            self.time = float(m.group(1))
+            if self.start_time is None:
+                self.start_time = self.time
+            self.steps += 1
+        elif m := _RE_COURANT.match(line):
+            self.courant_max = _float(m.group(2))
+        elif m := _RE_GRADIENT.search(line):
+            self.pressure_gradient = _float(m.group(1))
+
+    def summary(self) -> str:
+        elapsed = monotonic() - self.wall_start
+        rate = self.steps / elapsed if elapsed > 0 else 0.0
+        text = f"t = {self.time:.5g}" if self.time is not None else "t = ?"
+        if self.end_time:
+            text += f" / {self.end_time:.5g}"
+        text += f"  Co = {self.courant_max:.3f}  steps = {self.steps}  {rate:.1f} steps/s"
+        if self.pressure_gradient is not None:
+            text += f"  dp/dx = {self.pressure_gradient:.5g}"
+        if self.end_time and self.time is not None and self.start_time is not None:
+            done = self.time - self.start_time
+            left = self.end_time - self.time
+            if done > 0:
+                text += f"  ETA {_clock(elapsed * left / done)}"
+        return text
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
+def _clock(seconds: float) -> str:
+    seconds = int(max(seconds, 0))
+    h, rest = divmod(seconds, 3600)
+    return f"{h}:{rest // 60:02d}:{rest % 60:02d}" if h else f"{rest // 60}:{rest % 60:02d}"
+
+
+def _tail(path: Path, lines: int = 25) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return "(no log)"
+
+
+def run_application(
+    app: str,
+    case_dir: Path,
+    args: list[str] | None = None,
+    nranks: int = 1,
+    progress: SolverProgress | None = None,
+    stream: TextIO | None = sys.stdout,
+    report_every: float = 5.0,
+    max_courant: float | None = None,
+    check: Callable[[SolverProgress], str | None] | None = None,
+) -> SolverProgress:
+    """Run one OpenFOAM application in ``case_dir``, logging to ``log.<app>``.
+
+    Parameters
+    ----------
+    app
+        Application name (``blockMesh``, ``pimpleFoam``...).
+    nranks
+        More than 1 runs ``mpirun -np nranks app -parallel``.
+    progress
+        Parsed state of the log; a solver prints progress lines to ``stream`` every
+        ``report_every`` seconds.
+    max_courant
+        The requested maximum Courant number; a Courant number above 10 times it, or NaN, means
+        the run has become unstable and it is stopped.
+    check
+        Called on each time step with the progress; a returned string stops the run with it.
+    """
+    env = foam_environment()
+    cmd = [app, *(args or [])]
+    if nranks > 1:
+        mpirun = shutil.which("mpirun", path=env.get("PATH"))
+        if mpirun is None:
+            raise FoamError("mpirun not found: install openmpi-bin (workflows/setup.sh)")
+        cmd = [mpirun, "--oversubscribe", "-np", str(nranks), *cmd, "-parallel"]
+    log_path = case_dir / f"log.{app}"
+    progress = progress or SolverProgress()
+    last_report = monotonic()
+    stop_reason = None
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen(cmd, cwd=case_dir, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, bufsize=1)
+        assert proc.stdout is not None
+        try:
+            for line in proc.stdout:
+                log.write(line)
+                steps = progress.steps
+                progress.update(line)
+                if progress.steps == steps:
+                    continue
+                stop_reason = _instability(progress, max_courant) or (check and check(progress))
+                if stop_reason:
+                    proc.terminate()
+                    break
+                now = monotonic()
+                if stream is not None and now - last_report >= report_every:
+                    print(f"[{app}] {progress.summary()}", file=stream, flush=True)
+                    last_report = now
+        except KeyboardInterrupt:
+            proc.terminate()
+            proc.wait()
+            raise FoamError(f"{app} interrupted; the log is {log_path}, written times are kept")
+        finally:
+            rc = proc.wait()
+    if stop_reason:
+        raise FoamError(f"{app} stopped at t = {progress.time}: {stop_reason}\n"
+                        f"log: {log_path}; the times written so far are kept")
+    if rc != 0 or _RE_FATAL.search(_tail(log_path, 60)):
+        raise FoamError(f"{app} failed (exit code {rc}) in {case_dir}; last lines of {log_path}:\n"
+                        f"{_tail(log_path)}")
+    if stream is not None and progress.steps:
+        print(f"[{app}] done: {progress.summary()}", file=stream, flush=True)
+    return progress
+
+
+def _instability(progress: SolverProgress, max_courant: float | None) -> str | None:
+    co = progress.courant_max
+    if math.isnan(co) or math.isinf(co):
+        return ("the Courant number is NaN: the flow has blown up; lower [time] max_courant "
+                "or max_dt")
+    if max_courant is not None and co > 10 * max_courant:
+        return (f"the Courant number {co:.3g} is over 10 times max_courant = {max_courant}: "
+                "the flow is blowing up; lower [time] max_courant or max_dt, or refine the grid")
+    return None
+
+
+def _dict_value(path: Path, key: str) -> object:
+    return ParsedParameterFile(str(path))[key]
+
+
+def _latest_time(case_dir: Path) -> float:
+    times = []
+    for d in case_dir.iterdir():
+        try:
+            times.append(float(d.name))
+        except ValueError:
+            continue
+    return max(times, default=0.0)
+
+
+def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout,
+             report_every: float = 5.0,
+             check: Callable[[SolverProgress], str | None] | None = None) -> SolverProgress:
+    """Mesh (if needed), decompose (if parallel), run pimpleFoam, reconstruct.
+
+    The case's dictionaries are used as they are on disk. A case with written times continues
+    from the latest one (``startFrom latestTime``).
+    """
+    case_dir = Path(case_dir)
+    if not (case_dir / "constant" / "polyMesh" / "faces").exists():
+        run_application("blockMesh", case_dir, stream=None)
+    control = ParsedParameterFile(str(case_dir / "system" / "controlDict"))
+    end_time = float(control["endTime"])
+    if _latest_time(case_dir) >= end_time - 1e-12:
+        if stream is not None:
+            print(f"[erosim] {case_dir}: already at endTime = {end_time:g}; raise [time] end_time "
+                  "to continue", file=stream)
+        return SolverProgress(time=_latest_time(case_dir), end_time=end_time)
+    max_co = float(control["maxCo"]) if "maxCo" in control else None
+    progress = SolverProgress(end_time=end_time)
+    if nranks > 1:
+        subdomains = int(_dict_value(case_dir / "system" / "decomposeParDict",
+                                     "numberOfSubdomains"))
+        if subdomains != nranks:
+            raise FoamError(f"system/decomposeParDict has numberOfSubdomains {subdomains}, "
+                            f"but {nranks} ranks were asked for")
+        for proc_dir in case_dir.glob("processor*"):
+            shutil.rmtree(proc_dir)
+        run_application("decomposePar", case_dir, ["-force", "-latestTime"], stream=None)
+        try:
+            run_application("pimpleFoam", case_dir, nranks=nranks, progress=progress,
+                            stream=stream, report_every=report_every, max_courant=max_co,
+                            check=check)
+        finally:
+            # Keep what was written even if the solver failed.
+            if any(case_dir.glob("processor0/[0-9]*")):
+                run_application("reconstructPar", case_dir, ["-newTimes"], stream=None)
+    else:
+        run_application("pimpleFoam", case_dir, progress=progress, stream=stream,
+                        report_every=report_every, max_courant=max_co, check=check)
+    return progress

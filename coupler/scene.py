@@ -1,0 +1,255 @@
+"""Scene files: the TOML schema of an erosim run, its defaults and its validation.
+
+A scene is a TOML file with the sections below. Every key has a default set here, so a scene
+names only what differs. Loading validates everything in one pass before anything runs; an error
+names the section and key, the value found and what was expected.
+
+All fluid quantities are non-dimensional: lengths by the channel height scale L0, velocities by
+the bulk velocity U0, times by T0 = L0/U0, so the bulk velocity is 1 and nu = 1/Re.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+__all__ = ["Scene", "SceneError", "load_scene", "scene_from_dict", "SCHEMA", "schema_markdown"]
+
+
+class SceneError(ValueError):
+    """A scene file that cannot be used; the message names the offending key."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scene key: its type, default, check and documentation."""
+
+    kind: type | tuple[type, ...]
+    default: Any
+    doc: str
+    check: Callable[[Any], bool] | None = None
+    expected: str = ""
+
+
+def _positive(v: Any) -> bool:
+    return v > 0
+
+
+def _positive_int(v: Any) -> bool:
+    return isinstance(v, int) and v >= 1
+
+
+def _one_of(*options: str) -> Callable[[Any], bool]:
+    return lambda v: v in options
+
+
+_NUM = (int, float)
+
+#: The schema: section -> key -> Key. Defaults give a small laminar channel.
+SCHEMA: dict[str, dict[str, Key]] = {
+    "scene": {
+        "name": Key(str, "channel", "short name of the scene, used in logs and outputs"),
+        "description": Key(str, "", "one line saying what the scene is for"),
+    },
+    "domain": {
+        "lx": Key(_NUM, 1.0, "streamwise box length (periodic), in channel heights", _positive, "> 0"),
+        "ly": Key(_NUM, 0.5, "spanwise box width (periodic), in channel heights", _positive, "> 0"),
+        "lz": Key(_NUM, 1.0, "wall-normal height between the walls (1 for the rigid channel)",
+                  _positive, "> 0"),
+        "nx": Key(int, 8, "cells in x", _positive_int, "an integer >= 1"),
+        "ny": Key(int, 4, "cells in y", _positive_int, "an integer >= 1"),
+        "nz": Key(int, 8, "cells in z", _positive_int, "an integer >= 1"),
+    },
+    "flow": {
+        "reynolds_bulk": Key(_NUM, 100.0, "bulk Reynolds number U0 h_c / nu (thesis: 4500)",
+                             _positive, "> 0"),
+        "initial": Key(str, "thesis", "initial velocity: 'thesis' (eq. 4.18), 'laminar' (parabola), "
+                       "'uniform' (plug u = 1), 'rest', or 'state' (from initial_state)",
+                       _one_of("thesis", "laminar", "uniform", "rest", "state"),
+                       "one of thesis, laminar, uniform, rest, state"),
+        "perturbation_y": Key(_NUM, 6.0, "A_y of eq. 4.18 (spanwise perturbation amplitude)"),
+        "perturbation_z": Key(_NUM, 1.0, "A_z of eq. 4.18 (wall-normal perturbation amplitude)"),
+        "noise_amplitude": Key(_NUM, 0.0, "amplitude of seeded uniform random noise added to every "
+                               "velocity component of the initial field (breaks the x-invariance "
+                               "of eq. 4.18 so that turbulence develops sooner)",
+                               lambda v: v >= 0, ">= 0"),
+        "noise_seed": Key(int, 1, "seed of that noise"),
+        "initial_state": Key(str, "", "path of a saved flow state (.npz, see workflows/states/), "
+                             "relative to the scene file; used when initial = 'state'"),
+    },
+    "time": {
+        "end_time": Key(_NUM, 10.0, "simulated time to stop at, in T0", _positive, "> 0"),
+        "max_courant": Key(_NUM, 0.5, "maximum Courant number for the adjustable time step",
+                           lambda v: 0 < v <= 1.0, "in (0, 1]"),
+        "initial_dt": Key(_NUM, 1e-3, "first time step, in T0 (then set by max_courant)",
+                          _positive, "> 0"),
+        "max_dt": Key(_NUM, 0.05, "upper bound of the time step, in T0", _positive, "> 0"),
+        "write_interval": Key(_NUM, 1.0, "simulated time between written fields", _positive, "> 0"),
+        "purge_write": Key(int, 0, "keep only this many written times (0 keeps all)",
+                           lambda v: v >= 0, ">= 0"),
+    },
+    "solver": {
+        "outer_correctors": Key(int, 1, "PIMPLE outer correctors", _positive_int, ">= 1"),
+        "pressure_correctors": Key(int, 2, "PIMPLE pressure correctors (PISO loops)",
+                                   _positive_int, ">= 1"),
+        "pressure_solver": Key(str, "GAMG", "linear solver for p: GAMG or PCG",
+                               _one_of("GAMG", "PCG"), "GAMG or PCG"),
+        "pressure_tolerance": Key(_NUM, 1e-6, "absolute tolerance of the final p solve",
+                                  _positive, "> 0"),
+        "velocity_tolerance": Key(_NUM, 1e-9, "absolute tolerance of the U solve", _positive, "> 0"),
+    },
+    "parallel": {
+        "ranks": Key(int, 1, "MPI ranks for the fluid (overridden by --np)", _positive_int, ">= 1"),
+        "method": Key(str, "simple", "decomposition method (Debian's scotch is a stub)",
+                      _one_of("simple", "hierarchical"), "simple or hierarchical"),
+    },
+}
+
+
+@dataclass
+class Scene:
+    """A validated scene: ``values[section][key]`` with every default filled in."""
+
+    values: dict[str, dict[str, Any]]
+    source: Path | None = None
+    raw: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, section: str) -> dict[str, Any]:
+        return self.values[section]
+
+    @property
+    def name(self) -> str:
+        return self.values["scene"]["name"]
+
+    @property
+    def cell_size(self) -> float:
+        """The uniform cell size dx = dy = dz."""
+        d = self.values["domain"]
+        return d["lx"] / d["nx"]
+
+    @property
+    def ncells(self) -> int:
+        d = self.values["domain"]
+        return d["nx"] * d["ny"] * d["nz"]
+
+    @property
+    def nu(self) -> float:
+        """Non-dimensional kinematic viscosity 1/Re."""
+        return 1.0 / self.values["flow"]["reynolds_bulk"]
+
+    def digest(self) -> str:
+        """A hash of the validated values: equal scenes give equal digests."""
+        text = repr(sorted((s, sorted(v.items())) for s, v in self.values.items()))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def resolve(self, path: str) -> Path:
+        """A path from the scene, relative to the scene file's folder."""
+        p = Path(path)
+        if not p.is_absolute() and self.source is not None:
+            p = self.source.parent / p
+        return p
+
+
+def _type_name(kind: type | tuple[type, ...]) -> str:
+    if kind == _NUM:
+        return "a number"
+    return {int: "an integer", str: "a string", bool: "true or false"}.get(kind, str(kind))
+
+
+def _check_value(section: str, key: str, spec: Key, value: Any) -> Any:
+    where = f"[{section}] {key}"
+    if isinstance(value, bool) and spec.kind is not bool:
+        raise SceneError(f"{where} = {value!r}: expected {_type_name(spec.kind)}")
+    if not isinstance(value, spec.kind):
+        raise SceneError(f"{where} = {value!r}: expected {_type_name(spec.kind)}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise SceneError(f"{where} = {value!r}: expected a finite number")
+    if spec.check is not None and not spec.check(value):
+        raise SceneError(f"{where} = {value!r}: expected {spec.expected}")
+    return float(value) if spec.kind == _NUM else value
+
+
+def _unknown(name: str, known: list[str], what: str) -> SceneError:
+    close = difflib.get_close_matches(name, known, n=1)
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    return SceneError(f"unknown {what} '{name}'{hint}; known: {', '.join(known)}")
+
+
+def scene_from_dict(raw: dict[str, Any], source: Path | None = None) -> Scene:
+    """Validate a scene given as a nested dict (as read from TOML)."""
+    values: dict[str, dict[str, Any]] = {}
+    for section in raw:
+        if section not in SCHEMA:
+            raise _unknown(section, list(SCHEMA), "section")
+        if not isinstance(raw[section], dict):
+            raise SceneError(f"[{section}] must be a table of keys, found {raw[section]!r}")
+    for section, keys in SCHEMA.items():
+        given = raw.get(section, {})
+        for key in given:
+            if key not in keys:
+                raise _unknown(key, list(keys), f"key in [{section}]")
+        values[section] = {
+            key: _check_value(section, key, spec, given[key]) if key in given else spec.default
+            for key, spec in keys.items()
+        }
+    scene = Scene(values=values, source=source, raw=raw)
+    _check_consistency(scene)
+    return scene
+
+
+def _check_consistency(scene: Scene) -> None:
+    d = scene["domain"]
+    dx, dy, dz = d["lx"] / d["nx"], d["ly"] / d["ny"], d["lz"] / d["nz"]
+    # 1e-9 relative: the grid spacings are ratios of user decimals, so equal spacings agree to
+    # round-off; anything larger is a real non-cubic cell.
+    if not (math.isclose(dx, dy, rel_tol=1e-9) and math.isclose(dx, dz, rel_tol=1e-9)):
+        raise SceneError(
+            f"[domain] cells must be uniform cubes (dx = dy = dz), found dx = lx/nx = {dx:.6g}, "
+            f"dy = ly/ny = {dy:.6g}, dz = lz/nz = {dz:.6g}; change nx, ny or nz "
+            f"(for example ny = {round(d['ly'] / dx)}, nz = {round(d['lz'] / dx)})"
+        )
+    t = scene["time"]
+    if t["initial_dt"] > t["max_dt"]:
+        raise SceneError(f"[time] initial_dt = {t['initial_dt']} exceeds max_dt = {t['max_dt']}")
+    f = scene["flow"]
+    if f["initial"] == "state":
+        if not f["initial_state"]:
+            raise SceneError("[flow] initial = 'state' needs initial_state = 'path/to/state.npz'")
+        p = scene.resolve(f["initial_state"])
+        if not p.is_file():
+            raise SceneError(f"[flow] initial_state = {f['initial_state']!r}: no such file {p}")
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene TOML file.
+
+    Raises
+    ------
+    SceneError
+        With a message that names the file and the bad key.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"scene file {path} does not exist")
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        return scene_from_dict(raw, source=path.resolve())
+    except SceneError as exc:
+        raise SceneError(f"{path}: {exc}") from None
+
+
+def schema_markdown() -> str:
+    """The schema as a Markdown table (for the README)."""
+    lines = ["| section | key | default | meaning |", "|---|---|---|---|"]
+    for section, keys in SCHEMA.items():
+        for key, spec in keys.items():
+            lines.append(f"| `[{section}]` | `{key}` | `{spec.default!r}` | {spec.doc} |")
+    return "\n".join(lines)
