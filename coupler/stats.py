@@ -300,6 +300,10 @@ class WallStatistics:
         Friction velocity sqrt(tau_w).
     re_tau : float
         u_tau h / nu.
+    tau_w_first_cell : float
+        ``nu U1/d1``, the first-order wall stress that OpenFOAM's wall discretisation applies
+        (and ``wallShearStress`` reports); it closes the solver's momentum balance, while the
+        second-order ``tau_w`` is the better estimate of the continuous wall gradient.
     tau_w_pressure_gradient : float or None
         G h from the mean driving pressure gradient G (None when not recorded).
     u_tau_pressure_gradient, re_tau_pressure_gradient : float or None
@@ -320,6 +324,7 @@ class WallStatistics:
     tau_w: float
     u_tau: float
     re_tau: float
+    tau_w_first_cell: float
     tau_w_pressure_gradient: float | None
     u_tau_pressure_gradient: float | None
     re_tau_pressure_gradient: float | None
@@ -554,6 +559,7 @@ def _wall_statistics(
         tau_w=tau_w,
         u_tau=u_tau,
         re_tau=u_tau * h / nu,
+        tau_w_first_cell=nu * float(u[0]) / float(distance[0]),
         tau_w_pressure_gradient=tau_g,
         u_tau_pressure_gradient=u_tau_g,
         re_tau_pressure_gradient=re_tau_g,
@@ -967,6 +973,7 @@ def write_statistics_hdf5(
             group.attrs["tau_w"] = wall.tau_w
             group.attrs["u_tau"] = wall.u_tau
             group.attrs["re_tau"] = wall.re_tau
+            group.attrs["tau_w_first_cell"] = wall.tau_w_first_cell
             group.attrs["tau_w_pressure_gradient"] = _none_to_nan(wall.tau_w_pressure_gradient)
             group.attrs["u_tau_pressure_gradient"] = _none_to_nan(wall.u_tau_pressure_gradient)
             group.attrs["re_tau_pressure_gradient"] = _none_to_nan(wall.re_tau_pressure_gradient)
@@ -1008,6 +1015,7 @@ def summary_dict(
             "tau_w": wall.tau_w,
             "u_tau": wall.u_tau,
             "re_tau": wall.re_tau,
+            "tau_w_first_cell": wall.tau_w_first_cell,
             "tau_w_pressure_gradient": wall.tau_w_pressure_gradient,
             "u_tau_pressure_gradient": wall.u_tau_pressure_gradient,
             "re_tau_pressure_gradient": wall.re_tau_pressure_gradient,
@@ -1052,23 +1060,27 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"from {summary['pressure_gradient_source']}"
         ),
         (
-            f"  {'wall':<7}{'tau_w':>11}{'u_tau':>9}{'Re_tau':>8}{'Re_tau(G)':>10}"
-            f"{'z+ cell1':>9}{'max dU+/U+':>12}{'u_rms+ pk':>10}{'pk dev':>8}"
+            f"  {'wall':<7}{'tau_w':>11}{'tau_w 1st':>11}{'tau_w(G)':>11}{'u_tau':>8}"
+            f"{'Re_tau':>8}{'Re_tau(G)':>10}{'z+ cell1':>9}{'max dU+/U+':>11}"
+            f"{'u_rms+ pk':>10}{'pk dev':>8}"
         ),
     ]
     comparison = summary.get("mkm_comparison") or {"walls": {}}
     for name, wall in summary["walls"].items():
         cmp = comparison["walls"].get(name, {})
         lines.append(
-            f"  {name:<7}{number(wall['tau_w'], '11.4e')}{number(wall['u_tau'], '9.4f')}"
+            f"  {name:<7}{number(wall['tau_w'], '11.4e')}"
+            f"{number(wall['tau_w_first_cell'], '11.4e')}"
+            f"{number(wall['tau_w_pressure_gradient'], '11.4e')}{number(wall['u_tau'], '8.4f')}"
             f"{number(wall['re_tau'], '8.1f')}{number(wall['re_tau_pressure_gradient'], '10.1f')}"
             f"{number(wall['z_plus_first_cell'], '9.2f')}"
-            f"{number(cmp.get('u_plus_max_rel_dev'), '12.1%')}"
+            f"{number(cmp.get('u_plus_max_rel_dev'), '11.1%')}"
             f"{number(cmp.get('u_rms_plus_peak'), '10.3f')}"
             f"{number(cmp.get('u_rms_peak_rel_dev'), '+8.1%')}"
         )
     if summary.get("mkm_comparison"):
         lines.append(
+            f"  tau_w: 2nd-order wall fit; 1st: nu U1/d1 as OpenFOAM applies it; (G): G h.\n"
             f"  MKM Re_tau = 178.12: u+ deviation for z+ <= {comparison['z_plus_max']:g}; "
             f"reference u_rms+ peak {comparison['reference_u_rms_plus_peak']:.3f} at z+ = "
             f"{comparison['reference_z_plus_at_u_rms_peak']:.1f}"

@@ -118,6 +118,10 @@ def test_laminar_parabola_gives_analytic_wall_stress(tmp_path: Path) -> None:
         assert wall.tau_w == pytest.approx(tau_exact, rel=ROUND_OFF)
         assert wall.u_tau == pytest.approx(math.sqrt(tau_exact), rel=ROUND_OFF)
         assert wall.re_tau == pytest.approx(math.sqrt(tau_exact) * 0.5 * reynolds, rel=ROUND_OFF)
+        # nu U1/d1 with U1 = 6 d1 (1 - d1), d1 = dx/2: the first-order estimate OpenFOAM uses.
+        assert wall.tau_w_first_cell == pytest.approx(
+            6.0 * (1 - 0.5 * case.dx) / reynolds, rel=ROUND_OFF
+        )
         # Momentum balance 2 tau_w = G lz with G = 12/Re, the laminar driving gradient.
         assert wall.tau_w_pressure_gradient == pytest.approx(tau_exact, rel=ROUND_OFF)
         np.testing.assert_allclose(
