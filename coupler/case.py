@@ -27,15 +27,15 @@ from . import __version__
 from .scene import Scene, SceneError
 
 __all__ = [
-    "write_case",
-    "initial_velocity",
-    "cell_centres",
-    "read_case_info",
     "CASE_INFO",
     "OWNED_ENTRIES",
     "TEMPLATE_DIR",
-    "save_state",
+    "cell_centres",
+    "initial_velocity",
     "load_state",
+    "read_case_info",
+    "save_state",
+    "write_case",
 ]
 
 TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "openfoam_case" / "template"

@@ -4,13 +4,14 @@ Subcommands
 -----------
 case   SCENE -o DIR [--np N]         write (or update) the OpenFOAM case of a scene
 run    SCENE -o DIR [--np N]         write the case if needed, then run it with progress
-stats  DIR [--from T] [--to T]       plane- and time-averaged channel statistics, HDF5 + PNG
+stats  DIR [--from T] [--to T] [--json F]  channel statistics, HDF5 + PNG (+ JSON)
 save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -63,8 +64,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_stats(args: argparse.Namespace) -> int:
     from .stats import run_stats
 
-    run_stats(Path(args.case), t_start=args.t_from, t_end=args.t_to,
-              output=Path(args.output) if args.output else None)
+    summary = run_stats(Path(args.case), t_start=args.t_from, t_end=args.t_to,
+                        output=Path(args.output) if args.output else None,
+                        plots=not args.no_plots)
+    if args.json:
+        Path(args.json).write_text(json.dumps(summary, indent=2) + "\n")
     return 0
 
 
@@ -112,6 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", dest="t_to", type=float, default=None, help="end of the window")
     p.add_argument("-o", "--output", default=None,
                    help="HDF5 file (default DIR/postProcessing/erosim_stats/stats.h5)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p.set_defaults(func=_cmd_stats)
 
     p = sub.add_parser("save-state", help="save a written flow state as .npz")

@@ -15,11 +15,12 @@ import re
 import shutil
 import subprocess
 import sys
-from time import monotonic
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Callable, TextIO
+from time import monotonic
+from typing import TextIO
 
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
@@ -27,9 +28,9 @@ __all__ = [
     "FoamError",
     "SolverProgress",
     "foam_environment",
+    "project_root",
     "run_application",
     "run_case",
-    "project_root",
 ]
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -67,7 +68,7 @@ def foam_environment() -> dict[str, str]:
 _RE_TIME = re.compile(r"^Time = ([-+0-9.eE]+)\s*$")
 _RE_COURANT = re.compile(r"^Courant Number mean: (\S+) max: (\S+)")
 _RE_GRADIENT = re.compile(r"pressure gradient = (\S+)")
-_RE_FATAL = re.compile(r"FOAM FATAL|FOAM aborting|Floating point exception \(core dumped\)|^#\d+  Foam::error::printStack", re.M)
+_RE_FATAL = re.compile(r"FOAM FATAL|FOAM aborting|Floating point exception \(core dumped\)|^#\d+  Foam::error::printStack", re.MULTILINE)
 
 
 @dataclass

@@ -14,11 +14,12 @@ import difflib
 import hashlib
 import math
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-__all__ = ["Scene", "SceneError", "load_scene", "scene_from_dict", "SCHEMA", "schema_markdown"]
+__all__ = ["SCHEMA", "Scene", "SceneError", "load_scene", "scene_from_dict", "schema_markdown"]
 
 
 class SceneError(ValueError):
@@ -183,11 +184,11 @@ def _unknown(name: str, known: list[str], what: str) -> SceneError:
 def scene_from_dict(raw: dict[str, Any], source: Path | None = None) -> Scene:
     """Validate a scene given as a nested dict (as read from TOML)."""
     values: dict[str, dict[str, Any]] = {}
-    for section in raw:
+    for section, table in raw.items():
         if section not in SCHEMA:
             raise _unknown(section, list(SCHEMA), "section")
-        if not isinstance(raw[section], dict):
-            raise SceneError(f"[{section}] must be a table of keys, found {raw[section]!r}")
+        if not isinstance(table, dict):
+            raise SceneError(f"[{section}] must be a table of keys, found {table!r}")
     for section, keys in SCHEMA.items():
         given = raw.get(section, {})
         for key in given:

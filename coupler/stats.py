@@ -25,7 +25,6 @@ then over the snapshots (equal weights)
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import re
@@ -56,7 +55,6 @@ __all__ = [
     "compute_statistics",
     "load_channel_geometry",
     "load_mkm_chan180",
-    "main_stats",
     "mean_pressure_gradient",
     "run_stats",
     "select_window",
@@ -1136,39 +1134,3 @@ def run_stats(
     if not quiet:
         print(format_summary(summary))
     return summary
-
-
-def main_stats(argv: Sequence[str] | None = None) -> int:
-    """``erosim stats DIR [--from T] [--to T] [-o FILE] [--no-plots] [--json FILE]``.
-
-    Parameters
-    ----------
-    argv : sequence of str, optional
-        Arguments after ``stats``; default ``sys.argv[1:]``.
-
-    Returns
-    -------
-    int
-        0 on success, 1 with a one-line message on stderr when the case cannot be averaged.
-    """
-    import sys
-
-    parser = argparse.ArgumentParser(
-        prog="erosim stats",
-        description="Plane- and time-averaged channel statistics against MKM (HDF5 + PNG).",
-    )
-    parser.add_argument("case_dir", metavar="DIR", help="OpenFOAM case written by erosim")
-    parser.add_argument("--from", dest="t_start", type=float, help="first time to average")
-    parser.add_argument("--to", dest="t_end", type=float, help="last time to average")
-    parser.add_argument("-o", "--output", help="HDF5 file (default in postProcessing/)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
-    parser.add_argument("--json", help="also write the summary to this JSON file")
-    args = parser.parse_args(argv)
-    try:
-        summary = run_stats(args.case_dir, args.t_start, args.t_end, args.output, not args.no_plots)
-    except StatsError as error:
-        print(f"erosim stats: {error}", file=sys.stderr)
-        return 1
-    if args.json:
-        Path(args.json).write_text(json.dumps(summary, indent=2) + "\n")
-    return 0

@@ -11,6 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
+from coupler.cli import main as cli_main
 from coupler.stats import (
     KAPPA,
     LOG_LAW_B,
@@ -18,7 +19,6 @@ from coupler.stats import (
     compare_with_mkm,
     compute_statistics,
     load_mkm_chan180,
-    main_stats,
     run_stats,
     select_window,
     wall_gradient,
@@ -304,7 +304,7 @@ def test_clear_errors_for_unusable_cases(tmp_path: Path, capsys) -> None:
     write_u(case.root / "2" / "U", np.zeros((15, 3)))
     with pytest.raises(StatsError, match="2/U: internalField has 15 values but the mesh has 16"):
         compute_statistics(case.root, t_start=2.0)
-    assert main_stats([str(case.root), "--from", "5"]) == 1
+    assert cli_main(["stats", str(case.root), "--from", "5"]) == 1
     assert "no written time" in capsys.readouterr().err
     meta = json.loads((case.root / "erosim_case.json").read_text())
     meta["mesh"]["nz"] = 5

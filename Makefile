@@ -1,0 +1,32 @@
+# erosim: the two commands for a new user are `make demo` and `make test`; both do all set-up first.
+SHELL := /bin/bash
+VENV  := .venv
+PY    := $(VENV)/bin/python
+ENV   := . workflows/env.sh &&
+NP    ?= 2
+
+.PHONY: setup demo test test-fast bench-channel bench-peridynamics lint clean
+
+setup:                 ## Debian packages, OpenFOAM headers + wmake, fvOptions, Python venv
+	./workflows/setup.sh
+
+demo: setup            ## turbulent channel from the shipped state, then its statistics (< 10 min, 2 cores)
+	./workflows/demo.sh
+
+test: setup            ## the whole test suite (real OpenFOAM, real solvers)
+	$(ENV) $(VENV)/bin/pytest -ra tests
+
+test-fast: setup       ## tests that do not run OpenFOAM
+	$(ENV) $(VENV)/bin/pytest -ra -m "not openfoam" tests
+
+bench-channel: setup   ## turbulent channel benchmark at Re_b 4500 (about 1 h on 2 cores)
+	./workflows/bench_channel.sh
+
+bench-peridynamics: setup
+	$(PY) benchmarks/bench_peridynamics.py
+
+lint:
+	$(VENV)/bin/ruff check coupler peridynamics tests benchmarks
+
+clean:
+	rm -rf build runs
