@@ -20,7 +20,7 @@ test-fast: setup       ## tests that do not run OpenFOAM
 	$(ENV) $(VENV)/bin/pytest -ra -m "not openfoam" tests
 
 bench-channel: setup   ## turbulent channel benchmark at Re_b 4500 (about 1 h on 2 cores)
-	./workflows/bench_channel.sh
+	$(ENV) $(PY) benchmarks/bench_channel.py --np $(NP)
 
 bench-peridynamics: setup
 	$(PY) benchmarks/bench_peridynamics.py
