@@ -1,0 +1,1 @@
+"""Bond-based peridynamics (PMB) solid solver with damage, in numba."""

@@ -1,0 +1,159 @@
+"""Shared case builders for the verification tests and the benchmarks.
+
+Both use these, so they measure the same simulations. Units SI; the thesis's material
+(Table 4.1: E = 50 Pa, rho_s = 5000 kg/m^3, G0 = 1.32e-3 J/m^2, dx = 1.04e-3 m) is the default.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .body import Body
+from .material import PMBMaterial
+from .solid import InstabilityError, Solid
+
+__all__ = [
+    "THESIS",
+    "measure_stability_limit",
+    "relax_shear_plate",
+    "separation_work",
+    "shear_plate",
+    "thesis_material",
+]
+
+#: Table 4.1 of the thesis (solid), with the lattice spacing 1.04e-2 L0, L0 = 0.1 m.
+THESIS = {"youngs_modulus": 50.0, "density": 5000.0, "fracture_energy": 1.32e-3,
+          "spacing": 1.04e-3, "damping": 1000.0}
+
+
+def thesis_material(horizon_ratio: float = 2.0, dimension: str = "3d",
+                    calibration: str = "lattice", thickness: float | None = None,
+                    fracture_energy: float | None = None) -> PMBMaterial:
+    """The thesis's PMB material with a chosen m, dimension and calibration."""
+    return PMBMaterial(THESIS["youngs_modulus"], THESIS["density"],
+                       THESIS["fracture_energy"] if fracture_energy is None else fracture_energy,
+                       THESIS["spacing"], horizon_ratio, dimension, thickness, calibration)
+
+
+def shear_plate(material: PMBMaterial, free_layers: int = 12, width: int | None = None,
+                anchored_layers: int = 2, **solid_options) -> Solid:
+    """A plate periodic in-plane, ``anchored_layers`` fixed layers under ``free_layers``.
+
+    3D: layers along z, periodic x and y. 2D: layers along y, periodic x.
+    """
+    m = material.horizon_ratio
+    w = width or 2 * math.floor(m + 0.5) + 1
+    n = free_layers + anchored_layers
+    if material.dimension == "3d":
+        body = Body.box((w, w, n), material.spacing, periodic=(True, True, False),
+                        anchored_layers=anchored_layers)
+    else:
+        body = Body.box((w, n), material.spacing, periodic=(True, False, False),
+                        anchored_layers=anchored_layers)
+    return Solid(body, material, **solid_options)
+
+
+def relax_shear_plate(material: PMBMaterial, traction: float, free_layers: int = 12,
+                      tolerance: float = 1e-7, max_steps: int = 20000) -> tuple[float, Solid]:
+    """Static top displacement [m] of ``shear_plate`` under a tangential traction [Pa] in x.
+
+    The traction acts on the top layer as the load per unit volume tau / dx. The steady state is
+    reached by dynamic relaxation: an absolute damping c_b = 2 rho_s omega_1 (critical for the
+    fundamental shear mode omega_1 = pi c_s / (2 h)); stops when the mean top displacement
+    changes by less than ``tolerance`` (relative) over 100 steps.
+    """
+    h = free_layers * material.spacing
+    cs = math.sqrt(material.shear_modulus / material.density)
+    cb = 2.0 * material.density * (0.5 * math.pi * cs / h)
+    solid = shear_plate(material, free_layers, background_damping=cb)
+    top = solid.body.layer(-1)
+    loads = np.zeros((solid.n_particles, 3))
+    loads[top, 0] = traction / material.spacing
+    solid.set_loads(loads)
+    last = 0.0
+    for _ in range(0, max_steps, 100):
+        for _ in range(100):
+            solid.step()
+        now = float(solid.displacement[top, 0].mean())
+        if abs(now - last) <= tolerance * abs(now):
+            break
+        last = now
+    return now, solid
+
+
+def separation_work(material: PMBMaterial, separation: float | None = None,
+                    increments: int = 4000, width: int | None = None) -> tuple[float, float, Solid]:
+    """Work [J] to separate the two halves of a block across the plane between two layers.
+
+    The block is periodic in-plane and every particle is anchored: the lower half moves down
+    and the upper half up as rigid bodies, so only the bonds that cross the plane stretch. The
+    work is the solver's own anchor work (trapezoid of -V f . du over the steps), integrated
+    until every crossing bond has broken. Returns (work, plane area, solid).
+    """
+    m = material.horizon_ratio
+    r = math.floor(m + 0.5)
+    w = width or 2 * r + 1
+    nz = 2 * (r + 1)
+    if material.dimension == "3d":
+        body = Body.box((w, w, nz), material.spacing, periodic=(True, True, False))
+        area = (w * material.spacing) ** 2
+    else:
+        body = Body.box((w, nz), material.spacing, periodic=(True, False, False))
+        area = w * material.spacing * material.thickness
+    body.anchored[:] = True
+    solid = Solid(body, material)
+    axis = body.thickness_axis
+    upper = body.lattice_index[:, axis] >= nz // 2
+    # the last crossing bond (|n|^2 largest, normal component 1) breaks near d = s0 |xi|^2/dx
+    d_total = separation or 1.2 * material.critical_stretch * (m + 0.5) ** 2 * material.spacing
+    speed = d_total / (increments * solid.time_step)
+    v = np.zeros(3)
+    v[axis] = 0.5 * speed
+    solid.set_prescribed_velocity(v, upper)
+    solid.set_prescribed_velocity(-v, ~upper)
+    for _ in range(increments):
+        solid.step()
+    return solid.anchor_work, area, solid
+
+
+def measure_stability_limit(material: PMBMaterial, integrator: str, shape=(8, 8, 8),
+                            steps: int = 1500, growth: float = 100.0, iterations: int = 12,
+                            seed: int = 0) -> tuple[float, float]:
+    """Largest stable step by bisection: (measured limit, computed critical step) [s].
+
+    A fully periodic block (no surface, every mode of the lattice that the block's wave
+    numbers reach) starts from small seeded random velocities; a step is unstable when the
+    total energy grows by ``growth`` within ``steps`` steps (or the solver stops on NaN).
+    The bracket is [0.5, 2] times the computed critical step.
+    """
+    if material.dimension == "3d":
+        body = Body.box(shape, material.spacing, periodic=(True, True, True))
+    else:
+        body = Body.box(shape[:2], material.spacing, periodic=(True, True, False))
+    rng = np.random.default_rng(seed)
+    v0 = 1e-9 * material.wave_speed * rng.standard_normal((body.n_particles, 3))
+    if body.is_2d:
+        v0[:, 2] = 0.0
+    probe = Solid(body, material, integrator=integrator)
+    crit = probe.critical_time_step
+
+    def stable(dt: float) -> bool:
+        s = Solid(body, material, integrator=integrator, time_step=dt, force_time_step=True,
+                  energy_growth_limit=math.inf)
+        s.set_state(velocity=v0)
+        e0 = s.initial_energy
+        try:
+            for _ in range(steps):
+                s.step()
+        except InstabilityError:
+            return False
+        e = s.kinetic_energy() + s.strain_energy
+        return math.isfinite(e) and e < growth * e0
+
+    lo, hi = 0.5 * crit, 2.0 * crit
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo, crit

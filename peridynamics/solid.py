@@ -1,0 +1,361 @@
+"""The solid: a PMB body with damage, advanced in time by an explicit integrator.
+
+``Solid`` owns the state (displacements, velocities, bond states, loads, damage) and exposes
+what a driver needs: set loads per particle, advance by a physical time in stable substeps,
+read positions/velocities/damage/eroded flags, save and restore. One ``step()`` is a flat
+sequence of named calls (see ``integrators``); the arithmetic lives in ``kernels``.
+
+Equation of motion (4.7), per unit volume:
+
+    rho_s a_i = sum_j f(xi, eta) beta_ij V_j - c (v_i - v_avg,i) - c_b v_i + b_i,
+
+c the thesis's damping, c_b an optional absolute damping for dynamic relaxation (0 by
+default), b_i the external load per unit volume [N/m^3]. A particle whose bonds are all broken
+(damage 1, 3.14) is detached: it stops interacting, is flagged eroded and stays where it was.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import kernels as K
+from .body import Body
+from .integrators import INTEGRATORS
+from .material import PMBMaterial
+from .neighbours import build_bonds
+from .stability import critical_time_step, lattice_max_frequency
+
+__all__ = ["InstabilityError", "Solid"]
+
+
+class InstabilityError(RuntimeError):
+    """The explicit integration blew up (NaN or energy growth)."""
+
+
+class Solid:
+    """A peridynamic body ready to be stepped.
+
+    Parameters
+    ----------
+    body : Body
+        Lattice particles, periodicity, anchors.
+    material : PMBMaterial
+        PMB constants (spacing must equal ``body.spacing``).
+    integrator : str
+        'verlet' (default) or 'rk3'.
+    time_step : float or None
+        dt [s]; ``None`` takes ``safety_factor`` times the critical step of the lattice.
+    safety_factor : float
+        Fraction of the critical step used by default (0.9).
+    damping : float
+        c of 4.7 [kg/(m^3 s)] (the thesis uses 1000).
+    background_damping : float
+        c_b of an absolute damping -c_b v [kg/(m^3 s)], for dynamic relaxation (0).
+    force_time_step : bool
+        Accept a ``time_step`` above the critical step.
+    energy_growth_limit : float
+        Stop when the energy balance error exceeds this multiple of the energy scale.
+    check_interval : int
+        Steps between stability checks (Verlet checks are free; RK3 pays a bond pass).
+    """
+
+    def __init__(
+        self,
+        body: Body,
+        material: PMBMaterial,
+        *,
+        integrator: str = "verlet",
+        time_step: float | None = None,
+        safety_factor: float = 0.9,
+        damping: float = 0.0,
+        background_damping: float = 0.0,
+        force_time_step: bool = False,
+        energy_growth_limit: float = 10.0,
+        check_interval: int = 1,
+    ) -> None:
+        if not math.isclose(body.spacing, material.spacing, rel_tol=1e-12):
+            raise ValueError(
+                f"material.spacing = {material.spacing} differs from body.spacing = {body.spacing}"
+            )
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"integrator = {integrator!r}: expected one of {tuple(INTEGRATORS)}")
+        for name, value in (("damping", damping), ("background_damping", background_damping)):
+            if not math.isfinite(value) or value < 0:
+                raise ValueError(f"{name} = {value!r}: expected >= 0 in kg/(m^3 s)")
+        if not 0.0 < safety_factor <= 1.0:
+            raise ValueError(f"safety_factor = {safety_factor!r}: expected 0 < value <= 1")
+        if int(check_interval) < 1:
+            raise ValueError(f"check_interval = {check_interval!r}: expected >= 1")
+        self.body = body
+        self.material = material
+        self.integrator = integrator
+        self.damping = float(damping)
+        self.background_damping = float(background_damping)
+        self.safety_factor = float(safety_factor)
+        self.energy_growth_limit = float(energy_growth_limit)
+        self.check_interval = int(check_interval)
+
+        n = body.n_particles
+        self.volume = (
+            np.full(n, material.particle_volume) if body.volume is None else body.volume.copy()
+        )
+        self.bonds = build_bonds(body, material)
+        self._cbeta = material.micromodulus * self.bonds.beta
+        self.reference_positions = body.reference_positions
+        self.anchored = body.anchored.copy()
+        self.eroded = np.zeros(n, dtype=bool)
+        self.free = ~self.anchored
+        z = lambda: np.zeros((n, 3))
+        self.displacement, self.velocity, self.acceleration = z(), z(), z()
+        self.force, self.damping_force, self.load = z(), z(), z()
+        self.prescribed_velocity = z()
+        self._vsum, self._du_prev, self._dv_prev, self._work = z(), z(), z(), z()
+        self._nchunk = len(self.bonds.chunk_start) - 1
+        self._chunk_energy = np.zeros(self._nchunk)
+        self._chunk_broken = np.zeros(self._nchunk, dtype=np.int64)
+        self._ke = np.zeros(n)
+        self.family_volume = np.zeros(n)
+        K.intact_family_volume(self.volume, self.bonds.indptr, self.bonds.partner,
+                               self.bonds.bond, self.bonds.chunk_start, self.bonds.beta,
+                               self.family_volume)
+        if (self.family_volume <= 0).any():
+            p = int(np.argmax(self.family_volume <= 0))
+            raise ValueError(f"particle {p} at lattice site {body.lattice_index[p]} has no bond")
+        self.intact_volume = self.family_volume.copy()
+        self.damage = np.zeros(n)
+
+        self.omega_max = lattice_max_frequency(material)
+        gamma = (2.0 * self.damping + self.background_damping) / material.density
+        self.critical_time_step = critical_time_step(self.omega_max, integrator, gamma)
+        default = self.safety_factor * self.critical_time_step
+        self.time_step = default if time_step is None else float(time_step)
+        if not math.isfinite(self.time_step) or self.time_step <= 0:
+            raise ValueError(f"time_step = {time_step!r}: expected a positive time in s")
+        if self.time_step > self.critical_time_step and not force_time_step:
+            raise ValueError(
+                f"time_step = {self.time_step:.6g} s exceeds the critical step "
+                f"{self.critical_time_step:.6g} s of {integrator} on this lattice "
+                f"(default {default:.6g} s = {self.safety_factor} x critical; thesis estimate "
+                f"|xi|_min/sqrt(E/rho_s) = {material.thesis_time_step():.6g} s); "
+                "pass force_time_step=True to run it anyway"
+            )
+        self.step_count = 0
+        self.time = 0.0
+        self.bonds_broken = 0
+        self._pending_anchor = 0.0
+        self.set_state()
+
+    # -- the step --------------------------------------------------------------------------------
+    def step(self, dt: float | None = None) -> None:
+        """Advance one step of ``dt`` (default ``time_step``) [s]."""
+        dt = self.time_step if dt is None else float(dt)
+        INTEGRATORS[self.integrator](self, dt)
+        self.advance_clock(dt)
+        self.check_stability()
+
+    def advance(self, duration: float) -> int:
+        """Advance by ``duration`` [s] in equal substeps no longer than ``time_step``.
+
+        Returns the number of substeps taken.
+        """
+        if duration <= 0:
+            return 0
+        n = max(1, math.ceil(duration / self.time_step * (1.0 - 1e-12)))
+        h = duration / n
+        for _ in range(n):
+            self.step(h)
+        return n
+
+    # -- named stages (called by the integrators) -------------------------------------------------
+    def kick(self, h: float) -> None:
+        """v += h a on the free particles."""
+        K.kick(self.velocity, self.acceleration, h, self.free)
+
+    def drift(self, h: float) -> None:
+        """u += h v (anchored: h v_prescribed), with the work of loads, damping and anchors."""
+        K.drift(self.displacement, self.velocity, h, self.free, self.anchored,
+                self.prescribed_velocity, self.volume, self.load, self.damping_force,
+                self.force, self._work)
+        self._account_work(h)
+
+    def rk_stage(self, dt: float, gamma: float, zeta: float) -> None:
+        """One low-storage RK3 stage (see ``integrators``)."""
+        if zeta == 0.0:
+            self._du_prev[:] = 0.0
+            self._dv_prev[:] = 0.0
+        K.rk_stage(self.displacement, self.velocity, self.acceleration, self._du_prev,
+                   self._dv_prev, dt, gamma, zeta, self.free, self.anchored,
+                   self.prescribed_velocity, self.volume, self.load, self.damping_force,
+                   self.force, self._work)
+        self._account_work(dt * (gamma + zeta))
+
+    def compute_bond_forces(self) -> None:
+        """Bond force density (3.4-3.6) at the current displacements; breaks bonds."""
+        b = self.bonds
+        K.bond_forces(self.displacement, self.volume, b.indptr, b.partner, b.bond,
+                      b.chunk_start, b.bond_length, b.inverse_length, self._cbeta, self.material.spacing,
+                      self.material.critical_stretch, self.force, self._chunk_energy,
+                      self._chunk_broken)
+        self.strain_energy = float(self._chunk_energy.sum())
+        self._new_breaks = int(self._chunk_broken.sum())
+        self.bonds_broken += self._new_breaks
+        if self._pending_anchor:
+            self._anchor_half(self._pending_anchor)
+            self._pending_anchor = 0.0
+
+    def update_damage(self) -> None:
+        """Damage phi (3.14) where bonds broke; detach the particles whose phi reached 1."""
+        if not self._new_breaks:
+            return
+        b = self.bonds
+        K.intact_family_volume(self.volume, b.indptr, b.partner, b.bond, b.chunk_start,
+                               b.beta, self.intact_volume)
+        np.subtract(1.0, self.intact_volume / self.family_volume, out=self.damage)
+        detached = (self.intact_volume == 0.0) & ~self.eroded
+        if detached.any():
+            self.eroded |= detached
+            self.free &= ~detached
+            self.velocity[detached] = 0.0
+            self.acceleration[detached] = 0.0
+        self._new_breaks = 0
+
+    def compute_acceleration(self) -> None:
+        """a from bond forces, damping (4.7, v_avg over the intact family) and loads."""
+        if self.damping:
+            b = self.bonds
+            K.neighbourhood_velocity_sum(self.velocity, self.volume, b.indptr, b.partner,
+                                         b.bond, b.chunk_start, b.beta, self._vsum)
+        K.acceleration(self.force, self.velocity, self._vsum, self.intact_volume, self.load,
+                       self.free, self.material.density, self.damping, self.background_damping,
+                       self.acceleration, self.damping_force)
+
+    def advance_clock(self, dt: float) -> None:
+        """time += dt, step += 1."""
+        self.time += dt
+        self.step_count += 1
+
+    def check_stability(self) -> None:
+        """Stop with ``InstabilityError`` on NaN or when the energy balance blows up."""
+        if self.step_count % self.check_interval:
+            return
+        if self.integrator != "verlet":
+            self.compute_bond_forces()  # strain energy of the current state (idempotent)
+            self.update_damage()
+        ke, u = self.kinetic_energy(), self.strain_energy
+        total = ke + u
+        expected = self.initial_energy + self.external_work + self.damping_work + self.anchor_work
+        scale = max(self.initial_energy, abs(self.external_work) + abs(self.anchor_work)
+                    + abs(self.damping_work), self._energy_floor)
+        error = abs(total - expected)
+        if not math.isfinite(total) or (scale > 0 and error > self.energy_growth_limit * scale):
+            raise InstabilityError(
+                f"unstable at step {self.step_count} (t = {self.time:.6g} s): energy "
+                f"{total:.6g} J against {expected:.6g} J from the energy balance. The time step "
+                f"{self.time_step:.6g} s is compared with the critical step "
+                f"{self.critical_time_step:.6g} s of {self.integrator} "
+                f"({'2' if self.integrator == 'verlet' else 'sqrt(3)'}/omega_max, "
+                f"omega_max = {self.omega_max:.6g} rad/s); reduce time_step"
+            )
+
+    # -- driver API ------------------------------------------------------------------------------
+    def set_loads(self, loads: np.ndarray, indices: np.ndarray | None = None) -> None:
+        """External load per unit volume b [N/m^3], all particles (N, 3) or ``indices``.
+
+        Loads on eroded or anchored particles have no effect.
+        """
+        loads = np.asarray(loads, dtype=np.float64)
+        if indices is None:
+            if loads.shape != self.load.shape:
+                raise ValueError(f"loads: expected shape {self.load.shape}, got {loads.shape}")
+            new = loads
+        else:
+            new = self.load.copy()
+            new[indices] = loads
+        if not np.isfinite(new).all():
+            raise ValueError("loads: expected finite values in N/m^3")
+        if self.body.is_2d and np.any(new[:, 2] != 0.0):
+            raise ValueError("loads: a 2D body takes no z component")
+        self.load[:] = new
+        self.compute_acceleration()
+
+    def set_prescribed_velocity(self, velocity: Sequence[float] | np.ndarray,
+                                where: np.ndarray | None = None) -> None:
+        """Velocity [m/s] of anchored particles (all anchored, or the mask/indices ``where``)."""
+        sel = self.anchored if where is None else where
+        self.prescribed_velocity[sel] = velocity
+        self.prescribed_velocity[~self.anchored] = 0.0
+        self.velocity[self.anchored] = self.prescribed_velocity[self.anchored]
+
+    def set_state(self, displacement: np.ndarray | None = None,
+                  velocity: np.ndarray | None = None) -> None:
+        """Set u and/or v [SI], recompute forces, and restart the energy balance from here."""
+        if displacement is not None:
+            self.displacement[:] = displacement
+        if velocity is not None:
+            self.velocity[:] = velocity
+        self.compute_bond_forces()
+        self.update_damage()
+        self.compute_acceleration()
+        self.external_work = 0.0
+        self.damping_work = 0.0
+        self.anchor_work = 0.0
+        self.initial_energy = self.kinetic_energy() + self.strain_energy
+        self._energy_floor = 0.0
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Current positions X + u [m] (not wrapped into a periodic box)."""
+        return self.reference_positions + self.displacement
+
+    @property
+    def n_particles(self) -> int:
+        """Number of particles."""
+        return self.body.n_particles
+
+    def kinetic_energy(self) -> float:
+        """Kinetic energy of the free particles [J]."""
+        K.kinetic_energy(self.velocity, self.volume, self.material.density, self.free, self._ke)
+        return float(self._ke.sum())
+
+    def strain_energy_density(self) -> np.ndarray:
+        """Strain energy density of every particle, (1/2) sum_j w beta V_j [J/m^3]."""
+        b = self.bonds
+        out = np.zeros(self.n_particles)
+        K.strain_energy_density(self.displacement, self.volume, b.indptr, b.partner, b.bond,
+                                b.chunk_start, b.bond_length, b.inverse_length, self._cbeta,
+                                self.material.spacing, out)
+        return out
+
+    def momentum(self) -> np.ndarray:
+        """Linear momentum of the free particles [kg m/s]."""
+        w = self.material.density * self.volume * self.free
+        return (w[:, None] * self.velocity).sum(axis=0)
+
+    def save(self, path) -> None:
+        """Write the full state to HDF5 (see ``state.save_state``)."""
+        from .state import save_state
+
+        save_state(self, path)
+
+    @classmethod
+    def load(cls, path) -> Solid:
+        """Rebuild a ``Solid`` from ``save``'s HDF5 file, bit-for-bit."""
+        from .state import load_state
+
+        return load_state(path)
+
+    # -- internals -------------------------------------------------------------------------------
+    def _account_work(self, h: float) -> None:
+        self.external_work += float(self._work[:, 0].sum())
+        self.damping_work += float(self._work[:, 1].sum())
+        # anchors: trapezoid of -V f . du with the forces before and after the increment
+        self.anchor_work -= 0.5 * float(self._work[:, 2].sum())
+        self._pending_anchor = h if self.anchored.any() else 0.0
+
+    def _anchor_half(self, h: float) -> None:
+        a = self.anchored
+        du = h * self.prescribed_velocity[a]
+        self.anchor_work -= 0.5 * float((self.volume[a, None] * self.force[a] * du).sum())
