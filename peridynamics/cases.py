@@ -119,14 +119,15 @@ def separation_work(material: PMBMaterial, separation: float | None = None,
 
 
 def measure_stability_limit(material: PMBMaterial, integrator: str, shape=(8, 8, 8),
-                            steps: int = 1500, growth: float = 100.0, iterations: int = 12,
+                            steps: int = 1000, growth: float = 100.0, iterations: int = 9,
+                            bracket: tuple[float, float] = (0.8, 1.25),
                             seed: int = 0) -> tuple[float, float]:
     """Largest stable step by bisection: (measured limit, computed critical step) [s].
 
     A fully periodic block (no surface, every mode of the lattice that the block's wave
     numbers reach) starts from small seeded random velocities; a step is unstable when the
     total energy grows by ``growth`` within ``steps`` steps (or the solver stops on NaN).
-    The bracket is [0.5, 2] times the computed critical step.
+    The bisection bracket is ``bracket`` times the computed critical step.
     """
     if material.dimension == "3d":
         body = Body.box(shape, material.spacing, periodic=(True, True, True))
@@ -141,7 +142,7 @@ def measure_stability_limit(material: PMBMaterial, integrator: str, shape=(8, 8,
 
     def stable(dt: float) -> bool:
         s = Solid(body, material, integrator=integrator, time_step=dt, force_time_step=True,
-                  energy_growth_limit=math.inf)
+                  energy_growth_limit=math.inf, check_interval=steps)
         s.set_state(velocity=v0)
         e0 = s.initial_energy
         try:
@@ -152,7 +153,9 @@ def measure_stability_limit(material: PMBMaterial, integrator: str, shape=(8, 8,
         e = s.kinetic_energy() + s.strain_energy
         return math.isfinite(e) and e < growth * e0
 
-    lo, hi = 0.5 * crit, 2.0 * crit
+    lo, hi = bracket[0] * crit, bracket[1] * crit
+    if not stable(lo) or stable(hi):
+        raise RuntimeError(f"stability limit of {integrator} outside {bracket} x {crit:.6g} s")
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)

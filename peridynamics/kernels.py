@@ -32,11 +32,12 @@ __all__ = [
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
 def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, cb, dx, s0,
-                force, energy, nbroken):
+                force, energy, nbroken, released):
     """Bond force density sum_j f beta V_j (3.4-3.6) with breaking in tension, never healing.
 
     Writes ``force`` (N, 3) [N/m^3]; ``energy[c]`` the strain energy of the bonds of chunk c
-    [J] (w = c0 s^2 |xi| / 2 per bond, times beta V_i V_j); ``nbroken[c]`` the bonds that broke.
+    [J] (w = c0 s^2 |xi| / 2 per bond, times beta V_i V_j); ``nbroken[c]`` the bonds that broke
+    and ``released[c]`` their energy at the moment they broke [J].
     """
     n = u.shape[0]
     for i in nb.prange(n):
@@ -49,6 +50,7 @@ def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, c
             c = phase + 2 * h
             e = 0.0
             e_chunk = 0.0
+            er = 0.0
             nb_ = 0
             for i in range(chunk_start[c], chunk_start[c + 1]):
                 uix, uiy, uiz = u[i, 0], u[i, 1], u[i, 2]
@@ -74,6 +76,7 @@ def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, c
                     if s > s0:  # mu(s) = 0 for good (3.6): tension only, since s0 > 0
                         bond[k, 3] = 0
                         nb_ += 1
+                        er += 0.5 * cb[n2] * s * s * bond_len[n2] * vi * vol[j]
                         continue
                     g = cb[n2] * s / ly  # c0 beta s / |y|: f beta = g y (3.4)
                     vj = vol[j]
@@ -93,6 +96,7 @@ def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, c
                 e = 0.0
             energy[c] = e_chunk
             nbroken[c] = nb_
+            released[c] = er
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)

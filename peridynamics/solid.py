@@ -16,9 +16,11 @@ default), b_i the external load per unit volume [N/m^3]. A particle whose bonds 
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
+import numba
 import numpy as np
 
 from . import kernels as K
@@ -60,7 +62,13 @@ class Solid:
         Stop when the energy balance error exceeds this multiple of the energy scale.
     check_interval : int
         Steps between stability checks (Verlet checks are free; RK3 pays a bond pass).
+    threads : int or None
+        numba threads for this solid's kernels; ``None``: 1 below ``SERIAL_BONDS`` bonds
+        (thread start-up costs more than it saves there), else numba's default.
     """
+
+    #: below this many bonds a step runs on one thread by default
+    SERIAL_BONDS = 200_000
 
     def __init__(
         self,
@@ -75,6 +83,7 @@ class Solid:
         force_time_step: bool = False,
         energy_growth_limit: float = 10.0,
         check_interval: int = 1,
+        threads: int | None = None,
     ) -> None:
         if not math.isclose(body.spacing, material.spacing, rel_tol=1e-12):
             raise ValueError(
@@ -103,6 +112,11 @@ class Solid:
             np.full(n, material.particle_volume) if body.volume is None else body.volume.copy()
         )
         self.bonds = build_bonds(body, material)
+        if threads is None:
+            threads = 1 if self.bonds.n_bonds < self.SERIAL_BONDS else numba.config.NUMBA_NUM_THREADS
+        if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"threads = {threads!r}: expected 1..{numba.config.NUMBA_NUM_THREADS}")
+        self.threads = int(threads)
         self._cbeta = material.micromodulus * self.bonds.beta
         self.reference_positions = body.reference_positions
         self.anchored = body.anchored.copy()
@@ -116,6 +130,8 @@ class Solid:
         self._nchunk = len(self.bonds.chunk_start) - 1
         self._chunk_energy = np.zeros(self._nchunk)
         self._chunk_broken = np.zeros(self._nchunk, dtype=np.int64)
+        self._chunk_released = np.zeros(self._nchunk)
+        self.fracture_energy_released = 0.0
         self._ke = np.zeros(n)
         self.family_volume = np.zeros(n)
         K.intact_family_volume(self.volume, self.bonds.indptr, self.bonds.partner,
@@ -152,9 +168,10 @@ class Solid:
     def step(self, dt: float | None = None) -> None:
         """Advance one step of ``dt`` (default ``time_step``) [s]."""
         dt = self.time_step if dt is None else float(dt)
-        INTEGRATORS[self.integrator](self, dt)
-        self.advance_clock(dt)
-        self.check_stability()
+        with self._thread_count():
+            INTEGRATORS[self.integrator](self, dt)
+            self.advance_clock(dt)
+            self.check_stability()
 
     def advance(self, duration: float) -> int:
         """Advance by ``duration`` [s] in equal substeps no longer than ``time_step``.
@@ -165,8 +182,9 @@ class Solid:
             return 0
         n = max(1, math.ceil(duration / self.time_step * (1.0 - 1e-12)))
         h = duration / n
-        for _ in range(n):
-            self.step(h)
+        with self._thread_count():
+            for _ in range(n):
+                self.step(h)
         return n
 
     # -- named stages (called by the integrators) -------------------------------------------------
@@ -198,7 +216,8 @@ class Solid:
         K.bond_forces(self.displacement, self.volume, b.indptr, b.partner, b.bond,
                       b.chunk_start, b.bond_length, b.inverse_length, self._cbeta, self.material.spacing,
                       self.material.critical_stretch, self.force, self._chunk_energy,
-                      self._chunk_broken)
+                      self._chunk_broken, self._chunk_released)
+        self.fracture_energy_released += float(self._chunk_released.sum())
         self.strain_energy = float(self._chunk_energy.sum())
         self._new_breaks = int(self._chunk_broken.sum())
         self.bonds_broken += self._new_breaks
@@ -246,9 +265,10 @@ class Solid:
             self.update_damage()
         ke, u = self.kinetic_energy(), self.strain_energy
         total = ke + u
-        expected = self.initial_energy + self.external_work + self.damping_work + self.anchor_work
+        expected = (self.initial_energy + self.external_work + self.damping_work
+                    + self.anchor_work - self.fracture_energy_released)
         scale = max(self.initial_energy, abs(self.external_work) + abs(self.anchor_work)
-                    + abs(self.damping_work), self._energy_floor)
+                    + abs(self.damping_work) + self.fracture_energy_released, self._energy_floor)
         error = abs(total - expected)
         if not math.isfinite(total) or (scale > 0 and error > self.energy_growth_limit * scale):
             raise InstabilityError(
@@ -296,12 +316,14 @@ class Solid:
             self.displacement[:] = displacement
         if velocity is not None:
             self.velocity[:] = velocity
-        self.compute_bond_forces()
-        self.update_damage()
-        self.compute_acceleration()
+        with self._thread_count():
+            self.compute_bond_forces()
+            self.update_damage()
+            self.compute_acceleration()
         self.external_work = 0.0
         self.damping_work = 0.0
         self.anchor_work = 0.0
+        self.fracture_energy_released = 0.0
         self.initial_energy = self.kinetic_energy() + self.strain_energy
         self._energy_floor = 0.0
 
@@ -348,6 +370,18 @@ class Solid:
         return load_state(path)
 
     # -- internals -------------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def _thread_count(self) -> Iterator[None]:
+        before = numba.get_num_threads()
+        if before == self.threads:
+            yield
+            return
+        numba.set_num_threads(self.threads)
+        try:
+            yield
+        finally:
+            numba.set_num_threads(before)
+
     def _account_work(self, h: float) -> None:
         self.external_work += float(self._work[:, 0].sum())
         self.damping_work += float(self._work[:, 1].sum())
