@@ -14,6 +14,7 @@ the centre of cell (i, j, k) is ((i+1/2) dx, (j+1/2) dx, (k+1/2) dx).
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import stat
 from pathlib import Path
@@ -24,6 +25,7 @@ from PyFoam.Basics.DataStructures import Vector
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from . import __version__
+from .protocol import Markers, write_marker_file
 from .scene import Scene, SceneError
 
 __all__ = [
@@ -44,15 +46,20 @@ CASE_INFO = "erosim_case.json"
 #: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
 OWNED_ENTRIES: dict[str, list[str]] = {
     "system/controlDict": ["endTime", "deltaT", "writeInterval", "purgeWrite", "maxCo",
-                           "maxDeltaT"],
+                           "maxDeltaT", "libs"],
     "system/blockMeshDict": ["vertices", "blocks"],
     "system/fvSolution": ["solvers.p", "solvers.pFinal.tolerance", "solvers.U.tolerance",
                           "PIMPLE.nOuterCorrectors", "PIMPLE.nCorrectors"],
     "system/decomposeParDict": ["numberOfSubdomains", "method", "coeffs.n"],
     "constant/transportProperties": ["nu"],
-    "constant/fvOptions": ["momentumSource.Ubar"],
+    "constant/fvOptions": ["momentumSource.Ubar", "momentumSource.selectionMode",
+                           "momentumSource.cellZone", "ibm"],
+    "system/topoSetDict": ["actions"],
 }
 _TEMPLATE_FILES = [*OWNED_ENTRIES, "system/fvSchemes", "constant/turbulenceProperties"]
+MARKER_FILE = "constant/ibmMarkers"
+IBM_LIBRARY = "libimmersedBoundaryForce.so"
+_DELETE = object()  # an owned entry that must not be there
 
 
 def cell_centres(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -72,7 +79,10 @@ def initial_velocity(scene: Scene) -> np.ndarray:
     """
     f, d = scene["flow"], scene["domain"]
     x, y, z = cell_centres(scene)
-    lz, ly = d["lz"], d["ly"]
+    ly = d["ly"]
+    bottom = plate_top(scene)
+    z = z - bottom  # from the bottom wall of the fluid (the plate's top)
+    lz = d["lz"] - bottom
     u = np.zeros((x.size, 3))
     kind = f["initial"]
     if kind in ("thesis", "laminar"):
@@ -82,12 +92,35 @@ def initial_velocity(scene: Scene) -> np.ndarray:
     if kind == "thesis":
         u[:, 1] = f["perturbation_y"] * np.cos(np.pi * z / 2) * np.sin(2 * np.pi * y / ly)
         u[:, 2] = f["perturbation_z"] * np.sin(np.pi * z / 2) * np.cos(2 * np.pi * y / ly)
+    u[z < 0] = 0.0  # inside the plate
     if kind == "state":
         u = load_state(scene.resolve(f["initial_state"]), scene)["U"].astype(np.float64)
     if f["noise_amplitude"] > 0:
         rng = np.random.default_rng(f["noise_seed"])
         u += f["noise_amplitude"] * rng.uniform(-1.0, 1.0, size=u.shape)
     return u
+
+
+def plate_top(scene: Scene) -> float:
+    """Height of the plate's top (its outermost particle layer's upper cell face), 0 if none."""
+    p = scene["plate"]
+    return p["height"] if p["enabled"] else 0.0
+
+
+def plate_markers(scene: Scene) -> Markers:
+    """Markers of a rigid plate: one per particle of the solid lattice in 0 <= z <= h_p.
+
+    The particles sit at the centres of the cells that the plate fills (as in the thesis: the
+    solid lattice has the fluid's spacing), each with the volume dx^3.
+    """
+    d, p = scene["domain"], scene["plate"]
+    dx = scene.cell_size
+    layers = round(p["height"] / dx)
+    k, j, i = np.meshgrid(np.arange(layers), np.arange(d["ny"]), np.arange(d["nx"]),
+                          indexing="ij")
+    positions = np.column_stack([(i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx,
+                                 (k.ravel() + 0.5) * dx])
+    return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3)
 
 
 def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
@@ -143,12 +176,29 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
     else:
         p_solver = {"solver": "PCG", "preconditioner": "DIC"}
     p_solver.update({"tolerance": s["pressure_tolerance"], "relTol": 0.01})
+    plate = scene["plate"]
+    if plate["enabled"]:
+        ibm = {
+            "type": "immersedBoundaryForce", "active": "yes", "fields": ["U"],
+            "nIterations": plate["iterations"], "markerSource": "file",
+            "markerFile": f'"{MARKER_FILE}"', "periodic": Vector(1, 1, 0),
+        }
+        selection = {"momentumSource.selectionMode": "cellZone",
+                     "momentumSource.cellZone": "fluid", "ibm": ibm}
+        libs = [f'"{IBM_LIBRARY}"']
+    else:
+        selection = {"momentumSource.selectionMode": "all", "momentumSource.cellZone": _DELETE,
+                     "ibm": _DELETE}
+        libs = []
+    big = 10 * max(lx, ly, lz)
+    fluid_box = f"({-big:g} {-big:g} {plate_top(scene):.12g}) ({big:g} {big:g} {big:g})"
     return {
         "system/controlDict": {
             "endTime": t["end_time"], "deltaT": t["initial_dt"],
             "writeInterval": t["write_interval"], "purgeWrite": t["purge_write"],
-            "maxCo": t["max_courant"], "maxDeltaT": t["max_dt"],
+            "maxCo": t["max_courant"], "maxDeltaT": t["max_dt"], "libs": libs,
         },
+        "system/topoSetDict": {"actions": _topo_actions(fluid_box)},
         "system/blockMeshDict": {
             "vertices": vertices,
             "blocks": ["hex", list(range(8)), Vector(d["nx"], d["ny"], d["nz"]), "simpleGrading",
@@ -166,8 +216,18 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
             "coeffs.n": Vector(*decomposition(scene, nranks)),
         },
         "constant/transportProperties": {"nu": scene.nu},
-        "constant/fvOptions": {"momentumSource.Ubar": Vector(1, 0, 0)},
+        "constant/fvOptions": {"momentumSource.Ubar": Vector(1, 0, 0), **selection},
     }
+
+
+def _topo_actions(box: str) -> list[dict[str, Any]]:
+    """topoSet actions: the cellZone 'fluid' of the cells above the plate."""
+    return [
+        {"name": "fluidCells", "type": "cellSet", "action": "new", "source": "boxToCell",
+         "box": box},
+        {"name": "fluid", "type": "cellZoneSet", "action": "new", "source": "setToCellZone",
+         "set": "fluidCells"},
+    ]
 
 
 def decomposition(scene: Scene, nranks: int) -> tuple[int, int, int]:
@@ -186,7 +246,11 @@ def decomposition(scene: Scene, nranks: int) -> tuple[int, int, int]:
 
 
 def _same(a: Any, b: Any) -> bool:
-    return str(a) == str(b)
+    """Equal as OpenFOAM would read them (PyFoam may parse a written value into lists)."""
+    def norm(v: Any) -> str:
+        return re.sub(r"[\s\[\]()',\"]", "", str(v))
+
+    return norm(a) == norm(b)
 
 
 def _edit_dictionaries(case_dir: Path, scene: Scene, nranks: int) -> list[str]:
@@ -204,7 +268,14 @@ def _edit_dictionaries(case_dir: Path, scene: Scene, nranks: int) -> list[str]:
                 old = _get(dictionary.content, dotted)
             except (KeyError, TypeError):
                 old = None
-            if old is None or not _same(old, value):
+            if value is _DELETE:
+                if old is not None:
+                    *head, last = dotted.split(".")
+                    parent = _get(dictionary.content, ".".join(head)) if head else \
+                        dictionary.content
+                    del parent[last]
+                    edits.append(f"{rel}:{dotted} (removed)")
+            elif old is None or not _same(old, value):
                 _set(dictionary.content, dotted, value)
                 edits.append(f"{rel}:{dotted}")
         if edits:
@@ -253,7 +324,10 @@ cd "$(dirname "$0")"
 if [ -n "${{EROSIM_ROOT:-}}" ]; then . "$EROSIM_ROOT/workflows/env.sh"; fi
 command -v pimpleFoam >/dev/null || {{ echo "pimpleFoam not found: source workflows/env.sh" >&2; exit 1; }}
 run() {{ local app=$1; shift; echo "running $app"; "$app" "$@" > "log.$app" 2>&1 || {{ tail -20 "log.$app"; exit 1; }}; }}
-[ -f constant/polyMesh/faces ] || run blockMesh
+if [ ! -f constant/polyMesh/faces ]; then
+    run blockMesh
+    if grep -q "selectionMode *cellZone" constant/fvOptions; then run topoSet; fi
+fi
 n=$(foamDictionary -entry numberOfSubdomains -value system/decomposeParDict 2>/dev/null || echo 1)
 if [ "$n" -gt 1 ]; then
     run decomposePar -force -latestTime
@@ -322,10 +396,13 @@ def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
     changed = _edit_dictionaries(case_dir, scene, nranks)
     if fresh or new_initial_fields or not (case_dir / "0" / "U").exists():
         _write_initial_fields(case_dir, scene)
+    if scene["plate"]["enabled"]:
+        write_marker_file(case_dir / MARKER_FILE, plate_markers(scene))
     _write_scripts(case_dir)
     d = scene["domain"]
     old = json.loads((case_dir / CASE_INFO).read_text()) if not fresh else {}
-    if old and any(old["mesh"][k] != d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz")):
+    if old and (any(old["mesh"][k] != d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz"))
+                or old["scene"].get("plate") != scene["plate"]):
         shutil.rmtree(case_dir / "constant" / "polyMesh", ignore_errors=True)
     info = {
         "erosim_version": __version__,
@@ -337,7 +414,10 @@ def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
         "reynolds_bulk": scene["flow"]["reynolds_bulk"],
         "nu": scene.nu,
         "bulk_velocity": 1.0,
-        "walls": {"bottom_z": 0.0, "top_z": d["lz"]},
+        "walls": {"bottom_z": plate_top(scene), "top_z": d["lz"]},
+        "plate": ({**scene["plate"], "markers": MARKER_FILE,
+                   "layers": round(scene["plate"]["height"] / scene.cell_size)}
+                  if scene["plate"]["enabled"] else None),
         "ranks": nranks,
     }
     (case_dir / CASE_INFO).write_text(json.dumps(info, indent=2))

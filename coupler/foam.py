@@ -221,6 +221,12 @@ def _dict_value(path: Path, key: str) -> object:
     return ParsedParameterFile(str(path))[key]
 
 
+def _uses_cell_zone(case_dir: Path) -> bool:
+    options = ParsedParameterFile(str(case_dir / "constant" / "fvOptions"))
+    return any(isinstance(v, dict) and v.get("selectionMode") == "cellZone"
+               for v in options.content.values())
+
+
 def _latest_time(case_dir: Path) -> float:
     times = []
     for d in case_dir.iterdir():
@@ -242,6 +248,8 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
     case_dir = Path(case_dir)
     if not (case_dir / "constant" / "polyMesh" / "faces").exists():
         run_application("blockMesh", case_dir, stream=None)
+        if _uses_cell_zone(case_dir):
+            run_application("topoSet", case_dir, stream=None)
     control = ParsedParameterFile(str(case_dir / "system" / "controlDict"))
     end_time = float(control["endTime"])
     if _latest_time(case_dir) >= end_time - 1e-12:

@@ -104,6 +104,19 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                   _positive, "> 0"),
         "velocity_tolerance": Key(_NUM, 1e-9, "absolute tolerance of the U solve", _positive, "> 0"),
     },
+    "plate": {
+        "enabled": Key(bool, False, "an immersed-boundary plate on the bottom wall (rigid unless "
+                       "coupled): markers fill 0 <= z <= height on the solid's particle lattice"),
+        "height": Key(_NUM, 0.125, "plate thickness h_p in channel heights, a whole number of "
+                      "cells (thesis: 0.125 = 12 cells of 0.0104)", _positive, "> 0"),
+        "velocity": Key(list, [0.0, 0.0, 0.0], "velocity of the rigid plate's markers [u, v, w] "
+                        "(a translating plate gives Couette-Poiseuille flow)",
+                        lambda v: len(v) == 3 and all(isinstance(c, (int, float))
+                                                      and not isinstance(c, bool) for c in v),
+                        "a list of 3 numbers"),
+        "iterations": Key(int, 3, "multidirect forcing iterations per time step", _positive_int,
+                          "an integer >= 1"),
+    },
     "parallel": {
         "ranks": Key(int, 1, "MPI ranks for the fluid (overridden by --np)", _positive_int, ">= 1"),
         "method": Key(str, "simple", "decomposition method (Debian's scotch is a stub)",
@@ -159,7 +172,8 @@ class Scene:
 def _type_name(kind: type | tuple[type, ...]) -> str:
     if kind == _NUM:
         return "a number"
-    return {int: "an integer", str: "a string", bool: "true or false"}.get(kind, str(kind))
+    return {int: "an integer", str: "a string", bool: "true or false",
+            list: "a list"}.get(kind, str(kind))
 
 
 def _check_value(section: str, key: str, spec: Key, value: Any) -> Any:
@@ -172,6 +186,8 @@ def _check_value(section: str, key: str, spec: Key, value: Any) -> Any:
         raise SceneError(f"{where} = {value!r}: expected a finite number")
     if spec.check is not None and not spec.check(value):
         raise SceneError(f"{where} = {value!r}: expected {spec.expected}")
+    if spec.kind is list:
+        return [float(c) for c in value]
     return float(value) if spec.kind == _NUM else value
 
 
@@ -217,6 +233,16 @@ def _check_consistency(scene: Scene) -> None:
     t = scene["time"]
     if t["initial_dt"] > t["max_dt"]:
         raise SceneError(f"[time] initial_dt = {t['initial_dt']} exceeds max_dt = {t['max_dt']}")
+    p = scene["plate"]
+    if p["enabled"]:
+        layers = p["height"] / dx
+        if not math.isclose(layers, round(layers), rel_tol=1e-9) or round(layers) < 1:
+            raise SceneError(
+                f"[plate] height = {p['height']:g} is {layers:.4g} cells of dx = {dx:.6g}: "
+                "the plate must be a whole number of cells (particles sit at cell centres)")
+        if round(layers) > d["nz"] - 4:
+            raise SceneError(f"[plate] height = {p['height']:g} leaves fewer than 4 fluid cells "
+                             f"above the plate (nz = {d['nz']})")
     f = scene["flow"]
     if f["initial"] == "state":
         if not f["initial_state"]:

@@ -1,0 +1,202 @@
+"""The erosim exchange protocol, version 1: frames and the messages they carry.
+
+The wire format is written down once in ``openfoam_case/src/immersedBoundaryForce/PROTOCOL.md``,
+next to its C++ implementation (``couplerChannel.C``); this module is the Python end. A frame is
+a 24-byte little-endian header (magic ``ERSM``, version, kind, reserved, payload length) and its
+payload. Transports (socket, file buffers) are in :mod:`coupler.transport`.
+"""
+
+from __future__ import annotations
+
+import enum
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "HEADER",
+    "MAGIC",
+    "PROTOCOL_VERSION",
+    "Forces",
+    "Hello",
+    "Kind",
+    "Markers",
+    "PeerError",
+    "ProtocolError",
+    "decode_header",
+    "encode_frame",
+    "write_marker_file",
+]
+
+MAGIC = b"ERSM"
+PROTOCOL_VERSION = 1
+HEADER = struct.Struct("<4sIIIQ")
+MAX_PAYLOAD = 1 << 31
+
+
+class Kind(enum.IntEnum):
+    """Message kinds (PROTOCOL.md)."""
+
+    HELLO = 1
+    MARKERS = 2
+    FORCES = 3
+    STOP = 4
+    ERROR = 5
+    BYE = 6
+
+
+class ProtocolError(RuntimeError):
+    """A frame that breaks the protocol, a vanished peer, or a timeout."""
+
+
+class PeerError(ProtocolError):
+    """The peer sent an ERROR frame: it is giving up, with this message."""
+
+
+def encode_frame(kind: Kind, payload: bytes = b"", version: int = PROTOCOL_VERSION) -> bytes:
+    """Header plus payload."""
+    return HEADER.pack(MAGIC, version, int(kind), 0, len(payload)) + payload
+
+
+def decode_header(header: bytes) -> tuple[Kind, int]:
+    """Check a 24-byte header; return the kind and the payload length."""
+    if len(header) != HEADER.size:
+        raise ProtocolError(f"short frame header: {len(header)} of {HEADER.size} bytes")
+    magic, version, kind, _, length = HEADER.unpack(header)
+    if magic != MAGIC:
+        raise ProtocolError(f"frame without the magic 'ERSM' (got {magic!r}): the peer is not "
+                            "an erosim process or the stream is corrupt")
+    if version != PROTOCOL_VERSION:
+        raise ProtocolError(f"protocol version mismatch: the peer speaks version {version}, "
+                            f"this coupler speaks version {PROTOCOL_VERSION}")
+    try:
+        kind = Kind(kind)
+    except ValueError:
+        raise ProtocolError(f"unknown message kind {kind}") from None
+    if length > MAX_PAYLOAD:
+        raise ProtocolError(f"implausible payload length {length}")
+    return kind, length
+
+
+class _Reader:
+    def __init__(self, payload: bytes, what: str) -> None:
+        self.buf, self.pos, self.what = payload, 0, what
+
+    def take(self, n: int) -> bytes:
+        if self.pos + n > len(self.buf):
+            raise ProtocolError(f"{self.what} payload too short: needed {self.pos + n} bytes, "
+                                f"got {len(self.buf)}")
+        chunk = self.buf[self.pos:self.pos + n]
+        self.pos += n
+        return chunk
+
+    def ints(self, n: int = 1) -> np.ndarray:
+        return np.frombuffer(self.take(4 * n), dtype="<i4")
+
+    def doubles(self, n: int = 1) -> np.ndarray:
+        return np.frombuffer(self.take(8 * n), dtype="<f8")
+
+    def end(self) -> None:
+        if self.pos != len(self.buf):
+            raise ProtocolError(f"{self.what} payload has {len(self.buf)} bytes, expected "
+                                f"{self.pos}")
+
+
+@dataclass
+class Hello:
+    """HELLO: who the sender is."""
+
+    role: int
+    ranks: int
+    time: float
+    name: str = ""
+
+    ROLE_FLUID, ROLE_SOLID, ROLE_COUPLER = 1, 2, 3
+
+    def encode(self) -> bytes:
+        return struct.pack("<iid", self.role, self.ranks, self.time) + self.name.encode()
+
+    @classmethod
+    def decode(cls, payload: bytes) -> Hello:
+        r = _Reader(payload, "HELLO")
+        role, ranks = r.ints(2)
+        (time,) = r.doubles()
+        return cls(int(role), int(ranks), float(time), payload[r.pos:].decode(errors="replace"))
+
+
+@dataclass
+class Markers:
+    """MARKERS: the body's Lagrangian markers for the next window (fluid units)."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    volumes: np.ndarray
+    active: np.ndarray = field(default=None)  # type: ignore[assignment]
+    window_steps: int = 1
+    time: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.positions = np.ascontiguousarray(self.positions, dtype="<f8").reshape(-1, 3)
+        n = len(self.positions)
+        self.velocities = np.ascontiguousarray(
+            np.broadcast_to(self.velocities, (n, 3)), dtype="<f8")
+        self.volumes = np.ascontiguousarray(np.broadcast_to(self.volumes, (n,)), dtype="<f8")
+        active = np.ones(n) if self.active is None else self.active
+        self.active = np.ascontiguousarray(np.broadcast_to(active, (n,)), dtype="<i4")
+        if self.window_steps < 1:
+            raise ValueError(f"window_steps = {self.window_steps}: expected at least 1")
+
+    def encode(self) -> bytes:
+        n = len(self.positions)
+        return (struct.pack("<iid", n, self.window_steps, self.time) + self.positions.tobytes()
+                + self.velocities.tobytes() + self.volumes.tobytes() + self.active.tobytes())
+
+    @classmethod
+    def decode(cls, payload: bytes) -> Markers:
+        r = _Reader(payload, "MARKERS")
+        n, steps = (int(v) for v in r.ints(2))
+        (time,) = r.doubles()
+        if n < 0:
+            raise ProtocolError(f"MARKERS with {n} markers")
+        m = cls(r.doubles(3 * n).reshape(n, 3), r.doubles(3 * n).reshape(n, 3), r.doubles(n),
+                r.ints(n), window_steps=steps, time=float(time))
+        r.end()
+        return m
+
+
+@dataclass
+class Forces:
+    """FORCES: window-averaged force of the fluid on each marker (per unit fluid density)."""
+
+    steps: int
+    time: float
+    window_duration: float
+    total: np.ndarray
+    residual: float
+    forces: np.ndarray
+
+    def encode(self) -> bytes:
+        n = len(self.forces)
+        return (struct.pack("<iid", n, self.steps, self.time)
+                + struct.pack("<d", self.window_duration)
+                + np.asarray(self.total, dtype="<f8").tobytes()
+                + struct.pack("<d", self.residual)
+                + np.ascontiguousarray(self.forces, dtype="<f8").tobytes())
+
+    @classmethod
+    def decode(cls, payload: bytes) -> Forces:
+        r = _Reader(payload, "FORCES")
+        n, steps = (int(v) for v in r.ints(2))
+        time, duration = (float(v) for v in r.doubles(2))
+        total = r.doubles(3).copy()
+        (residual,) = r.doubles()
+        forces = r.doubles(3 * n).reshape(n, 3).copy()
+        r.end()
+        return cls(steps, time, duration, total, float(residual), forces)
+
+
+def write_marker_file(path: str | Path, markers: Markers) -> None:
+    """Write markers as a MARKERS payload: the fvOption's ``markerFile`` (static bodies)."""
+    Path(path).write_bytes(markers.encode())

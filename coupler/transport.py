@@ -1,0 +1,221 @@
+"""Channels that carry protocol frames: a Unix domain socket (default) and file buffers.
+
+The coupler is the listening side. The socket lives in a folder only its owner can enter and is
+itself mode 0600. File buffers are for file systems shared between machines: each frame is one
+file ``<dir>/<from>_to_<to>.<seq>.frame``, written as ``.tmp`` and renamed. Every receive has a
+timeout; a closed peer, a vanished peer process, a timeout or a malformed frame raises
+:class:`~coupler.protocol.ProtocolError` with a message that says which.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from pathlib import Path
+from typing import Self
+
+from .protocol import HEADER, Kind, PeerError, ProtocolError, decode_header, encode_frame
+
+__all__ = ["Channel", "FileChannel", "SocketChannel", "SocketListener"]
+
+
+class Channel:
+    """One end of a frame channel."""
+
+    peer = "peer"
+
+    def send(self, kind: Kind, payload: bytes = b"") -> None:
+        raise NotImplementedError
+
+    def receive(self, timeout: float | None = None) -> tuple[Kind, bytes]:
+        """The next frame; an ERROR frame raises :class:`PeerError` with its message."""
+        kind, payload = self._receive(timeout)
+        if kind == Kind.ERROR:
+            raise PeerError(f"the {self.peer} reported an error: "
+                            f"{payload.decode(errors='replace')}")
+        return kind, payload
+
+    def _receive(self, timeout: float | None) -> tuple[Kind, bytes]:
+        raise NotImplementedError
+
+    def fail(self, message: str) -> None:
+        """Tell the peer we give up (if it still listens), then raise."""
+        try:
+            self.send(Kind.ERROR, f"coupler: {message}".encode())
+        except (OSError, ProtocolError):
+            pass
+        raise ProtocolError(message)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class SocketChannel(Channel):
+    """A connected Unix domain socket."""
+
+    def __init__(self, sock: socket.socket, peer: str = "fluid", timeout: float = 600.0) -> None:
+        self.sock, self.peer, self.timeout = sock, peer, timeout
+
+    def send(self, kind: Kind, payload: bytes = b"") -> None:
+        try:
+            self.sock.sendall(encode_frame(kind, payload))
+        except OSError as exc:
+            raise ProtocolError(f"sending {kind.name} to the {self.peer} failed: the "
+                                f"{self.peer} has gone ({exc})") from None
+
+    def _exact(self, n: int, what: str, deadline: float) -> bytes:
+        chunks, got = [], 0
+        while got < n:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise ProtocolError(f"no {what} from the {self.peer} within {self.timeout:g} s")
+            self.sock.settimeout(left)
+            try:
+                chunk = self.sock.recv(min(n - got, 1 << 20))
+            except TimeoutError:
+                raise ProtocolError(
+                    f"no {what} from the {self.peer} within {self.timeout:g} s") from None
+            except OSError as exc:
+                raise ProtocolError(f"receiving from the {self.peer} failed: {exc}") from None
+            if not chunk:
+                raise ProtocolError(f"the {self.peer} closed the connection while the coupler "
+                                    f"waited for {what}")
+            chunks.append(chunk)
+            got += len(chunk)
+        return b"".join(chunks)
+
+    def _receive(self, timeout: float | None) -> tuple[Kind, bytes]:
+        timeout = self.timeout if timeout is None else timeout
+        deadline = time.monotonic() + timeout
+        header = self._exact(HEADER.size, "frame header", deadline)
+        try:
+            kind, length = decode_header(header)
+        except ProtocolError as exc:
+            self.fail(str(exc))
+        return kind, self._exact(length, kind.name, deadline) if length else b""
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class SocketListener:
+    """The coupler's listening Unix socket, owner-only.
+
+    Parameters
+    ----------
+    path
+        Socket path; its folder is created with mode 0700 if missing.
+    """
+
+    def __init__(self, path: str | Path, timeout: float = 600.0) -> None:
+        self.path = Path(path)
+        self.timeout = timeout
+        self.path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        if len(str(self.path)) > 107:
+            raise ValueError(f"socket path {self.path} is longer than 107 characters")
+        if self.path.exists():
+            self.path.unlink()
+        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        old = os.umask(0o177)
+        try:
+            self.sock.bind(str(self.path))
+        finally:
+            os.umask(old)
+        os.chmod(self.path, 0o600)
+        self.sock.listen(4)
+
+    def accept(self, peer: str = "fluid", timeout: float | None = None,
+               alive: callable | None = None) -> SocketChannel:  # type: ignore[valid-type]
+        """Wait for the peer to connect; ``alive()`` returning False stops waiting."""
+        deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
+        self.sock.settimeout(0.2)
+        while True:
+            try:
+                conn, _ = self.sock.accept()
+                break
+            except TimeoutError:
+                if alive is not None and not alive():
+                    raise ProtocolError(f"the {peer} exited before connecting to {self.path}")
+                if time.monotonic() > deadline:
+                    raise ProtocolError(f"the {peer} did not connect to {self.path} "
+                                        f"within {self.timeout:g} s") from None
+        conn.settimeout(None)
+        return SocketChannel(conn, peer=peer, timeout=self.timeout)
+
+    def close(self) -> None:
+        self.sock.close()
+        self.path.unlink(missing_ok=True)
+
+
+class FileChannel(Channel):
+    """Frames as files in a shared folder.
+
+    Parameters
+    ----------
+    directory
+        The exchange folder (created if missing).
+    me, peer
+        Names used in the frame file names (``coupler``, ``fluid``).
+    """
+
+    def __init__(self, directory: str | Path, me: str = "coupler", peer: str = "fluid",
+                 timeout: float = 600.0, poll: float = 1e-3) -> None:
+        self.dir = Path(directory)
+        self.dir.mkdir(parents=True, exist_ok=True, mode=0o700)
+        self.me, self.peer, self.timeout, self.poll = me, peer, timeout, poll
+        self.sent = self.received = 0
+        (self.dir / f"{me}.pid").write_text(f"{os.getpid()}\n")
+
+    def send(self, kind: Kind, payload: bytes = b"") -> None:
+        target = self.dir / f"{self.me}_to_{self.peer}.{self.sent}.frame"
+        tmp = target.with_suffix(".tmp")
+        tmp.write_bytes(encode_frame(kind, payload))
+        os.replace(tmp, target)
+        self.sent += 1
+
+    def _peer_alive(self) -> bool:
+        try:
+            pid = int((self.dir / f"{self.peer}.pid").read_text().split()[0])
+        except (OSError, ValueError, IndexError):
+            return True  # not watched: rely on the timeout
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+
+    def _receive(self, timeout: float | None) -> tuple[Kind, bytes]:
+        timeout = self.timeout if timeout is None else timeout
+        source = self.dir / f"{self.peer}_to_{self.me}.{self.received}.frame"
+        deadline = time.monotonic() + timeout
+        while not source.exists():
+            if not self._peer_alive():
+                raise ProtocolError(f"the {self.peer} process has gone "
+                                    f"({self.dir / (self.peer + '.pid')})")
+            if time.monotonic() > deadline:
+                raise ProtocolError(f"no frame {source.name} from the {self.peer} within "
+                                    f"{timeout:g} s")
+            time.sleep(self.poll)
+        data = source.read_bytes()
+        source.unlink()
+        self.received += 1
+        try:
+            kind, length = decode_header(data[:HEADER.size])
+        except ProtocolError as exc:
+            self.fail(str(exc))
+        if len(data) != HEADER.size + length:
+            self.fail(f"frame {source.name} has {len(data) - HEADER.size} payload bytes, "
+                      f"its header says {length}")
+        return kind, data[HEADER.size:]
+
+    def close(self) -> None:
+        (self.dir / f"{self.me}.pid").unlink(missing_ok=True)

@@ -1,0 +1,505 @@
+/*---------------------------------------------------------------------------*\
+  erosim: exchange with the Python coupler (see PROTOCOL.md in this folder)
+\*---------------------------------------------------------------------------*/
+
+#include "couplerChannel.H"
+#include "error.H"
+#include "OSspecific.H"
+#include "IFstream.H"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <thread>
+#include <chrono>
+#include <csignal>
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/time.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+// * * * * * * * * * * * * * * * * Helpers * * * * * * * * * * * * * * * * * //
+
+namespace
+{
+    constexpr char magic[4] = {'E', 'R', 'S', 'M'};
+    constexpr size_t headerSize = 24;
+    constexpr uint64_t maxPayload = uint64_t(1) << 31;
+
+    // The protocol is little-endian; so is every machine OpenFOAM v1912 targets here.
+    static_assert(sizeof(double) == 8, "float64 expected");
+
+    double now()
+    {
+        using namespace std::chrono;
+        return duration<double>(steady_clock::now().time_since_epoch()).count();
+    }
+}
+
+
+const char* Foam::ibm::kindName(uint32_t kind)
+{
+    switch (kind)
+    {
+        case HELLO: return "HELLO";
+        case MARKERS: return "MARKERS";
+        case FORCES: return "FORCES";
+        case STOP: return "STOP";
+        case ERROR: return "ERROR";
+        case BYE: return "BYE";
+        default: return "unknown";
+    }
+}
+
+
+// * * * * * * * * * * * * * * * payloadWriter  * * * * * * * * * * * * * * //
+
+void Foam::ibm::payloadWriter::put(int32_t v)
+{
+    const char* p = reinterpret_cast<const char*>(&v);
+    bytes_.insert(bytes_.end(), p, p + 4);
+}
+
+
+void Foam::ibm::payloadWriter::put(double v)
+{
+    const char* p = reinterpret_cast<const char*>(&v);
+    bytes_.insert(bytes_.end(), p, p + 8);
+}
+
+
+void Foam::ibm::payloadWriter::put(const vector& v)
+{
+    put(double(v.x())); put(double(v.y())); put(double(v.z()));
+}
+
+
+void Foam::ibm::payloadWriter::put(const UList<vector>& v)
+{
+    const char* p = reinterpret_cast<const char*>(v.cdata());
+    bytes_.insert(bytes_.end(), p, p + 24*v.size());
+}
+
+
+void Foam::ibm::payloadWriter::putText(const std::string& s)
+{
+    bytes_.insert(bytes_.end(), s.begin(), s.end());
+}
+
+
+// * * * * * * * * * * * * * * * payloadReader  * * * * * * * * * * * * * * //
+
+Foam::ibm::payloadReader::payloadReader
+(
+    const std::vector<char>& bytes,
+    const char* what
+)
+:
+    bytes_(bytes),
+    pos_(0),
+    what_(what)
+{}
+
+
+const char* Foam::ibm::payloadReader::take(size_t n)
+{
+    if (pos_ + n > bytes_.size())
+    {
+        FatalErrorInFunction
+            << "erosim exchange: " << what_ << " payload too short: needed "
+            << (pos_ + n) << " bytes, got " << bytes_.size()
+            << exit(FatalError);
+    }
+    const char* p = bytes_.data() + pos_;
+    pos_ += n;
+    return p;
+}
+
+
+int32_t Foam::ibm::payloadReader::getInt()
+{
+    int32_t v; std::memcpy(&v, take(4), 4); return v;
+}
+
+
+double Foam::ibm::payloadReader::getDouble()
+{
+    double v; std::memcpy(&v, take(8), 8); return v;
+}
+
+
+void Foam::ibm::payloadReader::get(UList<vector>& v)
+{
+    std::memcpy(v.data(), take(24*v.size()), 24*v.size());
+}
+
+
+void Foam::ibm::payloadReader::get(UList<scalar>& v)
+{
+    std::memcpy(v.data(), take(8*v.size()), 8*v.size());
+}
+
+
+void Foam::ibm::payloadReader::get(UList<label>& v)
+{
+    static_assert(sizeof(label) == 4, "erosim expects 32-bit labels (WM_LABEL_SIZE=32)");
+    std::memcpy(v.data(), take(4*v.size()), 4*v.size());
+}
+
+
+void Foam::ibm::payloadReader::checkEnd() const
+{
+    if (pos_ != bytes_.size())
+    {
+        FatalErrorInFunction
+            << "erosim exchange: " << what_ << " payload has "
+            << bytes_.size() << " bytes, expected " << pos_
+            << exit(FatalError);
+    }
+}
+
+
+// * * * * * * * * * * * * * * * couplerChannel * * * * * * * * * * * * * * //
+
+Foam::ibm::couplerChannel::couplerChannel(scalar timeout)
+:
+    timeout_(timeout),
+    nSent_(0),
+    nReceived_(0),
+    usable_(true)
+{}
+
+
+Foam::autoPtr<Foam::ibm::couplerChannel> Foam::ibm::couplerChannel::New
+(
+    const dictionary& dict
+)
+{
+    const word transport(dict.getOrDefault<word>("transport", "socket"));
+    const scalar timeout(dict.getOrDefault<scalar>("timeout", 600));
+    if (transport == "socket")
+    {
+        return autoPtr<couplerChannel>
+        (
+            new socketChannel(dict.get<fileName>("address").expand(), timeout)
+        );
+    }
+    if (transport == "file")
+    {
+        return autoPtr<couplerChannel>
+        (
+            new fileChannel(dict.get<fileName>("directory").expand(), timeout)
+        );
+    }
+    FatalIOErrorInFunction(dict)
+        << "coupling transport '" << transport << "': expected socket or file"
+        << exit(FatalIOError);
+    return nullptr;
+}
+
+
+void Foam::ibm::couplerChannel::send
+(
+    uint32_t kind,
+    const std::vector<char>& payload
+)
+{
+    std::vector<char> frame(headerSize + payload.size());
+    const uint32_t version = protocolVersion, reserved = 0;
+    const uint64_t length = payload.size();
+    std::memcpy(frame.data(), magic, 4);
+    std::memcpy(frame.data() + 4, &version, 4);
+    std::memcpy(frame.data() + 8, &kind, 4);
+    std::memcpy(frame.data() + 12, &reserved, 4);
+    std::memcpy(frame.data() + 16, &length, 8);
+    std::copy(payload.begin(), payload.end(), frame.begin() + headerSize);
+    writeFrame(frame);
+    ++nSent_;
+}
+
+
+uint32_t Foam::ibm::couplerChannel::receive(std::vector<char>& payload)
+{
+    beginFrame();
+    char header[headerSize];
+    readExact(header, headerSize, "frame header");
+    if (std::memcmp(header, magic, 4) != 0)
+    {
+        std::string got(header, 4);
+        for (char& c : got) { if (c < 32 || c > 126) c = '?'; }
+        fail("received a frame without the magic 'ERSM' (got '" + got
+            + "'): the peer is not an erosim coupler or the stream is corrupt");
+    }
+    uint32_t version, kind;
+    uint64_t length;
+    std::memcpy(&version, header + 4, 4);
+    std::memcpy(&kind, header + 8, 4);
+    std::memcpy(&length, header + 16, 8);
+    if (version != protocolVersion)
+    {
+        fail("protocol version mismatch: the peer speaks version "
+            + std::to_string(version) + ", this fvOption speaks version "
+            + std::to_string(protocolVersion) + "; rebuild both from one erosim checkout");
+    }
+    if (kind < HELLO || kind > BYE)
+    {
+        fail("unknown message kind " + std::to_string(kind));
+    }
+    if (length > maxPayload)
+    {
+        fail("frame payload length " + std::to_string(length) + " is implausible");
+    }
+    payload.resize(length);
+    if (length)
+    {
+        readExact(payload.data(), length, kindName(kind));
+    }
+    endFrame();
+    ++nReceived_;
+    if (kind == ERROR)
+    {
+        usable_ = false;
+        FatalErrorInFunction
+            << "erosim exchange: the coupler reported an error: "
+            << std::string(payload.begin(), payload.end()).c_str()
+            << exit(FatalError);
+    }
+    return kind;
+}
+
+
+void Foam::ibm::couplerChannel::fail(const std::string& message)
+{
+    if (usable_)
+    {
+        usable_ = false;
+        payloadWriter w;
+        w.putText("fluid (immersedBoundaryForce): " + message);
+        try { send(ERROR, w.bytes()); } catch (...) {}
+    }
+    FatalErrorInFunction
+        << "erosim exchange over " << describe().c_str() << ": " << message.c_str()
+        << exit(FatalError);
+    std::abort();  // not reached
+}
+
+
+// * * * * * * * * * * * * * * * socketChannel  * * * * * * * * * * * * * * //
+
+Foam::ibm::socketChannel::socketChannel(const fileName& address, scalar timeout)
+:
+    couplerChannel(timeout),
+    fd_(-1),
+    address_(address)
+{
+    // A coupler that vanishes must not kill us with SIGPIPE: we report it instead.
+    std::signal(SIGPIPE, SIG_IGN);
+    sockaddr_un addr;
+    std::memset(&addr, 0, sizeof(addr));
+    addr.sun_family = AF_UNIX;
+    if (address_.size() >= sizeof(addr.sun_path))
+    {
+        FatalErrorInFunction
+            << "socket path " << address_ << " is longer than "
+            << sizeof(addr.sun_path) - 1 << " characters: use a shorter path"
+            << exit(FatalError);
+    }
+    std::strncpy(addr.sun_path, address_.c_str(), sizeof(addr.sun_path) - 1);
+
+    const double deadline = now() + timeout_;
+    while (true)
+    {
+        fd_ = ::socket(AF_UNIX, SOCK_STREAM, 0);
+        if (::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0)
+        {
+            break;
+        }
+        ::close(fd_);
+        fd_ = -1;
+        if (now() > deadline)
+        {
+            FatalErrorInFunction
+                << "erosim exchange: no coupler listening on " << address_
+                << " after " << timeout_ << " s (" << std::strerror(errno)
+                << "): start the coupler first, or check coupling.address"
+                << exit(FatalError);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    timeval tv;
+    tv.tv_sec = long(timeout_);
+    tv.tv_usec = long((timeout_ - tv.tv_sec)*1e6);
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+    ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof(tv));
+}
+
+
+Foam::ibm::socketChannel::~socketChannel()
+{
+    if (fd_ >= 0)
+    {
+        ::close(fd_);
+    }
+}
+
+
+std::string Foam::ibm::socketChannel::describe() const
+{
+    return "socket " + address_;
+}
+
+
+void Foam::ibm::socketChannel::writeFrame(const std::vector<char>& frame)
+{
+    size_t done = 0;
+    while (done < frame.size())
+    {
+        const ssize_t n = ::send(fd_, frame.data() + done, frame.size() - done, MSG_NOSIGNAL);
+        if (n <= 0)
+        {
+            if (n < 0 && errno == EINTR) continue;
+            usable_ = false;
+            fail(std::string("sending failed: the coupler has gone (")
+                + std::strerror(errno) + ")");
+        }
+        done += size_t(n);
+    }
+}
+
+
+void Foam::ibm::socketChannel::readExact(char* buf, size_t n, const char* what)
+{
+    size_t done = 0;
+    while (done < n)
+    {
+        const ssize_t got = ::recv(fd_, buf + done, n - done, 0);
+        if (got == 0)
+        {
+            usable_ = false;
+            fail(std::string("the coupler closed the connection while the fluid waited for ")
+                + what + " (after " + std::to_string(nReceived_) + " frames)");
+        }
+        if (got < 0)
+        {
+            if (errno == EINTR) continue;
+            if (errno == EAGAIN || errno == EWOULDBLOCK)
+            {
+                fail(std::string("no ") + what + " from the coupler within the timeout of "
+                    + std::to_string(timeout_) + " s");
+            }
+            usable_ = false;
+            fail(std::string("receiving failed: ") + std::strerror(errno));
+        }
+        done += size_t(got);
+    }
+}
+
+
+// * * * * * * * * * * * * * * * * fileChannel * * * * * * * * * * * * * * * //
+
+Foam::ibm::fileChannel::fileChannel(const fileName& dir, scalar timeout)
+:
+    couplerChannel(timeout),
+    dir_(dir),
+    inPos_(0)
+{
+    if (!isDir(dir_))
+    {
+        mkDir(dir_);
+    }
+    std::ofstream pid((dir_/"fluid.pid").c_str());
+    pid << ::getpid() << "\n";
+}
+
+
+std::string Foam::ibm::fileChannel::describe() const
+{
+    return "file buffers in " + dir_;
+}
+
+
+bool Foam::ibm::fileChannel::peerAlive() const
+{
+    std::ifstream in((dir_/"coupler.pid").c_str());
+    long pid = 0;
+    if (!(in >> pid) || pid <= 0)
+    {
+        return true;  // not watched: rely on the timeout
+    }
+    return ::kill(pid_t(pid), 0) == 0 || errno == EPERM;
+}
+
+
+void Foam::ibm::fileChannel::writeFrame(const std::vector<char>& frame)
+{
+    const fileName target(dir_/("fluid_to_coupler." + std::to_string(nSent_) + ".frame"));
+    const fileName tmp(target + ".tmp");
+    {
+        std::ofstream out(tmp.c_str(), std::ios::binary);
+        out.write(frame.data(), std::streamsize(frame.size()));
+        if (!out)
+        {
+            usable_ = false;
+            fail("cannot write " + tmp);
+        }
+    }
+    if (std::rename(tmp.c_str(), target.c_str()) != 0)
+    {
+        usable_ = false;
+        fail("cannot rename " + tmp + " to " + target);
+    }
+}
+
+
+void Foam::ibm::fileChannel::beginFrame()
+{
+    const fileName source
+    (
+        dir_/("coupler_to_fluid." + std::to_string(nReceived_) + ".frame")
+    );
+    const double deadline = now() + timeout_;
+    while (!isFile(source))
+    {
+        if (!peerAlive())
+        {
+            usable_ = false;
+            fail("the coupler process (" + dir_/"coupler.pid" + ") has gone");
+        }
+        if (now() > deadline)
+        {
+            fail("no frame " + source + " within the timeout of "
+                + std::to_string(timeout_) + " s");
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    std::ifstream in(source.c_str(), std::ios::binary);
+    inbox_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    inPos_ = 0;
+    std::remove(source.c_str());
+}
+
+
+void Foam::ibm::fileChannel::readExact(char* buf, size_t n, const char* what)
+{
+    if (inPos_ + n > inbox_.size())
+    {
+        fail(std::string("frame file ended early while reading ") + what);
+    }
+    std::memcpy(buf, inbox_.data() + inPos_, n);
+    inPos_ += n;
+}
+
+
+void Foam::ibm::fileChannel::endFrame()
+{
+    if (inPos_ != inbox_.size())
+    {
+        fail("frame file has " + std::to_string(inbox_.size() - inPos_)
+            + " bytes after its payload");
+    }
+}
+
+
+// ************************************************************************* //

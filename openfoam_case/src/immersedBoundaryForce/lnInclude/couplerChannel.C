@@ -1,0 +1,1 @@
+../couplerChannel.C

@@ -1,0 +1,1 @@
+../immersedBoundaryForce.C
