@@ -25,25 +25,30 @@ __all__ = [
     "kick",
     "kinetic_energy",
     "linear_stiffness_product",
-    "neighbourhood_velocity_sum",
     "rk_stage",
 ]
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
 def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, cb, dx, s0,
-                force, energy, nbroken, released):
+                force, energy, nbroken, released, v, beta, vsum, with_velocity_sum):
     """Bond force density sum_j f beta V_j (3.4-3.6) with breaking in tension, never healing.
 
     Writes ``force`` (N, 3) [N/m^3]; ``energy[c]`` the strain energy of the bonds of chunk c
     [J] (w = c0 s^2 |xi| / 2 per bond, times beta V_i V_j); ``nbroken[c]`` the bonds that broke
-    and ``released[c]`` their energy at the moment they broke [J].
+    and ``released[c]`` their energy at the moment they broke [J]. With
+    ``with_velocity_sum``, also ``vsum`` = sum_j beta V_j v_j over the intact bonds (for v_avg
+    of 4.7), in the same pass.
     """
     n = u.shape[0]
     for i in nb.prange(n):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
+        if with_velocity_sum:
+            vsum[i, 0] = 0.0
+            vsum[i, 1] = 0.0
+            vsum[i, 2] = 0.0
     nchunk = chunk_start.shape[0] - 1
     for phase in range(2):
         for h in nb.prange((nchunk - phase + 1) // 2):
@@ -58,6 +63,9 @@ def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, c
                 fx = 0.0
                 fy = 0.0
                 fz = 0.0
+                ax = 0.0
+                ay = 0.0
+                az = 0.0
                 for k in range(indptr[i], indptr[i + 1]):
                     if bond[k, 3] == 0:
                         continue
@@ -89,9 +97,22 @@ def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, c
                     force[j, 0] -= gj * yx
                     force[j, 1] -= gj * yy
                     force[j, 2] -= gj * yz
+                    if with_velocity_sum:
+                        wj = beta[n2] * vj
+                        wi = beta[n2] * vi
+                        ax += wj * v[j, 0]
+                        ay += wj * v[j, 1]
+                        az += wj * v[j, 2]
+                        vsum[j, 0] += wi * v[i, 0]
+                        vsum[j, 1] += wi * v[i, 1]
+                        vsum[j, 2] += wi * v[i, 2]
                 force[i, 0] += fx
                 force[i, 1] += fy
                 force[i, 2] += fz
+                if with_velocity_sum:
+                    vsum[i, 0] += ax
+                    vsum[i, 1] += ay
+                    vsum[i, 2] += az
                 e_chunk += 0.5 * vi * e
                 e = 0.0
             energy[c] = e_chunk
@@ -119,40 +140,6 @@ def intact_family_volume(vol, indptr, partner, bond, chunk_start, beta, out):
                     acc += beta[n2] * vol[j]
                     out[j] += beta[n2] * vol[i]
                 out[i] += acc
-
-
-@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def neighbourhood_velocity_sum(v, vol, indptr, partner, bond, chunk_start, beta, out):
-    """sum_j beta V_j v_j over the intact bonds of each particle (for v_avg of 4.7)."""
-    n = v.shape[0]
-    for i in nb.prange(n):
-        out[i, 0] = 0.0
-        out[i, 1] = 0.0
-        out[i, 2] = 0.0
-    nchunk = chunk_start.shape[0] - 1
-    for phase in range(2):
-        for h in nb.prange((nchunk - phase + 1) // 2):
-            c = phase + 2 * h
-            for i in range(chunk_start[c], chunk_start[c + 1]):
-                ax = 0.0
-                ay = 0.0
-                az = 0.0
-                for k in range(indptr[i], indptr[i + 1]):
-                    if bond[k, 3] == 0:
-                        continue
-                    j = partner[k]
-                    n2 = bond[k, 0] * bond[k, 0] + bond[k, 1] * bond[k, 1] + bond[k, 2] * bond[k, 2]
-                    wj = beta[n2] * vol[j]
-                    wi = beta[n2] * vol[i]
-                    ax += wj * v[j, 0]
-                    ay += wj * v[j, 1]
-                    az += wj * v[j, 2]
-                    out[j, 0] += wi * v[i, 0]
-                    out[j, 1] += wi * v[i, 1]
-                    out[j, 2] += wi * v[i, 2]
-                out[i, 0] += ax
-                out[i, 1] += ay
-                out[i, 2] += az
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)

@@ -162,6 +162,7 @@ class Solid:
         self.time = 0.0
         self.bonds_broken = 0
         self._pending_anchor = 0.0
+        self._anchors_move = False
         self.set_state()
 
     # -- the step --------------------------------------------------------------------------------
@@ -216,7 +217,8 @@ class Solid:
         K.bond_forces(self.displacement, self.volume, b.indptr, b.partner, b.bond,
                       b.chunk_start, b.bond_length, b.inverse_length, self._cbeta, self.material.spacing,
                       self.material.critical_stretch, self.force, self._chunk_energy,
-                      self._chunk_broken, self._chunk_released)
+                      self._chunk_broken, self._chunk_released, self.velocity, b.beta,
+                      self._vsum, self.damping != 0.0)
         self.fracture_energy_released += float(self._chunk_released.sum())
         self.strain_energy = float(self._chunk_energy.sum())
         self._new_breaks = int(self._chunk_broken.sum())
@@ -242,11 +244,10 @@ class Solid:
         self._new_breaks = 0
 
     def compute_acceleration(self) -> None:
-        """a from bond forces, damping (4.7, v_avg over the intact family) and loads."""
-        if self.damping:
-            b = self.bonds
-            K.neighbourhood_velocity_sum(self.velocity, self.volume, b.indptr, b.partner,
-                                         b.bond, b.chunk_start, b.beta, self._vsum)
+        """a from bond forces, damping (4.7, v_avg over the intact family) and loads.
+
+        The neighbourhood velocity sum comes from the last bond-force pass (same velocities).
+        """
         K.acceleration(self.force, self.velocity, self._vsum, self.intact_volume, self.load,
                        self.free, self.material.density, self.damping, self.background_damping,
                        self.acceleration, self.damping_force)
@@ -298,8 +299,10 @@ class Solid:
             raise ValueError("loads: expected finite values in N/m^3")
         if self.body.is_2d and np.any(new[:, 2] != 0.0):
             raise ValueError("loads: a 2D body takes no z component")
+        # the acceleration changes by the load difference only (forces, damping unchanged)
+        delta = np.where(self.free[:, None], (new - self.load) / self.material.density, 0.0)
+        self.acceleration += delta
         self.load[:] = new
-        self.compute_acceleration()
 
     def set_prescribed_velocity(self, velocity: Sequence[float] | np.ndarray,
                                 where: np.ndarray | None = None) -> None:
@@ -307,6 +310,7 @@ class Solid:
         sel = self.anchored if where is None else where
         self.prescribed_velocity[sel] = velocity
         self.prescribed_velocity[~self.anchored] = 0.0
+        self._anchors_move = bool(np.any(self.prescribed_velocity != 0.0))
         self.velocity[self.anchored] = self.prescribed_velocity[self.anchored]
 
     def set_state(self, displacement: np.ndarray | None = None,
@@ -387,7 +391,7 @@ class Solid:
         self.damping_work += float(self._work[:, 1].sum())
         # anchors: trapezoid of -V f . du with the forces before and after the increment
         self.anchor_work -= 0.5 * float(self._work[:, 2].sum())
-        self._pending_anchor = h if self.anchored.any() else 0.0
+        self._pending_anchor = h if self._anchors_move else 0.0
 
     def _anchor_half(self, h: float) -> None:
         a = self.anchored

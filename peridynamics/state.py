@@ -103,6 +103,7 @@ def load_state(path: str | os.PathLike) -> Solid:
             v = f.attrs[k]
             setattr(solid, k, v.item() if hasattr(v, "item") else v)
         solid._new_breaks = 0
+        solid._anchors_move = bool(np.any(solid.prescribed_velocity != 0.0))
     return solid
 
 

@@ -1,0 +1,152 @@
+"""Benchmark of the peridynamics solver on the thesis plate (288 x 144 x 14, m = 2, periodic x y).
+
+Measures: neighbour build time, bytes per bond, bond updates per second of the bond-force
+kernel (each intact bond counted once per evaluation) and of a full velocity-Verlet step with
+the thesis damping, against a straightforward numpy implementation measured in the same run.
+
+    .venv/bin/python benchmarks/bench_peridynamics.py [--shape 288 144 14] [--repeats 10]
+
+Writes benchmarks/results/peridynamics.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from peridynamics import kernels as K
+from peridynamics.body import Body
+from peridynamics.cases import THESIS, thesis_material
+from peridynamics.neighbours import build_bonds
+from peridynamics.solid import Solid
+
+
+def numpy_bond_forces(u, vol, i, j, off, n2, intact, inv_len, cb, dx, s0):
+    """Reference: the same force density with whole-array numpy operations (bincount scatter)."""
+    y = dx * off + (u[j] - u[i])
+    ly = np.sqrt((y * y).sum(axis=1))
+    s = ly * inv_len[n2] - 1.0
+    intact &= ~(s > s0)
+    g = np.where(intact, cb[n2] * s / ly, 0.0)
+    n = len(u)
+    force = np.empty_like(u)
+    for d in range(3):
+        fd = g * y[:, d]
+        force[:, d] = (np.bincount(i, weights=fd * vol[j], minlength=n)
+                       - np.bincount(j, weights=fd * vol[i], minlength=n))
+    return force
+
+
+def numpy_reference(bonds, u, vol, cb, mat, force):
+    """Time the numpy reference on the same bonds; return (seconds, max relative difference)."""
+    i = bonds.owner()
+    j = bonds.partner.astype(np.int64)
+    off = bonds.bond[:, :3].astype(np.float64)
+    n2 = (bonds.bond[:, :3].astype(np.int64) ** 2).sum(axis=1)
+    intact = bonds.intact.copy()
+
+    def run():
+        return numpy_bond_forces(u, vol, i, j, off, n2, intact, bonds.inverse_length, cb,
+                                 mat.spacing, mat.critical_stretch)
+
+    f_ref = run()
+    t, _ = best_of(run, 2)
+    return t, float(np.abs(f_ref - force).max() / np.abs(f_ref).max())
+
+
+def best_of(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times), float(np.median(times))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--shape", type=int, nargs=3, default=[288, 144, 14])
+    parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--output", default=str(Path(__file__).parent / "results" /
+                                                "peridynamics.json"))
+    args = parser.parse_args()
+    mat = thesis_material(2)
+    body = Body.box(args.shape, mat.spacing, periodic=(True, True, False), anchored_layers=2)
+    n = body.n_particles
+
+    build_bonds(Body.box((8, 8, 8), mat.spacing), mat)  # compile outside the timing
+    t_build, _ = best_of(lambda: build_bonds(body, mat), 3)
+    bonds = build_bonds(body, mat)
+    nbond = bonds.n_bonds
+
+    rng = np.random.default_rng(0)
+    u = 1e-3 * mat.critical_stretch * mat.spacing * rng.standard_normal((n, 3))
+    vol = np.full(n, mat.particle_volume)
+    force = np.zeros((n, 3))
+    nchunk = len(bonds.chunk_start) - 1
+    e, nbk, rel = np.zeros(nchunk), np.zeros(nchunk, np.int64), np.zeros(nchunk)
+    cb = mat.micromodulus * bonds.beta
+
+    def kernel():
+        K.bond_forces(u, vol, bonds.indptr, bonds.partner, bonds.bond, bonds.chunk_start,
+                      bonds.bond_length, bonds.inverse_length, cb, mat.spacing,
+                      mat.critical_stretch, force, e, nbk, rel, force, bonds.beta, force, False)
+
+    kernel()
+    t_kernel, t_kernel_med = best_of(kernel, args.repeats)
+
+    t_numpy, agreement = numpy_reference(bonds, u, vol, cb, mat, force)
+
+    t0 = time.perf_counter()
+    solid = Solid(body, mat, damping=THESIS["damping"])
+    t_setup = time.perf_counter() - t0
+    loads = np.zeros((n, 3))
+    loads[body.layer(-1), 0] = 0.5 / mat.spacing
+    solid.set_loads(loads)
+    solid.step()
+    t_step, t_step_med = best_of(solid.step, args.repeats)
+    solid_nodamp = Solid(body, mat)
+    solid_nodamp.step()
+    t_step_nd, _ = best_of(solid_nodamp.step, args.repeats)
+
+    result = {
+        "case": f"thesis plate {args.shape[0]} x {args.shape[1]} x {args.shape[2]}, m = 2, "
+                "periodic x y, 2 anchored layers, lattice calibration",
+        "command": "python benchmarks/bench_peridynamics.py",
+        "machine": {"cpu": platform.processor() or platform.machine(),
+                    "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
+                    "load_average_at_end": os.getloadavg()},
+        "particles": n,
+        "bonds": nbond,
+        "bytes_per_bond": bonds.bytes_per_bond,
+        "neighbour_build_s": t_build,
+        "bond_force_kernel_s": t_kernel,
+        "bond_force_kernel_median_s": t_kernel_med,
+        "bond_updates_per_s": nbond / t_kernel,
+        "numpy_reference_s": t_numpy,
+        "numpy_bond_updates_per_s": nbond / t_numpy,
+        "speedup_over_numpy": t_numpy / t_kernel,
+        "numpy_agreement_max_rel": agreement,
+        "solid_setup_s": t_setup,
+        "verlet_step_s": t_step,
+        "verlet_step_median_s": t_step_med,
+        "verlet_step_bond_updates_per_s": nbond / t_step,
+        "verlet_step_no_damping_s": t_step_nd,
+        "critical_time_step_s": solid.critical_time_step,
+        "thesis_time_step_s": mat.thesis_time_step(),
+    }
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()
