@@ -180,9 +180,15 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
     if plate["enabled"]:
         ibm = {
             "type": "immersedBoundaryForce", "active": "yes", "fields": ["U"],
-            "nIterations": plate["iterations"], "markerSource": "file",
-            "markerFile": f'"{MARKER_FILE}"', "periodic": Vector(1, 1, 0),
+            "nIterations": plate["iterations"], "predictor": plate["predictor"],
+            "markerSource": plate["markers"], "periodic": Vector(1, 1, 0),
         }
+        if plate["markers"] == "file":
+            ibm["markerFile"] = f'"{MARKER_FILE}"'
+        else:
+            ex = scene["exchange"]
+            ibm["coupling"] = {"transport": ex["transport"], "address": f'"{ex["address"]}"',
+                               "directory": f'"{ex["directory"]}"', "timeout": ex["timeout"]}
         selection = {"momentumSource.selectionMode": "cellZone",
                      "momentumSource.cellZone": "fluid", "ibm": ibm}
         libs = [f'"{IBM_LIBRARY}"']

@@ -237,6 +237,21 @@ def _latest_time(case_dir: Path) -> float:
     return max(times, default=0.0)
 
 
+def prepare_mesh(case_dir: Path) -> None:
+    """blockMesh (and topoSet for the fluid zone above a plate) unless the mesh exists."""
+    if not (case_dir / "constant" / "polyMesh" / "faces").exists():
+        run_application("blockMesh", case_dir, stream=None)
+        if _uses_cell_zone(case_dir):
+            run_application("topoSet", case_dir, stream=None)
+
+
+def decompose(case_dir: Path) -> None:
+    """decomposePar of the latest time, replacing any earlier decomposition."""
+    for proc_dir in case_dir.glob("processor*"):
+        shutil.rmtree(proc_dir)
+    run_application("decomposePar", case_dir, ["-force", "-latestTime"], stream=None)
+
+
 def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout,
              report_every: float = 5.0,
              check: Callable[[SolverProgress], str | None] | None = None) -> SolverProgress:
@@ -246,10 +261,7 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
     from the latest one (``startFrom latestTime``).
     """
     case_dir = Path(case_dir)
-    if not (case_dir / "constant" / "polyMesh" / "faces").exists():
-        run_application("blockMesh", case_dir, stream=None)
-        if _uses_cell_zone(case_dir):
-            run_application("topoSet", case_dir, stream=None)
+    prepare_mesh(case_dir)
     control = ParsedParameterFile(str(case_dir / "system" / "controlDict"))
     end_time = float(control["endTime"])
     if _latest_time(case_dir) >= end_time - 1e-12:
@@ -265,9 +277,7 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
         if subdomains != nranks:
             raise FoamError(f"system/decomposeParDict has numberOfSubdomains {subdomains}, "
                             f"but {nranks} ranks were asked for")
-        for proc_dir in case_dir.glob("processor*"):
-            shutil.rmtree(proc_dir)
-        run_application("decomposePar", case_dir, ["-force", "-latestTime"], stream=None)
+        decompose(case_dir)
         try:
             run_application("pimpleFoam", case_dir, nranks=nranks, progress=progress,
                             stream=stream, report_every=report_every, max_courant=max_co,

@@ -116,6 +116,21 @@ SCHEMA: dict[str, dict[str, Key]] = {
                         "a list of 3 numbers"),
         "iterations": Key(int, 3, "multidirect forcing iterations per time step", _positive_int,
                           "an integer >= 1"),
+        "predictor": Key(str, "solve", "u* for the forcing: 'solve' (momentum predictor without "
+                         "the IBM force) or 'jacobi' (one Jacobi sweep, cheaper)",
+                         _one_of("solve", "jacobi"), "solve or jacobi"),
+        "markers": Key(str, "file", "where the markers come from: 'file' (a rigid or translating "
+                       "plate written with the case) or 'coupler' (each coupling window)",
+                       _one_of("file", "coupler"), "file or coupler"),
+    },
+    "exchange": {
+        "transport": Key(str, "socket", "fluid-coupler channel: 'socket' (Unix domain socket) or "
+                         "'file' (frame files, for file systems shared between machines)",
+                         _one_of("socket", "file"), "socket or file"),
+        "address": Key(str, "exchange/fluid.sock", "socket path, relative to the case folder"),
+        "directory": Key(str, "exchange", "frame folder for transport 'file', relative to the case"),
+        "timeout": Key(_NUM, 600.0, "seconds either side waits for the other before giving up",
+                       _positive, "> 0"),
     },
     "parallel": {
         "ranks": Key(int, 1, "MPI ranks for the fluid (overridden by --np)", _positive_int, ">= 1"),
