@@ -421,7 +421,7 @@ def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
         "nu": scene.nu,
         "bulk_velocity": 1.0,
         "walls": {"bottom_z": plate_top(scene), "top_z": d["lz"]},
-        "plate": ({**scene["plate"], "markers": MARKER_FILE,
+        "plate": ({**scene["plate"], "marker_file": MARKER_FILE,
                    "layers": round(scene["plate"]["height"] / scene.cell_size)}
                   if scene["plate"]["enabled"] else None),
         "ranks": nranks,

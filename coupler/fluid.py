@@ -57,6 +57,11 @@ class FluidProcess:
     # -- life cycle ---------------------------------------------------------------------------
     def start(self) -> Hello:
         """Open the channel, launch pimpleFoam, and shake hands; returns the fluid's HELLO."""
+        self.connect()
+        return self.handshake()
+
+    def connect(self) -> Channel:
+        """Open the channel and launch pimpleFoam (if launching); wait for it to connect."""
         if self.exchange["transport"] == "socket":
             self._listener = SocketListener(self.case / self.exchange["address"], self.timeout)
         else:
@@ -66,6 +71,11 @@ class FluidProcess:
             self._launch()
         if self._listener is not None:
             self.channel = self._listener.accept(peer="fluid", alive=self.alive)
+        assert self.channel is not None
+        return self.channel
+
+    def handshake(self) -> Hello:
+        """Receive the fluid's HELLO and answer with the coupler's."""
         assert self.channel is not None
         kind, payload = self._receive()
         if kind != Kind.HELLO:

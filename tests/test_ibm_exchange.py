@@ -1,0 +1,187 @@
+"""The fvOption's exchange with the coupler: windows, MPI agreement, and faults.
+
+Real pimpleFoam with the real immersedBoundaryForce option in coupler mode; the Python side is the
+project's own coupler transport. Every wait is bounded, so a hang fails the test instead of
+blocking it.
+"""
+
+from __future__ import annotations
+
+import signal
+import socket
+import time
+
+import numpy as np
+import pytest
+from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
+
+from coupler.case import plate_markers, write_case
+from coupler.fluid import FluidFinished, FluidProcess
+from coupler.protocol import Hello, Kind, Markers, PeerError, ProtocolError, encode_frame
+from coupler.scene import scene_from_dict
+
+pytestmark = pytest.mark.openfoam
+
+WINDOW = 5
+
+
+def coupled_scene(transport="socket", end_time=1.0, tight=False):
+    solver = {"pressure_tolerance": 1e-11, "velocity_tolerance": 1e-13} if tight else {}
+    return scene_from_dict({
+        "scene": {"name": "ibm-exchange"},
+        "domain": {"lx": 0.25, "ly": 0.125, "lz": 1.125, "nx": 8, "ny": 4, "nz": 36},
+        "flow": {"reynolds_bulk": 20.0, "initial": "laminar"},
+        "time": {"end_time": end_time, "max_courant": 0.5, "max_dt": 0.01, "initial_dt": 0.01,
+                 "write_interval": end_time},
+        "plate": {"enabled": True, "height": 0.125, "iterations": 4, "markers": "coupler"},
+        "exchange": {"transport": transport, "timeout": 20.0},
+        "solver": solver,
+    })
+
+
+def markers_for(scene, steps=WINDOW):
+    m = plate_markers(scene)
+    m.window_steps = steps
+    return m
+
+
+def run_windows(case, scene, nranks, windows):
+    """Drive ``windows`` coupling windows; return the FORCES of each."""
+    out = []
+    with FluidProcess(case, nranks=nranks) as fluid:
+        hello = fluid.start()
+        assert hello.role == Hello.ROLE_FLUID and hello.ranks == nranks
+        for _ in range(windows):
+            fluid.send_markers(markers_for(scene))
+            out.append(fluid.receive_forces())
+        assert fluid.stop() == 0
+    return out
+
+
+@pytest.mark.mpi
+def test_serial_and_two_rank_marker_forces_agree(tmp_path):
+    scene = coupled_scene(tight=True)
+    serial, parallel = tmp_path / "serial", tmp_path / "parallel"
+    write_case(scene, serial)
+    write_case(scene, parallel, nranks=2)
+    # Split across x, so that every marker row crosses the processor boundary.
+    decomp = ParsedParameterFile(str(parallel / "system" / "decomposeParDict"))
+    decomp["coeffs"]["n"] = "(2 1 1)"
+    decomp.writeFile()
+    f1 = run_windows(serial, scene, 1, 6)
+    f2 = run_windows(parallel, scene, 2, 6)
+    for a, b in zip(f1, f2):
+        assert a.steps == b.steps == WINDOW
+        scale = np.abs(a.forces).max()
+        # Issue requirement: relative difference below 1e-6 (tight solver tolerances make the
+        # two runs differ only by the linear solvers' convergence, ~1e-9 here).
+        assert np.abs(a.forces - b.forces).max() / scale < 1e-6
+        np.testing.assert_allclose(a.total, a.forces.sum(axis=0), rtol=1e-12, atol=1e-15)
+    print(f"max relative difference {np.abs(f1[-1].forces - f2[-1].forces).max() / scale:.2e}")
+
+
+def test_window_forces_average_the_steps_and_stop_writes(tmp_path):
+    scene = coupled_scene()
+    write_case(scene, tmp_path)
+    forces = run_windows(tmp_path, scene, 1, 3)
+    for f in forces:
+        assert f.steps == WINDOW
+        assert f.window_duration == pytest.approx(WINDOW * 0.01, rel=1e-9)
+        assert len(f.forces) == len(plate_markers(scene).positions)
+        assert f.total[0] > 0  # the flow drags the plate downstream
+    # STOP: the fluid writes the time it reached and ends with exit code 0.
+    written = [p.name for p in tmp_path.iterdir() if p.name[0].isdigit() and p.name != "0"]
+    assert written
+
+
+def test_fluid_reaching_end_time_says_bye(tmp_path):
+    scene = coupled_scene(end_time=0.05)  # exactly one window of 5 steps of 0.01
+    write_case(scene, tmp_path)
+    with FluidProcess(tmp_path) as fluid:
+        fluid.start()
+        fluid.send_markers(markers_for(scene))
+        f = fluid.receive_forces()
+        assert f.steps == WINDOW
+        with pytest.raises(FluidFinished):
+            fluid.receive_forces()
+        assert fluid.wait(30) == 0
+
+
+def test_file_buffer_transport_round_trip(tmp_path):
+    scene = coupled_scene(transport="file")
+    write_case(scene, tmp_path)
+    forces = run_windows(tmp_path, scene, 1, 2)
+    assert [f.steps for f in forces] == [WINDOW, WINDOW]
+    assert not list((tmp_path / "exchange").glob("*.frame"))  # every frame was consumed
+
+
+def _fault_case(tmp_path):
+    scene = coupled_scene()
+    write_case(scene, tmp_path)
+    fluid = FluidProcess(tmp_path)
+    fluid.connect()
+    return scene, fluid
+
+
+def _log(case):
+    return (case / "log.pimpleFoam").read_text(errors="replace")
+
+
+def test_malformed_frame_ends_both_sides_with_a_message(tmp_path):
+    _, fluid = _fault_case(tmp_path)
+    with fluid:
+        kind, _ = fluid.channel.receive(timeout=20)
+        assert kind == Kind.HELLO
+        fluid.channel.sock.sendall(b"GARBAGE!" * 3)
+        with pytest.raises(PeerError, match="magic 'ERSM'"):
+            fluid.channel.receive(timeout=20)
+        assert fluid.wait(30) != 0
+    assert "without the magic 'ERSM'" in _log(tmp_path)
+
+
+def test_wrong_protocol_version_ends_both_sides_with_a_message(tmp_path):
+    _, fluid = _fault_case(tmp_path)
+    with fluid:
+        fluid.channel.receive(timeout=20)
+        hello = Hello(Hello.ROLE_COUPLER, 1, 0.0, "old coupler").encode()
+        fluid.channel.sock.sendall(encode_frame(Kind.HELLO, hello, version=2))
+        with pytest.raises(PeerError, match="version 2"):
+            fluid.channel.receive(timeout=20)
+        assert fluid.wait(30) != 0
+    assert "protocol version mismatch: the peer speaks version 2" in _log(tmp_path)
+
+
+def test_vanished_coupler_ends_the_fluid_with_a_message(tmp_path):
+    scene, fluid = _fault_case(tmp_path)
+    with fluid:
+        fluid.handshake()
+        fluid.channel.sock.shutdown(socket.SHUT_RDWR)
+        fluid.channel.close()
+        assert fluid.wait(30) != 0
+    assert "the coupler closed the connection" in _log(tmp_path)
+
+
+def test_vanished_fluid_ends_the_coupler_with_a_message(tmp_path):
+    scene, fluid = _fault_case(tmp_path)
+    with fluid:
+        fluid.handshake()
+        fluid.send_markers(markers_for(scene, steps=10_000))
+        time.sleep(0.5)
+        fluid.proc.send_signal(signal.SIGKILL)
+        start = time.monotonic()
+        with pytest.raises(ProtocolError, match="closed the connection"):
+            fluid.receive_forces()
+        assert time.monotonic() - start < 20
+
+
+def test_markers_payload_round_trip_and_bad_sizes():
+    m = Markers(np.random.default_rng(1).random((7, 3)), [1.0, 0, 0], 0.5, window_steps=3,
+                time=2.5)
+    back = Markers.decode(m.encode())
+    np.testing.assert_array_equal(back.positions, m.positions)
+    np.testing.assert_array_equal(back.active, np.ones(7))
+    assert back.window_steps == 3 and back.time == 2.5
+    with pytest.raises(ProtocolError, match="too short"):
+        Markers.decode(m.encode()[:-1])
+    with pytest.raises(ProtocolError, match="expected"):
+        Markers.decode(m.encode() + b"x")
