@@ -5,8 +5,10 @@ kernel (each intact bond counted once per evaluation) and of a full velocity-Ver
 the thesis damping, against a straightforward numpy implementation measured in the same run.
 
     .venv/bin/python benchmarks/bench_peridynamics.py [--shape 288 144 14] [--repeats 10]
+    .venv/bin/python benchmarks/bench_peridynamics.py --stability
 
-Writes benchmarks/results/peridynamics.json.
+Writes benchmarks/results/peridynamics.json; with --stability, the measured stability limits
+(bisection, as in the tests) to benchmarks/results/peridynamics_stability.json.
 """
 
 from __future__ import annotations
@@ -23,9 +25,10 @@ import numpy as np
 
 from peridynamics import kernels as K
 from peridynamics.body import Body
-from peridynamics.cases import THESIS, thesis_material
+from peridynamics.cases import THESIS, measure_stability_limit, thesis_material
 from peridynamics.neighbours import build_bonds
 from peridynamics.solid import Solid
+from peridynamics.stability import lattice_max_frequency, silling_askari_time_step
 
 
 def numpy_bond_forces(u, vol, i, j, off, n2, intact, inv_len, cb, dx, s0):
@@ -70,13 +73,38 @@ def best_of(fn, repeats):
     return min(times), float(np.median(times))
 
 
+def stability(output: Path) -> None:
+    """Measured stability limits against the computed bound and the thesis's dt_max."""
+    rows = []
+    for integrator in ("verlet", "rk3"):
+        for m in (2, 3):
+            mat = thesis_material(m)
+            limit, crit = measure_stability_limit(mat, integrator, steps=1000, iterations=10)
+            th = mat.thesis_time_step()
+            rows.append({"integrator": integrator, "m": m, "measured_limit_s": limit,
+                         "computed_critical_s": crit, "measured_over_computed": limit / crit,
+                         "thesis_dt_max_s": th, "measured_over_thesis": limit / th,
+                         "silling_askari_over_thesis": silling_askari_time_step(mat) / th,
+                         "omega_max_rad_s": lattice_max_frequency(mat)})
+            print(rows[-1])
+    output.write_text(json.dumps({"case": "periodic 8^3 block, lattice calibration, thesis "
+                                  "material; unstable = energy x100 within 1000 steps",
+                                  "command": "python benchmarks/bench_peridynamics.py "
+                                  "--stability", "results": rows}, indent=2) + "\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--shape", type=int, nargs=3, default=[288, 144, 14])
     parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--stability", action="store_true",
+                        help="measure the stability limits instead")
     parser.add_argument("--output", default=str(Path(__file__).parent / "results" /
                                                 "peridynamics.json"))
     args = parser.parse_args()
+    if args.stability:
+        stability(Path(__file__).parent / "results" / "peridynamics_stability.json")
+        return
     mat = thesis_material(2)
     body = Body.box(args.shape, mat.spacing, periodic=(True, True, False), anchored_layers=2)
     n = body.n_particles
