@@ -152,7 +152,7 @@ def test_wrong_protocol_version_ends_both_sides_with_a_message(tmp_path):
 
 
 def test_vanished_coupler_ends_the_fluid_with_a_message(tmp_path):
-    scene, fluid = _fault_case(tmp_path)
+    _, fluid = _fault_case(tmp_path)
     with fluid:
         fluid.handshake()
         fluid.channel.sock.shutdown(socket.SHUT_RDWR)

@@ -180,7 +180,7 @@ def test_markers_sit_on_the_solid_lattice(tmp_path):
     m = plate_markers(scene)
     dx = scene.cell_size
     assert len(m.positions) == 8 * 4 * 4
-    x, y, z = cell_centres(scene)
+    z = cell_centres(scene)[2]
     inside = z < H_P
     np.testing.assert_allclose(np.sort(m.positions[:, 2]), np.sort(z[inside]))
     np.testing.assert_allclose(m.volumes, dx**3)
