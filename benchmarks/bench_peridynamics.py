@@ -42,8 +42,9 @@ def numpy_bond_forces(u, vol, i, j, off, n2, intact, inv_len, cb, dx, s0):
     force = np.empty_like(u)
     for d in range(3):
         fd = g * y[:, d]
-        force[:, d] = (np.bincount(i, weights=fd * vol[j], minlength=n)
-                       - np.bincount(j, weights=fd * vol[i], minlength=n))
+        force[:, d] = np.bincount(i, weights=fd * vol[j], minlength=n) - np.bincount(
+            j, weights=fd * vol[i], minlength=n
+        )
     return force
 
 
@@ -56,8 +57,19 @@ def numpy_reference(bonds, u, vol, cb, mat, force):
     intact = bonds.intact.copy()
 
     def run():
-        return numpy_bond_forces(u, vol, i, j, off, n2, intact, bonds.inverse_length, cb,
-                                 mat.spacing, mat.critical_stretch)
+        return numpy_bond_forces(
+            u,
+            vol,
+            i,
+            j,
+            off,
+            n2,
+            intact,
+            bonds.inverse_length,
+            cb,
+            mat.spacing,
+            mat.critical_stretch,
+        )
 
     f_ref = run()
     t, _ = best_of(run, 2)
@@ -81,26 +93,44 @@ def stability(output: Path) -> None:
             mat = thesis_material(m)
             limit, crit = measure_stability_limit(mat, integrator, steps=1000, iterations=10)
             th = mat.thesis_time_step()
-            rows.append({"integrator": integrator, "m": m, "measured_limit_s": limit,
-                         "computed_critical_s": crit, "measured_over_computed": limit / crit,
-                         "thesis_dt_max_s": th, "measured_over_thesis": limit / th,
-                         "silling_askari_over_thesis": silling_askari_time_step(mat) / th,
-                         "omega_max_rad_s": lattice_max_frequency(mat)})
+            rows.append(
+                {
+                    "integrator": integrator,
+                    "m": m,
+                    "measured_limit_s": limit,
+                    "computed_critical_s": crit,
+                    "measured_over_computed": limit / crit,
+                    "thesis_dt_max_s": th,
+                    "measured_over_thesis": limit / th,
+                    "silling_askari_over_thesis": silling_askari_time_step(mat) / th,
+                    "omega_max_rad_s": lattice_max_frequency(mat),
+                }
+            )
             print(rows[-1])
-    output.write_text(json.dumps({"case": "periodic 8^3 block, lattice calibration, thesis "
-                                  "material; unstable = energy x100 within 1000 steps",
-                                  "command": "python benchmarks/bench_peridynamics.py "
-                                  "--stability", "results": rows}, indent=2) + "\n")
+    output.write_text(
+        json.dumps(
+            {
+                "case": "periodic 8^3 block, lattice calibration, thesis "
+                "material; unstable = energy x100 within 1000 steps",
+                "command": "python benchmarks/bench_peridynamics.py --stability",
+                "results": rows,
+            },
+            indent=2,
+        )
+        + "\n"
+    )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--shape", type=int, nargs=3, default=[288, 144, 14])
     parser.add_argument("--repeats", type=int, default=10)
-    parser.add_argument("--stability", action="store_true",
-                        help="measure the stability limits instead")
-    parser.add_argument("--output", default=str(Path(__file__).parent / "results" /
-                                                "peridynamics.json"))
+    parser.add_argument(
+        "--stability", action="store_true", help="measure the stability limits instead"
+    )
+    parser.add_argument(
+        "--output", default=str(Path(__file__).parent / "results" / "peridynamics.json")
+    )
     args = parser.parse_args()
     if args.stability:
         stability(Path(__file__).parent / "results" / "peridynamics_stability.json")
@@ -123,9 +153,27 @@ def main() -> None:
     cb = mat.micromodulus * bonds.beta
 
     def kernel():
-        K.bond_forces(u, vol, bonds.indptr, bonds.partner, bonds.bond, bonds.chunk_start,
-                      bonds.bond_length, bonds.inverse_length, cb, mat.spacing,
-                      mat.critical_stretch, force, e, nbk, rel, force, bonds.beta, force, False)
+        K.bond_forces(
+            u,
+            vol,
+            bonds.indptr,
+            bonds.partner,
+            bonds.bond,
+            bonds.chunk_start,
+            bonds.bond_length,
+            bonds.inverse_length,
+            cb,
+            mat.spacing,
+            mat.critical_stretch,
+            force,
+            e,
+            nbk,
+            rel,
+            force,
+            bonds.beta,
+            force,
+            False,
+        )
 
     kernel()
     t_kernel, t_kernel_med = best_of(kernel, args.repeats)
@@ -146,11 +194,14 @@ def main() -> None:
 
     result = {
         "case": f"thesis plate {args.shape[0]} x {args.shape[1]} x {args.shape[2]}, m = 2, "
-                "periodic x y, 2 anchored layers, lattice calibration",
+        "periodic x y, 2 anchored layers, lattice calibration",
         "command": "python benchmarks/bench_peridynamics.py",
-        "machine": {"cpu": platform.processor() or platform.machine(),
-                    "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
-                    "load_average_at_end": os.getloadavg()},
+        "machine": {
+            "cpu": platform.processor() or platform.machine(),
+            "cores": os.cpu_count(),
+            "numba_threads": numba.get_num_threads(),
+            "load_average_at_end": os.getloadavg(),
+        },
         "particles": n,
         "bonds": nbond,
         "bytes_per_bond": bonds.bytes_per_bond,

@@ -24,21 +24,42 @@ __all__ = [
 ]
 
 #: Table 4.1 of the thesis (solid), with the lattice spacing 1.04e-2 L0, L0 = 0.1 m.
-THESIS = {"youngs_modulus": 50.0, "density": 5000.0, "fracture_energy": 1.32e-3,
-          "spacing": 1.04e-3, "damping": 1000.0}
+THESIS = {
+    "youngs_modulus": 50.0,
+    "density": 5000.0,
+    "fracture_energy": 1.32e-3,
+    "spacing": 1.04e-3,
+    "damping": 1000.0,
+}
 
 
-def thesis_material(horizon_ratio: float = 2.0, dimension: str = "3d",
-                    calibration: str = "lattice", thickness: float | None = None,
-                    fracture_energy: float | None = None) -> PMBMaterial:
+def thesis_material(
+    horizon_ratio: float = 2.0,
+    dimension: str = "3d",
+    calibration: str = "lattice",
+    thickness: float | None = None,
+    fracture_energy: float | None = None,
+) -> PMBMaterial:
     """The thesis's PMB material with a chosen m, dimension and calibration."""
-    return PMBMaterial(THESIS["youngs_modulus"], THESIS["density"],
-                       THESIS["fracture_energy"] if fracture_energy is None else fracture_energy,
-                       THESIS["spacing"], horizon_ratio, dimension, thickness, calibration)
+    return PMBMaterial(
+        THESIS["youngs_modulus"],
+        THESIS["density"],
+        THESIS["fracture_energy"] if fracture_energy is None else fracture_energy,
+        THESIS["spacing"],
+        horizon_ratio,
+        dimension,
+        thickness,
+        calibration,
+    )
 
 
-def shear_plate(material: PMBMaterial, free_layers: int = 12, width: int | None = None,
-                anchored_layers: int = 2, **solid_options) -> Solid:
+def shear_plate(
+    material: PMBMaterial,
+    free_layers: int = 12,
+    width: int | None = None,
+    anchored_layers: int = 2,
+    **solid_options,
+) -> Solid:
     """A plate periodic in-plane, ``anchored_layers`` fixed layers under ``free_layers``.
 
     3D: layers along z, periodic x and y. 2D: layers along y, periodic x.
@@ -47,16 +68,26 @@ def shear_plate(material: PMBMaterial, free_layers: int = 12, width: int | None 
     w = width or 2 * math.floor(m + 0.5) + 1
     n = free_layers + anchored_layers
     if material.dimension == "3d":
-        body = Body.box((w, w, n), material.spacing, periodic=(True, True, False),
-                        anchored_layers=anchored_layers)
+        body = Body.box(
+            (w, w, n),
+            material.spacing,
+            periodic=(True, True, False),
+            anchored_layers=anchored_layers,
+        )
     else:
-        body = Body.box((w, n), material.spacing, periodic=(True, False, False),
-                        anchored_layers=anchored_layers)
+        body = Body.box(
+            (w, n), material.spacing, periodic=(True, False, False), anchored_layers=anchored_layers
+        )
     return Solid(body, material, **solid_options)
 
 
-def relax_shear_plate(material: PMBMaterial, traction: float, free_layers: int = 12,
-                      tolerance: float = 1e-7, max_steps: int = 20000) -> tuple[float, Solid]:
+def relax_shear_plate(
+    material: PMBMaterial,
+    traction: float,
+    free_layers: int = 12,
+    tolerance: float = 1e-7,
+    max_steps: int = 20000,
+) -> tuple[float, Solid]:
     """Static top displacement [m] of ``shear_plate`` under a tangential traction [Pa] in x.
 
     The traction acts on the top layer as the load per unit volume tau / dx. The steady state is
@@ -83,8 +114,12 @@ def relax_shear_plate(material: PMBMaterial, traction: float, free_layers: int =
     return now, solid
 
 
-def separation_work(material: PMBMaterial, separation: float | None = None,
-                    increments: int = 4000, width: int | None = None) -> tuple[float, float, Solid]:
+def separation_work(
+    material: PMBMaterial,
+    separation: float | None = None,
+    increments: int = 4000,
+    width: int | None = None,
+) -> tuple[float, float, Solid]:
     """Work [J] to separate the two halves of a block across the plane between two layers.
 
     The block is periodic in-plane and every particle is anchored: the lower half moves down
@@ -118,10 +153,16 @@ def separation_work(material: PMBMaterial, separation: float | None = None,
     return solid.anchor_work, area, solid
 
 
-def measure_stability_limit(material: PMBMaterial, integrator: str, shape=(8, 8, 8),
-                            steps: int = 1000, growth: float = 100.0, iterations: int = 9,
-                            bracket: tuple[float, float] = (0.8, 1.25),
-                            seed: int = 0) -> tuple[float, float]:
+def measure_stability_limit(
+    material: PMBMaterial,
+    integrator: str,
+    shape=(8, 8, 8),
+    steps: int = 1000,
+    growth: float = 100.0,
+    iterations: int = 9,
+    bracket: tuple[float, float] = (0.8, 1.25),
+    seed: int = 0,
+) -> tuple[float, float]:
     """Largest stable step by bisection: (measured limit, computed critical step) [s].
 
     A fully periodic block (no surface, every mode of the lattice that the block's wave
@@ -141,8 +182,15 @@ def measure_stability_limit(material: PMBMaterial, integrator: str, shape=(8, 8,
     crit = probe.critical_time_step
 
     def stable(dt: float) -> bool:
-        s = Solid(body, material, integrator=integrator, time_step=dt, force_time_step=True,
-                  energy_growth_limit=math.inf, check_interval=steps)
+        s = Solid(
+            body,
+            material,
+            integrator=integrator,
+            time_step=dt,
+            force_time_step=True,
+            energy_growth_limit=math.inf,
+            check_interval=steps,
+        )
         s.set_state(velocity=v0)
         e0 = s.initial_energy
         try:

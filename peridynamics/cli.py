@@ -31,8 +31,12 @@ def build_solid(scene: dict) -> Solid:
     """The ``Solid`` of a validated scene, with its surface traction applied."""
     mat, lat, sol = scene["material"], scene["lattice"], scene["solver"]
     material = PMBMaterial(spacing=lat["spacing"], **mat)
-    body = Body.box(lat["shape"], lat["spacing"], periodic=lat["periodic"],
-                    anchored_layers=lat["anchored_layers"])
+    body = Body.box(
+        lat["shape"],
+        lat["spacing"],
+        periodic=lat["periodic"],
+        anchored_layers=lat["anchored_layers"],
+    )
     solid = Solid(body, material, **sol)
     apply_surface_traction(solid, scene["load"]["surface_traction"])
     return solid
@@ -48,10 +52,12 @@ def apply_surface_traction(solid: Solid, traction) -> None:
 def _history_line(solid: Solid, top: np.ndarray) -> str:
     ke = solid.kinetic_energy()
     u_top = solid.displacement[top].mean(axis=0)
-    return (f"{solid.time:.9g},{solid.step_count},{ke:.9g},{solid.strain_energy:.9g},"
-            f"{solid.external_work:.9g},{solid.damping_work:.9g},"
-            f"{solid.fracture_energy_released:.9g},{solid.damage.max():.9g},"
-            f"{int(solid.eroded.sum())},{u_top[0]:.9g},{u_top[1]:.9g},{u_top[2]:.9g}\n")
+    return (
+        f"{solid.time:.9g},{solid.step_count},{ke:.9g},{solid.strain_energy:.9g},"
+        f"{solid.external_work:.9g},{solid.damping_work:.9g},"
+        f"{solid.fracture_energy_released:.9g},{solid.damage.max():.9g},"
+        f"{int(solid.eroded.sum())},{u_top[0]:.9g},{u_top[1]:.9g},{u_top[2]:.9g}\n"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,16 +84,22 @@ def main(argv: list[str] | None = None) -> int:
         print(f"erosim-solid: {err}", file=sys.stderr)
         return 2
     b = solid.bonds
-    print(f"erosim-solid: {solid.n_particles} particles, {b.n_bonds} bonds "
-          f"({b.bytes_per_bond:.1f} B/bond), built in {time.perf_counter() - t0:.2f} s")
-    print(f"  dt = {solid.time_step:.6g} s (critical {solid.critical_time_step:.6g} s, "
-          f"{solid.integrator}; thesis estimate {solid.material.thesis_time_step():.6g} s)")
+    print(
+        f"erosim-solid: {solid.n_particles} particles, {b.n_bonds} bonds "
+        f"({b.bytes_per_bond:.1f} B/bond), built in {time.perf_counter() - t0:.2f} s"
+    )
+    print(
+        f"  dt = {solid.time_step:.6g} s (critical {solid.critical_time_step:.6g} s, "
+        f"{solid.integrator}; thesis estimate {solid.material.thesis_time_step():.6g} s)"
+    )
     writer = ParticleWriter(out)
     top = solid.body.layer(-1)
     history = (out / "history.csv").open("a" if args.restart else "w")
     if not args.restart:
-        history.write("time,step,kinetic_energy,strain_energy,external_work,damping_work,"
-                      "fracture_energy,max_damage,eroded,u_top_x,u_top_y,u_top_z\n")
+        history.write(
+            "time,step,kinetic_energy,strain_energy,external_work,damping_work,"
+            "fracture_energy,max_damage,eroded,u_top_x,u_top_y,u_top_z\n"
+        )
     writer.write(solid)
     history.write(_history_line(solid, top))
     t_end = solid.time + duration
@@ -99,13 +111,17 @@ def main(argv: list[str] | None = None) -> int:
             steps = solid.advance(window)
             history.write(_history_line(solid, top))
             if solid.step_count // run["progress_every"] != (solid.step_count - steps) // run[
-                    "progress_every"] or solid.time >= t_end * (1 - 1e-12):
+                "progress_every"
+            ] or solid.time >= t_end * (1 - 1e-12):
                 u = solid.displacement[top].mean(axis=0)
-                print(f"  step {solid.step_count:7d}  t = {solid.time:.5g} s  "
-                      f"KE = {solid.kinetic_energy():.4g} J  U = {solid.strain_energy:.4g} J  "
-                      f"u_top = ({u[0]:.4g}, {u[1]:.4g}, {u[2]:.4g}) m  "
-                      f"max damage {solid.damage.max():.3f}  eroded {int(solid.eroded.sum())}  "
-                      f"[{time.perf_counter() - wall:.1f} s]", flush=True)
+                print(
+                    f"  step {solid.step_count:7d}  t = {solid.time:.5g} s  "
+                    f"KE = {solid.kinetic_energy():.4g} J  U = {solid.strain_energy:.4g} J  "
+                    f"u_top = ({u[0]:.4g}, {u[1]:.4g}, {u[2]:.4g}) m  "
+                    f"max damage {solid.damage.max():.3f}  eroded {int(solid.eroded.sum())}  "
+                    f"[{time.perf_counter() - wall:.1f} s]",
+                    flush=True,
+                )
             if solid.time >= next_frame * (1 - 1e-12):
                 writer.write(solid)
                 next_frame += run["output_interval"]

@@ -30,8 +30,27 @@ __all__ = [
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, cb, dx, s0,
-                force, energy, nbroken, released, v, beta, vsum, with_velocity_sum):
+def bond_forces(
+    u,
+    vol,
+    indptr,
+    partner,
+    bond,
+    chunk_start,
+    bond_len,
+    inv_len,
+    cb,
+    dx,
+    s0,
+    force,
+    energy,
+    nbroken,
+    released,
+    v,
+    beta,
+    vsum,
+    with_velocity_sum,
+):
     """Bond force density sum_j f beta V_j (3.4-3.6) with breaking in tension, never healing.
 
     Writes ``force`` (N, 3) [N/m^3]; ``energy[c]`` the strain energy of the bonds of chunk c
@@ -88,7 +107,9 @@ def bond_forces(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, c
                         continue
                     g = cb[n2] * s / ly  # c0 beta s / |y|: f beta = g y (3.4)
                     vj = vol[j]
-                    e += g * s * ly * vj * bond_len[n2]  # c0 beta s^2 |xi| V_j (times V_i / 2 below)
+                    e += (
+                        g * s * ly * vj * bond_len[n2]
+                    )  # c0 beta s^2 |xi| V_j (times V_i / 2 below)
                     gi = g * vj
                     gj = g * vi
                     fx += gi * yx
@@ -167,8 +188,11 @@ def linear_stiffness_product(w, vol, indptr, partner, bond, chunk_start, inv_len
                     exx = dx * bond[k, 0] * il
                     exy = dx * bond[k, 1] * il
                     exz = dx * bond[k, 2] * il
-                    proj = (exx * (w[j, 0] - w[i, 0]) + exy * (w[j, 1] - w[i, 1])
-                            + exz * (w[j, 2] - w[i, 2]))
+                    proj = (
+                        exx * (w[j, 0] - w[i, 0])
+                        + exy * (w[j, 1] - w[i, 1])
+                        + exz * (w[j, 2] - w[i, 2])
+                    )
                     g = cb[n2] * il * proj
                     out[i, 0] += g * vol[j] * exx
                     out[i, 1] += g * vol[j] * exy
@@ -241,8 +265,24 @@ def drift(u, v, h, free, anchored, v_prescribed, vol, load, damping_force, force
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def rk_stage(u, v, a, du_prev, dv_prev, dt, gamma, zeta, free, anchored, v_prescribed,
-             vol, load, damping_force, force, work):
+def rk_stage(
+    u,
+    v,
+    a,
+    du_prev,
+    dv_prev,
+    dt,
+    gamma,
+    zeta,
+    free,
+    anchored,
+    v_prescribed,
+    vol,
+    load,
+    damping_force,
+    force,
+    work,
+):
     """One stage of the low-storage RK3 (Wray; as in CaNS): q += dt (gamma F + zeta F_prev).
 
     F = (v, a); ``du_prev``/``dv_prev`` hold F of the previous stage and receive this one.
@@ -285,8 +325,9 @@ def kinetic_energy(v, vol, rho, free, out):
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def strain_energy_density(u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, cb, dx,
-                          out):
+def strain_energy_density(
+    u, vol, indptr, partner, bond, chunk_start, bond_len, inv_len, cb, dx, out
+):
     """Strain energy density W_i = (1/2) sum_j w beta V_j, w = c0 s^2 |xi| / 2 [J/m^3].
 
     Each intact bond's energy is split equally between its two particles (3.7 per particle).

@@ -46,16 +46,36 @@ from typing import Any
 __all__ = ["DEFAULTS", "load_scene", "validate_scene"]
 
 DEFAULTS: dict[str, dict[str, Any]] = {
-    "material": {"youngs_modulus": 50.0, "density": 5000.0, "fracture_energy": 1.32e-3,
-                 "horizon_ratio": 2.0, "dimension": "3d", "thickness": None,
-                 "calibration": "lattice"},
-    "lattice": {"shape": [24, 12, 14], "spacing": 1.04e-3, "periodic": [True, True, False],
-                "anchored_layers": 2},
-    "solver": {"integrator": "verlet", "time_step": None, "safety_factor": 0.9,
-               "force_time_step": False, "damping": 1000.0, "background_damping": 0.0},
+    "material": {
+        "youngs_modulus": 50.0,
+        "density": 5000.0,
+        "fracture_energy": 1.32e-3,
+        "horizon_ratio": 2.0,
+        "dimension": "3d",
+        "thickness": None,
+        "calibration": "lattice",
+    },
+    "lattice": {
+        "shape": [24, 12, 14],
+        "spacing": 1.04e-3,
+        "periodic": [True, True, False],
+        "anchored_layers": 2,
+    },
+    "solver": {
+        "integrator": "verlet",
+        "time_step": None,
+        "safety_factor": 0.9,
+        "force_time_step": False,
+        "damping": 1000.0,
+        "background_damping": 0.0,
+    },
     "load": {"surface_traction": [0.0, 0.0, 0.0]},
-    "run": {"duration": 1.0, "output_interval": 0.1, "output_dir": "solid_out",
-            "progress_every": 100},
+    "run": {
+        "duration": 1.0,
+        "output_interval": 0.1,
+        "output_dir": "solid_out",
+        "progress_every": 100,
+    },
 }
 
 
@@ -96,8 +116,11 @@ def validate_scene(scene: dict[str, Any]) -> dict[str, Any]:
     positive("run", "output_interval")
     lat = full["lattice"]
     shape = lat["shape"]
-    if (not isinstance(shape, list) or len(shape) not in (2, 3)
-            or not all(isinstance(n, int) and n >= 1 for n in shape)):
+    if (
+        not isinstance(shape, list)
+        or len(shape) not in (2, 3)
+        or not all(isinstance(n, int) and n >= 1 for n in shape)
+    ):
         _fail("lattice.shape", shape, "[nx, ny, nz] (or [nx, ny] in 2D) of positive integers")
     per = lat["periodic"]
     if not isinstance(per, list) or len(per) != 3 or not all(isinstance(p, bool) for p in per):
@@ -119,8 +142,13 @@ def validate_scene(scene: dict[str, Any]) -> dict[str, Any]:
         _fail("material.dimension", dim, "'3d', 'plane_stress' or 'plane_strain'")
     is_2d = len(shape) == 2 or shape[2] == 1
     if is_2d != (dim != "3d"):
-        _fail("lattice.shape", shape, f"a 2D shape for dimension {dim!r}" if dim != "3d"
-              else "three axes with nz > 1 for dimension '3d'")
+        _fail(
+            "lattice.shape",
+            shape,
+            f"a 2D shape for dimension {dim!r}"
+            if dim != "3d"
+            else "three axes with nz > 1 for dimension '3d'",
+        )
     return full
 
 

@@ -113,7 +113,9 @@ class Solid:
         )
         self.bonds = build_bonds(body, material)
         if threads is None:
-            threads = 1 if self.bonds.n_bonds < self.SERIAL_BONDS else numba.config.NUMBA_NUM_THREADS
+            threads = (
+                1 if self.bonds.n_bonds < self.SERIAL_BONDS else numba.config.NUMBA_NUM_THREADS
+            )
         if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
             raise ValueError(f"threads = {threads!r}: expected 1..{numba.config.NUMBA_NUM_THREADS}")
         self.threads = int(threads)
@@ -134,9 +136,15 @@ class Solid:
         self.fracture_energy_released = 0.0
         self._ke = np.zeros(n)
         self.family_volume = np.zeros(n)
-        K.intact_family_volume(self.volume, self.bonds.indptr, self.bonds.partner,
-                               self.bonds.bond, self.bonds.chunk_start, self.bonds.beta,
-                               self.family_volume)
+        K.intact_family_volume(
+            self.volume,
+            self.bonds.indptr,
+            self.bonds.partner,
+            self.bonds.bond,
+            self.bonds.chunk_start,
+            self.bonds.beta,
+            self.family_volume,
+        )
         if (self.family_volume <= 0).any():
             p = int(np.argmax(self.family_volume <= 0))
             raise ValueError(f"particle {p} at lattice site {body.lattice_index[p]} has no bond")
@@ -195,9 +203,19 @@ class Solid:
 
     def drift(self, h: float) -> None:
         """u += h v (anchored: h v_prescribed), with the work of loads, damping and anchors."""
-        K.drift(self.displacement, self.velocity, h, self.free, self.anchored,
-                self.prescribed_velocity, self.volume, self.load, self.damping_force,
-                self.force, self._work)
+        K.drift(
+            self.displacement,
+            self.velocity,
+            h,
+            self.free,
+            self.anchored,
+            self.prescribed_velocity,
+            self.volume,
+            self.load,
+            self.damping_force,
+            self.force,
+            self._work,
+        )
         self._account_work(h)
 
     def rk_stage(self, dt: float, gamma: float, zeta: float) -> None:
@@ -205,20 +223,50 @@ class Solid:
         if zeta == 0.0:
             self._du_prev[:] = 0.0
             self._dv_prev[:] = 0.0
-        K.rk_stage(self.displacement, self.velocity, self.acceleration, self._du_prev,
-                   self._dv_prev, dt, gamma, zeta, self.free, self.anchored,
-                   self.prescribed_velocity, self.volume, self.load, self.damping_force,
-                   self.force, self._work)
+        K.rk_stage(
+            self.displacement,
+            self.velocity,
+            self.acceleration,
+            self._du_prev,
+            self._dv_prev,
+            dt,
+            gamma,
+            zeta,
+            self.free,
+            self.anchored,
+            self.prescribed_velocity,
+            self.volume,
+            self.load,
+            self.damping_force,
+            self.force,
+            self._work,
+        )
         self._account_work(dt * (gamma + zeta))
 
     def compute_bond_forces(self) -> None:
         """Bond force density (3.4-3.6) at the current displacements; breaks bonds."""
         b = self.bonds
-        K.bond_forces(self.displacement, self.volume, b.indptr, b.partner, b.bond,
-                      b.chunk_start, b.bond_length, b.inverse_length, self._cbeta, self.material.spacing,
-                      self.material.critical_stretch, self.force, self._chunk_energy,
-                      self._chunk_broken, self._chunk_released, self.velocity, b.beta,
-                      self._vsum, self.damping != 0.0)
+        K.bond_forces(
+            self.displacement,
+            self.volume,
+            b.indptr,
+            b.partner,
+            b.bond,
+            b.chunk_start,
+            b.bond_length,
+            b.inverse_length,
+            self._cbeta,
+            self.material.spacing,
+            self.material.critical_stretch,
+            self.force,
+            self._chunk_energy,
+            self._chunk_broken,
+            self._chunk_released,
+            self.velocity,
+            b.beta,
+            self._vsum,
+            self.damping != 0.0,
+        )
         self.fracture_energy_released += float(self._chunk_released.sum())
         self.strain_energy = float(self._chunk_energy.sum())
         self._new_breaks = int(self._chunk_broken.sum())
@@ -232,8 +280,9 @@ class Solid:
         if not self._new_breaks:
             return
         b = self.bonds
-        K.intact_family_volume(self.volume, b.indptr, b.partner, b.bond, b.chunk_start,
-                               b.beta, self.intact_volume)
+        K.intact_family_volume(
+            self.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta, self.intact_volume
+        )
         np.subtract(1.0, self.intact_volume / self.family_volume, out=self.damage)
         detached = (self.intact_volume == 0.0) & ~self.eroded
         if detached.any():
@@ -248,9 +297,19 @@ class Solid:
 
         The neighbourhood velocity sum comes from the last bond-force pass (same velocities).
         """
-        K.acceleration(self.force, self.velocity, self._vsum, self.intact_volume, self.load,
-                       self.free, self.material.density, self.damping, self.background_damping,
-                       self.acceleration, self.damping_force)
+        K.acceleration(
+            self.force,
+            self.velocity,
+            self._vsum,
+            self.intact_volume,
+            self.load,
+            self.free,
+            self.material.density,
+            self.damping,
+            self.background_damping,
+            self.acceleration,
+            self.damping_force,
+        )
 
     def advance_clock(self, dt: float) -> None:
         """time += dt, step += 1."""
@@ -266,10 +325,21 @@ class Solid:
             self.update_damage()
         ke, u = self.kinetic_energy(), self.strain_energy
         total = ke + u
-        expected = (self.initial_energy + self.external_work + self.damping_work
-                    + self.anchor_work - self.fracture_energy_released)
-        scale = max(self.initial_energy, abs(self.external_work) + abs(self.anchor_work)
-                    + abs(self.damping_work) + self.fracture_energy_released, self._energy_floor)
+        expected = (
+            self.initial_energy
+            + self.external_work
+            + self.damping_work
+            + self.anchor_work
+            - self.fracture_energy_released
+        )
+        scale = max(
+            self.initial_energy,
+            abs(self.external_work)
+            + abs(self.anchor_work)
+            + abs(self.damping_work)
+            + self.fracture_energy_released,
+            self._energy_floor,
+        )
         error = abs(total - expected)
         if not math.isfinite(total) or (scale > 0 and error > self.energy_growth_limit * scale):
             raise InstabilityError(
@@ -304,8 +374,9 @@ class Solid:
         self.acceleration += delta
         self.load[:] = new
 
-    def set_prescribed_velocity(self, velocity: Sequence[float] | np.ndarray,
-                                where: np.ndarray | None = None) -> None:
+    def set_prescribed_velocity(
+        self, velocity: Sequence[float] | np.ndarray, where: np.ndarray | None = None
+    ) -> None:
         """Velocity [m/s] of anchored particles (all anchored, or the mask/indices ``where``)."""
         sel = self.anchored if where is None else where
         self.prescribed_velocity[sel] = velocity
@@ -313,8 +384,9 @@ class Solid:
         self._anchors_move = bool(np.any(self.prescribed_velocity != 0.0))
         self.velocity[self.anchored] = self.prescribed_velocity[self.anchored]
 
-    def set_state(self, displacement: np.ndarray | None = None,
-                  velocity: np.ndarray | None = None) -> None:
+    def set_state(
+        self, displacement: np.ndarray | None = None, velocity: np.ndarray | None = None
+    ) -> None:
         """Set u and/or v [SI], recompute forces, and restart the energy balance from here."""
         if displacement is not None:
             self.displacement[:] = displacement
@@ -350,9 +422,19 @@ class Solid:
         """Strain energy density of every particle, (1/2) sum_j w beta V_j [J/m^3]."""
         b = self.bonds
         out = np.zeros(self.n_particles)
-        K.strain_energy_density(self.displacement, self.volume, b.indptr, b.partner, b.bond,
-                                b.chunk_start, b.bond_length, b.inverse_length, self._cbeta,
-                                self.material.spacing, out)
+        K.strain_energy_density(
+            self.displacement,
+            self.volume,
+            b.indptr,
+            b.partner,
+            b.bond,
+            b.chunk_start,
+            b.bond_length,
+            b.inverse_length,
+            self._cbeta,
+            self.material.spacing,
+            out,
+        )
         return out
 
     def momentum(self) -> np.ndarray:

@@ -82,8 +82,9 @@ def _max_frequency(material: PMBMaterial, resolution: int) -> float:
     else:
         g2 = np.stack(np.meshgrid(t, t, indexing="ij"), axis=-1).reshape(-1, 2)
         g = np.concatenate([g2, np.zeros((len(g2), 1))], axis=1)
-    lam = np.concatenate([_dynamical_max(g[s : s + 4096], xi, kb, e)
-                          for s in range(0, len(g), 4096)])
+    lam = np.concatenate(
+        [_dynamical_max(g[s : s + 4096], xi, kb, e) for s in range(0, len(g), 4096)]
+    )
     best = g[np.argmax(lam)]
     ndim = 3 if material.dimension == "3d" else 2
 
@@ -92,8 +93,12 @@ def _max_frequency(material: PMBMaterial, resolution: int) -> float:
         k[0, :ndim] = q * (math.pi / dx)
         return -_dynamical_max(k, xi, kb, e)[0]
 
-    res = minimize(neg, best[:ndim] / (math.pi / dx), method="Nelder-Mead",
-                   options={"xatol": 1e-10, "fatol": 1e-14 * lam.max(), "maxiter": 4000})
+    res = minimize(
+        neg,
+        best[:ndim] / (math.pi / dx),
+        method="Nelder-Mead",
+        options={"xatol": 1e-10, "fatol": 1e-14 * lam.max(), "maxiter": 4000},
+    )
     return math.sqrt(max(-res.fun, lam.max()))
 
 
@@ -128,7 +133,9 @@ def amplification_radius(scheme: str, omega_dt: float, gamma_dt: float = 0.0) ->
     return float(np.max(np.abs(np.linalg.eigvals(m))))
 
 
-def critical_time_step(omega_max: float, scheme: str = "verlet", damping_rate: float = 0.0) -> float:
+def critical_time_step(
+    omega_max: float, scheme: str = "verlet", damping_rate: float = 0.0
+) -> float:
     """Largest dt with every mode up to ``omega_max`` [rad/s] stable.
 
     ``damping_rate`` gamma [1/s] is the largest damping rate of a mode; 0 gives the closed

@@ -33,12 +33,41 @@ from .solid import Solid
 __all__ = ["ParticleWriter", "load_state", "save_state"]
 
 FORMAT_VERSION = 1
-_ARRAYS = ("displacement", "velocity", "acceleration", "force", "damping_force", "load",
-           "prescribed_velocity", "intact_volume", "damage", "eroded", "free")
-_SCALARS = ("step_count", "time", "time_step", "external_work", "damping_work", "anchor_work",
-            "initial_energy", "fracture_energy_released", "bonds_broken", "strain_energy", "_energy_floor")
-_OPTIONS = ("integrator", "damping", "background_damping", "safety_factor",
-            "energy_growth_limit", "check_interval", "threads")
+_ARRAYS = (
+    "displacement",
+    "velocity",
+    "acceleration",
+    "force",
+    "damping_force",
+    "load",
+    "prescribed_velocity",
+    "intact_volume",
+    "damage",
+    "eroded",
+    "free",
+)
+_SCALARS = (
+    "step_count",
+    "time",
+    "time_step",
+    "external_work",
+    "damping_work",
+    "anchor_work",
+    "initial_energy",
+    "fracture_energy_released",
+    "bonds_broken",
+    "strain_energy",
+    "_energy_floor",
+)
+_OPTIONS = (
+    "integrator",
+    "damping",
+    "background_damping",
+    "safety_factor",
+    "energy_growth_limit",
+    "check_interval",
+    "threads",
+)
 
 
 def _checksum(solid: Solid) -> int:
@@ -69,8 +98,12 @@ def save_state(solid: Solid, path: str | os.PathLike) -> None:
         s = f.create_group("state")
         for k in _ARRAYS:
             s.create_dataset(k, data=getattr(solid, k), compression="gzip", compression_opts=1)
-        s.create_dataset("bond_state", data=np.packbits(solid.bonds.bond[:, 3] != 0),
-                         compression="gzip", compression_opts=1)
+        s.create_dataset(
+            "bond_state",
+            data=np.packbits(solid.bonds.bond[:, 3] != 0),
+            compression="gzip",
+            compression_opts=1,
+        )
         s["bond_state"].attrs["n_bonds"] = solid.bonds.n_bonds
     os.replace(tmp, path)
 
@@ -81,17 +114,24 @@ def load_state(path: str | os.PathLike) -> Solid:
         if f.attrs.get("format") != "erosim-peridynamics-state":
             raise ValueError(f"{path}: not a peridynamics state file")
         if int(f.attrs["format_version"]) != FORMAT_VERSION:
-            raise ValueError(f"{path}: format_version {f.attrs['format_version']}, "
-                             f"expected {FORMAT_VERSION}")
+            raise ValueError(
+                f"{path}: format_version {f.attrs['format_version']}, expected {FORMAT_VERSION}"
+            )
         material = PMBMaterial(**json.loads(f.attrs["material"]))
         options = json.loads(f.attrs["options"])
         b = f["body"]
-        body = Body(b["lattice_index"][...], float(b.attrs["spacing"]),
-                    tuple(int(n) for n in b.attrs["shape"]),
-                    tuple(bool(p) for p in b.attrs["periodic"]), b["anchored"][...],
-                    b.attrs["origin"][...], b["volume"][...])
-        solid = Solid(body, material, time_step=float(f.attrs["time_step"]),
-                      force_time_step=True, **options)
+        body = Body(
+            b["lattice_index"][...],
+            float(b.attrs["spacing"]),
+            tuple(int(n) for n in b.attrs["shape"]),
+            tuple(bool(p) for p in b.attrs["periodic"]),
+            b["anchored"][...],
+            b.attrs["origin"][...],
+            b["volume"][...],
+        )
+        solid = Solid(
+            body, material, time_step=float(f.attrs["time_step"]), force_time_step=True, **options
+        )
         if _checksum(solid) != int(f.attrs["bond_checksum"]):
             raise ValueError(f"{path}: the rebuilt bond list differs from the saved one")
         s = f["state"]
@@ -148,8 +188,11 @@ class ParticleWriter:
         return self.directory / name
 
     def _write_collection(self) -> None:
-        rows = "\n".join(f'    <DataSet timestep="{t:.9g}" part="0" file="{name}"/>'
-                         for t, name in self.frames)
-        text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
-                f"  <Collection>\n{rows}\n  </Collection>\n</VTKFile>\n")
+        rows = "\n".join(
+            f'    <DataSet timestep="{t:.9g}" part="0" file="{name}"/>' for t, name in self.frames
+        )
+        text = (
+            '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+            f"  <Collection>\n{rows}\n  </Collection>\n</VTKFile>\n"
+        )
         (self.directory / f"{self.stem}.pvd").write_text(text)

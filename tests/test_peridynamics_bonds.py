@@ -81,9 +81,12 @@ def test_short_periodic_axis_is_refused():
 
 def test_body_from_function_and_mask():
     mat = thesis_material(2)
-    body = Body.from_function(lambda x, y, z: (x - 5e-3) ** 2 + (y - 5e-3) ** 2 < 16e-6,
-                              (11, 11, 3), mat.spacing,
-                              anchored=lambda x, y, z: z < 0.5 * mat.spacing)
+    body = Body.from_function(
+        lambda x, y, z: (x - 5e-3) ** 2 + (y - 5e-3) ** 2 < 16e-6,
+        (11, 11, 3),
+        mat.spacing,
+        anchored=lambda x, y, z: z < 0.5 * mat.spacing,
+    )
     assert 0 < body.n_particles < 11 * 11 * 3
     assert body.anchored.sum() == body.n_particles // 3
     with pytest.raises(ValueError, match="spacing"):

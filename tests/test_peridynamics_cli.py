@@ -28,8 +28,20 @@ def test_plate_shear_scene_runs_and_writes_paraview_and_restart_files(tmp_path, 
     assert "particles_00002.vtu" in (out / "particles.pvd").read_text()
     with h5py.File(out / "state.h5") as f:
         assert f.attrs["time"] == pytest.approx(0.5)  # advance() lands on the window end
-    assert main([str(scene), "--output", str(out), "--restart", str(out / "state.h5"),
-                 "--duration", "0.25"]) == 0
+    assert (
+        main(
+            [
+                str(scene),
+                "--output",
+                str(out),
+                "--restart",
+                str(out / "state.h5"),
+                "--duration",
+                "0.25",
+            ]
+        )
+        == 0
+    )
     rows = np.loadtxt(out / "history.csv", delimiter=",", skiprows=1)
     assert rows[-1, 0] == pytest.approx(0.75)
 

@@ -23,8 +23,10 @@ def _block(mat):
     body = Body.box(shape, mat.spacing)
     body.anchored[:] = True  # prescribed homogeneous field, no dynamics
     solid = Solid(body, mat)
-    centre = np.flatnonzero((body.lattice_index[:, :2] == n // 2).all(axis=1)
-                            & (body.lattice_index[:, 2] == (n // 2 if mat.dimension == "3d" else 0)))
+    centre = np.flatnonzero(
+        (body.lattice_index[:, :2] == n // 2).all(axis=1)
+        & (body.lattice_index[:, 2] == (n // 2 if mat.dimension == "3d" else 0))
+    )
     return solid, int(centre[0])
 
 
@@ -45,7 +47,8 @@ def _lattice_sum_energy(mat, s):
 def _continuum_energy(mat, s):
     E = mat.youngs_modulus
     return {"3d": 4.5 * mat.bulk_modulus, "plane_stress": 1.5 * E, "plane_strain": 1.6 * E}[
-        mat.dimension] * s**2  # 9 k s^2/2; 2D equibiaxial: E/(1-nu) s^2, 2(lambda+mu) s^2
+        mat.dimension
+    ] * s**2  # 9 k s^2/2; 2D equibiaxial: E/(1-nu) s^2, 2(lambda+mu) s^2
 
 
 @pytest.mark.parametrize("dimension", ["3d", "plane_stress", "plane_strain"])
@@ -106,7 +109,12 @@ def _lattice_shear_modulus(mat):
     r = np.sqrt((n * n).sum(axis=1))
     beta = partial_volume_factor(r, mat.horizon, mat.spacing)
     e = n / r[:, None]
-    return 0.5 * mat.micromodulus * mat.particle_volume * (beta * r * e[:, 0] ** 2 * e[:, 1] ** 2).sum()
+    return (
+        0.5
+        * mat.micromodulus
+        * mat.particle_volume
+        * (beta * r * e[:, 0] ** 2 * e[:, 1] ** 2).sum()
+    )
 
 
 @pytest.mark.parametrize("dimension", ["3d", "plane_stress", "plane_strain"])

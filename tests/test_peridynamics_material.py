@@ -91,7 +91,9 @@ def test_lattice_calibration_rescales_by_the_lattice_ratios():
     bulk, fracture = lat.lattice_ratios
     assert lat.micromodulus * bulk == pytest.approx(cont.micromodulus, rel=1e-14)
     # G ~ c0 s0^2: the lattice product over the continuum one is 1 / fracture ratio
-    ratio = lat.micromodulus * lat.critical_stretch**2 / (cont.micromodulus * cont.critical_stretch**2)
+    ratio = (
+        lat.micromodulus * lat.critical_stretch**2 / (cont.micromodulus * cont.critical_stretch**2)
+    )
     assert ratio * fracture == pytest.approx(1.0, rel=1e-14)
 
 
