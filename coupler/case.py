@@ -139,17 +139,34 @@ def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
 
 
 def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
-    """Load a state saved by :func:`save_state`, checking that it fits the scene's mesh."""
+    """Load a state saved by :func:`save_state` onto the scene's mesh.
+
+    The state must have the scene's box and grid; or, for a scene with a plate, the box and grid
+    of the channel above the plate (a rigid-wall state then starts the flow over the plate, and
+    the plate's cells start at rest).
+    """
     with np.load(path) as data:
         meta = json.loads(str(data["meta"]))
-        d = scene["domain"]
-        for key in ("nx", "ny", "nz", "lx", "ly", "lz"):
-            if not np.isclose(meta[key], d[key]):
-                raise SceneError(
-                    f"[flow] initial_state = {path.name}: its mesh has {key} = {meta[key]}, "
-                    f"the scene has [domain] {key} = {d[key]}; use a state of the same box and grid"
-                )
-        return {"U": data["U"], "p": data["p"], "meta": meta}
+        u, p = data["U"], data["p"]
+    d = scene["domain"]
+    layers = round(plate_top(scene) / scene.cell_size)
+    above = {**d, "nz": d["nz"] - layers, "lz": d["lz"] - plate_top(scene)}
+    for target, shift in ((d, 0), (above, layers)):
+        if all(np.isclose(meta[k], target[k]) for k in ("nx", "ny", "nz", "lx", "ly", "lz")):
+            break
+    else:
+        raise SceneError(
+            f"[flow] initial_state = {path.name}: its mesh ({meta['nx']} x {meta['ny']} x "
+            f"{meta['nz']} cells, box {meta['lx']} x {meta['ly']} x {meta['lz']}) fits neither "
+            f"the scene's ({d['nx']} x {d['ny']} x {d['nz']}) nor the channel above its plate"
+        )
+    per_layer = d["nx"] * d["ny"]
+    u_full = np.zeros((scene.ncells, 3), dtype=u.dtype)
+    p_full = np.zeros(scene.ncells, dtype=p.dtype)
+    u_full[shift * per_layer:] = u
+    p_full[shift * per_layer:] = p
+    p_full[:shift * per_layer] = np.tile(p[:per_layer], shift) if shift else p_full[:0]
+    return {"U": u_full, "p": p_full, "meta": meta}
 
 
 def _get(d: Any, dotted: str) -> Any:

@@ -118,7 +118,7 @@ class FluidProcess:
     def send_markers(self, markers: Markers) -> None:
         """Markers for the next window (``markers.window_steps`` fluid steps)."""
         assert self.channel is not None
-        self.channel.send(Kind.MARKERS, markers.encode())
+        self.channel.send(Kind.MARKERS, markers.parts())
 
     def receive_forces(self) -> Forces:
         """The window-averaged forces of the fluid on the markers."""

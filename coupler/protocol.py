@@ -148,10 +148,15 @@ class Markers:
         if self.window_steps < 1:
             raise ValueError(f"window_steps = {self.window_steps}: expected at least 1")
 
-    def encode(self) -> bytes:
+    def parts(self) -> list[bytes | memoryview]:
+        """The payload as buffers, sent back to back without copying the arrays."""
         n = len(self.positions)
-        return (struct.pack("<iid", n, self.window_steps, self.time) + self.positions.tobytes()
-                + self.velocities.tobytes() + self.volumes.tobytes() + self.active.tobytes())
+        return [struct.pack("<iid", n, self.window_steps, self.time),
+                *(memoryview(a).cast("B") for a in
+                  (self.positions, self.velocities, self.volumes, self.active))]
+
+    def encode(self) -> bytes:
+        return b"".join(self.parts())
 
     @classmethod
     def decode(cls, payload: bytes) -> Markers:

@@ -15,7 +15,16 @@ import time
 from pathlib import Path
 from typing import Self
 
-from .protocol import HEADER, Kind, PeerError, ProtocolError, decode_header, encode_frame
+from .protocol import (
+    HEADER,
+    MAGIC,
+    PROTOCOL_VERSION,
+    Kind,
+    PeerError,
+    ProtocolError,
+    decode_header,
+    encode_frame,
+)
 
 __all__ = ["Channel", "FileChannel", "SocketChannel", "SocketListener"]
 
@@ -25,7 +34,8 @@ class Channel:
 
     peer = "peer"
 
-    def send(self, kind: Kind, payload: bytes = b"") -> None:
+    def send(self, kind: Kind, payload: bytes | list[bytes | memoryview] = b"") -> None:
+        """Send one frame; ``payload`` may be a list of buffers (sent without joining)."""
         raise NotImplementedError
 
     def receive(self, timeout: float | None = None) -> tuple[Kind, bytes]:
@@ -63,33 +73,37 @@ class SocketChannel(Channel):
     def __init__(self, sock: socket.socket, peer: str = "fluid", timeout: float = 600.0) -> None:
         self.sock, self.peer, self.timeout = sock, peer, timeout
 
-    def send(self, kind: Kind, payload: bytes = b"") -> None:
+    def send(self, kind: Kind, payload: bytes | list[bytes | memoryview] = b"") -> None:
+        parts = payload if isinstance(payload, list) else [payload]
+        length = sum(memoryview(p).nbytes for p in parts)
         try:
-            self.sock.sendall(encode_frame(kind, payload))
+            self.sock.sendall(HEADER.pack(MAGIC, PROTOCOL_VERSION, int(kind), 0, length))
+            for part in parts:
+                self.sock.sendall(part)
         except OSError as exc:
             raise ProtocolError(f"sending {kind.name} to the {self.peer} failed: the "
                                 f"{self.peer} has gone ({exc})") from None
 
     def _exact(self, n: int, what: str, deadline: float) -> bytes:
-        chunks, got = [], 0
+        buf = bytearray(n)
+        view, got = memoryview(buf), 0
         while got < n:
             left = deadline - time.monotonic()
             if left <= 0:
                 raise ProtocolError(f"no {what} from the {self.peer} within {self.timeout:g} s")
             self.sock.settimeout(left)
             try:
-                chunk = self.sock.recv(min(n - got, 1 << 20))
+                count = self.sock.recv_into(view[got:])
             except TimeoutError:
                 raise ProtocolError(
                     f"no {what} from the {self.peer} within {self.timeout:g} s") from None
             except OSError as exc:
                 raise ProtocolError(f"receiving from the {self.peer} failed: {exc}") from None
-            if not chunk:
+            if not count:
                 raise ProtocolError(f"the {self.peer} closed the connection while the coupler "
                                     f"waited for {what}")
-            chunks.append(chunk)
-            got += len(chunk)
-        return b"".join(chunks)
+            got += count
+        return bytes(buf) if n <= HEADER.size else buf
 
     def _receive(self, timeout: float | None) -> tuple[Kind, bytes]:
         timeout = self.timeout if timeout is None else timeout
@@ -147,6 +161,8 @@ class SocketListener:
                     raise ProtocolError(f"the {peer} did not connect to {self.path} "
                                         f"within {self.timeout:g} s") from None
         conn.settimeout(None)
+        for option in (socket.SO_SNDBUF, socket.SO_RCVBUF):
+            conn.setsockopt(socket.SOL_SOCKET, option, 8 << 20)
         return SocketChannel(conn, peer=peer, timeout=self.timeout)
 
     def close(self) -> None:
@@ -173,10 +189,12 @@ class FileChannel(Channel):
         self.sent = self.received = 0
         (self.dir / f"{me}.pid").write_text(f"{os.getpid()}\n")
 
-    def send(self, kind: Kind, payload: bytes = b"") -> None:
+    def send(self, kind: Kind, payload: bytes | list[bytes | memoryview] = b"") -> None:
+        parts = payload if isinstance(payload, list) else [payload]
         target = self.dir / f"{self.me}_to_{self.peer}.{self.sent}.frame"
         tmp = target.with_suffix(".tmp")
-        tmp.write_bytes(encode_frame(kind, payload))
+        with open(tmp, "wb") as out:
+            out.write(encode_frame(kind, b"".join(parts)))
         os.replace(tmp, target)
         self.sent += 1
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Compile every fvOption under openfoam_case/src/<name>/ (each with a Make/ folder) into
-# build/foam/lib/lib<name>.so. Handles zero or many options; re-running rebuilds only what changed.
+# build/foam/lib/lib<name>.so, and every utility under openfoam_case/apps/<name>/ into
+# build/foam/bin/<name>. Handles zero or many; re-running rebuilds only what changed.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck source=env.sh
@@ -17,3 +18,14 @@ for make_dir in "$root"/openfoam_case/src/*/Make; do
   n=$((n + 1))
 done
 echo "[build] $n fvOption(s) built"
+m=0
+mkdir -p "$FOAM_USER_APPBIN"
+for make_dir in "$root"/openfoam_case/apps/*/Make; do
+  [ -d "$make_dir" ] || continue
+  src="$(dirname "$make_dir")"; name="$(basename "$src")"
+  log="$root/build/logs/wmake-$name.log"
+  echo "[build] utility $name -> $FOAM_USER_APPBIN (log: $log)"
+  (cd "$src" && set +u && wmake) >"$log" 2>&1 || { tail -30 "$log"; echo "[build] ERROR: $name failed to compile" >&2; exit 1; }
+  m=$((m + 1))
+done
+echo "[build] $m utility(ies) built"

@@ -22,7 +22,7 @@ unset _erosim_had_u
 export FOAM_USER_LIBBIN="$_erosim_root/build/foam/lib"
 export FOAM_USER_APPBIN="$_erosim_root/build/foam/bin"
 # Debian's binaries and libraries first (the source tree has none built), the project's libraries first of all.
-export PATH="/usr/bin:$PATH:$WM_PROJECT_DIR/wmake"
+export PATH="/usr/bin:$FOAM_USER_APPBIN:$PATH:$WM_PROJECT_DIR/wmake"
 export LD_LIBRARY_PATH="$FOAM_USER_LIBBIN:/usr/lib/openfoam:${LD_LIBRARY_PATH:-}"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 unset _erosim_root

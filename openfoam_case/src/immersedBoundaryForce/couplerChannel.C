@@ -206,16 +206,15 @@ void Foam::ibm::couplerChannel::send
     const std::vector<char>& payload
 )
 {
-    std::vector<char> frame(headerSize + payload.size());
+    char header[headerSize];
     const uint32_t version = protocolVersion, reserved = 0;
     const uint64_t length = payload.size();
-    std::memcpy(frame.data(), magic, 4);
-    std::memcpy(frame.data() + 4, &version, 4);
-    std::memcpy(frame.data() + 8, &kind, 4);
-    std::memcpy(frame.data() + 12, &reserved, 4);
-    std::memcpy(frame.data() + 16, &length, 8);
-    std::copy(payload.begin(), payload.end(), frame.begin() + headerSize);
-    writeFrame(frame);
+    std::memcpy(header, magic, 4);
+    std::memcpy(header + 4, &version, 4);
+    std::memcpy(header + 8, &kind, 4);
+    std::memcpy(header + 12, &reserved, 4);
+    std::memcpy(header + 16, &length, 8);
+    writeFrame(header, payload);
     ++nSent_;
 }
 
@@ -333,6 +332,10 @@ Foam::ibm::socketChannel::socketChannel(const fileName& address, scalar timeout)
     tv.tv_usec = long((timeout_ - tv.tv_sec)*1e6);
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
     ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof(tv));
+    // Large buffers: a window's markers (about 60 bytes each) pass in few system calls.
+    const int bufferSize = 8 << 20;
+    ::setsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &bufferSize, sizeof(bufferSize));
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bufferSize, sizeof(bufferSize));
 }
 
 
@@ -351,20 +354,29 @@ std::string Foam::ibm::socketChannel::describe() const
 }
 
 
-void Foam::ibm::socketChannel::writeFrame(const std::vector<char>& frame)
+void Foam::ibm::socketChannel::writeFrame
+(
+    const char* header,
+    const std::vector<char>& payload
+)
 {
-    size_t done = 0;
-    while (done < frame.size())
+    const char* parts[2] = {header, payload.data()};
+    const size_t sizes[2] = {headerSize, payload.size()};
+    for (int i = 0; i < 2; ++i)
     {
-        const ssize_t n = ::send(fd_, frame.data() + done, frame.size() - done, MSG_NOSIGNAL);
-        if (n <= 0)
+        size_t done = 0;
+        while (done < sizes[i])
         {
-            if (n < 0 && errno == EINTR) continue;
-            usable_ = false;
-            fail(std::string("sending failed: the coupler has gone (")
-                + std::strerror(errno) + ")");
+            const ssize_t n = ::send(fd_, parts[i] + done, sizes[i] - done, MSG_NOSIGNAL);
+            if (n <= 0)
+            {
+                if (n < 0 && errno == EINTR) continue;
+                usable_ = false;
+                fail(std::string("sending failed: the coupler has gone (")
+                    + std::strerror(errno) + ")");
+            }
+            done += size_t(n);
         }
-        done += size_t(n);
     }
 }
 
@@ -432,13 +444,18 @@ bool Foam::ibm::fileChannel::peerAlive() const
 }
 
 
-void Foam::ibm::fileChannel::writeFrame(const std::vector<char>& frame)
+void Foam::ibm::fileChannel::writeFrame
+(
+    const char* header,
+    const std::vector<char>& payload
+)
 {
     const fileName target(dir_/("fluid_to_coupler." + std::to_string(nSent_) + ".frame"));
     const fileName tmp(target + ".tmp");
     {
         std::ofstream out(tmp.c_str(), std::ios::binary);
-        out.write(frame.data(), std::streamsize(frame.size()));
+        out.write(header, std::streamsize(headerSize));
+        out.write(payload.data(), std::streamsize(payload.size()));
         if (!out)
         {
             usable_ = false;

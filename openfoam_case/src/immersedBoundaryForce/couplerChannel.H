@@ -131,7 +131,7 @@ protected:
         //- False once the peer is known to be gone
         bool usable_;
 
-        virtual void writeFrame(const std::vector<char>& frame) = 0;
+        virtual void writeFrame(const char* header, const std::vector<char>& payload) = 0;
         virtual void readExact(char* buf, size_t n, const char* what) = 0;
         virtual void beginFrame() {}
         virtual void endFrame() {}
@@ -166,7 +166,7 @@ class socketChannel
     int fd_;
     fileName address_;
 
-    void writeFrame(const std::vector<char>& frame) override;
+    void writeFrame(const char* header, const std::vector<char>& payload) override;
     void readExact(char* buf, size_t n, const char* what) override;
 
 public:
@@ -186,7 +186,7 @@ class fileChannel
     std::vector<char> inbox_;
     size_t inPos_;
 
-    void writeFrame(const std::vector<char>& frame) override;
+    void writeFrame(const char* header, const std::vector<char>& payload) override;
     void readExact(char* buf, size_t n, const char* what) override;
     void beginFrame() override;
     void endFrame() override;
