@@ -45,8 +45,8 @@ CASE_INFO = "erosim_case.json"
 
 #: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
 OWNED_ENTRIES: dict[str, list[str]] = {
-    "system/controlDict": ["endTime", "deltaT", "writeInterval", "purgeWrite", "maxCo",
-                           "maxDeltaT", "libs"],
+    "system/controlDict": ["endTime", "deltaT", "writeControl", "writeInterval", "purgeWrite",
+                           "maxCo", "maxDeltaT", "libs"],
     "system/blockMeshDict": ["vertices", "blocks"],
     "system/fvSolution": ["solvers.p", "solvers.pFinal.tolerance", "solvers.U.tolerance",
                           "PIMPLE.nOuterCorrectors", "PIMPLE.nCorrectors"],
@@ -213,13 +213,19 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
         selection = {"momentumSource.selectionMode": "all", "momentumSource.cellZone": _DELETE,
                      "ibm": _DELETE}
         libs = []
+    c = scene["coupling"]
+    if c["enabled"]:  # the fluid writes at the window ends of the coupler's checkpoints
+        write = {"writeControl": "timeStep",
+                 "writeInterval": c["window_steps"] * c["checkpoint_every"]}
+    else:
+        write = {"writeControl": "adjustableRunTime", "writeInterval": t["write_interval"]}
     big = 10 * max(lx, ly, lz)
     fluid_box = f"({-big:g} {-big:g} {plate_top(scene):.12g}) ({big:g} {big:g} {big:g})"
     return {
         "system/controlDict": {
-            "endTime": t["end_time"], "deltaT": t["initial_dt"],
-            "writeInterval": t["write_interval"], "purgeWrite": t["purge_write"],
-            "maxCo": t["max_courant"], "maxDeltaT": t["max_dt"], "libs": libs,
+            "endTime": t["end_time"], "deltaT": t["initial_dt"], **write,
+            "purgeWrite": t["purge_write"], "maxCo": t["max_courant"], "maxDeltaT": t["max_dt"],
+            "libs": libs,
         },
         "system/topoSetDict": {"actions": _topo_actions(fluid_box)},
         "system/blockMeshDict": {

@@ -22,9 +22,11 @@ __all__ = [
     "Forces",
     "Hello",
     "Kind",
+    "Loads",
     "Markers",
     "PeerError",
     "ProtocolError",
+    "State",
     "decode_header",
     "encode_frame",
     "write_marker_file",
@@ -45,6 +47,9 @@ class Kind(enum.IntEnum):
     STOP = 4
     ERROR = 5
     BYE = 6
+    LOADS = 7
+    STATE = 8
+    SAVE = 9
 
 
 class ProtocolError(RuntimeError):
@@ -78,6 +83,11 @@ def decode_header(header: bytes) -> tuple[Kind, int]:
     if length > MAX_PAYLOAD:
         raise ProtocolError(f"implausible payload length {length}")
     return kind, length
+
+
+def _buffer(a: np.ndarray) -> bytes | memoryview:
+    """A C-contiguous array's bytes without a copy (empty arrays give b"")."""
+    return memoryview(a).cast("B") if a.size else b""
 
 
 class _Reader:
@@ -152,7 +162,7 @@ class Markers:
         """The payload as buffers, sent back to back without copying the arrays."""
         n = len(self.positions)
         return [struct.pack("<iid", n, self.window_steps, self.time),
-                *(memoryview(a).cast("B") for a in
+                *(_buffer(a) for a in
                   (self.positions, self.velocities, self.volumes, self.active))]
 
     def encode(self) -> bytes:
@@ -200,6 +210,74 @@ class Forces:
         forces = r.doubles(3 * n).reshape(n, 3).copy()
         r.end()
         return cls(steps, time, duration, total, float(residual), forces)
+
+
+@dataclass
+class Loads:
+    """LOADS (coupler -> solid): advance by ``duration`` [s] under loads [N/m^3] per particle."""
+
+    duration: float
+    loads: np.ndarray
+
+    def parts(self) -> list[bytes | memoryview]:
+        loads = np.ascontiguousarray(self.loads, dtype="<f8").reshape(-1, 3)
+        return [struct.pack("<id", len(loads), self.duration), _buffer(loads)]
+
+    def encode(self) -> bytes:
+        return b"".join(self.parts())
+
+    @classmethod
+    def decode(cls, payload: bytes) -> Loads:
+        r = _Reader(payload, "LOADS")
+        (n,) = (int(v) for v in r.ints(1))
+        (duration,) = r.doubles()
+        loads = r.doubles(3 * n).reshape(n, 3).copy()
+        r.end()
+        return cls(float(duration), loads)
+
+
+@dataclass
+class State:
+    """STATE (solid -> coupler): the solid after a window, SI units.
+
+    ``broken`` holds the bonds that broke in the window as (i, j) particle pairs and
+    ``broken_vector`` their deformed bond vectors x_j - x_i at the end of the window [m].
+    """
+
+    time: float
+    substeps: int
+    positions: np.ndarray
+    velocities: np.ndarray
+    damage: np.ndarray
+    eroded: np.ndarray
+    broken: np.ndarray
+    broken_vector: np.ndarray
+
+    def parts(self) -> list[bytes | memoryview]:
+        n, nb = len(self.positions), len(self.broken)
+        arrays = [np.ascontiguousarray(self.positions, dtype="<f8"),
+                  np.ascontiguousarray(self.velocities, dtype="<f8"),
+                  np.ascontiguousarray(self.damage, dtype="<f8"),
+                  np.ascontiguousarray(self.eroded, dtype="<i4"),
+                  np.ascontiguousarray(self.broken, dtype="<i4").reshape(nb, 2),
+                  np.ascontiguousarray(self.broken_vector, dtype="<f8").reshape(nb, 3)]
+        return [struct.pack("<iiid", n, self.substeps, nb, self.time),
+                *(_buffer(a) for a in arrays)]
+
+    def encode(self) -> bytes:
+        return b"".join(self.parts())
+
+    @classmethod
+    def decode(cls, payload: bytes) -> State:
+        r = _Reader(payload, "STATE")
+        n, substeps, nb = (int(v) for v in r.ints(3))
+        (time,) = r.doubles()
+        state = cls(float(time), substeps, r.doubles(3 * n).reshape(n, 3).copy(),
+                    r.doubles(3 * n).reshape(n, 3).copy(), r.doubles(n).copy(),
+                    r.ints(n).astype(bool), r.ints(2 * nb).reshape(nb, 2).copy(),
+                    r.doubles(3 * nb).reshape(nb, 3).copy())
+        r.end()
+        return state
 
 
 def write_marker_file(path: str | Path, markers: Markers) -> None:

@@ -123,6 +123,45 @@ SCHEMA: dict[str, dict[str, Key]] = {
                        "plate written with the case) or 'coupler' (each coupling window)",
                        _one_of("file", "coupler"), "file or coupler"),
     },
+    "units": {
+        "length": Key(_NUM, 0.1, "L0 [m]: the length scale (channel height; thesis 0.1)",
+                      _positive, "> 0"),
+        "velocity": Key(_NUM, 0.5, "U0 [m/s]: the bulk velocity (thesis 0.5)", _positive, "> 0"),
+        "fluid_density": Key(_NUM, 1000.0, "rho_f [kg/m^3] (thesis 1000)", _positive, "> 0"),
+    },
+    "solid": {
+        "youngs_modulus": Key(_NUM, 50.0, "E [Pa] of the PMB plate (thesis 50)", _positive, "> 0"),
+        "density": Key(_NUM, 5000.0, "rho_s [kg/m^3] (thesis 5000)", _positive, "> 0"),
+        "fracture_energy": Key(_NUM, 1.32e-3, "G0 [J/m^2] (thesis 1.32e-3)", _positive, "> 0"),
+        "horizon_ratio": Key(_NUM, 2.0, "m = delta/dx (thesis 2)", lambda v: v >= 1, ">= 1"),
+        "calibration": Key(str, "continuum", "'continuum' (thesis: 3.8-3.13) or 'lattice' (c0, s0 "
+                           "rescaled to the discrete lattice's bulk and fracture energies)",
+                           _one_of("continuum", "lattice"), "continuum or lattice"),
+        "dimension": Key(str, "3d", "'3d', or 'plane_strain' for a 2D scene with one cell in y",
+                         _one_of("3d", "plane_strain"), "3d or plane_strain"),
+        "damping": Key(_NUM, 1000.0, "c of eq. 4.7 [kg/(m^3 s)] (thesis 1000)",
+                       lambda v: v >= 0, ">= 0"),
+        "background_damping": Key(_NUM, 0.0, "absolute damping -c_b v [kg/(m^3 s)] for relaxing "
+                                  "to a static state (0: the thesis's model)",
+                                  lambda v: v >= 0, ">= 0"),
+        "anchored_layers": Key(int, 2, "fixed particle layers under the plate (thesis 2)",
+                               lambda v: v >= 1, ">= 1"),
+        "integrator": Key(str, "verlet", "'verlet' or 'rk3'", _one_of("verlet", "rk3"),
+                          "verlet or rk3"),
+        "safety_factor": Key(_NUM, 0.9, "solid step as a fraction of its computed stability "
+                             "bound", lambda v: 0 < v <= 1, "in (0, 1]"),
+    },
+    "coupling": {
+        "enabled": Key(bool, False, "two-way coupling with the peridynamic plate (needs [plate])"),
+        "window_steps": Key(int, 10, "fluid steps per coupling window", _positive_int, ">= 1"),
+        "scheme": Key(str, "serial", "'serial' (fluid, then solid) or 'parallel' (both at once, "
+                      "the solid lagged by one window)", _one_of("serial", "parallel"),
+                      "serial or parallel"),
+        "spinup_windows": Key(int, 0, "fluid-only windows first (rigid plate at rest)",
+                              lambda v: v >= 0, ">= 0"),
+        "checkpoint_every": Key(int, 10, "windows between checkpoints of all three processes",
+                                _positive_int, ">= 1"),
+    },
     "exchange": {
         "transport": Key(str, "socket", "fluid-coupler channel: 'socket' (Unix domain socket) or "
                          "'file' (frame files, for file systems shared between machines)",
@@ -258,6 +297,15 @@ def _check_consistency(scene: Scene) -> None:
         if round(layers) > d["nz"] - 4:
             raise SceneError(f"[plate] height = {p['height']:g} leaves fewer than 4 fluid cells "
                              f"above the plate (nz = {d['nz']})")
+    c = scene["coupling"]
+    if c["enabled"]:
+        if not p["enabled"]:
+            raise SceneError("[coupling] enabled = true needs a plate: [plate] enabled = true")
+        if p["markers"] != "coupler":
+            raise SceneError("[coupling] enabled = true needs [plate] markers = 'coupler'")
+        if scene["solid"]["dimension"] == "plane_strain" and d["ny"] != 1:
+            raise SceneError(f"[solid] dimension = 'plane_strain' needs one cell in y: "
+                             f"[domain] ny = 1 (found {d['ny']})")
     f = scene["flow"]
     if f["initial"] == "state":
         if not f["initial_state"]:

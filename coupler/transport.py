@@ -33,6 +33,7 @@ class Channel:
     """One end of a frame channel."""
 
     peer = "peer"
+    me = "coupler"
 
     def send(self, kind: Kind, payload: bytes | list[bytes | memoryview] = b"") -> None:
         """Send one frame; ``payload`` may be a list of buffers (sent without joining)."""
@@ -52,7 +53,7 @@ class Channel:
     def fail(self, message: str) -> None:
         """Tell the peer we give up (if it still listens), then raise."""
         try:
-            self.send(Kind.ERROR, f"coupler: {message}".encode())
+            self.send(Kind.ERROR, f"{self.me}: {message}".encode())
         except (OSError, ProtocolError):
             pass
         raise ProtocolError(message)
@@ -70,8 +71,9 @@ class Channel:
 class SocketChannel(Channel):
     """A connected Unix domain socket."""
 
-    def __init__(self, sock: socket.socket, peer: str = "fluid", timeout: float = 600.0) -> None:
-        self.sock, self.peer, self.timeout = sock, peer, timeout
+    def __init__(self, sock: socket.socket, peer: str = "fluid", timeout: float = 600.0,
+                 me: str = "coupler") -> None:
+        self.sock, self.peer, self.timeout, self.me = sock, peer, timeout, me
 
     def send(self, kind: Kind, payload: bytes | list[bytes | memoryview] = b"") -> None:
         parts = payload if isinstance(payload, list) else [payload]
@@ -100,7 +102,7 @@ class SocketChannel(Channel):
             except OSError as exc:
                 raise ProtocolError(f"receiving from the {self.peer} failed: {exc}") from None
             if not count:
-                raise ProtocolError(f"the {self.peer} closed the connection while the coupler "
+                raise ProtocolError(f"the {self.peer} closed the connection while the {self.me} "
                                     f"waited for {what}")
             got += count
         return bytes(buf) if n <= HEADER.size else buf

@@ -1,0 +1,373 @@
+"""The coupling loop: windows of fluid steps and solid subcycles, erosion, checkpoints.
+
+One window (serial scheme), as a flat sequence:
+
+1. markers from the solid's state (SI -> fluid units) to the fluid;
+2. the fluid advances ``window_steps`` steps and returns its window-mean marker forces;
+3. loads b = f* F / dV (the reaction: exactly minus what the fluid received) to the solid, which
+   advances the window's physical duration in stable substeps and returns its state;
+4. particles that reached damage 1 are detached: recorded, and switched off as markers;
+5. history row; checkpoint of all three processes every ``checkpoint_every`` windows.
+
+The parallel scheme sends the markers and the previous window's loads at once, so that the
+fluid and the solid run at the same time; the solid lags one window behind the fluid.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from .case import read_case_info
+from .fluid import FluidFinished, FluidProcess
+from .foam import foam_environment
+from .history import History
+from .plate import plate_from_scene
+from .protocol import Forces, Hello, Kind, Loads, ProtocolError, State
+from .scene import Scene, scene_from_dict
+from .transport import Channel, FileChannel, SocketListener
+
+__all__ = ["CoupledRun", "RunSummary", "latest_checkpoint"]
+
+
+@dataclass
+class RunSummary:
+    """What a coupled run did."""
+
+    windows: int = 0
+    coupled_windows: int = 0
+    fluid_time: float = 0.0
+    eroded: int = 0
+    first_detachment_window: int | None = None
+    timings: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    ended_by: str = ""
+
+
+def latest_checkpoint(case: Path) -> int | None:
+    """The newest window with a complete checkpoint (coupler, solid and fluid)."""
+    best = None
+    for path in (case / "checkpoints").glob("coupler_*.json"):
+        w = int(path.stem.split("_")[1])
+        info = json.loads(path.read_text())
+        if (case / "checkpoints" / f"solid_{w}.h5").exists() and _time_dir(case, info["fluid_time"]):
+            best = w if best is None else max(best, w)
+    return best
+
+
+def _time_dir(case: Path, t: float) -> Path | None:
+    for d in case.iterdir():
+        try:
+            if d.is_dir() and abs(float(d.name) - t) <= 1e-9 * max(1.0, abs(t)):
+                return d
+        except ValueError:
+            continue
+    return None
+
+
+class CoupledRun:
+    """A coupled case: fluid (pimpleFoam + IBM option), solid process, and this coupler.
+
+    Parameters
+    ----------
+    case
+        The case folder written by ``erosim case`` for a scene with ``[coupling] enabled``.
+    nranks
+        MPI ranks of the fluid.
+    restart
+        Continue from the latest complete checkpoint.
+    launch
+        Start both solvers here; False attaches to solvers started by a job script.
+    """
+
+    def __init__(self, case: str | Path, nranks: int = 1, restart: bool = False,
+                 launch: bool = True, stream: TextIO | None = sys.stdout) -> None:
+        self.case = Path(case)
+        info = read_case_info(self.case)
+        self.scene: Scene = scene_from_dict(info["scene"])
+        self.coupling = self.scene["coupling"]
+        self.plate = plate_from_scene(self.scene)
+        self.scaling = self.plate.scaling
+        self.nranks, self.launch, self.stream = nranks, launch, stream
+        self.window = 0
+        self.restart_window = latest_checkpoint(self.case) if restart else None
+        if restart and self.restart_window is None:
+            raise FileNotFoundError(f"{self.case}: no complete checkpoint to restart from")
+        self.fluid: FluidProcess | None = None
+        self.solid_channel: Channel | None = None
+        self.solid_proc: subprocess.Popen[bytes] | None = None
+        self._listener: SocketListener | None = None
+        self.history: History | None = None
+        self.state: State | None = None
+        self.pending: tuple[np.ndarray, float] | None = None  # parallel: loads, duration
+        self.summary = RunSummary()
+
+    # -- start and stop ---------------------------------------------------------------------
+    def _prepare_restart(self) -> None:
+        w = self.restart_window
+        assert w is not None
+        info = json.loads((self.case / "checkpoints" / f"coupler_{w}.json").read_text())
+        keep = _time_dir(self.case, info["fluid_time"])
+        assert keep is not None
+        later = [d for d in self.case.iterdir() if d.is_dir() and _is_time(d.name)
+                 and float(d.name) > float(keep.name) + 1e-12]
+        if later:  # written after the checkpoint: kept aside, never deleted
+            aside = self.case / "after_checkpoint" / time.strftime("%Y%m%d-%H%M%S")
+            aside.mkdir(parents=True)
+            for d in later:
+                shutil.move(str(d), aside / d.name)
+        for d in self.case.glob("processor*"):
+            shutil.rmtree(d)
+        self.window = w
+        pending = self.case / "checkpoints" / f"coupler_{w}.npz"
+        if pending.exists():
+            with np.load(pending) as data:
+                self.pending = (data["loads"], float(data["duration"]))
+
+    def _start_solid(self) -> None:
+        ex = self.scene["exchange"]
+        timeout = float(ex["timeout"])
+        if ex["transport"] == "socket":
+            path = self.case / Path(ex["address"]).parent / "solid.sock"
+            self._listener = SocketListener(path, timeout)
+        else:
+            self.solid_channel = FileChannel(self.case / ex["directory"] / "solid",
+                                             me="coupler", peer="solid", timeout=timeout)
+        if self.launch:
+            cmd = [sys.executable, "-m", "coupler.solid_process", str(self.case)]
+            if self.restart_window is not None:
+                cmd += ["--restart", str(self.case / "checkpoints" /
+                                         f"solid_{self.restart_window}.h5")]
+            log = open(self.case / "log.solid", "a")  # noqa: SIM115
+            self.solid_proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
+                                               env={**foam_environment()})
+        if self._listener is not None:
+            alive = (lambda: self.solid_proc.poll() is None) if self.solid_proc else None
+            try:
+                self.solid_channel = self._listener.accept(peer="solid", alive=alive)
+            except ProtocolError as exc:
+                raise ProtocolError(f"{exc}{self._solid_log_hint()}") from None
+        assert self.solid_channel is not None
+        kind, _ = self.solid_channel.receive()
+        if kind != Kind.HELLO:
+            self.solid_channel.fail(f"expected HELLO from the solid, received {kind.name}")
+        self.solid_channel.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "erosim").encode())
+
+    def _solid_log_hint(self) -> str:
+        log = self.case / "log.solid"
+        if self.solid_proc is None or self.solid_proc.poll() is None or not log.exists():
+            return ""
+        tail = log.read_text(errors="replace").splitlines()[-8:]
+        return f"\nthe solid process exited ({self.solid_proc.returncode}); {log}:\n" + \
+            "\n".join(tail)
+
+    def start(self) -> None:
+        """Launch or attach to both solvers and read the solid's initial state."""
+        if self.restart_window is not None:
+            self._prepare_restart()
+        self._start_solid()
+        self.fluid = FluidProcess(self.case, nranks=self.nranks, launch=self.launch)
+        self.fluid.start()
+        self.state = self._solid_window(np.zeros((self.plate.body.n_particles, 3)), 0.0)
+        top = self._surface()
+        static = {
+            "arrays": {
+                "reference_positions": (self.plate.body.reference_positions, "m",
+                                        "particle positions at rest"),
+                "anchored": (self.plate.body.anchored, "", "fixed particles (4.17)"),
+                "surface": (top, "", "indices of the top-layer particles"),
+            },
+            "attrs": {"scene": self.scene.values, "L0": self.scaling.length,
+                      "U0": self.scaling.velocity, "rho_f": self.scaling.fluid_density,
+                      "T0": self.scaling.time, "dx": self.plate.dx},
+            "n_surface": len(top), "n_particles": self.plate.body.n_particles,
+        }
+        self.history = History(self.case / "history.h5", static,
+                               truncate_to=self.restart_window)
+
+    def _surface(self) -> np.ndarray:
+        ref = self.plate.body.reference_positions
+        axis = 1 if self.plate.plane_strain else 2
+        return np.flatnonzero(np.isclose(ref[:, axis], ref[:, axis].max()))
+
+    def close(self) -> None:
+        """Stop whatever still runs; keep every file."""
+        if self.solid_channel is not None:
+            try:
+                self.solid_channel.send(Kind.STOP)
+                self.solid_channel.receive(timeout=30)
+            except (ProtocolError, OSError):
+                pass
+            self.solid_channel.close()
+        if self.solid_proc is not None:
+            try:
+                self.solid_proc.wait(30)
+            except subprocess.TimeoutExpired:
+                self.solid_proc.kill()
+        if self._listener is not None:
+            self._listener.close()
+        if self.fluid is not None:
+            self.fluid.close()
+        if self.history is not None:
+            self.history.close()
+
+    # -- the window --------------------------------------------------------------------------
+    def _solid_window(self, loads: np.ndarray, duration_s: float) -> State:
+        assert self.solid_channel is not None
+        self.solid_channel.send(Kind.LOADS, Loads(duration_s, loads).parts())
+        return self._solid_state()
+
+    def _solid_state(self) -> State:
+        assert self.solid_channel is not None
+        kind, payload = self.solid_channel.receive()
+        if kind != Kind.STATE:
+            self.solid_channel.fail(f"expected STATE from the solid, received {kind.name}")
+        return State.decode(payload)
+
+    def _markers(self, coupled: bool):
+        assert self.state is not None
+        if coupled:
+            return self.plate.markers(self.state.positions, self.state.velocities,
+                                      self.state.eroded, self.coupling["window_steps"], 0.0)
+        ref = self.plate.body.reference_positions  # spin-up: the plate at rest
+        return self.plate.markers(ref, np.zeros_like(ref), self.state.eroded,
+                                  self.coupling["window_steps"], 0.0)
+
+    def step_window(self) -> Forces:
+        """One coupling window (serial or parallel); returns the fluid's forces."""
+        assert self.fluid is not None and self.state is not None and self.history is not None
+        t0 = time.perf_counter()
+        coupled = self.window >= self.coupling["spinup_windows"]
+        markers = self._markers(coupled)
+        parallel = self.coupling["scheme"] == "parallel" and coupled
+        timing = np.zeros(4)
+        previous = self.state
+        if parallel and self.pending is not None:
+            loads, duration = self.pending
+            self.fluid.send_markers(markers)
+            self.solid_channel.send(Kind.LOADS, Loads(duration, loads).parts())
+            t1 = time.perf_counter()
+            forces = self.fluid.receive_forces()
+            t2 = time.perf_counter()
+            self.state = self._solid_state()
+            t3 = time.perf_counter()
+            timing[:3] = (t2 - t1, t3 - t2, t1 - t0)
+        else:
+            self.fluid.send_markers(markers)
+            t1 = time.perf_counter()
+            forces = self.fluid.receive_forces()
+            t2 = time.perf_counter()
+            if coupled and not parallel:
+                loads = self.plate.loads(forces.forces, markers.volumes)
+                self.state = self._solid_window(
+                    loads, self.scaling.time_to_solid(forces.window_duration))
+            t3 = time.perf_counter()
+            timing[:3] = (t2 - t1, t3 - t2, t1 - t0)
+        loads = self.plate.loads(forces.forces, markers.volumes)
+        if parallel:
+            self.pending = (loads, self.scaling.time_to_solid(forces.window_duration))
+        self._record(forces, loads, previous, coupled, timing, t0)
+        self.window += 1
+        if self.window % self.coupling["checkpoint_every"] == 0:
+            self.checkpoint(forces.time)
+        return forces
+
+    def _record(self, forces: Forces, loads: np.ndarray, previous: State, coupled: bool,
+                timing: np.ndarray, t0: float) -> None:
+        state = self.state
+        assert state is not None and self.history is not None
+        new = np.flatnonzero(state.eroded & ~previous.eroded)
+        detach = np.column_stack([np.full(len(new), self.window), np.full(len(new), state.time),
+                                  new, state.positions[new], loads[new]]) if len(new) else \
+            np.zeros((0, 9))
+        broken = np.column_stack([np.full(len(state.broken), self.window), state.broken,
+                                  state.broken_vector]) if len(state.broken) else np.zeros((0, 6))
+        if len(new) and self.summary.first_detachment_window is None:
+            self.summary.first_detachment_window = self.window
+        timing[3] = time.perf_counter() - t0 - timing[:3].sum()
+        bonds_before = (int(self.history.h5["windows/bonds_broken"][-1])
+                        if self.history.windows else 0)
+        self.history.append(
+            {"index": self.window, "time": forces.time,
+             "time_s": self.scaling.time_to_solid(forces.time),
+             "duration": forces.window_duration, "steps": forces.steps, "coupled": int(coupled),
+             "force": forces.total, "force_n": self.scaling.force_to_newton(forces.total),
+             "eroded": int(state.eroded.sum()), "bonds_broken": bonds_before + len(state.broken),
+             "residual": forces.residual, "timing": timing},
+            loads[self._surface()], state.damage, broken, detach)
+        self.summary.windows += 1
+        self.summary.coupled_windows += int(coupled)
+        self.summary.fluid_time = forces.time
+        self.summary.eroded = int(state.eroded.sum())
+        self.summary.timings += timing
+
+    def checkpoint(self, fluid_time: float) -> None:
+        """Solid state, coupler state; the fluid writes the same window end by itself."""
+        assert self.solid_channel is not None
+        ck = self.case / "checkpoints"
+        ck.mkdir(exist_ok=True)
+        self.solid_channel.send(Kind.SAVE, str((ck / f"solid_{self.window}.h5").resolve())
+                                .encode())
+        kind, _ = self.solid_channel.receive()
+        if kind != Kind.SAVE:
+            self.solid_channel.fail(f"expected SAVE from the solid, received {kind.name}")
+        if self.pending is not None:
+            np.savez(ck / f"coupler_{self.window}.npz", loads=self.pending[0],
+                     duration=self.pending[1])
+        (ck / f"coupler_{self.window}.json").write_text(json.dumps(
+            {"window": self.window, "fluid_time": fluid_time,
+             "eroded": int(self.state.eroded.sum()) if self.state is not None else 0}))
+
+    # -- the run ----------------------------------------------------------------------------
+    def run(self, max_windows: int | None = None) -> RunSummary:
+        """Windows until the fluid's end time (or ``max_windows``); always closes."""
+        wall0 = time.perf_counter()
+        end_time = float(self.scene["time"]["end_time"])
+        try:
+            self.start()
+            while max_windows is None or self.summary.windows < max_windows:
+                try:
+                    forces = self.step_window()
+                except FluidFinished:
+                    self.summary.ended_by = "end time"
+                    break
+                self._progress(forces, end_time, wall0)
+            else:
+                self.summary.ended_by = "window limit"
+                if self.fluid is not None:
+                    self.fluid.stop()
+        except KeyboardInterrupt:
+            self.summary.ended_by = "interrupted"
+            self._say("interrupted: everything written is kept; continue with --restart")
+            raise
+        finally:
+            self.close()
+        return self.summary
+
+    def _say(self, text: str) -> None:
+        if self.stream is not None:
+            print(f"[erosim] {text}", file=self.stream, flush=True)
+
+    def _progress(self, forces: Forces, end_time: float, wall0: float) -> None:
+        elapsed = time.perf_counter() - wall0
+        rate = self.summary.windows / elapsed if elapsed > 0 else 0.0
+        left = (end_time - forces.time) / max(forces.window_duration, 1e-30) / max(rate, 1e-30)
+        self._say(f"window {self.window}  t = {forces.time:.5g} / {end_time:g} T0  "
+                  f"{rate:.2f} windows/s  eroded {self.summary.eroded}  "
+                  f"F = ({forces.total[0]:.4g}, {forces.total[1]:.3g}, {forces.total[2]:.3g})  "
+                  f"ETA {int(left // 60)}:{int(left % 60):02d}")
+
+
+def _is_time(name: str) -> bool:
+    try:
+        float(name)
+    except ValueError:
+        return False
+    return True

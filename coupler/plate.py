@@ -1,0 +1,109 @@
+"""The erodible plate of a scene: the peridynamic body, its material, and its markers.
+
+The solid lattice has the fluid's spacing: the plate's particles sit at the centres of the cells
+it fills (0 <= z <= h_p), and ``[solid] anchored_layers`` more layers lie below the fluid's
+bottom wall (z < 0), fixed (4.17). The markers are the free particles. A 3D scene maps fluid and
+solid axes one to one; a plane-strain scene (one cell in y) is the solid's x-y plane, so the
+solid's y is the fluid's z.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from peridynamics.body import Body
+from peridynamics.material import PMBMaterial
+
+from .protocol import Markers
+from .scaling import Scaling
+from .scene import Scene
+
+__all__ = ["Plate", "plate_from_scene", "scaling_from_scene"]
+
+
+def scaling_from_scene(scene: Scene) -> Scaling:
+    """The scene's reference scales L0, U0, rho_f."""
+    u = scene["units"]
+    return Scaling(u["length"], u["velocity"], u["fluid_density"])
+
+
+@dataclass
+class Plate:
+    """A scene's plate: solid body and material (SI), and the fluid <-> solid mapping."""
+
+    body: Body
+    material: PMBMaterial
+    scaling: Scaling
+    plane_strain: bool
+    fluid_y: float  # fluid y of the markers of a plane-strain plate (mid-cell)
+    dx: float  # non-dimensional spacing
+
+    @property
+    def free(self) -> np.ndarray:
+        """Indices of the free particles: the markers, in marker order."""
+        return np.flatnonzero(~self.body.anchored)
+
+    def to_fluid_axes(self, v: np.ndarray) -> np.ndarray:
+        """Solid vectors (n, 3) in the fluid's axes."""
+        if not self.plane_strain:
+            return v
+        out = np.zeros_like(v)
+        out[:, 0], out[:, 1], out[:, 2] = v[:, 0], 0.0, v[:, 1]
+        return out
+
+    def to_solid_axes(self, v: np.ndarray) -> np.ndarray:
+        """Fluid vectors (n, 3) in the solid's axes (plane strain: no out-of-plane part)."""
+        if not self.plane_strain:
+            return v
+        out = np.zeros_like(v)
+        out[:, 0], out[:, 1] = v[:, 0], v[:, 2]
+        return out
+
+    def markers(self, positions: np.ndarray, velocities: np.ndarray, eroded: np.ndarray,
+                window_steps: int, time: float) -> Markers:
+        """Markers (fluid units) from the solid's particle state (SI)."""
+        free = self.free
+        x = self.scaling.position_to_fluid(self.to_fluid_axes(positions[free]))
+        if self.plane_strain:
+            x[:, 1] = self.fluid_y
+        v = self.scaling.velocity_to_fluid(self.to_fluid_axes(velocities[free]))
+        volume = self.scaling.volume_to_fluid(self.material.particle_volume)
+        if self.plane_strain:  # a particle of a plane-strain plate fills one cell in y
+            volume = self.dx**3
+        return Markers(x, v, volume, (~eroded[free]).astype(np.int32),
+                       window_steps=window_steps, time=time)
+
+    def loads(self, marker_force: np.ndarray, marker_volume: np.ndarray) -> np.ndarray:
+        """Loads b [N/m^3] on every particle (anchored: 0) from the fluid's marker forces."""
+        b = np.zeros((self.body.n_particles, 3))
+        b[self.free] = self.to_solid_axes(self.scaling.load_to_solid(marker_force,
+                                                                     marker_volume))
+        return b
+
+
+def plate_from_scene(scene: Scene) -> Plate:
+    """Build the plate of a coupled scene."""
+    d, p, s = scene["domain"], scene["plate"], scene["solid"]
+    scaling = scaling_from_scene(scene)
+    dx = scene.cell_size
+    layers = round(p["height"] / dx)
+    anchored = s["anchored_layers"]
+    spacing = dx * scaling.length
+    plane_strain = s["dimension"] == "plane_strain"
+    material = PMBMaterial(
+        youngs_modulus=s["youngs_modulus"], density=s["density"],
+        fracture_energy=s["fracture_energy"], spacing=spacing,
+        horizon_ratio=s["horizon_ratio"], dimension=s["dimension"],
+        calibration=s["calibration"], **({"thickness": spacing} if plane_strain else {}),
+    )
+    origin_z = (0.5 - anchored) * spacing
+    if plane_strain:
+        body = Body.box((d["nx"], layers + anchored), spacing, periodic=(True, False, False),
+                        anchored_layers=anchored, origin=(0.5 * spacing, origin_z, 0.0))
+    else:
+        body = Body.box((d["nx"], d["ny"], layers + anchored), spacing,
+                        periodic=(True, True, False), anchored_layers=anchored,
+                        origin=(0.5 * spacing, 0.5 * spacing, origin_z))
+    return Plate(body, material, scaling, plane_strain, fluid_y=0.5 * d["ly"], dx=dx)
