@@ -53,9 +53,10 @@ def parse_log(log: Path) -> dict[str, np.ndarray]:
 
 
 def steady_state_time(t: np.ndarray, g: np.ndarray, window: float = 10.0,
-                      tolerance: float = 0.05) -> float:
+                      tolerance: float = 0.10) -> float:
     """First time after which every ``window``-long mean of G stays within ``tolerance`` of the
-    mean over the second half of the run."""
+    mean over the second half of the run (10%: the minimal box's G wanders by about 5% over
+    10 time units even when statistically steady)."""
     reference = np.nanmean(g[t >= 0.5 * (t[0] + t[-1])])
     edges = np.arange(t[0], t[-1] - window + 1e-12, window / 2)
     means = np.array([np.nanmean(g[(t >= a) & (t < a + window)]) for a in edges])
@@ -66,6 +67,31 @@ def steady_state_time(t: np.ndarray, g: np.ndarray, window: float = 10.0,
     return float(t[-1])
 
 
+def mean_profile_deviation_with_gradient_u_tau(stats_h5: Path, z_plus_max: float = 30.0) -> dict:
+    """Max |u+ - U+_MKM| / U+_MKM for z+ <= 30 with u_tau = sqrt(G h) from the momentum balance
+    (exact for the mean wall stress; the wall-gradient fit is biased on a coarse grid)."""
+    import h5py
+
+    from coupler.stats import load_mkm_chan180
+
+    mkm = load_mkm_chan180()
+    with h5py.File(stats_h5) as h5:
+        z, u = h5["profiles/z"][:], h5["profiles/U_mean"][:]
+        nu = float(h5.attrs["nu"])
+        g = float(h5.attrs["pressure_gradient"])
+        bottom, top = float(h5.attrs["bottom_z"]), float(h5.attrs["top_z"])
+    h = 0.5 * (top - bottom)
+    u_tau = np.sqrt(g * h)
+    out = {"u_tau_from_G": u_tau, "re_tau_from_G": u_tau * h / nu}
+    for name, d in (("bottom", z - bottom), ("top", top - z)):
+        sel = (d > 0) & (d <= h)
+        zp, up = d[sel] * u_tau / nu, u[sel] / u_tau
+        keep = zp <= z_plus_max
+        ref = np.interp(zp[keep], mkm.z_plus, mkm.u_plus)
+        out[f"u_plus_max_rel_dev_{name}"] = float(np.max(np.abs(up[keep] / ref - 1)))
+    return out
+
+
 def plot_history(t: np.ndarray, g: np.ndarray, t_steady: float, re: float, path: Path) -> None:
     import matplotlib
 
@@ -74,6 +100,8 @@ def plot_history(t: np.ndarray, g: np.ndarray, t_steady: float, re: float, path:
 
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.plot(t, g, lw=0.8, label="applied mean pressure gradient")
+    late = g[t > t[0] + 0.05 * (t[-1] - t[0])]
+    ax.set_ylim(0, 1.3 * np.nanmax(late))
     ax.axhline(12.0 / re, color="k", ls=":", label="laminar 12/Re")
     ax.axvline(t_steady, color="r", ls="--", label=f"steady from t = {t_steady:g}")
     ax.set_xlabel("t U_b / h_c [-]")
@@ -144,6 +172,8 @@ def main() -> int:
         "cost_core_us_per_cell_step": cost,
         "mean_pressure_gradient_steady": float(np.nanmean(g[t >= t_steady])),
         "statistics": summary,
+        "mean_profile_with_u_tau_from_G": mean_profile_deviation_with_gradient_u_tau(
+            case / "postProcessing/erosim_stats/stats.h5"),
         "state_saved": os.path.relpath(args.state_out, ROOT),
         "state_time": float(latest),
         "benchmark_wall_s": time.monotonic() - wall0,

@@ -106,7 +106,7 @@ def part_exchange(n: int = 100_000, repeats: int = 40) -> dict:
     rng = np.random.default_rng(0)
     markers = Markers(rng.random((n, 3)), rng.random((n, 3)), 1e-6, window_steps=1)
     out = {"markers": n, "bytes_markers": len(markers.encode()),
-           "bytes_forces": 48 + 24 * n}
+           "bytes_forces": 56 + 24 * n}
     for transport in ("socket", "file"):
         with tempfile.TemporaryDirectory() as tmp:
             log = (Path(tmp) / "echo.log").open("w")

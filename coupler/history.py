@@ -8,6 +8,7 @@ Layout of ``history.h5`` (every dataset has ``units`` and ``description`` attrib
   ``force`` (total force of the fluid on the plate, non-dimensional and [N]), ``eroded``,
   ``bonds_broken``, ``residual``, ``timing`` (fluid, solid, exchange, coupler) [s].
 - ``/surface_loads``: (window, surface particle, 3) loads b [N/m^3] of the top layer.
+- ``/surface_displacement``: (window, surface particle, 3) displacement [m] of the top layer.
 - ``/damage``: (window, particle) damage phi (float16).
 - ``/broken_bonds``: rows (window, i, j, x, y, z): bonds that broke and their deformed bond
   vector [m].
@@ -37,6 +38,7 @@ _WINDOW_FIELDS = {
     "coupled": ((), "i1", "", "1 once the solid moves (after the spin-up)"),
     "force": ((3,), "f8", "rho_f U0^2 L0^2", "total window-mean force of the fluid on the plate"),
     "force_n": ((3,), "f8", "N", "the same in newtons"),
+    "solid_load_n": ((3,), "f8", "N", "total load the solid received, sum b_i V_i"),
     "eroded": ((), "i8", "", "eroded particles so far"),
     "bonds_broken": ((), "i8", "", "bonds broken so far"),
     "residual": ((), "f8", "U0", "largest no-slip residual at the markers in the window"),
@@ -88,6 +90,8 @@ class History:
         n_particles = int(static.get("n_particles", 0))
         _dataset(self.h5, "surface_loads", (n_surface, 3), "f4", "N/m^3",
                  "loads b of the top-layer particles (static/surface)", chunk_rows=4)
+        _dataset(self.h5, "surface_displacement", (n_surface, 3), "f8", "m",
+                 "displacement of the top-layer particles (static/surface)", chunk_rows=4)
         _dataset(self.h5, "damage", (n_particles,), "f2", "", "damage phi (3.14) per particle",
                  chunk_rows=4)
         _dataset(self.h5, "broken_bonds", (6,), "f8", "window, i, j, m, m, m",
@@ -100,13 +104,15 @@ class History:
     def windows(self) -> int:
         return int(self.h5["windows/index"].shape[0])
 
-    def append(self, window: dict, surface_loads: np.ndarray, damage: np.ndarray,
-               broken: np.ndarray, detachments: np.ndarray) -> None:
+    def append(self, window: dict, surface_loads: np.ndarray,
+               surface_displacement: np.ndarray, damage: np.ndarray, broken: np.ndarray,
+               detachments: np.ndarray) -> None:
         """Add one window and flush."""
         w = self.h5["windows"]
         for name in _WINDOW_FIELDS:
             _append(w[name], np.asarray([window[name]]))
         _append(self.h5["surface_loads"], surface_loads[None].astype(np.float32))
+        _append(self.h5["surface_displacement"], surface_displacement[None])
         _append(self.h5["damage"], damage[None].astype(np.float16))
         if len(broken):
             _append(self.h5["broken_bonds"], broken)
@@ -118,7 +124,7 @@ class History:
         """Drop everything after the first ``windows`` windows (a restart from a checkpoint)."""
         for name in _WINDOW_FIELDS:
             self.h5["windows"][name].resize(windows, axis=0)
-        for name in ("surface_loads", "damage"):
+        for name in ("surface_loads", "surface_displacement", "damage"):
             self.h5[name].resize(windows, axis=0)
         for name in ("broken_bonds", "detachments"):
             ds = self.h5[name]

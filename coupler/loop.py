@@ -292,6 +292,7 @@ class CoupledRun:
         if len(new) and self.summary.first_detachment_window is None:
             self.summary.first_detachment_window = self.window
         timing[3] = time.perf_counter() - t0 - timing[:3].sum()
+        top = self._surface()
         bonds_before = (int(self.history.h5["windows/bonds_broken"][-1])
                         if self.history.windows else 0)
         self.history.append(
@@ -299,9 +300,12 @@ class CoupledRun:
              "time_s": self.scaling.time_to_solid(forces.time),
              "duration": forces.window_duration, "steps": forces.steps, "coupled": int(coupled),
              "force": forces.total, "force_n": self.scaling.force_to_newton(forces.total),
+             "solid_load_n": self.plate.to_fluid_axes(
+                 (loads * self.plate.particle_volume[:, None]).sum(axis=0, keepdims=True))[0],
              "eroded": int(state.eroded.sum()), "bonds_broken": bonds_before + len(state.broken),
              "residual": forces.residual, "timing": timing},
-            loads[self._surface()], state.damage, broken, detach)
+            loads[top], state.positions[top] - self.plate.body.reference_positions[top],
+            state.damage, broken, detach)
         self.summary.windows += 1
         self.summary.coupled_windows += int(coupled)
         self.summary.fluid_time = forces.time
@@ -339,6 +343,13 @@ class CoupledRun:
                     self.summary.ended_by = "end time"
                     break
                 self._progress(forces, end_time, wall0)
+                if forces.final:  # the fluid's last window: BYE follows
+                    self.summary.ended_by = "end time"
+                    try:
+                        self.fluid.receive_forces()
+                    except FluidFinished:
+                        pass
+                    break
             else:
                 self.summary.ended_by = "window limit"
                 if self.fluid is not None:

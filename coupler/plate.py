@@ -41,6 +41,11 @@ class Plate:
     dx: float  # non-dimensional spacing
 
     @property
+    def particle_volume(self) -> np.ndarray:
+        """Volume of every particle [m^3] (plane strain: dx^2 times the thickness dx)."""
+        return np.full(self.body.n_particles, self.material.particle_volume)
+
+    @property
     def free(self) -> np.ndarray:
         """Indices of the free particles: the markers, in marker order."""
         return np.flatnonzero(~self.body.anchored)

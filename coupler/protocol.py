@@ -191,10 +191,11 @@ class Forces:
     total: np.ndarray
     residual: float
     forces: np.ndarray
+    final: bool = False
 
     def encode(self) -> bytes:
         n = len(self.forces)
-        return (struct.pack("<iid", n, self.steps, self.time)
+        return (struct.pack("<iiiid", n, self.steps, int(self.final), 0, self.time)
                 + struct.pack("<d", self.window_duration)
                 + np.asarray(self.total, dtype="<f8").tobytes()
                 + struct.pack("<d", self.residual)
@@ -203,13 +204,13 @@ class Forces:
     @classmethod
     def decode(cls, payload: bytes) -> Forces:
         r = _Reader(payload, "FORCES")
-        n, steps = (int(v) for v in r.ints(2))
+        n, steps, final, _ = (int(v) for v in r.ints(4))
         time, duration = (float(v) for v in r.doubles(2))
         total = r.doubles(3).copy()
         (residual,) = r.doubles()
         forces = r.doubles(3 * n).reshape(n, 3).copy()
         r.end()
-        return cls(steps, time, duration, total, float(residual), forces)
+        return cls(steps, time, duration, total, float(residual), forces, bool(final))
 
 
 @dataclass
