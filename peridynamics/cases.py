@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .body import Body
-from .material import PMBMaterial
+from .material import PMBMaterial, lattice_offsets, partial_volume_factor
 from .solid import InstabilityError, Solid
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "measure_stability_limit",
     "relax_shear_plate",
     "separation_work",
+    "shear_chain_displacement",
     "shear_plate",
     "thesis_material",
 ]
@@ -87,6 +88,7 @@ def relax_shear_plate(
     free_layers: int = 12,
     tolerance: float = 1e-7,
     max_steps: int = 20000,
+    anchored_layers: int = 2,
 ) -> tuple[float, Solid]:
     """Static top displacement [m] of ``shear_plate`` under a tangential traction [Pa] in x.
 
@@ -98,7 +100,9 @@ def relax_shear_plate(
     h = free_layers * material.spacing
     cs = math.sqrt(material.shear_modulus / material.density)
     cb = 2.0 * material.density * (0.5 * math.pi * cs / h)
-    solid = shear_plate(material, free_layers, background_damping=cb)
+    solid = shear_plate(
+        material, free_layers, anchored_layers=anchored_layers, background_damping=cb
+    )
     top = solid.body.layer(-1)
     loads = np.zeros((solid.n_particles, 3))
     loads[top, 0] = traction / material.spacing
@@ -112,6 +116,46 @@ def relax_shear_plate(
             break
         last = now
     return now, solid
+
+
+def shear_chain_displacement(
+    material: PMBMaterial,
+    traction: float,
+    free_layers: int = 12,
+    anchored_layers: int = 2,
+) -> np.ndarray:
+    """Static layer displacements [m] of ``shear_plate`` from the linearised lattice (no dynamics).
+
+    A displacement u_k along x that depends only on the layer k gives, to first order, the force
+    density sum_d K_d (u_{k+d} - u_k) along x on layer k, with the interlayer stiffness
+    K_d = c0 V sum_{n: n_t = d} beta e_x^2 / |xi| over the family offsets n whose component along
+    the thickness axis is d (the x-z coupling sums to zero by the n_x -> -n_x symmetry). The
+    layered plate is then an exact 1D chain: this solves it with the anchored layers at rest and
+    the load tau / dx on the top layer. Includes the lattice's own C44 and the incomplete
+    families at the top and next to the anchored layers. Returns u of every layer (bottom first).
+    """
+    n = lattice_offsets(material.horizon_ratio, material.dimension).astype(np.float64)
+    axis = 2 if material.dimension == "3d" else 1
+    r = np.sqrt((n * n).sum(axis=1)) * material.spacing
+    beta = partial_volume_factor(r, material.horizon, material.spacing)
+    ex2 = (n[:, 0] * material.spacing / r) ** 2
+    d = n[:, axis].astype(np.int64)
+    kd = material.micromodulus * material.particle_volume * beta * ex2 / r
+    total = anchored_layers + free_layers
+    a = np.zeros((free_layers, free_layers))
+    for k in range(anchored_layers, total):
+        i = k - anchored_layers
+        for dk, kk in zip(d, kd):
+            j = k + dk
+            if 0 <= j < total:
+                a[i, i] -= kk
+                if j >= anchored_layers:
+                    a[i, j - anchored_layers] += kk
+    b = np.zeros(free_layers)
+    b[-1] = -traction / material.spacing
+    u = np.zeros(total)
+    u[anchored_layers:] = np.linalg.solve(a, b)
+    return u
 
 
 def separation_work(
@@ -208,3 +252,42 @@ def measure_stability_limit(
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return lo, crit
+
+
+def shear_plate_table(
+    horizon_ratios=(2, 3, 4),
+    free_layers=(12, 24, 48, 96),
+    dimensions=("3d", "plane_strain"),
+    traction: float = 0.01,
+) -> list[dict]:
+    """u_top / (tau h / G) of the relaxed shear plate for both calibrations (README table).
+
+    Each row: dimension, m, layers, the lattice's C44 / G, and per calibration the relaxed
+    solver's ratio and the linearised chain's (``shear_chain_displacement``).
+    """
+    rows = []
+    for dimension in dimensions:
+        for m in horizon_ratios:
+            for layers in free_layers:
+                row = {"dimension": dimension, "m": m, "layers": layers}
+                for calibration in ("lattice", "continuum"):
+                    mat = thesis_material(m, dimension, calibration)
+                    ref = traction * layers * mat.spacing / mat.shear_modulus
+                    u, _ = relax_shear_plate(mat, traction, layers, tolerance=1e-9, max_steps=10**6)
+                    row[calibration] = u / ref
+                    row[calibration + "_chain"] = (
+                        shear_chain_displacement(mat, traction, layers)[-1] / ref
+                    )
+                rows.append(row)
+    return rows
+
+
+if __name__ == "__main__":  # python -m peridynamics.cases: the shear table of the README
+    print("| dimension | m | free layers | lattice | (chain) | continuum | (chain) |")
+    print("|---|---|---|---|---|---|---|")
+    for r in shear_plate_table():
+        print(
+            f"| {r['dimension']} | {r['m']} | {r['layers']} | {r['lattice']:.4f} | "
+            f"({r['lattice_chain']:.4f}) | {r['continuum']:.4f} | ({r['continuum_chain']:.4f}) |",
+            flush=True,
+        )
