@@ -6,6 +6,7 @@ case   SCENE -o DIR [--np N]         write (or update) the OpenFOAM case of a sc
 run    SCENE -o DIR [--np N]         write the case if needed, then run it with progress
 stats  DIR [--from T] [--to T] [--json F]  channel statistics, HDF5 + PNG (+ JSON)
 save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
+similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
 """
 
 from __future__ import annotations
@@ -43,7 +44,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     out = Path(args.output)
     nranks = args.np or scene["parallel"]["ranks"]
-    if (out / CASE_INFO).exists():
+    if args.restart and not (out / CASE_INFO).exists():
+        raise FileNotFoundError(f"--restart: {out} holds no case to continue")
+    if (out / CASE_INFO).exists() and args.restart:
+        pass  # continue exactly as on disk
+    elif (out / CASE_INFO).exists():
         info = read_case_info(out)
         if info["scene_digest"] == scene.digest() and info.get("ranks") == nranks:
             print(f"[erosim] {out}: case up to date with the scene; running it as it is on disk")
@@ -56,8 +61,67 @@ def _cmd_run(args: argparse.Namespace) -> int:
     else:
         write_case(scene, out, nranks=nranks)
         print(f"[erosim] wrote case '{scene.name}' to {out} ({scene.ncells} cells)")
+    if scene["coupling"]["enabled"]:
+        from .loop import CoupledRun
+
+        if nranks > 1:
+            write_case(scene, out, nranks=nranks)
+        print(f"[erosim] coupled run: fluid on {nranks} rank(s), solid process, coupler; logs: "
+              f"{out / 'log.pimpleFoam'}, {out / 'log.solid'}; history: {out / 'history.h5'}")
+        summary = CoupledRun(out, nranks=nranks, restart=args.restart).run(
+            max_windows=args.windows)
+        print(f"[erosim] {summary.windows} windows ({summary.ended_by}), t = "
+              f"{summary.fluid_time:.5g} T0, eroded particles {summary.eroded}; wall time "
+              f"fluid {summary.timings[0]:.1f} s, solid {summary.timings[1]:.1f} s, exchange "
+              f"{summary.timings[2]:.1f} s, coupler {summary.timings[3]:.1f} s")
+        return 0
     print(f"[erosim] running pimpleFoam on {nranks} rank(s); log: {out / 'log.pimpleFoam'}")
     run_case(out, nranks=nranks, report_every=args.report_every)
+    return 0
+
+
+def _cmd_similar(args: argparse.Namespace) -> int:
+    import tomli_w
+
+    from .scaling import similar_material, similarity_groups
+    from .scene import load_scene
+
+    scene = load_scene(args.scene)
+    u, s, f = scene["units"], scene["solid"], scene["flow"]
+
+    def groups(units: dict, solid: dict) -> dict[str, float]:
+        return similarity_groups(f["reynolds_bulk"], solid["youngs_modulus"], solid["density"],
+                                 units["velocity"], units["fluid_density"], units["length"],
+                                 solid["fracture_energy"], solid["damping"])
+
+    def show(title: str, units: dict, solid: dict) -> None:
+        g = groups(units, solid)
+        print(f"{title}: U0 = {units['velocity']:g} m/s, L0 = {units['length']:g} m, "
+              f"E = {solid['youngs_modulus']:g} Pa, rho_s = {solid['density']:g} kg/m^3, "
+              f"G0 = {solid['fracture_energy']:g} J/m^2, c = {solid['damping']:g} kg/(m^3 s)")
+        print("  " + "  ".join(f"{k} = {v:.6g}" for k, v in g.items()))
+
+    show(f"scene {scene.name}", u, s)
+    if args.velocity is None:
+        return 0
+    new = similar_material(s["youngs_modulus"], s["density"], s["fracture_energy"],
+                           s["damping"], u["velocity"], args.velocity)
+    units = {**u, "velocity": new["velocity"]}
+    ratio = args.velocity / u["velocity"]  # absolute damping scales like c (Phic)
+    solid = {**s, "youngs_modulus": new["youngs_modulus"],
+             "fracture_energy": new["fracture_energy"], "damping": new["damping"],
+             "background_damping": s["background_damping"] * ratio}
+    show("similar scene", units, solid)
+    if args.output:
+        raw = {k: dict(v) for k, v in scene.raw.items()}
+        raw.setdefault("units", {}).update(velocity=units["velocity"])
+        raw.setdefault("solid", {}).update(youngs_modulus=solid["youngs_modulus"],
+                                           fracture_energy=solid["fracture_energy"],
+                                           damping=solid["damping"],
+                                           background_damping=solid["background_damping"])
+        raw.setdefault("scene", {})["name"] = f"{scene.name}-U0-{args.velocity:g}"
+        Path(args.output).write_text(tomli_w.dumps(raw))
+        print(f"[erosim] wrote {args.output}")
     return 0
 
 
@@ -107,7 +171,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--np", type=int, default=None, help="MPI ranks (default: [parallel] ranks)")
     p.add_argument("--report-every", type=float, default=5.0,
                    help="seconds between progress lines (default 5)")
+    p.add_argument("--restart", action="store_true",
+                   help="coupled runs: continue from the latest complete checkpoint")
+    p.add_argument("--windows", type=int, default=None,
+                   help="coupled runs: stop after this many windows")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("similar", help="similarity groups of a scene; a similar scene at "
+                       "another velocity")
+    p.add_argument("scene", help="scene TOML file")
+    p.add_argument("--velocity", type=float, default=None, help="U0 of the similar scene [m/s]")
+    p.add_argument("-o", "--output", default=None, help="write the similar scene here")
+    p.set_defaults(func=_cmd_similar)
 
     p = sub.add_parser("stats", help="channel statistics of a run (HDF5 and PNG)")
     p.add_argument("case", help="case folder")
@@ -131,6 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``erosim`` console command."""
     from .foam import FoamError
+    from .protocol import ProtocolError
     from .scene import SceneError
 
     args = build_parser().parse_args(argv)
@@ -139,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as exc:
         print(f"erosim: scene error: {exc}", file=sys.stderr)
         return 2
-    except (FoamError, FileNotFoundError, ValueError) as exc:
+    except (FoamError, FileNotFoundError, ValueError, ProtocolError) as exc:
         print(f"erosim: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -65,7 +65,8 @@ def latest_checkpoint(case: Path) -> int | None:
 def _time_dir(case: Path, t: float) -> Path | None:
     for d in case.iterdir():
         try:
-            if d.is_dir() and abs(float(d.name) - t) <= 1e-9 * max(1.0, abs(t)):
+            # time folder names carry timePrecision (12) significant digits
+            if d.is_dir() and abs(float(d.name) - t) <= 1e-10 * max(1.0, abs(t)):
                 return d
         except ValueError:
             continue

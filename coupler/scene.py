@@ -133,7 +133,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "youngs_modulus": Key(_NUM, 50.0, "E [Pa] of the PMB plate (thesis 50)", _positive, "> 0"),
         "density": Key(_NUM, 5000.0, "rho_s [kg/m^3] (thesis 5000)", _positive, "> 0"),
         "fracture_energy": Key(_NUM, 1.32e-3, "G0 [J/m^2] (thesis 1.32e-3)", _positive, "> 0"),
-        "horizon_ratio": Key(_NUM, 2.0, "m = delta/dx (thesis 2)", lambda v: v >= 1, ">= 1"),
+        "horizon_ratio": Key(_NUM, 2.0, "m = delta/dx (thesis 2)", lambda v: 1 <= v <= 10,
+                             "1 <= m <= 10"),
         "calibration": Key(str, "continuum", "'continuum' (thesis: 3.8-3.13) or 'lattice' (c0, s0 "
                            "rescaled to the discrete lattice's bulk and fracture energies)",
                            _one_of("continuum", "lattice"), "continuum or lattice"),

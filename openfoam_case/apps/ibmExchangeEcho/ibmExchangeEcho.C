@@ -72,6 +72,8 @@ int main(int argc, char* argv[])
         ibm::payloadWriter out;
         out.put(int32_t(n));
         out.put(int32_t(steps));
+        out.put(int32_t(0));
+        out.put(int32_t(0));
         out.put(t);
         out.put(0.0);
         out.put(vector(sum(U)));

@@ -107,6 +107,8 @@ void Foam::fv::immersedBoundaryForce::exchange(bool sendForces)
             const vectorField mean(windowForce_/max(windowTime_, VSMALL));
             out.put(int32_t(mean.size()));
             out.put(int32_t(stepInWindow_));
+            out.put(int32_t(0));  // not the last window: the run goes on
+            out.put(int32_t(0));
             out.put(double(t - dt));
             out.put(double(windowTime_));
             out.put(vector(sum(mean)));
@@ -551,6 +553,8 @@ Foam::fv::immersedBoundaryForce::~immersedBoundaryForce()
                 const vectorField mean(windowForce_/max(windowTime_, VSMALL));
                 out.put(int32_t(mean.size()));
                 out.put(int32_t(stepInWindow_));
+                out.put(int32_t(1));  // the last window: BYE follows
+                out.put(int32_t(0));
                 out.put(double(mesh_.time().value()));
                 out.put(double(windowTime_));
                 out.put(vector(sum(mean)));

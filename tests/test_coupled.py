@@ -1,0 +1,198 @@
+"""Two-way coupled runs: real pimpleFoam + IBM option, the real peridynamics solid process, and
+the coupler, on the small laminar scene ``coupled_laminar_shear.toml`` (plane strain, Re 20)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from coupler.case import write_case
+from coupler.loop import CoupledRun, latest_checkpoint
+from coupler.scene import SceneError, scene_from_dict
+
+pytestmark = pytest.mark.openfoam
+
+SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
+    "coupled_laminar_shear.toml"
+
+
+def raw_scene(**overrides) -> dict:
+    raw = tomllib.loads(SCENE.read_text())
+    for section, values in overrides.items():
+        raw.setdefault(section, {}).update(values)
+    return raw
+
+
+def run(case: Path, raw: dict, **kwargs):
+    scene = scene_from_dict(raw)
+    if not (case / "erosim_case.json").exists():
+        write_case(scene, case)
+    return CoupledRun(case, stream=None, **kwargs).run(
+        max_windows=kwargs.pop("max_windows", None) if "max_windows" in kwargs else None)
+
+
+@pytest.fixture(scope="module")
+def steady(tmp_path_factory):
+    case = tmp_path_factory.mktemp("coupled_steady")
+    write_case(scene_from_dict(raw_scene()), case)
+    summary = CoupledRun(case, stream=None).run()
+    return case, summary
+
+
+def test_laminar_plate_reaches_static_shear_deflection(steady):
+    case, summary = steady
+    raw = raw_scene()
+    assert summary.ended_by == "end time"
+    with h5py.File(case / "history.h5") as h:
+        force = h["windows/force"][-1]
+        u_top = h["surface_displacement"][-1, :, 0].mean()
+        u_before = h["surface_displacement"][-20, :, 0].mean()
+        l0, u0, rho = h["static"].attrs["L0"], h["static"].attrs["U0"], h["static"].attrs["rho_f"]
+    d, s = raw["domain"], raw["solid"]
+    # tau_w from the flow's own momentum balance: the force on the plate per unit area.
+    tau_w = force[0] / (d["lx"] * d["ly"]) * rho * u0**2
+    shear_modulus = s["youngs_modulus"] / (2 * (1 + 0.25))  # PMB plane strain: nu = 1/4
+    expected = tau_w * raw["plate"]["height"] * l0 / shear_modulus
+    print(f"top displacement {u_top:.5e} m, tau_w h_p / G = {expected:.5e} m: "
+          f"{u_top / expected - 1:+.2%}")
+    # Issue requirement: within 5% (the thesis's continuum calibration at m = 2 gives -2.2% on
+    # this 8-layer plate; the lattice calibration gives +7%, its lattice shear modulus 0.944 G).
+    assert u_top == pytest.approx(expected, rel=0.05)
+    assert u_before == pytest.approx(u_top, rel=1e-3)  # static: unchanged over 20 windows
+
+
+def test_solid_receives_minus_what_the_fluid_receives(steady):
+    case, _ = steady
+    with h5py.File(case / "history.h5") as h:
+        fluid_on_plate = h["windows/force_n"][:]
+        solid = h["windows/solid_load_n"][:]
+    # Action and reaction after scaling, every window: round-off of the unit conversion.
+    np.testing.assert_allclose(solid, fluid_on_plate, rtol=1e-12,
+                               atol=1e-12 * np.abs(fluid_on_plate).max())
+
+
+def test_similar_scenes_give_the_same_nondimensional_history(tmp_path):
+    a = raw_scene(time={"end_time": 2.0})
+    factor = 3.0  # U0 x 3: E and G0 x 9, damping x 3 keep Re, Phi2, Phi3, PhiG, Phic
+    b = raw_scene(time={"end_time": 2.0}, units={"velocity": a["units"]["velocity"] * factor},
+                  solid={"youngs_modulus": a["solid"]["youngs_modulus"] * factor**2,
+                         "fracture_energy": a["solid"]["fracture_energy"] * factor**2,
+                         "damping": a["solid"]["damping"] * factor,
+                         "background_damping": a["solid"]["background_damping"] * factor})
+    histories = []
+    for name, raw in (("a", a), ("b", b)):
+        case = tmp_path / name
+        write_case(scene_from_dict(raw), case)
+        CoupledRun(case, stream=None).run()
+        with h5py.File(case / "history.h5") as h:
+            l0 = h["static"].attrs["L0"]
+            histories.append({"force": h["windows/force"][:],
+                              "displacement": h["surface_displacement"][:] / l0,
+                              "time": h["windows/time"][:]})
+    ha, hb = histories
+    # The fluid is the same non-dimensional problem: its times agree to round-off (its adaptive
+    # step sees the markers' velocities, which carry the solid's round-off).
+    np.testing.assert_allclose(ha["time"], hb["time"], rtol=1e-12)
+    # Round-off: the solid's SI arithmetic differs by the scale factors (1e-12 relative).
+    scale = np.abs(ha["displacement"]).max()
+    assert np.abs(ha["displacement"] - hb["displacement"]).max() < 1e-9 * scale
+    np.testing.assert_allclose(ha["force"], hb["force"], rtol=1e-9,
+                               atol=1e-9 * np.abs(ha["force"]).max())
+
+
+def test_restart_matches_an_uninterrupted_run(tmp_path):
+    raw = raw_scene(time={"end_time": 3.0}, coupling={"checkpoint_every": 5})
+    straight, resumed = tmp_path / "straight", tmp_path / "resumed"
+    write_case(scene_from_dict(raw), straight)
+    write_case(scene_from_dict(raw), resumed)
+    CoupledRun(straight, stream=None).run(max_windows=20)
+    CoupledRun(resumed, stream=None).run(max_windows=13)  # stopped after window 13
+    assert latest_checkpoint(resumed) == 10
+    CoupledRun(resumed, stream=None, restart=True).run(max_windows=10)  # windows 10..19
+    with h5py.File(straight / "history.h5") as h1, h5py.File(resumed / "history.h5") as h2:
+        assert h2["windows/index"][:].tolist() == list(range(20))
+        d1, d2 = h1["surface_displacement"][:], h2["surface_displacement"][:]
+        f1, f2 = h1["windows/force"][:], h2["windows/force"][:]
+    # Windows before the checkpoint are the same records; after it the flow restarts from a
+    # written field (10 significant digits), so it agrees to solver tolerance (1e-6).
+    np.testing.assert_array_equal(d1[:10], d2[:10])
+    np.testing.assert_allclose(f2, f1, rtol=1e-6, atol=1e-9 * np.abs(f1).max())
+    np.testing.assert_allclose(d2, d1, rtol=1e-6, atol=1e-9 * np.abs(d1).max())
+    assert list((resumed / "after_checkpoint").iterdir())  # later fluid times kept aside
+
+
+def _start_coupler(case: Path) -> subprocess.Popen:
+    code = ("import sys; from coupler.loop import CoupledRun; "
+            "CoupledRun(sys.argv[1]).run()")
+    return subprocess.Popen([sys.executable, "-c", code, str(case)], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+
+def _pids(pattern: str, case: Path) -> list[int]:
+    out = subprocess.run(["pgrep", "-f", f"{pattern}.*{case}|{case}.*{pattern}"],
+                         capture_output=True, text=True, check=False)
+    return [int(p) for p in out.stdout.split()]
+
+
+@pytest.mark.parametrize("victim", ["solid", "fluid", "coupler"])
+def test_a_killed_process_ends_the_run_cleanly_with_a_checkpoint(tmp_path, victim):
+    raw = raw_scene(time={"end_time": 50.0}, coupling={"checkpoint_every": 5},
+                    exchange={"timeout": 20.0})
+    case = tmp_path / "case"
+    write_case(scene_from_dict(raw), case)
+    coupler = _start_coupler(case)
+    deadline = time.monotonic() + 60
+    while latest_checkpoint(case) is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert latest_checkpoint(case) is not None, "no checkpoint within 60 s"
+    if victim == "coupler":
+        os.kill(coupler.pid, signal.SIGKILL)
+    else:
+        pattern = "coupler.solid_process" if victim == "solid" else "pimpleFoam"
+        pids = [p for p in _pids(pattern, case) if p != coupler.pid] or \
+            [int(p) for p in subprocess.run(["pgrep", "-n", pattern], capture_output=True,
+                                            text=True, check=False).stdout.split()]
+        assert pids, f"no {victim} process found"
+        os.kill(pids[0], signal.SIGKILL)
+    out, _ = coupler.communicate(timeout=60)  # no hang: everything ends within the timeout
+    if victim != "coupler":
+        assert coupler.returncode != 0
+        assert "closed the connection" in out or "has gone" in out
+    # The survivors end too, and say why.
+    time.sleep(1)
+    if victim == "coupler":
+        deadline = time.monotonic() + 40
+        while (_pids("pimpleFoam", case) or _pids("solid_process", case)) and \
+                time.monotonic() < deadline:
+            time.sleep(0.5)
+        log = (case / "log.pimpleFoam").read_text(errors="replace")
+        assert "the coupler closed the connection" in log or "the coupler has gone" in log
+        solid_log = (case / "log.solid").read_text(errors="replace")
+        assert "coupler" in solid_log.splitlines()[-1]
+    # The checkpoint is usable: the run continues from it.
+    summary = CoupledRun(case, stream=None, restart=True).run(max_windows=3)
+    assert summary.windows == 3
+
+
+def test_bad_coupled_scenes_are_refused_with_the_key():
+    cases = [
+        ({"solid": {"youngs_modulus": -50.0}}, r"\[solid\] youngs_modulus = -50.0: expected > 0"),
+        ({"coupling": {"window_steps": 0}}, r"\[coupling\] window_steps = 0"),
+        ({"solid": {"safety_factor": 1.5}}, r"\[solid\] safety_factor = 1.5: expected in"),
+        ({"domain": {"ny": 2, "ly": 0.0625}}, r"plane_strain.*ny = 1"),
+        ({"plate": {"height": 0.2}}, r"\[plate\] height = 0.2.*whole number of cells"),
+        ({"plate": {"markers": "file"}}, r"markers = 'coupler'"),
+        ({"solid": {"horizon_ratio": 40.0}}, r"\[solid\] horizon_ratio = 40.0"),
+    ]
+    for overrides, pattern in cases:
+        with pytest.raises(SceneError, match=pattern):
+            scene_from_dict(raw_scene(**overrides))
