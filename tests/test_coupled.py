@@ -138,9 +138,19 @@ def _start_coupler(case: Path) -> subprocess.Popen:
 
 
 def _pids(pattern: str, case: Path) -> list[int]:
-    out = subprocess.run(["pgrep", "-f", f"{pattern}.*{case}|{case}.*{pattern}"],
-                         capture_output=True, text=True, check=False)
-    return [int(p) for p in out.stdout.split()]
+    """Processes whose command line matches ``pattern`` and that belong to ``case`` (working
+    folder or an argument): never another run's solvers."""
+    out = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True, check=False)
+    mine = []
+    for pid in (int(p) for p in out.stdout.split()):
+        try:
+            cwd = os.readlink(f"/proc/{pid}/cwd")
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+        except OSError:
+            continue
+        if Path(cwd) == case or str(case) in cmdline:
+            mine.append(pid)
+    return mine
 
 
 @pytest.mark.parametrize("victim", ["solid", "fluid", "coupler"])
@@ -158,10 +168,8 @@ def test_a_killed_process_ends_the_run_cleanly_with_a_checkpoint(tmp_path, victi
         os.kill(coupler.pid, signal.SIGKILL)
     else:
         pattern = "coupler.solid_process" if victim == "solid" else "pimpleFoam"
-        pids = [p for p in _pids(pattern, case) if p != coupler.pid] or \
-            [int(p) for p in subprocess.run(["pgrep", "-n", pattern], capture_output=True,
-                                            text=True, check=False).stdout.split()]
-        assert pids, f"no {victim} process found"
+        pids = [p for p in _pids(pattern, case) if p != coupler.pid]
+        assert pids, f"no {victim} process of this case found"
         os.kill(pids[0], signal.SIGKILL)
     out, _ = coupler.communicate(timeout=60)  # no hang: everything ends within the timeout
     if victim != "coupler":
@@ -174,6 +182,7 @@ def test_a_killed_process_ends_the_run_cleanly_with_a_checkpoint(tmp_path, victi
         while (_pids("pimpleFoam", case) or _pids("solid_process", case)) and \
                 time.monotonic() < deadline:
             time.sleep(0.5)
+        assert not _pids("pimpleFoam", case) and not _pids("solid_process", case)
         log = (case / "log.pimpleFoam").read_text(errors="replace")
         assert "the coupler closed the connection" in log or "the coupler has gone" in log
         solid_log = (case / "log.solid").read_text(errors="replace")
