@@ -34,7 +34,10 @@ __all__ = [
     "TEMPLATE_DIR",
     "cell_centres",
     "initial_velocity",
+    "case_scene",
     "load_state",
+    "plate_markers",
+    "plate_top",
     "read_case_info",
     "save_state",
     "write_case",
@@ -385,6 +388,15 @@ def _write_scripts(case_dir: Path) -> None:
         if not path.exists():
             path.write_text(text)
             path.chmod(path.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+
+
+def case_scene(case_dir: Path) -> Scene:
+    """The validated scene a case was written from (as recorded in ``erosim_case.json``)."""
+    from .scene import scene_from_dict
+
+    info = read_case_info(case_dir)
+    source = Path(info["scene_file"]) if info.get("scene_file") else None
+    return scene_from_dict(info["scene"], source=source, check_files=False)
 
 
 def read_case_info(case_dir: Path) -> dict[str, Any]:

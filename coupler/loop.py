@@ -26,13 +26,13 @@ from typing import TextIO
 
 import numpy as np
 
-from .case import read_case_info
+from .case import case_scene
 from .fluid import FluidFinished, FluidProcess
 from .foam import foam_environment
 from .history import History
 from .plate import plate_from_scene
 from .protocol import Forces, Hello, Kind, Loads, ProtocolError, State
-from .scene import Scene, scene_from_dict
+from .scene import Scene
 from .transport import Channel, FileChannel, SocketListener
 
 __all__ = ["CoupledRun", "RunSummary", "latest_checkpoint"]
@@ -91,8 +91,7 @@ class CoupledRun:
     def __init__(self, case: str | Path, nranks: int = 1, restart: bool = False,
                  launch: bool = True, stream: TextIO | None = sys.stdout) -> None:
         self.case = Path(case)
-        info = read_case_info(self.case)
-        self.scene: Scene = scene_from_dict(info["scene"])
+        self.scene: Scene = case_scene(self.case)
         self.coupling = self.scene["coupling"]
         self.plate = plate_from_scene(self.scene)
         self.scaling = self.plate.scaling

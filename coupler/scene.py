@@ -252,8 +252,13 @@ def _unknown(name: str, known: list[str], what: str) -> SceneError:
     return SceneError(f"unknown {what} '{name}'{hint}; known: {', '.join(known)}")
 
 
-def scene_from_dict(raw: dict[str, Any], source: Path | None = None) -> Scene:
-    """Validate a scene given as a nested dict (as read from TOML)."""
+def scene_from_dict(raw: dict[str, Any], source: Path | None = None,
+                    check_files: bool = True) -> Scene:
+    """Validate a scene given as a nested dict (as read from TOML).
+
+    ``check_files=False`` skips the existence of files the scene names (for a scene read back
+    from a case that has used them already).
+    """
     values: dict[str, dict[str, Any]] = {}
     for section, table in raw.items():
         if section not in SCHEMA:
@@ -270,11 +275,11 @@ def scene_from_dict(raw: dict[str, Any], source: Path | None = None) -> Scene:
             for key, spec in keys.items()
         }
     scene = Scene(values=values, source=source, raw=raw)
-    _check_consistency(scene)
+    _check_consistency(scene, check_files)
     return scene
 
 
-def _check_consistency(scene: Scene) -> None:
+def _check_consistency(scene: Scene, check_files: bool = True) -> None:
     d = scene["domain"]
     dx, dy, dz = d["lx"] / d["nx"], d["ly"] / d["ny"], d["lz"] / d["nz"]
     # 1e-9 relative: the grid spacings are ratios of user decimals, so equal spacings agree to
@@ -312,7 +317,7 @@ def _check_consistency(scene: Scene) -> None:
         if not f["initial_state"]:
             raise SceneError("[flow] initial = 'state' needs initial_state = 'path/to/state.npz'")
         p = scene.resolve(f["initial_state"])
-        if not p.is_file():
+        if check_files and not p.is_file():
             raise SceneError(f"[flow] initial_state = {f['initial_state']!r}: no such file {p}")
 
 

@@ -20,10 +20,9 @@ import numpy as np
 
 from peridynamics.solid import InstabilityError, Solid
 
-from .case import read_case_info
+from .case import case_scene
 from .plate import Plate, plate_from_scene
 from .protocol import Hello, Kind, Loads, ProtocolError, State
-from .scene import scene_from_dict
 from .transport import Channel, FileChannel, SocketChannel
 
 __all__ = ["build_solid", "connect", "main", "serve"]
@@ -105,8 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--restart", default=None, help="solid checkpoint (.h5) to continue")
     args = parser.parse_args(argv)
     case = Path(args.case)
-    info = read_case_info(case)
-    scene = scene_from_dict(info["scene"])
+    scene = case_scene(case)
     plate = plate_from_scene(scene)
     solid = Solid.load(args.restart) if args.restart else build_solid(plate, scene["solid"])
     print(f"[solid] {solid.n_particles} particles, {solid.bonds.n_bonds} bonds, dt = "
