@@ -68,8 +68,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             write_case(scene, out, nranks=nranks)
         print(f"[erosim] coupled run: fluid on {nranks} rank(s), solid process, coupler; logs: "
               f"{out / 'log.pimpleFoam'}, {out / 'log.solid'}; history: {out / 'history.h5'}")
-        summary = CoupledRun(out, nranks=nranks, restart=args.restart).run(
-            max_windows=args.windows)
+        summary = CoupledRun(out, nranks=nranks, restart=args.restart,
+                             launch=not args.attach).run(max_windows=args.windows)
         print(f"[erosim] {summary.windows} windows ({summary.ended_by}), t = "
               f"{summary.fluid_time:.5g} T0, eroded particles {summary.eroded}; wall time "
               f"fluid {summary.timings[0]:.1f} s, solid {summary.timings[1]:.1f} s, exchange "
@@ -175,6 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="coupled runs: continue from the latest complete checkpoint")
     p.add_argument("--windows", type=int, default=None,
                    help="coupled runs: stop after this many windows")
+    p.add_argument("--attach", action="store_true",
+                   help="coupled runs: do not launch the solvers; wait for them to connect "
+                   "(they are started by a job script, see workflows/run_coupled.sh)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("similar", help="similarity groups of a scene; a similar scene at "

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# A coupled erosion run as three separate commands, the way a cluster job script starts them:
+# the coupler (listens), OpenFOAM under mpirun with N ranks, and the peridynamics solid process.
+#
+#   workflows/run_coupled.sh SCENE.toml RUN_DIR [NP]
+#
+# Logs: RUN_DIR/log.coupler, RUN_DIR/log.pimpleFoam, RUN_DIR/log.solid. If any of the three dies,
+# the other two notice (closed socket, timeout) and end with a message; continue with
+#   workflows/run_coupled.sh SCENE.toml RUN_DIR NP --restart
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+scene="${1:?usage: run_coupled.sh SCENE.toml RUN_DIR [NP] [--restart]}"
+run="${2:?usage: run_coupled.sh SCENE.toml RUN_DIR [NP] [--restart]}"
+np="${3:-1}"
+restart="${4:-}"
+. "$root/workflows/env.sh"
+erosim="$root/.venv/bin/erosim"
+[ -x "$erosim" ] || { echo "[run] $erosim missing: run workflows/setup.sh" >&2; exit 1; }
+command -v pimpleFoam >/dev/null || { echo "[run] pimpleFoam not found (OpenFOAM v1912)" >&2; exit 1; }
+[ -f "$root/build/foam/lib/libimmersedBoundaryForce.so" ] || { echo "[run] the IBM fvOption is not built: workflows/build_fvoptions.sh" >&2; exit 1; }
+
+if [ -z "$restart" ]; then
+  "$erosim" case "$scene" -o "$run" --np "$np"
+fi
+cd "$run"
+# The mesh, the fluid zone above the plate, the decomposition (what Allrun does)
+[ -f constant/polyMesh/faces ] || { blockMesh > log.blockMesh 2>&1 && topoSet > log.topoSet 2>&1; }
+
+# 1. the coupler: it creates the sockets in exchange/ and waits for both solvers
+"$erosim" run "$scene" -o . --np "$np" --attach $restart > log.coupler 2>&1 &
+coupler=$!
+sleep 2
+if [ "$np" -gt 1 ]; then
+  rm -rf processor*
+  decomposePar -force -latestTime > log.decomposePar 2>&1
+  fluid_cmd=(mpirun -np "$np" pimpleFoam -parallel)
+else
+  fluid_cmd=(pimpleFoam)
+fi
+# 2. the fluid (connects to exchange/fluid.sock)
+"${fluid_cmd[@]}" > log.pimpleFoam 2>&1 &
+fluid=$!
+# 3. the solid (connects to exchange/solid.sock); with --restart the coupler says which checkpoint
+solid_args=()
+if [ -n "$restart" ]; then
+  last=$(ls checkpoints/coupler_*.json 2>/dev/null | sed 's/.*coupler_\([0-9]*\)\.json/\1/' | sort -n | tail -1)
+  [ -n "$last" ] && solid_args=(--restart "checkpoints/solid_$last.h5")
+fi
+"$root/.venv/bin/erosim-solid-server" . "${solid_args[@]}" > log.solid 2>&1 &
+solid=$!
+
+status=0
+wait "$coupler" || status=$?
+wait "$fluid" || true
+wait "$solid" || true
+if [ "$status" -ne 0 ]; then
+  echo "[run] the coupler ended with status $status; last lines of log.coupler:" >&2
+  tail -15 log.coupler >&2
+fi
+exit "$status"
