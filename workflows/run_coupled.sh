@@ -9,7 +9,7 @@
 #   workflows/run_coupled.sh SCENE.toml RUN_DIR NP --restart
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-scene="${1:?usage: run_coupled.sh SCENE.toml RUN_DIR [NP] [--restart]}"
+scene="$(realpath "${1:?usage: run_coupled.sh SCENE.toml RUN_DIR [NP] [--restart]}")"
 run="${2:?usage: run_coupled.sh SCENE.toml RUN_DIR [NP] [--restart]}"
 np="${3:-1}"
 restart="${4:-}"
