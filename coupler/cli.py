@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as exc:
         print(f"erosim: scene error: {exc}", file=sys.stderr)
         return 2
-    except (FoamError, FileNotFoundError, ValueError, ProtocolError) as exc:
+    except (FoamError, FileNotFoundError, ValueError, ProtocolError, RuntimeError) as exc:
         print(f"erosim: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -35,7 +35,11 @@ from .protocol import Forces, Hello, Kind, Loads, ProtocolError, State
 from .scene import Scene
 from .transport import Channel, FileChannel, SocketListener
 
-__all__ = ["CoupledRun", "RunSummary", "latest_checkpoint"]
+__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "latest_checkpoint"]
+
+
+class CoupledInstability(RuntimeError):
+    """The coupled solution blew up; the message says what was seen and what to change."""
 
 
 @dataclass
@@ -108,6 +112,9 @@ class CoupledRun:
         self.state: State | None = None
         self.pending: tuple[np.ndarray, float] | None = None  # parallel: loads, duration
         self.summary = RunSummary()
+        self._mean_normal = bool(self.coupling["remove_mean_normal_load"])
+        self._last_dt: float | None = None
+        self._moved: np.ndarray | None = None  # window-mean velocity of the particles [m/s]
 
     # -- start and stop ---------------------------------------------------------------------
     def _prepare_restart(self) -> None:
@@ -233,12 +240,17 @@ class CoupledRun:
 
     def _markers(self, coupled: bool):
         assert self.state is not None
+        layers = self.coupling["marker_layers"] or None
         if coupled:
-            return self.plate.markers(self.state.positions, self.state.velocities,
-                                      self.state.eroded, self.coupling["window_steps"], 0.0)
+            velocity = self.state.velocities
+            if self.coupling["marker_velocity"] == "displacement" and self._moved is not None:
+                velocity = self._moved  # the window-mean particle velocity
+            return self.plate.markers(self.state.positions, velocity,
+                                      self.state.eroded, self.coupling["window_steps"], 0.0,
+                                      layers)
         ref = self.plate.body.reference_positions  # spin-up: the plate at rest
         return self.plate.markers(ref, np.zeros_like(ref), self.state.eroded,
-                                  self.coupling["window_steps"], 0.0)
+                                  self.coupling["window_steps"], 0.0, layers)
 
     def step_window(self) -> Forces:
         """One coupling window (serial or parallel); returns the fluid's forces."""
@@ -265,12 +277,16 @@ class CoupledRun:
             forces = self.fluid.receive_forces()
             t2 = time.perf_counter()
             if coupled and not parallel:
-                loads = self.plate.loads(forces.forces, markers.volumes)
+                loads = self.plate.loads(forces.forces, markers.volumes, self._mean_normal)
                 self.state = self._solid_window(
                     loads, self.scaling.time_to_solid(forces.window_duration))
             t3 = time.perf_counter()
             timing[:3] = (t2 - t1, t3 - t2, t1 - t0)
-        loads = self.plate.loads(forces.forces, markers.volumes)
+        self._check(forces, previous)
+        if self.state is not previous and self.state.time > previous.time:
+            self._moved = (self.state.positions - previous.positions) / \
+                (self.state.time - previous.time)
+        loads = self.plate.loads(forces.forces, markers.volumes, self._mean_normal)
         if parallel:
             self.pending = (loads, self.scaling.time_to_solid(forces.window_duration))
         self._record(forces, loads, previous, coupled, timing, t0)
@@ -278,6 +294,35 @@ class CoupledRun:
         if self.window % self.coupling["checkpoint_every"] == 0:
             self.checkpoint(forces.time)
         return forces
+
+    def _check(self, forces: Forces, previous: State) -> None:
+        """Stop on a blow-up: non-finite values, markers far from no-slip, a plate that moves
+        more than its horizon in one window, or a collapsing fluid time step."""
+        state = self.state
+        assert state is not None
+        hint = ("lower [coupling] window_steps, use scheme = 'serial', raise [solid] damping, "
+                "or lower [time] max_courant; everything written so far is kept")
+        if not (np.isfinite(forces.forces).all() and np.isfinite(state.positions).all()):
+            raise CoupledInstability(f"window {self.window}: non-finite forces or positions: "
+                                     f"{hint}")
+        if forces.residual > 0.5:
+            raise CoupledInstability(
+                f"window {self.window}: the fluid cannot follow the markers (no-slip residual "
+                f"{forces.residual:.3g} U0, the plate moves faster than the flow): {hint}")
+        spacing = self.plate.material.spacing
+        jump = np.abs(state.positions - previous.positions)[~state.eroded].max(initial=0.0)
+        if jump > self.plate.material.horizon_ratio * spacing:
+            raise CoupledInstability(
+                f"window {self.window}: a particle moved {jump / spacing:.3g} dx in one window "
+                f"(more than the horizon): {hint}")
+        if self._last_dt is not None and forces.steps:
+            dt = forces.window_duration / forces.steps
+            if dt < 1e-3 * self._last_dt:
+                raise CoupledInstability(
+                    f"window {self.window}: the fluid's time step collapsed from "
+                    f"{self._last_dt:.3g} to {dt:.3g} T0 (Courant blow-up): {hint}")
+        if forces.steps:
+            self._last_dt = forces.window_duration / forces.steps
 
     def _record(self, forces: Forces, loads: np.ndarray, previous: State, coupled: bool,
                 timing: np.ndarray, t0: float) -> None:
@@ -354,6 +399,10 @@ class CoupledRun:
                 self.summary.ended_by = "window limit"
                 if self.fluid is not None:
                     self.fluid.stop()
+        except CoupledInstability as exc:
+            self.summary.ended_by = "instability"
+            self._say(f"stopped: {exc}")
+            raise
         except KeyboardInterrupt:
             self.summary.ended_by = "interrupted"
             self._say("interrupted: everything written is kept; continue with --restart")

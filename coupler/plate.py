@@ -66,9 +66,26 @@ class Plate:
         out[:, 0], out[:, 1] = v[:, 0], v[:, 2]
         return out
 
+    def exposed(self, eroded: np.ndarray, layers: int) -> np.ndarray:
+        """Free particles within ``layers`` intact particles of the surface the fluid sees.
+
+        The thesis forces the flow at the interface's Lagrangian points only (section 3.3 and
+        5.2: "lagrangian points at the interface ... on the upper surface"): the particles whose
+        column above them holds fewer than ``layers`` intact particles. As particles erode, the
+        ones beneath become the surface.
+        """
+        shape = self.body.shape if not self.plane_strain else self.body.shape[:2]
+        intact = (~eroded).reshape(shape)  # lattice order: the thickness axis varies fastest
+        above = np.flip(np.cumsum(np.flip(intact, axis=-1), axis=-1), axis=-1) - intact
+        return (intact & (above < layers)).ravel() & ~self.body.anchored
+
     def markers(self, positions: np.ndarray, velocities: np.ndarray, eroded: np.ndarray,
-                window_steps: int, time: float) -> Markers:
-        """Markers (fluid units) from the solid's particle state (SI)."""
+                window_steps: int, time: float, layers: int | None = None) -> Markers:
+        """Markers (fluid units) from the solid's particle state (SI).
+
+        Every free particle is a marker; those not ``exposed`` (``layers``; None: all intact
+        ones) are switched off.
+        """
         free = self.free
         x = self.scaling.position_to_fluid(self.to_fluid_axes(positions[free]))
         if self.plane_strain:
@@ -77,14 +94,25 @@ class Plate:
         volume = self.scaling.volume_to_fluid(self.material.particle_volume)
         if self.plane_strain:  # a particle of a plane-strain plate fills one cell in y
             volume = self.dx**3
-        return Markers(x, v, volume, (~eroded[free]).astype(np.int32),
+        active = ~eroded if layers is None else self.exposed(eroded, layers)
+        return Markers(x, v, volume, active[free].astype(np.int32),
                        window_steps=window_steps, time=time)
 
-    def loads(self, marker_force: np.ndarray, marker_volume: np.ndarray) -> np.ndarray:
-        """Loads b [N/m^3] on every particle (anchored: 0) from the fluid's marker forces."""
+    def loads(self, marker_force: np.ndarray, marker_volume: np.ndarray,
+              remove_mean_normal: bool = False) -> np.ndarray:
+        """Loads b [N/m^3] on every particle (anchored: 0) from the fluid's marker forces.
+
+        ``remove_mean_normal`` subtracts the plate-mean wall-normal load: in a closed periodic
+        channel of incompressible fluid the pressure level is undetermined, and the net normal
+        force on the plate only measures how hard the fluid resists a change of its volume (an
+        infinite added mass for the plate's mean normal motion, which explicit coupling cannot
+        carry). The tangential loads and the normal load's variation are untouched.
+        """
+        f = self.scaling.load_to_solid(marker_force, marker_volume)
+        if remove_mean_normal:
+            f[:, 2] -= np.mean(f[:, 2])  # equal particle volumes: mean load = mean force
         b = np.zeros((self.body.n_particles, 3))
-        b[self.free] = self.to_solid_axes(self.scaling.load_to_solid(marker_force,
-                                                                     marker_volume))
+        b[self.free] = self.to_solid_axes(f)
         return b
 
 

@@ -162,6 +162,21 @@ SCHEMA: dict[str, dict[str, Key]] = {
                               lambda v: v >= 0, ">= 0"),
         "checkpoint_every": Key(int, 10, "windows between checkpoints of all three processes",
                                 _positive_int, ">= 1"),
+        "marker_layers": Key(int, 1, "particle layers under the exposed surface that force the "
+                             "flow (thesis: the interface points, 1); 0 makes every particle "
+                             "a marker (the solid's interior then fights the incompressible "
+                             "fluid inside it, unstable in explicit coupling)",
+                             lambda v: v >= 0, ">= 0"),
+        "marker_velocity": Key(str, "displacement", "marker velocity for the fluid: "
+                               "'displacement' (the particles' displacement over the last "
+                               "window / its duration) or 'particle' (the particles' velocity "
+                               "at the window's end, which carries the lattice's vibration)",
+                               _one_of("displacement", "particle"),
+                               "displacement or particle"),
+        "remove_mean_normal_load": Key(bool, True, "subtract the plate-mean wall-normal load "
+                                       "(the undetermined pressure level of a closed "
+                                       "incompressible channel; needed for stable explicit "
+                                       "coupling); false gives the solid the exact reaction"),
     },
     "exchange": {
         "transport": Key(str, "socket", "fluid-coupler channel: 'socket' (Unix domain socket) or "

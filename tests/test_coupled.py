@@ -75,9 +75,13 @@ def test_solid_receives_minus_what_the_fluid_receives(steady):
     with h5py.File(case / "history.h5") as h:
         fluid_on_plate = h["windows/force_n"][:]
         solid = h["windows/solid_load_n"][:]
-    # Action and reaction after scaling, every window: round-off of the unit conversion.
-    np.testing.assert_allclose(solid, fluid_on_plate, rtol=1e-12,
-                               atol=1e-12 * np.abs(fluid_on_plate).max())
+    # Action and reaction after scaling, every window: round-off of the unit conversion. The
+    # plate-mean normal load is removed by default ([coupling] remove_mean_normal_load: the
+    # undetermined pressure level of the closed channel), so the solid's net normal load is 0.
+    scale = np.abs(fluid_on_plate).max()
+    np.testing.assert_allclose(solid[:, :2], fluid_on_plate[:, :2], rtol=1e-12,
+                               atol=1e-12 * scale)
+    np.testing.assert_allclose(solid[:, 2], 0.0, atol=1e-12 * scale)
 
 
 def test_similar_scenes_give_the_same_nondimensional_history(tmp_path):
