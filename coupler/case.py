@@ -277,12 +277,20 @@ def decomposition(scene: Scene, nranks: int) -> tuple[int, int, int]:
     return n[0], n[1], n[2]
 
 
-def _same(a: Any, b: Any) -> bool:
-    """Equal as OpenFOAM would read them (PyFoam may parse a written value into lists)."""
-    def norm(v: Any) -> str:
-        return re.sub(r"[\s\[\]()',\"]", "", str(v))
+def _canonical(v: Any) -> Any:
+    """A value as OpenFOAM reads it: dictionaries without key order, lists and vectors as
+    plain token sequences (PyFoam may parse a written value into lists or strings)."""
+    if isinstance(v, dict):
+        return tuple(sorted((str(k), _canonical(x)) for k, x in v.items()))
+    if isinstance(v, (list, tuple)):
+        return tuple(_canonical(x) for x in v)
+    return re.sub(r"[\s\[\]()',\"]", "", str(v))
 
-    return norm(a) == norm(b)
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal as OpenFOAM would read them."""
+    flat = lambda c: re.sub(r"[\s\[\]()',\"]", "", str(c))
+    return flat(_canonical(a)) == flat(_canonical(b))
 
 
 def _edit_dictionaries(case_dir: Path, scene: Scene, nranks: int) -> list[str]:

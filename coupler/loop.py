@@ -136,7 +136,10 @@ class CoupledRun:
         pending = self.case / "checkpoints" / f"coupler_{w}.npz"
         if pending.exists():
             with np.load(pending) as data:
-                self.pending = (data["loads"], float(data["duration"]))
+                if "loads" in data:
+                    self.pending = (data["loads"], float(data["duration"]))
+                if "moved" in data:
+                    self._moved = data["moved"]
 
     def _start_solid(self) -> None:
         ex = self.scene["exchange"]
@@ -367,9 +370,13 @@ class CoupledRun:
         kind, _ = self.solid_channel.receive()
         if kind != Kind.SAVE:
             self.solid_channel.fail(f"expected SAVE from the solid, received {kind.name}")
+        arrays = {}
         if self.pending is not None:
-            np.savez(ck / f"coupler_{self.window}.npz", loads=self.pending[0],
-                     duration=self.pending[1])
+            arrays.update(loads=self.pending[0], duration=self.pending[1])
+        if self._moved is not None:
+            arrays["moved"] = self._moved
+        if arrays:
+            np.savez(ck / f"coupler_{self.window}.npz", **arrays)
         (ck / f"coupler_{self.window}.json").write_text(json.dumps(
             {"window": self.window, "fluid_time": fluid_time,
              "eroded": int(self.state.eroded.sum()) if self.state is not None else 0}))
