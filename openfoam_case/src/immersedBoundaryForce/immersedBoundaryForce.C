@@ -94,27 +94,16 @@ void Foam::fv::immersedBoundaryForce::readMarkerFile()
 }
 
 
-void Foam::fv::immersedBoundaryForce::exchange(bool sendForces)
+void Foam::fv::immersedBoundaryForce::exchange(bool withForces)
 {
     const scalar t = mesh_.time().value();
     const scalar dt = mesh_.time().deltaTValue();
     label stop = 0;
     if (Pstream::master())
     {
-        if (sendForces)
+        if (withForces)
         {
-            ibm::payloadWriter out;
-            const vectorField mean(windowForce_/max(windowTime_, VSMALL));
-            out.put(int32_t(mean.size()));
-            out.put(int32_t(stepInWindow_));
-            out.put(int32_t(0));  // not the last window: the run goes on
-            out.put(int32_t(0));
-            out.put(double(t - dt));
-            out.put(double(windowTime_));
-            out.put(vector(sum(mean)));
-            out.put(double(windowResidual_));
-            out.put(mean);
-            channel_->send(ibm::FORCES, out.bytes());
+            sendForces(false, t - dt);
         }
         std::vector<char> payload;
         const uint32_t kind = channel_->receive(payload);
@@ -389,14 +378,15 @@ void Foam::fv::immersedBoundaryForce::buildStencils(const vectorField& X)
 }
 
 
-Foam::tmp<Foam::vectorField> Foam::fv::immersedBoundaryForce::interpolate
+template<class Type>
+Foam::tmp<Foam::Field<Type>> Foam::fv::immersedBoundaryForce::interpolate
 (
-    const vectorField& cellValues
+    const Field<Type>& cellValues
 ) const
 {
     // (3.37): U_l = sum_ijk u_ijk delta(x_ijk - X_l) dV_e, weight = delta dV_e
-    tmp<vectorField> tU(new vectorField(X0_.size(), Zero));
-    vectorField& U = tU.ref();
+    tmp<Field<Type>> tU(new Field<Type>(X0_.size(), Zero));
+    Field<Type>& U = tU.ref();
     forAll(U, l)
     {
         for (label s = stencilStart_[l]; s < stencilStart_[l + 1]; ++s)
@@ -404,29 +394,26 @@ Foam::tmp<Foam::vectorField> Foam::fv::immersedBoundaryForce::interpolate
             U[l] += stencilWeight_[s]*cellValues[stencilCell_[s]];
         }
     }
-    Pstream::listCombineGather(U, plusEqOp<vector>());
+    Pstream::listCombineGather(U, plusEqOp<Type>());
     Pstream::listCombineScatter(U);
     return tU;
 }
 
 
-Foam::tmp<Foam::scalarField> Foam::fv::immersedBoundaryForce::interpolate
-(
-    const scalarField& cellValues
-) const
+void Foam::fv::immersedBoundaryForce::sendForces(const bool final, const scalar time)
 {
-    tmp<scalarField> tU(new scalarField(X0_.size(), Zero));
-    scalarField& U = tU.ref();
-    forAll(U, l)
-    {
-        for (label s = stencilStart_[l]; s < stencilStart_[l + 1]; ++s)
-        {
-            U[l] += stencilWeight_[s]*cellValues[stencilCell_[s]];
-        }
-    }
-    Pstream::listCombineGather(U, plusEqOp<scalar>());
-    Pstream::listCombineScatter(U);
-    return tU;
+    ibm::payloadWriter out;
+    const vectorField mean(windowForce_/max(windowTime_, VSMALL));
+    out.put(int32_t(mean.size()));
+    out.put(int32_t(stepInWindow_));
+    out.put(int32_t(final));  // 1: the last window, BYE follows
+    out.put(int32_t(0));
+    out.put(double(time));
+    out.put(double(windowTime_));
+    out.put(vector(sum(mean)));
+    out.put(double(windowResidual_));
+    out.put(mean);
+    channel_->send(ibm::FORCES, out.bytes());
 }
 
 
@@ -549,18 +536,7 @@ Foam::fv::immersedBoundaryForce::~immersedBoundaryForce()
             ++stepInWindow_;
             if (stepInWindow_ >= windowSteps_)
             {
-                ibm::payloadWriter out;
-                const vectorField mean(windowForce_/max(windowTime_, VSMALL));
-                out.put(int32_t(mean.size()));
-                out.put(int32_t(stepInWindow_));
-                out.put(int32_t(1));  // the last window: BYE follows
-                out.put(int32_t(0));
-                out.put(double(mesh_.time().value()));
-                out.put(double(windowTime_));
-                out.put(vector(sum(mean)));
-                out.put(double(windowResidual_));
-                out.put(mean);
-                channel_->send(ibm::FORCES, out.bytes());
+                sendForces(true, mesh_.time().value());
             }
         }
         channel_->send(ibm::BYE, std::vector<char>());

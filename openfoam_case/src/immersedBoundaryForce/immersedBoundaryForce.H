@@ -213,7 +213,7 @@ class immersedBoundaryForce
         void beginStep();
 
         //- Send the window's forces to the coupler and receive the next markers
-        void exchange(bool sendForces);
+        void exchange(bool withForces);
 
         //- Mesh lattice (origin, dx, counts) and the uniform-mesh check
         void checkLattice(const vectorField& X);
@@ -225,8 +225,11 @@ class immersedBoundaryForce
         void buildStencils(const vectorField& X);
 
         //- Interpolate a cell field to the markers (summed over ranks)
-        tmp<vectorField> interpolate(const vectorField& cellValues) const;
-        tmp<scalarField> interpolate(const scalarField& cellValues) const;
+        template<class Type>
+        tmp<Field<Type>> interpolate(const Field<Type>& cellValues) const;
+
+        //- Send the window-mean forces (final: the run ends after this window)
+        void sendForces(const bool final, const scalar time);
 
         //- Spread marker forces per unit volume to the cells (local)
         void spread(const vectorField& markerForce, vectorField& cellForce) const;
