@@ -10,6 +10,8 @@ set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
+# The Python of the caller's PATH (env.sh below puts Debian's /usr/bin first); PYTHON overrides.
+python="${PYTHON:-$(command -v python3 || true)}"
 log_dir="$root/build/logs"
 mkdir -p "$log_dir"
 say() { printf '[setup] %s\n' "$*"; }
@@ -84,7 +86,8 @@ fi
 venv="$root/.venv"
 if [ ! -x "$venv/bin/python" ]; then
   say "creating the Python virtual environment $venv"
-  python3 -m venv "$venv" || fail "python3 -m venv failed (install python3-venv)"
+  [ -n "$python" ] || fail "python3 not found (set PYTHON=/path/to/python3.11)"
+  "$python" -m venv "$venv" || fail "$python -m venv failed (install python3-venv)"
 fi
 stamp="$venv/.erosim-installed"
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
