@@ -115,6 +115,7 @@ class CoupledRun:
         self._mean_normal = bool(self.coupling["remove_mean_normal_load"])
         self._last_dt: float | None = None
         self._moved: np.ndarray | None = None  # window-mean velocity of the particles [m/s]
+        self._relaxed: np.ndarray | None = None  # the loads last given to the solid [N/m^3]
 
     # -- start and stop ---------------------------------------------------------------------
     def _prepare_restart(self) -> None:
@@ -140,6 +141,8 @@ class CoupledRun:
                     self.pending = (data["loads"], float(data["duration"]))
                 if "moved" in data:
                     self._moved = data["moved"]
+                if "relaxed" in data:
+                    self._relaxed = data["relaxed"]
 
     def _start_solid(self) -> None:
         ex = self.scene["exchange"]
@@ -280,7 +283,8 @@ class CoupledRun:
             forces = self.fluid.receive_forces()
             t2 = time.perf_counter()
             if coupled and not parallel:
-                loads = self.plate.loads(forces.forces, markers.volumes, self._mean_normal)
+                loads = self._relax(self.plate.loads(forces.forces, markers.volumes,
+                                                     self._mean_normal))
                 self.state = self._solid_window(
                     loads, self.scaling.time_to_solid(forces.window_duration))
             t3 = time.perf_counter()
@@ -289,7 +293,13 @@ class CoupledRun:
         if self.state is not previous and self.state.time > previous.time:
             self._moved = (self.state.positions - previous.positions) / \
                 (self.state.time - previous.time)
-        loads = self.plate.loads(forces.forces, markers.volumes, self._mean_normal)
+        if parallel:
+            loads = self._relax(self.plate.loads(forces.forces, markers.volumes,
+                                                 self._mean_normal))
+        elif coupled:
+            loads = self._relaxed
+        else:
+            loads = self.plate.loads(forces.forces, markers.volumes, self._mean_normal)
         if parallel:
             self.pending = (loads, self.scaling.time_to_solid(forces.window_duration))
         self._record(forces, loads, previous, coupled, timing, t0)
@@ -297,6 +307,14 @@ class CoupledRun:
         if self.window % self.coupling["checkpoint_every"] == 0:
             self.checkpoint(forces.time)
         return forces
+
+    def _relax(self, loads: np.ndarray) -> np.ndarray:
+        """b = omega b_fluid + (1 - omega) b_previous ([coupling] load_relaxation)."""
+        omega = float(self.coupling["load_relaxation"])
+        if omega < 1.0 and self._relaxed is not None:
+            loads = omega * loads + (1.0 - omega) * self._relaxed
+        self._relaxed = loads
+        return loads
 
     def _check(self, forces: Forces, previous: State) -> None:
         """Stop on a blow-up: non-finite values, markers far from no-slip, a plate that moves
@@ -375,6 +393,8 @@ class CoupledRun:
             arrays.update(loads=self.pending[0], duration=self.pending[1])
         if self._moved is not None:
             arrays["moved"] = self._moved
+        if self._relaxed is not None:
+            arrays["relaxed"] = self._relaxed
         if arrays:
             np.savez(ck / f"coupler_{self.window}.npz", **arrays)
         (ck / f"coupler_{self.window}.json").write_text(json.dumps(

@@ -173,6 +173,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                "at the window's end, which carries the lattice's vibration)",
                                _one_of("displacement", "particle"),
                                "displacement or particle"),
+        "load_relaxation": Key(_NUM, 1.0, "omega of b = omega b_fluid + (1 - omega) b_previous "
+                               "(1: the loads as the fluid gives them; below 1 damps the explicit "
+                               "coupling's added-mass instability at the cost of a lag of about "
+                               "1/omega windows)", lambda v: 0 < v <= 1, "in (0, 1]"),
         "remove_mean_normal_load": Key(bool, True, "subtract the plate-mean wall-normal load "
                                        "(the undetermined pressure level of a closed "
                                        "incompressible channel; needed for stable explicit "
