@@ -331,11 +331,13 @@ class CoupledRun:
                 f"window {self.window}: the fluid cannot follow the markers (no-slip residual "
                 f"{forces.residual:.3g} U0, the plate moves faster than the flow): {hint}")
         spacing = self.plate.material.spacing
-        jump = np.abs(state.positions - previous.positions)[~state.eroded].max(initial=0.0)
+        # intact material must not jump; damaged particles may be torn away by the flow
+        intact = (state.damage < 0.5) & ~state.eroded
+        jump = np.abs(state.positions - previous.positions)[intact].max(initial=0.0)
         if jump > self.plate.material.horizon_ratio * spacing:
             raise CoupledInstability(
-                f"window {self.window}: a particle moved {jump / spacing:.3g} dx in one window "
-                f"(more than the horizon): {hint}")
+                f"window {self.window}: an intact particle (damage < 0.5) moved "
+                f"{jump / spacing:.3g} dx in one window (more than the horizon): {hint}")
         if self._last_dt is not None and forces.steps:
             dt = forces.window_duration / forces.steps
             if dt < 1e-3 * self._last_dt:
