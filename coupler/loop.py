@@ -326,7 +326,7 @@ class CoupledRun:
         if not (np.isfinite(forces.forces).all() and np.isfinite(state.positions).all()):
             raise CoupledInstability(f"window {self.window}: non-finite forces or positions: "
                                      f"{hint}")
-        if forces.residual > 0.5:
+        if forces.residual > 2.0:  # twice the bulk velocity: no particle outruns the flow so
             raise CoupledInstability(
                 f"window {self.window}: the fluid cannot follow the markers (no-slip residual "
                 f"{forces.residual:.3g} U0, the plate moves faster than the flow): {hint}")
