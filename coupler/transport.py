@@ -99,6 +99,9 @@ class SocketChannel(Channel):
             except TimeoutError:
                 raise ProtocolError(
                     f"no {what} from the {self.peer} within {self.timeout:g} s") from None
+            except ConnectionResetError:
+                raise ProtocolError(f"the {self.peer} has gone (connection reset) while the "
+                                    f"{self.me} waited for {what}") from None
             except OSError as exc:
                 raise ProtocolError(f"receiving from the {self.peer} failed: {exc}") from None
             if not count:
