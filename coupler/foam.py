@@ -283,9 +283,13 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
                             stream=stream, report_every=report_every, max_courant=max_co,
                             check=check)
         finally:
-            # Keep what was written even if the solver failed.
+            # Keep what was written even if the solver failed; a failing reconstruction must
+            # not hide the solver's own error.
             if any(case_dir.glob("processor0/[0-9]*")):
-                run_application("reconstructPar", case_dir, ["-newTimes"], stream=None)
+                try:
+                    run_application("reconstructPar", case_dir, ["-newTimes"], stream=None)
+                except FoamError as exc:
+                    print(f"[erosim] warning: {exc}", file=sys.stderr)
     else:
         run_application("pimpleFoam", case_dir, progress=progress, stream=stream,
                         report_every=report_every, max_courant=max_co, check=check)
