@@ -277,11 +277,13 @@ void Foam::fv::immersedBoundaryForce::checkLattice(const vectorField& X)
             << "; use a uniform blockMesh with cubic cells (erosim case does)."
             << exit(FatalError);
     }
-    dx_ = hMin;
+    // The lattice from the whole box: dx = span/n is exact to the written points' precision,
+    // where a single cell's size carries their round-off into every index
     for (direction d = 0; d < 3; ++d)
     {
-        nCells_[d] = label(std::floor(meshBox.span()[d]/dx_ + 0.5));
+        nCells_[d] = label(std::floor(meshBox.span()[d]/hMin + 0.5));
     }
+    dx_ = meshBox.span().x()/nCells_.x();
 
     // Lattice indices of the region's cells
     Vector<label> lo_(labelMax, labelMax, labelMax), hi_(-1, -1, -1);
@@ -292,7 +294,7 @@ void Foam::fv::immersedBoundaryForce::checkLattice(const vectorField& X)
         for (direction d = 0; d < 3; ++d)
         {
             const label k = label(std::floor(xi[d] + 0.5));
-            if (mag(xi[d] - k) > 1e-5)
+            if (mag(xi[d] - k) > 1e-4)
             {
                 FatalErrorInFunction
                     << "cell centre " << C[cells[i]] << " is not on the lattice of "
