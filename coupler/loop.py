@@ -35,7 +35,8 @@ from .protocol import Forces, Hello, Kind, Loads, ProtocolError, State
 from .scene import Scene
 from .transport import Channel, FileChannel, SocketListener
 
-__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "latest_checkpoint"]
+__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "latest_checkpoint",
+           "window_problem"]
 
 
 class CoupledInstability(RuntimeError):
@@ -317,33 +318,14 @@ class CoupledRun:
         return loads
 
     def _check(self, forces: Forces, previous: State) -> None:
-        """Stop on a blow-up: non-finite values, markers far from no-slip, a plate that moves
-        more than its horizon in one window, or a collapsing fluid time step."""
-        state = self.state
-        assert state is not None
-        hint = ("lower [coupling] window_steps, use scheme = 'serial', raise [solid] damping, "
-                "or lower [time] max_courant; everything written so far is kept")
-        if not (np.isfinite(forces.forces).all() and np.isfinite(state.positions).all()):
-            raise CoupledInstability(f"window {self.window}: non-finite forces or positions: "
-                                     f"{hint}")
-        if forces.residual > 2.0:  # twice the bulk velocity: no particle outruns the flow so
+        assert self.state is not None
+        problem = window_problem(forces, self.state, previous, self.plate.material.spacing,
+                                 self.plate.material.horizon_ratio, self._last_dt)
+        if problem:
             raise CoupledInstability(
-                f"window {self.window}: the fluid cannot follow the markers (no-slip residual "
-                f"{forces.residual:.3g} U0, the plate moves faster than the flow): {hint}")
-        spacing = self.plate.material.spacing
-        # intact material must not jump; damaged particles may be torn away by the flow
-        intact = (state.damage < 0.5) & ~state.eroded
-        jump = np.abs(state.positions - previous.positions)[intact].max(initial=0.0)
-        if jump > self.plate.material.horizon_ratio * spacing:
-            raise CoupledInstability(
-                f"window {self.window}: an intact particle (damage < 0.5) moved "
-                f"{jump / spacing:.3g} dx in one window (more than the horizon): {hint}")
-        if self._last_dt is not None and forces.steps:
-            dt = forces.window_duration / forces.steps
-            if dt < 1e-3 * self._last_dt:
-                raise CoupledInstability(
-                    f"window {self.window}: the fluid's time step collapsed from "
-                    f"{self._last_dt:.3g} to {dt:.3g} T0 (Courant blow-up): {hint}")
+                f"window {self.window}: {problem}: lower [coupling] window_steps or "
+                "load_relaxation, use scheme = 'serial', raise [solid] damping, or lower "
+                "[time] max_courant; everything written so far is kept")
         if forces.steps:
             self._last_dt = forces.window_duration / forces.steps
 
@@ -452,6 +434,32 @@ class CoupledRun:
                   f"{rate:.2f} windows/s  eroded {self.summary.eroded}  "
                   f"F = ({forces.total[0]:.4g}, {forces.total[1]:.3g}, {forces.total[2]:.3g})  "
                   f"ETA {int(left // 60)}:{int(left % 60):02d}")
+
+
+def window_problem(forces: Forces, state: State, previous: State, spacing: float,
+                   horizon_ratio: float, last_dt: float | None) -> str | None:
+    """What makes a window's result a blow-up, or None.
+
+    Non-finite forces or positions; a no-slip residual above twice the bulk velocity (no
+    particle outruns the flow so); an intact particle (damage < 0.5) that moved more than the
+    horizon in one window (damaged particles may be torn away); a fluid time step that
+    collapsed by 1000x (a Courant blow-up).
+    """
+    if not (np.isfinite(forces.forces).all() and np.isfinite(state.positions).all()):
+        return "non-finite forces or positions"
+    if forces.residual > 2.0:
+        return (f"the fluid cannot follow the markers (no-slip residual {forces.residual:.3g} "
+                "U0, the plate moves faster than the flow)")
+    intact = (state.damage < 0.5) & ~state.eroded
+    jump = np.abs(state.positions - previous.positions)[intact].max(initial=0.0)
+    if jump > horizon_ratio * spacing:
+        return (f"an intact particle (damage < 0.5) moved {jump / spacing:.3g} dx in one "
+                "window (more than the horizon)")
+    if last_dt is not None and forces.steps:
+        dt = forces.window_duration / forces.steps
+        if dt < 1e-3 * last_dt:
+            return f"the fluid's time step collapsed from {last_dt:.3g} to {dt:.3g} T0"
+    return None
 
 
 def _is_time(name: str) -> bool:
