@@ -46,8 +46,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     nranks = args.np or scene["parallel"]["ranks"]
     if args.restart and not (out / CASE_INFO).exists():
         raise FileNotFoundError(f"--restart: {out} holds no case to continue")
-    if (out / CASE_INFO).exists() and args.restart:
-        pass  # continue exactly as on disk
+    if args.restart:
+        print(f"[erosim] {out}: continuing the case as it is on disk")
     elif (out / CASE_INFO).exists():
         info = read_case_info(out)
         if info["scene_digest"] == scene.digest() and info.get("ranks") == nranks:

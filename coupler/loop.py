@@ -15,6 +15,7 @@ fluid and the solid run at the same time; the solid lags one window behind the f
 
 from __future__ import annotations
 
+import functools
 import json
 import shutil
 import subprocess
@@ -117,6 +118,7 @@ class CoupledRun:
         self._last_dt: float | None = None
         self._moved: np.ndarray | None = None  # window-mean velocity of the particles [m/s]
         self._relaxed: np.ndarray | None = None  # the loads last given to the solid [N/m^3]
+        self._bonds_broken: int | None = None
 
     # -- start and stop ---------------------------------------------------------------------
     def _prepare_restart(self) -> None:
@@ -190,7 +192,7 @@ class CoupledRun:
         self.fluid = FluidProcess(self.case, nranks=self.nranks, launch=self.launch)
         self.fluid.start()
         self.state = self._solid_window(np.zeros((self.plate.body.n_particles, 3)), 0.0)
-        top = self._surface()
+        top = self._surface
         static = {
             "arrays": {
                 "reference_positions": (self.plate.body.reference_positions, "m",
@@ -206,7 +208,9 @@ class CoupledRun:
         self.history = History(self.case / "history.h5", static,
                                truncate_to=self.restart_window)
 
+    @functools.cached_property
     def _surface(self) -> np.ndarray:
+        """Indices of the plate's top layer at rest (the history keeps their loads)."""
         ref = self.plate.body.reference_positions
         axis = 1 if self.plate.plane_strain else 2
         return np.flatnonzero(np.isclose(ref[:, axis], ref[:, axis].max()))
@@ -284,7 +288,7 @@ class CoupledRun:
             forces = self.fluid.receive_forces()
             t2 = time.perf_counter()
             if coupled and not parallel:
-                loads = self._relax(self.plate.loads(forces.forces, markers.volumes,
+                loads = self._relax(self.plate.loads(forces.forces, markers,
                                                      self._mean_normal))
                 self.state = self._solid_window(
                     loads, self.scaling.time_to_solid(forces.window_duration))
@@ -295,12 +299,12 @@ class CoupledRun:
             self._moved = (self.state.positions - previous.positions) / \
                 (self.state.time - previous.time)
         if parallel:
-            loads = self._relax(self.plate.loads(forces.forces, markers.volumes,
+            loads = self._relax(self.plate.loads(forces.forces, markers,
                                                  self._mean_normal))
         elif coupled:
             loads = self._relaxed
         else:
-            loads = self.plate.loads(forces.forces, markers.volumes, self._mean_normal)
+            loads = self.plate.loads(forces.forces, markers, self._mean_normal)
         if parallel:
             self.pending = (loads, self.scaling.time_to_solid(forces.window_duration))
         self._record(forces, loads, previous, coupled, timing, t0)
@@ -342,9 +346,11 @@ class CoupledRun:
         if len(new) and self.summary.first_detachment_window is None:
             self.summary.first_detachment_window = self.window
         timing[3] = time.perf_counter() - t0 - timing[:3].sum()
-        top = self._surface()
-        bonds_before = (int(self.history.h5["windows/bonds_broken"][-1])
-                        if self.history.windows else 0)
+        top = self._surface
+        if self._bonds_broken is None:  # a continued history holds the count so far
+            self._bonds_broken = (int(self.history.h5["windows/bonds_broken"][-1])
+                                  if self.history.windows else 0)
+        self._bonds_broken += len(state.broken)
         self.history.append(
             {"index": self.window, "time": forces.time,
              "time_s": self.scaling.time_to_solid(forces.time),
@@ -352,7 +358,7 @@ class CoupledRun:
              "force": forces.total, "force_n": self.scaling.force_to_newton(forces.total),
              "solid_load_n": self.plate.to_fluid_axes(
                  (loads * self.plate.particle_volume[:, None]).sum(axis=0, keepdims=True))[0],
-             "eroded": int(state.eroded.sum()), "bonds_broken": bonds_before + len(state.broken),
+             "eroded": int(state.eroded.sum()), "bonds_broken": self._bonds_broken,
              "residual": forces.residual, "timing": timing},
             loads[top], state.positions[top] - self.plate.body.reference_positions[top],
             state.damage, broken, detach)

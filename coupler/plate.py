@@ -98,19 +98,21 @@ class Plate:
         return Markers(x, v, volume, active[free].astype(np.int32),
                        window_steps=window_steps, time=time)
 
-    def loads(self, marker_force: np.ndarray, marker_volume: np.ndarray,
+    def loads(self, marker_force: np.ndarray, markers: Markers,
               remove_mean_normal: bool = False) -> np.ndarray:
         """Loads b [N/m^3] on every particle (anchored: 0) from the fluid's marker forces.
 
-        ``remove_mean_normal`` subtracts the plate-mean wall-normal load: in a closed periodic
+        ``remove_mean_normal`` subtracts the mean wall-normal load of the active markers (the
+        only particles the fluid loads): in a closed periodic
         channel of incompressible fluid the pressure level is undetermined, and the net normal
         force on the plate only measures how hard the fluid resists a change of its volume (an
         infinite added mass for the plate's mean normal motion, which explicit coupling cannot
         carry). The tangential loads and the normal load's variation are untouched.
         """
-        f = self.scaling.load_to_solid(marker_force, marker_volume)
-        if remove_mean_normal:
-            f[:, 2] -= np.mean(f[:, 2])  # equal particle volumes: mean load = mean force
+        f = self.scaling.load_to_solid(marker_force, markers.volumes)
+        active = markers.active.astype(bool)
+        if remove_mean_normal and active.any():
+            f[active, 2] -= np.mean(f[active, 2])  # equal volumes: mean load = mean force
         b = np.zeros((self.body.n_particles, 3))
         b[self.free] = self.to_solid_axes(f)
         return b

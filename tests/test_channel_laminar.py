@@ -66,7 +66,8 @@ def test_two_rank_mpi_run_matches_serial(laminar_scene, serial_run, tmp_path):
     case = tmp_path / "laminar_mpi"
     write_case(laminar_scene, case, nranks=2)
     run_case(case, nranks=2, stream=None)
-    assert not list((case / "processor0").glob("[1-9]*")) or list_time_directories(case)
+    # the parallel run was reconstructed: its times are in the case root
+    assert [t for t, _ in list_time_directories(case)][-1] == pytest.approx(25.0)
     u_par, g_par = _final(case, laminar_scene.ncells)
     u_ser, g_ser = _final(serial_run, laminar_scene.ncells)
     # Both runs converge to the same discrete steady state; they differ only by the linear

@@ -32,14 +32,6 @@ def raw_scene(**overrides) -> dict:
     return raw
 
 
-def run(case: Path, raw: dict, **kwargs):
-    scene = scene_from_dict(raw)
-    if not (case / "erosim_case.json").exists():
-        write_case(scene, case)
-    return CoupledRun(case, stream=None, **kwargs).run(
-        max_windows=kwargs.pop("max_windows", None) if "max_windows" in kwargs else None)
-
-
 @pytest.fixture(scope="module")
 def steady(tmp_path_factory):
     case = tmp_path_factory.mktemp("coupled_steady")
@@ -64,7 +56,7 @@ def test_laminar_plate_reaches_static_shear_deflection(steady):
     expected = tau_w * raw["plate"]["height"] * l0 / shear_modulus
     print(f"top displacement {u_top:.5e} m, tau_w h_p / G = {expected:.5e} m: "
           f"{u_top / expected - 1:+.2%}")
-    # Issue requirement: within 5% (the thesis's continuum calibration at m = 2 gives -2.2% on
+    # Issue requirement: within 5% (the thesis's continuum calibration at m = 2 gives -1.8% on
     # this 8-layer plate; the lattice calibration gives +7%, its lattice shear modulus 0.944 G).
     assert u_top == pytest.approx(expected, rel=0.05)
     assert u_before == pytest.approx(u_top, rel=1e-3)  # static: unchanged over 20 windows
