@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Self
 
 from .case import read_case_info
-from .foam import FoamError, decompose, foam_environment, prepare_mesh
+from .foam import FoamError, check_subdomains, decompose, foam_environment, prepare_mesh, reconstruct_new_times
 from .protocol import Forces, Hello, Kind, Markers, ProtocolError
 from .transport import Channel, FileChannel, SocketListener
 
@@ -87,6 +87,7 @@ class FluidProcess:
     def _launch(self) -> None:
         prepare_mesh(self.case)
         if self.nranks > 1:
+            check_subdomains(self.case, self.nranks)
             decompose(self.case)
         env = foam_environment()
         cmd = ["pimpleFoam"]
@@ -165,6 +166,8 @@ class FluidProcess:
             self._listener.close()
         if self._log is not None:
             self._log.close()
+        if self.launch and self.nranks > 1:
+            reconstruct_new_times(self.case)  # the checkpoints' fields, for --restart and stats
 
     def __enter__(self) -> Self:
         return self

@@ -252,6 +252,28 @@ def decompose(case_dir: Path) -> None:
     run_application("decomposePar", case_dir, ["-force", "-latestTime"], stream=None)
 
 
+def check_subdomains(case_dir: Path, nranks: int) -> None:
+    """FoamError unless system/decomposeParDict splits the mesh into ``nranks`` parts."""
+    subdomains = int(_dict_value(Path(case_dir) / "system" / "decomposeParDict",
+                                 "numberOfSubdomains"))
+    if subdomains != nranks:
+        raise FoamError(f"system/decomposeParDict has numberOfSubdomains {subdomains}, but "
+                        f"{nranks} ranks were asked for: write the case with --np {nranks} "
+                        f"(erosim case SCENE -o {case_dir} --np {nranks})")
+
+
+def reconstruct_new_times(case_dir: Path) -> None:
+    """reconstructPar -newTimes where processor folders hold times the case lacks.
+
+    Failures are reported as a warning: they must not hide the solver's own error.
+    """
+    if any(Path(case_dir).glob("processor0/[0-9]*")):
+        try:
+            run_application("reconstructPar", Path(case_dir), ["-newTimes"], stream=None)
+        except FoamError as exc:
+            print(f"[erosim] warning: {exc}", file=sys.stderr)
+
+
 def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout,
              report_every: float = 5.0,
              check: Callable[[SolverProgress], str | None] | None = None) -> SolverProgress:
@@ -272,24 +294,14 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
     max_co = float(control["maxCo"]) if "maxCo" in control else None
     progress = SolverProgress(end_time=end_time)
     if nranks > 1:
-        subdomains = int(_dict_value(case_dir / "system" / "decomposeParDict",
-                                     "numberOfSubdomains"))
-        if subdomains != nranks:
-            raise FoamError(f"system/decomposeParDict has numberOfSubdomains {subdomains}, "
-                            f"but {nranks} ranks were asked for")
+        check_subdomains(case_dir, nranks)
         decompose(case_dir)
         try:
             run_application("pimpleFoam", case_dir, nranks=nranks, progress=progress,
                             stream=stream, report_every=report_every, max_courant=max_co,
                             check=check)
         finally:
-            # Keep what was written even if the solver failed; a failing reconstruction must
-            # not hide the solver's own error.
-            if any(case_dir.glob("processor0/[0-9]*")):
-                try:
-                    run_application("reconstructPar", case_dir, ["-newTimes"], stream=None)
-                except FoamError as exc:
-                    print(f"[erosim] warning: {exc}", file=sys.stderr)
+            reconstruct_new_times(case_dir)  # keep what was written even if the solver failed
     else:
         run_application("pimpleFoam", case_dir, progress=progress, stream=stream,
                         report_every=report_every, max_courant=max_co, check=check)

@@ -29,15 +29,15 @@ import numpy as np
 
 from .case import case_scene
 from .fluid import FluidFinished, FluidProcess
-from .foam import foam_environment
+from .foam import foam_environment, reconstruct_new_times
 from .history import History
 from .plate import plate_from_scene
 from .protocol import Forces, Hello, Kind, Loads, ProtocolError, State
 from .scene import Scene
 from .transport import Channel, FileChannel, SocketListener
 
-__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "latest_checkpoint",
-           "window_problem"]
+__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "added_mass_correction",
+           "latest_checkpoint", "window_problem"]
 
 
 class CoupledInstability(RuntimeError):
@@ -103,6 +103,8 @@ class CoupledRun:
         self.scaling = self.plate.scaling
         self.nranks, self.launch, self.stream = nranks, launch, stream
         self.window = 0
+        if restart:  # a parallel fluid that died wrote its checkpoints into processor*/ only
+            reconstruct_new_times(self.case)
         self.restart_window = latest_checkpoint(self.case) if restart else None
         if restart and self.restart_window is None:
             raise FileNotFoundError(f"{self.case}: no complete checkpoint to restart from")
@@ -118,6 +120,9 @@ class CoupledRun:
         self._last_dt: float | None = None
         self._moved: np.ndarray | None = None  # window-mean velocity of the particles [m/s]
         self._relaxed: np.ndarray | None = None  # the loads last given to the solid [N/m^3]
+        n = self.plate.body.n_particles
+        self._seen = np.zeros((n, 3))  # marker velocity the fluid saw this window [m/s]
+        self._seen_before = np.zeros((n, 3))  # ... and the window before
         self._bonds_broken: int | None = None
 
     # -- start and stop ---------------------------------------------------------------------
@@ -141,11 +146,14 @@ class CoupledRun:
         if pending.exists():
             with np.load(pending) as data:
                 if "loads" in data:
-                    self.pending = (data["loads"], float(data["duration"]))
+                    self.pending = (data["loads"], float(data["duration"]),
+                                    data["added"] if "added" in data else None)
                 if "moved" in data:
                     self._moved = data["moved"]
                 if "relaxed" in data:
                     self._relaxed = data["relaxed"]
+                if "seen" in data:
+                    self._seen = data["seen"]
 
     def _start_solid(self) -> None:
         ex = self.scene["exchange"]
@@ -237,9 +245,10 @@ class CoupledRun:
             self.history.close()
 
     # -- the window --------------------------------------------------------------------------
-    def _solid_window(self, loads: np.ndarray, duration_s: float) -> State:
+    def _solid_window(self, loads: np.ndarray, duration_s: float,
+                      added_density: np.ndarray | None = None) -> State:
         assert self.solid_channel is not None
-        self.solid_channel.send(Kind.LOADS, Loads(duration_s, loads).parts())
+        self.solid_channel.send(Kind.LOADS, Loads(duration_s, loads, added_density).parts())
         return self._solid_state()
 
     def _solid_state(self) -> State:
@@ -252,14 +261,17 @@ class CoupledRun:
     def _markers(self, coupled: bool):
         assert self.state is not None
         layers = self.coupling["marker_layers"] or None
+        self._seen_before = self._seen
         if coupled:
             velocity = self.state.velocities
             if self.coupling["marker_velocity"] == "displacement" and self._moved is not None:
                 velocity = self._moved  # the window-mean particle velocity
+            self._seen = velocity
             return self.plate.markers(self.state.positions, velocity,
                                       self.state.eroded, self.coupling["window_steps"], 0.0,
                                       layers)
         ref = self.plate.body.reference_positions  # spin-up: the plate at rest
+        self._seen = np.zeros_like(ref)
         return self.plate.markers(ref, np.zeros_like(ref), self.state.eroded,
                                   self.coupling["window_steps"], 0.0, layers)
 
@@ -273,9 +285,9 @@ class CoupledRun:
         timing = np.zeros(4)
         previous = self.state
         if parallel and self.pending is not None:
-            loads, duration = self.pending
+            loads, duration, added = self.pending
             self.fluid.send_markers(markers)
-            self.solid_channel.send(Kind.LOADS, Loads(duration, loads).parts())
+            self.solid_channel.send(Kind.LOADS, Loads(duration, loads, added).parts())
             t1 = time.perf_counter()
             forces = self.fluid.receive_forces()
             t2 = time.perf_counter()
@@ -291,7 +303,7 @@ class CoupledRun:
                 loads = self._relax(self.plate.loads(forces.forces, markers,
                                                      self._mean_normal))
                 self.state = self._solid_window(
-                    loads, self.scaling.time_to_solid(forces.window_duration))
+                    *self._with_added_mass(loads, markers, forces.window_duration))
             t3 = time.perf_counter()
             timing[:3] = (t2 - t1, t3 - t2, t1 - t0)
         self._check(forces, previous)
@@ -306,12 +318,36 @@ class CoupledRun:
         else:
             loads = self.plate.loads(forces.forces, markers, self._mean_normal)
         if parallel:
-            self.pending = (loads, self.scaling.time_to_solid(forces.window_duration))
+            self.pending = self._with_added_mass(loads, markers, forces.window_duration)
         self._record(forces, loads, previous, coupled, timing, t0)
         self.window += 1
         if self.window % self.coupling["checkpoint_every"] == 0:
             self.checkpoint(forces.time)
         return forces
+
+    def _with_added_mass(self, loads: np.ndarray, markers,
+                         duration: float) -> tuple[np.ndarray, float, np.ndarray | None]:
+        """(loads, duration [s], added density) for the solid: the added-mass correction.
+
+        The fluid's window-mean force holds the reaction of the fluid that the markers dragged
+        when their velocity changed from the last window's to this one's, -rho_f w (dv/dt)
+        (w: the dragged fluid's volume per particle volume, 1 to 8). Given to the solid as it
+        is, the solid's reply comes one window late and the exchange amplifies by
+        w rho_f / rho_s per window: explicit coupling fails for light solids and for isolated
+        particles. The exposed particles therefore get the inertia rho_s + rho_a (rho_a =
+        C_a rho_f, ``[coupling] added_mass``) and the load rho_a dv/dt of the acceleration the
+        fluid saw: at constant acceleration the two cancel exactly; a change of acceleration
+        is amplified by |rho_a - w rho_f| / (rho_s + rho_a) < 1 whenever rho_a > w rho_f / 2.
+        """
+        duration_s = self.scaling.time_to_solid(duration)
+        coefficient = float(self.coupling["added_mass"])
+        if coefficient == 0.0:
+            return loads, duration_s, None
+        exposed = self.plate.free[markers.active.astype(bool)]
+        loads, rho_a = added_mass_correction(loads, exposed,
+                                             coefficient * self.scaling.fluid_density,
+                                             self._seen, self._seen_before, duration_s)
+        return loads, duration_s, rho_a
 
     def _relax(self, loads: np.ndarray) -> np.ndarray:
         """b = omega b_fluid + (1 - omega) b_previous ([coupling] load_relaxation)."""
@@ -381,10 +417,13 @@ class CoupledRun:
         arrays = {}
         if self.pending is not None:
             arrays.update(loads=self.pending[0], duration=self.pending[1])
+            if self.pending[2] is not None:
+                arrays["added"] = self.pending[2]
         if self._moved is not None:
             arrays["moved"] = self._moved
         if self._relaxed is not None:
             arrays["relaxed"] = self._relaxed
+        arrays["seen"] = self._seen
         if arrays:
             np.savez(ck / f"coupler_{self.window}.npz", **arrays)
         (ck / f"coupler_{self.window}.json").write_text(json.dumps(
@@ -440,6 +479,21 @@ class CoupledRun:
                   f"{rate:.2f} windows/s  eroded {self.summary.eroded}  "
                   f"F = ({forces.total[0]:.4g}, {forces.total[1]:.3g}, {forces.total[2]:.3g})  "
                   f"ETA {int(left // 60)}:{int(left % 60):02d}")
+
+
+def added_mass_correction(loads: np.ndarray, exposed: np.ndarray, added_density: float,
+                          seen: np.ndarray, seen_before: np.ndarray,
+                          duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Loads [N/m^3] and added density [kg/m^3] per particle for the added-mass correction.
+
+    ``exposed``: indices of the particles the fluid loads; ``seen``/``seen_before``: the
+    marker velocities [m/s] the fluid saw in this window and the one before; ``duration`` [s].
+    The exposed particles get ``added_density`` and the load ``added_density`` times the
+    acceleration the fluid saw, (seen - seen_before) / duration; the others get neither.
+    """
+    rho_a = np.zeros(len(loads))
+    rho_a[exposed] = added_density
+    return loads + rho_a[:, None] * ((seen - seen_before) / duration), rho_a
 
 
 def window_problem(forces: Forces, state: State, previous: State, spacing: float,

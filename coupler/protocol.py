@@ -215,14 +215,27 @@ class Forces:
 
 @dataclass
 class Loads:
-    """LOADS (coupler -> solid): advance by ``duration`` [s] under loads [N/m^3] per particle."""
+    """LOADS (coupler -> solid): advance by ``duration`` [s] under loads [N/m^3] per particle.
+
+    ``added_density`` (optional, [kg/m^3] per particle) is the added mass the solid gives each
+    particle for this window (``Solid.set_added_density``); absent: unchanged.
+    """
 
     duration: float
     loads: np.ndarray
+    added_density: np.ndarray | None = None
 
     def parts(self) -> list[bytes | memoryview]:
         loads = np.ascontiguousarray(self.loads, dtype="<f8").reshape(-1, 3)
-        return [struct.pack("<id", len(loads), self.duration), _buffer(loads)]
+        added = self.added_density is not None
+        out = [struct.pack("<iid", len(loads), int(added), self.duration), _buffer(loads)]
+        if added:
+            rho_a = np.ascontiguousarray(self.added_density, dtype="<f8").reshape(-1)
+            if len(rho_a) != len(loads):
+                raise ValueError(f"added_density has {len(rho_a)} values for {len(loads)} "
+                                 "particles")
+            out.append(_buffer(rho_a))
+        return out
 
     def encode(self) -> bytes:
         return b"".join(self.parts())
@@ -230,11 +243,12 @@ class Loads:
     @classmethod
     def decode(cls, payload: bytes) -> Loads:
         r = _Reader(payload, "LOADS")
-        (n,) = (int(v) for v in r.ints(1))
+        n, added = (int(v) for v in r.ints(2))
         (duration,) = r.doubles()
         loads = r.doubles(3 * n).reshape(n, 3).copy()
+        rho_a = r.doubles(n).copy() if added else None
         r.end()
-        return cls(float(duration), loads)
+        return cls(float(duration), loads, rho_a)
 
 
 @dataclass

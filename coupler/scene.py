@@ -177,6 +177,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                "(1: the loads as the fluid gives them; below 1 damps the explicit "
                                "coupling's added-mass instability at the cost of a lag of about "
                                "1/omega windows)", lambda v: 0 < v <= 1, "in (0, 1]"),
+        "added_mass": Key(_NUM, 4.0, "added-mass coefficient C_a: the particles the fluid loads "
+                          "get the inertia rho_s + C_a rho_f, and their loads carry C_a rho_f "
+                          "times the acceleration the fluid saw (a consistent correction of the "
+                          "explicit coupling's lag: exact at constant acceleration). The fluid "
+                          "a marker drags weighs 1 to 8 rho_f dx^3 (a dense layer to an isolated "
+                          "marker, the RPB kernel's sum phi^2 = 1/2 per axis); C_a >= 4 keeps "
+                          "the explicit coupling stable for any rho_f/rho_s; 0 switches it off",
+                          lambda v: v >= 0, ">= 0"),
         "remove_mean_normal_load": Key(bool, True, "subtract the plate-mean wall-normal load "
                                        "(the undetermined pressure level of a closed "
                                        "incompressible channel; needed for stable explicit "

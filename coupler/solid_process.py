@@ -83,6 +83,8 @@ def serve(solid: Solid, channel: Channel) -> int:
                              f"{solid.n_particles}")
             intact = solid.bonds.intact.copy()
             try:
+                if loads.added_density is not None:
+                    solid.set_added_density(loads.added_density)
                 solid.set_loads(loads.loads)
                 substeps = solid.advance(loads.duration)
             except (InstabilityError, ValueError) as exc:

@@ -203,14 +203,16 @@ def linear_stiffness_product(w, vol, indptr, partner, bond, chunk_start, inv_len
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def acceleration(force, v, vsum, wsum, load, free, rho, c, cb, a, damping_force):
-    """a = (sum f beta V - c (v - v_avg) - c_b v + b) / rho_s (4.7) for free particles.
+def acceleration(force, v, vsum, wsum, load, free, inertia, c, cb, a, damping_force):
+    """a = (sum f beta V - c (v - v_avg) - c_b v + b) / rho_i (4.7) for free particles.
+
+    ``inertia`` is rho_i per particle [kg/m^3]: rho_s, plus any added mass density the coupler
+    gives the particles the fluid loads (``Solid.set_added_density``).
 
     ``vsum``/``wsum`` give v_avg = vsum / wsum (intact neighbourhood; v itself if empty).
     ``damping_force`` receives -c (v - v_avg) - c_b v [N/m^3]. Non-free particles get a = 0.
     """
     n = v.shape[0]
-    inv_rho = 1.0 / rho
     for i in nb.prange(n):
         if not free[i]:
             for d in range(3):
@@ -222,7 +224,7 @@ def acceleration(force, v, vsum, wsum, load, free, rho, c, cb, a, damping_force)
             if c != 0.0 and wsum[i] > 0.0:
                 fd -= c * (v[i, d] - vsum[i, d] / wsum[i])
             damping_force[i, d] = fd
-            a[i, d] = (force[i, d] + fd + load[i, d]) * inv_rho
+            a[i, d] = (force[i, d] + fd + load[i, d]) / inertia[i]
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
@@ -315,11 +317,11 @@ def rk_stage(
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def kinetic_energy(v, vol, rho, free, out):
-    """out[i] = rho V |v|^2 / 2 for free particles [J]."""
+def kinetic_energy(v, vol, inertia, free, out):
+    """out[i] = rho_i V |v|^2 / 2 for free particles [J] (rho_i per particle, see acceleration)."""
     for i in nb.prange(v.shape[0]):
         if free[i]:
-            out[i] = 0.5 * rho * vol[i] * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
+            out[i] = 0.5 * inertia[i] * vol[i] * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
         else:
             out[i] = 0.0
 

@@ -128,6 +128,7 @@ class Solid:
         self.displacement, self.velocity, self.acceleration = z(), z(), z()
         self.force, self.damping_force, self.load = z(), z(), z()
         self.prescribed_velocity = z()
+        self.inertia = np.full(n, float(material.density))  # rho_s + added mass [kg/m^3]
         self._vsum, self._du_prev, self._dv_prev, self._work = z(), z(), z(), z()
         self._nchunk = len(self.bonds.chunk_start) - 1
         self._chunk_energy = np.zeros(self._nchunk)
@@ -304,7 +305,7 @@ class Solid:
             self.intact_volume,
             self.load,
             self.free,
-            self.material.density,
+            self.inertia,
             self.damping,
             self.background_damping,
             self.acceleration,
@@ -370,9 +371,30 @@ class Solid:
         if self.body.is_2d and np.any(new[:, 2] != 0.0):
             raise ValueError("loads: a 2D body takes no z component")
         # the acceleration changes by the load difference only (forces, damping unchanged)
-        delta = np.where(self.free[:, None], (new - self.load) / self.material.density, 0.0)
+        delta = np.where(self.free[:, None], (new - self.load) / self.inertia[:, None], 0.0)
         self.acceleration += delta
         self.load[:] = new
+
+    def set_added_density(self, added_density: np.ndarray | float) -> None:
+        """Added mass per unit volume rho_a [kg/m^3] per particle: inertia rho_s + rho_a.
+
+        A partitioned fluid-solid coupling gives the particles that the fluid loads the inertia
+        of the fluid they drag (the added-mass correction of ``coupler.loop``); the loads then
+        carry rho_a times the acceleration the fluid saw. Zero restores the plain solid.
+        The acceleration follows at once (a = total force / inertia), and the kinetic energy's
+        jump from the new inertia enters the energy balance, so the stability check is not
+        tripped by it.
+        """
+        rho_a = np.broadcast_to(np.asarray(added_density, dtype=np.float64), self.inertia.shape)
+        if not np.isfinite(rho_a).all() or (rho_a < 0).any():
+            raise ValueError("added_density: expected finite values >= 0 in kg/m^3")
+        new = self.material.density + rho_a
+        if np.array_equal(new, self.inertia):
+            return
+        before = self.kinetic_energy()
+        self.acceleration *= (self.inertia / new)[:, None]
+        self.inertia[:] = new
+        self.initial_energy += self.kinetic_energy() - before
 
     def set_prescribed_velocity(
         self, velocity: Sequence[float] | np.ndarray, where: np.ndarray | None = None
@@ -415,7 +437,7 @@ class Solid:
 
     def kinetic_energy(self) -> float:
         """Kinetic energy of the free particles [J]."""
-        K.kinetic_energy(self.velocity, self.volume, self.material.density, self.free, self._ke)
+        K.kinetic_energy(self.velocity, self.volume, self.inertia, self.free, self._ke)
         return float(self._ke.sum())
 
     def strain_energy_density(self) -> np.ndarray:

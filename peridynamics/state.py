@@ -4,7 +4,8 @@ Restart file layout (``save_state``), everything needed to continue bit-for-bit:
 
 ``/body``      lattice_index, anchored, volume; attrs spacing, shape, periodic, origin
 ``/state``     displacement, velocity, acceleration, force, damping_force, load,
-               prescribed_velocity, intact_volume, damage, eroded, free, bond_state (packed bits)
+               prescribed_velocity, intact_volume, damage, eroded, free, inertia,
+               bond_state (packed bits)
 attrs          material (JSON), solver options, step, time, time_step, energy bookkeeping,
                bond checksum (CRC32 of the partner array, checked on load)
 
@@ -45,6 +46,7 @@ _ARRAYS = (
     "damage",
     "eroded",
     "free",
+    "inertia",
 )
 _SCALARS = (
     "step_count",
@@ -138,7 +140,8 @@ def load_state(path: str | os.PathLike) -> Solid:
         nb = int(s["bond_state"].attrs["n_bonds"])
         solid.bonds.bond[:, 3] = np.unpackbits(s["bond_state"][...], count=nb)
         for k in _ARRAYS:
-            getattr(solid, k)[...] = s[k][...]
+            if k in s:  # files written before a field existed keep its default
+                getattr(solid, k)[...] = s[k][...]
         for k in _SCALARS:
             v = f.attrs[k]
             setattr(solid, k, v.item() if hasattr(v, "item") else v)

@@ -126,10 +126,11 @@ def test_restart_matches_an_uninterrupted_run(tmp_path):
     assert list((resumed / "after_checkpoint").iterdir())  # later fluid times kept aside
 
 
-def _start_coupler(case: Path) -> subprocess.Popen:
+def _start_coupler(case: Path, nranks: int = 1) -> subprocess.Popen:
     code = ("import sys; from coupler.loop import CoupledRun; "
-            "CoupledRun(sys.argv[1]).run()")
-    return subprocess.Popen([sys.executable, "-c", code, str(case)], stdout=subprocess.PIPE,
+            "CoupledRun(sys.argv[1], nranks=int(sys.argv[2])).run()")
+    return subprocess.Popen([sys.executable, "-c", code, str(case), str(nranks)],
+                            stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
 
@@ -186,6 +187,35 @@ def test_a_killed_process_ends_the_run_cleanly_with_a_checkpoint(tmp_path, victi
     # The checkpoint is usable: the run continues from it.
     summary = CoupledRun(case, stream=None, restart=True).run(max_windows=3)
     assert summary.windows == 3
+
+
+def test_a_parallel_run_whose_coupler_died_restarts_from_its_processor_folders(tmp_path):
+    # With 2 fluid ranks the checkpoints' fields exist only in processor*/ when the coupler is
+    # killed (nobody reconstructs them); --restart must find and use them.
+    raw = raw_scene(time={"end_time": 50.0}, coupling={"checkpoint_every": 5},
+                    exchange={"timeout": 20.0}, parallel={"ranks": 2})
+    case = tmp_path / "case"
+    write_case(scene_from_dict(raw), case)
+    coupler = _start_coupler(case, nranks=2)
+    deadline = time.monotonic() + 90
+    while not (case / "checkpoints" / "coupler_10.json").exists() and \
+            time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert (case / "checkpoints" / "coupler_10.json").exists(), "no checkpoint within 90 s"
+    os.kill(coupler.pid, signal.SIGKILL)
+    coupler.communicate(timeout=60)
+    deadline = time.monotonic() + 40
+    while (_pids("pimpleFoam", case) or _pids("solid_process", case)) and \
+            time.monotonic() < deadline:
+        time.sleep(0.5)
+    times = [d.name for d in case.iterdir() if d.is_dir() and d.name[0].isdigit()]
+    assert times == ["0"], f"expected the fields in processor*/ only, found {times}"
+    summary = CoupledRun(case, nranks=2, stream=None, restart=True).run(max_windows=3)
+    assert summary.windows == 3
+    with h5py.File(case / "history.h5") as h:
+        index = h["windows/index"][:].tolist()
+    assert index[-3:] == [index[-4] + 1, index[-4] + 2, index[-4] + 3]
+    assert index[-3] in (5, 10)  # continued from a checkpoint, not from the start
 
 
 def test_bad_coupled_scenes_are_refused_with_the_key():
