@@ -17,6 +17,8 @@ Parts (JSON in ``benchmarks/results/ibm.json``, figures beside it):
 Usage::
 
     python benchmarks/bench_ibm.py [--parts cost,exchange,multidirect] [--turbulent]
+    python benchmarks/bench_ibm.py --parts "" --turbulent --cells-per-height 56 \
+        --run-dir runs/ibm_re4500_56 --end-time 25
 """
 
 from __future__ import annotations
@@ -173,12 +175,34 @@ def part_multidirect(iterations=(1, 2, 4, 8, 16, 32)) -> dict:
     return {"scene": "laminar plate Re 20, 8 x 4 x 36, Co 0.9", "rows": rows}
 
 
-def part_turbulent(run_dir: Path, end_time: float, nranks: int) -> dict:
+def part_turbulent(run_dir: Path, end_time: float, nranks: int,
+                   cells_per_height: int = 40) -> dict:
+    """Turbulent channel over a rigid IBM plate, against the rigid top wall of the same run.
+
+    40 cells per channel height: the reduced box of the rigid benchmark (1.2 x 0.6 x 1.125,
+    dx+ = 8). Other resolutions take the box 1.25 x 0.625 x 1.125 (whole cells for 48, 56, 64)
+    and start from the shipped state resampled onto the channel above the plate.
+    """
+    from coupler.case import resample_state
     from coupler.stats import run_stats
 
+    n = cells_per_height
     raw = _box({"iterations": 3, "predictor": "solve"})
+    state = STATE
+    lx, ly = 1.2, 0.6
+    if n != 40:
+        lx, ly = 1.25, 0.625
+        dims = [round(v * n) for v in (lx, ly, 1.125, 0.125)]
+        if any(abs(v * n - round(v * n)) > 1e-9 for v in (lx, ly, 1.125, 0.125)):
+            raise ValueError(f"cells_per_height = {n}: 1.25, 0.625, 1.125 and 0.125 must be "
+                             "whole numbers of cells (48, 56, 64, 72, ...)")
+        raw["domain"] = {"lx": lx, "ly": ly, "lz": 1.125, "nx": dims[0], "ny": dims[1],
+                         "nz": dims[2]}
+        run_dir.mkdir(parents=True, exist_ok=True)
+        state = run_dir.parent / f"{run_dir.name}_initial.npz"
+        resample_state(STATE, state, dims[0], dims[1], dims[2] - dims[3], lx, ly, 1.0)
     raw["flow"] = {"reynolds_bulk": 4500.0, "initial": "state",
-                   "initial_state": str(STATE)}
+                   "initial_state": str(state)}
     raw["time"] = {"end_time": end_time, "max_courant": 0.5, "initial_dt": 0.005,
                    "max_dt": 0.02, "write_interval": 1.0}
     scene = scene_from_dict(raw)
@@ -190,11 +214,21 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int) -> dict:
     summary = run_stats(run_dir, t_start=t_from)
     forces = np.loadtxt(run_dir / "postProcessing" / "ibm" / "forces.dat")
     late = forces[forces[:, 0] >= t_from]
-    area = 1.2 * 0.6
+    area = lx * ly
     tau_ibm = float(np.mean(late[:, 1]) / area)
-    rigid = json.loads((RESULTS / "channel_re4500.json").read_text())["statistics"]
-    return {"run_dir": str(run_dir), "averaged_from": t_from, "statistics": summary,
-            "tau_w_ibm_from_force": tau_ibm, "rigid_channel": rigid}
+    # the same run's rigid top wall, from the momentum balance of the fluid above the plate:
+    # G x (fluid height 1) = tau_plate + tau_top
+    g = summary["pressure_gradient"]
+    out = {"run_dir": str(run_dir), "cells_per_height": n, "averaged_from": t_from,
+           "statistics": summary, "tau_w_ibm_from_force": tau_ibm,
+           "tau_w_top_from_balance": g - tau_ibm,
+           "ibm_over_top_wall": tau_ibm / (g - tau_ibm)}
+    if n == 40:
+        out["rigid_channel"] = json.loads((RESULTS / "channel_re4500.json").read_text())[
+            "statistics"]
+    print(f"[turbulent] {n} cells per height: plate tau_w {tau_ibm:.4e}, top wall "
+          f"{g - tau_ibm:.4e}, ratio {tau_ibm / (g - tau_ibm):.4f}")
+    return out
 
 
 def main() -> int:
@@ -204,6 +238,9 @@ def main() -> int:
     parser.add_argument("--run-dir", default=str(ROOT / "runs" / "ibm_re4500"))
     parser.add_argument("--end-time", type=float, default=80.0)
     parser.add_argument("--np", type=int, default=2)
+    parser.add_argument("--cells-per-height", type=int, default=40,
+                        help="turbulent run's resolution (40: the reduced box; 48, 56, 64: "
+                        "the box 1.25 x 0.625 x 1.125 from the resampled shipped state)")
     args = parser.parse_args()
     RESULTS.mkdir(parents=True, exist_ok=True)
     out_path = RESULTS / "ibm.json"
@@ -213,7 +250,10 @@ def main() -> int:
         result[name] = parts[name]()
         out_path.write_text(json.dumps(result, indent=2) + "\n")
     if args.turbulent:
-        result["turbulent"] = part_turbulent(Path(args.run_dir), args.end_time, args.np)
+        key = "turbulent" if args.cells_per_height == 40 else \
+            f"turbulent_{args.cells_per_height}"
+        result[key] = part_turbulent(Path(args.run_dir), args.end_time, args.np,
+                                     args.cells_per_height)
     result["date"] = time.strftime("%Y-%m-%d %H:%M")
     out_path.write_text(json.dumps(result, indent=2) + "\n")
     print(f"[bench] wrote {out_path}")

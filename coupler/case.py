@@ -141,6 +141,60 @@ def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
     return meta
 
 
+def resample_state(path: Path, out: Path, nx: int, ny: int, nz: int,
+                   lx: float, ly: float, lz: float) -> dict[str, Any]:
+    """Write the state at ``path`` resampled onto another uniform channel mesh as ``out``.
+
+    For starting a run on a finer (or other) grid from turbulence: the box is mapped by its
+    fractions (x / lx, y / ly, z / lz; a box of another size is stretched), the velocity is
+    interpolated trilinearly, periodic in x and y and zero at the walls z = 0 and lz, and
+    rescaled to the original bulk velocity; the pressure is interpolated the same way. The
+    field is not divergence-free on the new mesh: the solver's first pressure step projects it.
+    """
+    with np.load(path) as data:
+        meta = json.loads(str(data["meta"]))
+        u, p = data["U"].astype(np.float64), data["p"].astype(np.float64)
+    sx, sy, sz = meta["nx"], meta["ny"], meta["nz"]
+    u = u.reshape(sz, sy, sx, 3)
+    p = p.reshape(sz, sy, sx)
+
+    def along(n_src: int, n_dst: int, periodic: bool) -> tuple[np.ndarray, np.ndarray,
+                                                               np.ndarray]:
+        x = (np.arange(n_dst) + 0.5) / n_dst * n_src - 0.5  # source cell-centre coordinates
+        i0 = np.floor(x).astype(int)
+        w = x - i0
+        if periodic:
+            return i0 % n_src, (i0 + 1) % n_src, w
+        return i0, i0 + 1, w  # -1 and n_src are the walls (index into a padded array)
+
+    def interpolate(f: np.ndarray, wall_value: float | None) -> np.ndarray:
+        for axis, (n_src, n_dst, periodic) in enumerate(((sz, nz, False), (sy, ny, True),
+                                                         (sx, nx, True))):
+            a, b, w = along(n_src, n_dst, periodic)
+            if not periodic:  # pad with the wall value (no slip) or the nearest cell
+                first = np.take(f, [0], axis) * 0 + wall_value if wall_value is not None \
+                    else np.take(f, [0], axis)
+                last = np.take(f, [-1], axis) * 0 + wall_value if wall_value is not None \
+                    else np.take(f, [-1], axis)
+                f = np.concatenate([first, f, last], axis=axis)
+                a, b = a + 1, b + 1
+            shape = [1] * f.ndim
+            shape[axis] = len(w)
+            w = w.reshape(shape)
+            f = np.take(f, a, axis) * (1 - w) + np.take(f, b, axis) * w
+        return f
+
+    u_new = interpolate(u, 0.0)
+    u_new *= u[..., 0].mean() / u_new[..., 0].mean()
+    p_new = interpolate(p, None)
+    new_meta = {**meta, "nx": nx, "ny": ny, "nz": nz, "lx": lx, "ly": ly, "lz": lz,
+                "dx": lx / nx, "resampled_from": {k: meta[k] for k in
+                                                  ("nx", "ny", "nz", "lx", "ly", "lz")}}
+    np.savez_compressed(out, U=u_new.reshape(-1, 3).astype(np.float32),
+                        p=p_new.reshape(-1).astype(np.float32), meta=json.dumps(new_meta))
+    return new_meta
+
+
 def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
     """Load a state saved by :func:`save_state` onto the scene's mesh.
 

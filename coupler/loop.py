@@ -27,6 +27,8 @@ from typing import TextIO
 
 import numpy as np
 
+from peridynamics.stability import lattice_max_frequency
+
 from .case import case_scene
 from .fluid import FluidFinished, FluidProcess
 from .foam import foam_environment, reconstruct_new_times
@@ -38,6 +40,14 @@ from .transport import Channel, FileChannel, SocketListener
 
 __all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "added_mass_correction",
            "latest_checkpoint", "window_problem"]
+
+
+WINDOW_PHASE_LIMIT = 0.5
+"""Largest omega_max * window duration before the coupler warns, unless the damping,
+(c + c_b) / rho_s * window, takes 3 e-folds or more of a window (then the solid is
+quasi-static within a window). The solid's fastest mode turns this many radians in a window;
+measured on the reduced erosion scene (damping 0.007 e-folds per window): 1.2 unstable, 0.24
+stable."""
 
 
 class CoupledInstability(RuntimeError):
@@ -124,6 +134,7 @@ class CoupledRun:
         self._seen = np.zeros((n, 3))  # marker velocity the fluid saw this window [m/s]
         self._seen_before = np.zeros((n, 3))  # ... and the window before
         self._bonds_broken: int | None = None
+        self._window_checked = False
 
     # -- start and stop ---------------------------------------------------------------------
     def _prepare_restart(self) -> None:
@@ -368,6 +379,18 @@ class CoupledRun:
                 "[time] max_courant; everything written so far is kept")
         if forces.steps:
             self._last_dt = forces.window_duration / forces.steps
+        if not self._window_checked and self.window >= self.coupling["spinup_windows"]:
+            self._window_checked = True
+            window_s = self.scaling.time_to_solid(forces.window_duration)
+            omega_dt = lattice_max_frequency(self.plate.material) * window_s
+            s = self.scene["solid"]
+            damped = (s["damping"] + s["background_damping"]) / s["density"] * window_s
+            if omega_dt > WINDOW_PHASE_LIMIT and damped < 3.0:
+                self._say(f"warning: the window lasts {omega_dt:.2g} / omega_max of the solid "
+                          f"(above {WINDOW_PHASE_LIMIT}) and the damping takes only "
+                          f"{damped:.2g} e-folds of it: the exchange lags the solid's fastest "
+                          "motion and may feed it (channel_erosion_reduced.toml: 1.2 grew, "
+                          "0.24 held); lower [coupling] window_steps or raise [solid] damping")
 
     def _record(self, forces: Forces, loads: np.ndarray, previous: State, coupled: bool,
                 timing: np.ndarray, t0: float) -> None:

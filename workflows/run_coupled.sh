@@ -26,6 +26,11 @@ cd "$run"
 # The mesh, the fluid zone above the plate, the decomposition (what Allrun does)
 [ -f constant/polyMesh/faces ] || { blockMesh > log.blockMesh 2>&1 && topoSet > log.topoSet 2>&1; }
 
+# A parallel fluid writes its checkpoints into processor*/: bring them to the case first
+if [ -n "$restart" ] && [ -d processor0 ]; then
+  reconstructPar -newTimes > log.reconstructPar 2>&1
+fi
+
 # 1. the coupler: it creates the sockets in exchange/ and waits for both solvers
 "$erosim" run "$scene" -o . --np "$np" --attach $restart > log.coupler 2>&1 &
 coupler=$!
@@ -53,6 +58,9 @@ status=0
 wait "$coupler" || status=$?
 wait "$fluid" || true
 wait "$solid" || true
+if [ "$np" -gt 1 ] && [ -d processor0 ]; then
+  reconstructPar -newTimes >> log.reconstructPar 2>&1 || echo "[run] reconstructPar failed: see log.reconstructPar" >&2
+fi
 if [ "$status" -ne 0 ]; then
   echo "[run] the coupler ended with status $status; last lines of log.coupler:" >&2
   tail -15 log.coupler >&2
