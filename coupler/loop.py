@@ -467,6 +467,15 @@ class CoupledRun:
                     self.summary.ended_by = "end time"
                     break
                 self._progress(forces, end_time, wall0)
+                if self.coupling["stop_when_eroded_through"] and not forces.final:
+                    through = self.plate.eroded_through(self.state.eroded)
+                    if len(through):
+                        self.summary.ended_by = "eroded through"
+                        self._say(f"the plate is eroded through in {len(through)} column(s) at "
+                                  f"t = {forces.time:.5g} T0: stopping ([coupling] "
+                                  "stop_when_eroded_through)")
+                        self.fluid.stop()
+                        break
                 if forces.final:  # the fluid's last window: BYE follows
                     self.summary.ended_by = "end time"
                     try:

@@ -79,6 +79,17 @@ class Plate:
         above = np.flip(np.cumsum(np.flip(intact, axis=-1), axis=-1), axis=-1) - intact
         return (intact & (above < layers)).ravel() & ~self.body.anchored
 
+    def eroded_through(self, eroded: np.ndarray) -> np.ndarray:
+        """Indices (lattice order, one per column) of the free columns with no intact particle.
+
+        A column of the plate is eroded through when every free particle in it has detached:
+        the erosion depth has reached the plate's thickness there (the thesis stops its run
+        there).
+        """
+        shape = self.body.shape if not self.plane_strain else self.body.shape[:2]
+        gone = (eroded | self.body.anchored).reshape(shape).all(axis=-1)
+        return np.flatnonzero(gone.ravel())
+
     def markers(self, positions: np.ndarray, velocities: np.ndarray, eroded: np.ndarray,
                 window_steps: int, time: float, layers: int | None = None) -> Markers:
         """Markers (fluid units) from the solid's particle state (SI).

@@ -185,6 +185,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                           "marker, the RPB kernel's sum phi^2 = 1/2 per axis); C_a >= 4 keeps "
                           "the explicit coupling stable for any rho_f/rho_s; 0 switches it off",
                           lambda v: v >= 0, ">= 0"),
+        "stop_when_eroded_through": Key(bool, True, "end the run when a column of the plate has "
+                                        "eroded down to the anchored layers (the erosion depth "
+                                        "reached the plate's thickness, as the thesis stops)"),
         "remove_mean_normal_load": Key(bool, True, "subtract the plate-mean wall-normal load "
                                        "(the undetermined pressure level of a closed "
                                        "incompressible channel; needed for stable explicit "

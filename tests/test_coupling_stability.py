@@ -4,6 +4,7 @@ motion of an eroding plate is not mistaken for one."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from coupler.loop import window_problem
 from coupler.protocol import Forces, State
@@ -59,3 +60,32 @@ def test_a_collapsing_fluid_step_is_caught():
     # previous windows: dt = 5e-3; now 10 steps in 4e-5 T0: dt = 4e-6 < 1e-3 x 5e-3
     problem = window_problem(forces(duration=4e-5), state(REST), state(REST), DX, M, 5e-3)
     assert "collapsed" in problem
+
+
+def _plate(name: str):
+    import tomllib
+    from pathlib import Path
+
+    from coupler.plate import plate_from_scene
+    from coupler.scene import scene_from_dict
+
+    path = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / name
+    return plate_from_scene(scene_from_dict(tomllib.loads(path.read_text()), source=path))
+
+
+@pytest.mark.parametrize("scene", ["channel_erosion_reduced.toml", "coupled_laminar_shear.toml"])
+def test_a_column_eroded_down_to_the_anchors_is_found(scene):
+    plate = _plate(scene)
+    body = plate.body
+    shape = body.shape if not plate.plane_strain else body.shape[:2]
+    columns = int(np.prod(shape[:-1]))
+    eroded = np.zeros(body.n_particles, bool)
+    assert len(plate.eroded_through(eroded)) == 0
+    # erode every free particle of one column but the deepest: not through yet
+    lattice = np.arange(body.n_particles).reshape(shape)
+    column = lattice.reshape(columns, shape[-1])[columns // 3]
+    free = column[~body.anchored[column]]
+    eroded[free[1:]] = True
+    assert len(plate.eroded_through(eroded)) == 0
+    eroded[free[0]] = True
+    np.testing.assert_array_equal(plate.eroded_through(eroded), [columns // 3])
