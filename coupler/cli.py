@@ -6,7 +6,9 @@ case   SCENE -o DIR [--np N]         write (or update) the OpenFOAM case of a sc
 run    SCENE -o DIR [--np N]         write the case if needed, then run it with progress
 stats  DIR [--from T] [--to T] [--json F]  channel statistics, HDF5 + PNG (+ JSON)
 save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
+report RUN_DIR [-o OUT]              the analyses of a coupled run (thesis ch. 5): PNG, JSON, Markdown
 similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
+bench  [--quick] [-o DIR]            speed against accuracy, stability maps, scaling: JSON + PNG
 """
 
 from __future__ import annotations
@@ -150,6 +152,25 @@ def _cmd_save_state(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import make_report, parse_region
+
+    sectors = tuple(int(v) for v in args.sectors.split(","))
+    times = [float(v) for v in args.times.split(",")] if args.times else None
+    make_report(Path(args.run_dir), args.output, regions=[parse_region(r) for r in args.region],
+                sectors=sectors, times=times)
+    return 0
+
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_bench
+
+    run_bench(Path(args.output), quick=args.quick,
+              parts=args.parts.split(",") if args.parts else None,
+              work=Path(args.work) if args.work else None)
+    return 0
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="erosim", description="Turbulent-flow wall erosion: OpenFOAM DNS, immersed "
@@ -203,7 +224,45 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time", default=None, help="time folder name (default: the latest)")
     p.add_argument("-o", "--output", required=True, help=".npz file to write")
     p.set_defaults(func=_cmd_save_state)
+
+    p = sub.add_parser("report", help="analyses of a coupled run: figures, JSON, report.md")
+    p.add_argument("run_dir", help="coupled case folder (history.h5; may still be running)")
+    p.add_argument("-o", "--output", default=None, help="output folder (default RUN_DIR/report)")
+    p.add_argument("--region", action="append", default=[], metavar="X0,X1,Y0,Y1",
+                   help="region for the erosion law, in L0 (channel heights); repeatable "
+                   "(default: the region found to erode most evenly)")
+    p.add_argument("--sectors", default="100,30", metavar="NX,NY",
+                   help="sectors in x, y (default 100,30; at most one per particle column)")
+    p.add_argument("--times", default=None, metavar="T1,T2,...",
+                   help="times [s] since the solid started for the damage maps")
+    p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("bench", help="speed against accuracy, stability maps and scaling "
+                       "(JSON, PNG, summary.md)")
+    p.add_argument("--quick", action="store_true",
+                   help="reduced resolution: every chart in under 15 minutes on 2 cores")
+    p.add_argument("-o", "--output", default="bench", help="output folder (default ./bench)")
+    p.add_argument("--parts", default=None, metavar="A,B,...",
+                   help="run only these parts (default all; see coupler.bench.PARTS)")
+    p.add_argument("--work", default=None,
+                   help="keep the cases in this folder (default: a temporary one, removed)")
+    p.set_defaults(func=_cmd_bench)
     return parser
+
+
+def _interrupt_on_terminate() -> None:
+    """SIGTERM (a batch scheduler's time limit, ``kill``) and SIGINT stop a run as Ctrl-C does.
+
+    A job started in the background of a non-interactive shell inherits an ignored SIGINT; both
+    signals are (re)installed so that the solvers are stopped and everything written is kept.
+    """
+    import signal
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    signal.signal(signal.SIGTERM, interrupt)
+    signal.signal(signal.SIGINT, interrupt)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -213,6 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     from .scene import SceneError
 
     args = build_parser().parse_args(argv)
+    _interrupt_on_terminate()
     try:
         return args.func(args)
     except SceneError as exc:

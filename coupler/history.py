@@ -9,6 +9,10 @@ Layout of ``history.h5`` (every dataset has ``units`` and ``description`` attrib
   ``bonds_broken``, ``residual``, ``timing`` (fluid, solid, exchange, coupler) [s].
 - ``/surface_loads``: (window, surface particle, 3) loads b [N/m^3] of the top layer.
 - ``/surface_displacement``: (window, surface particle, 3) displacement [m] of the top layer.
+- ``/exposed_particle``: (window, column) the particle the fluid sees in each column of the
+  plate (its topmost intact particle; -1 where eroded through), columns in the order of
+  ``static/surface``; ``/exposed_loads``: (window, column, 3) the loads b [N/m^3] on it. As the
+  plate erodes these follow the surface down, where ``surface_loads`` keeps the original layer.
 - ``/damage``: (window, particle) damage phi (float16).
 - ``/broken_bonds``: rows (window, i, j, x, y, z): bonds that broke and their deformed bond
   vector [m].
@@ -63,6 +67,17 @@ def _append(ds: h5py.Dataset, rows: np.ndarray) -> None:
     ds[n:] = rows
 
 
+def _exposed_datasets(h5: h5py.File, n_columns: int, missing_rows: int = 0) -> None:
+    part = _dataset(h5, "exposed_particle", (n_columns,), "i4", "",
+                    "per column the particle the fluid sees (topmost intact; -1: eroded "
+                    "through), columns ordered as static/surface", chunk_rows=4)
+    loads = _dataset(h5, "exposed_loads", (n_columns, 3), "f4", "N/m^3",
+                     "loads b on the exposed particle of each column", chunk_rows=4)
+    if missing_rows:  # windows recorded before: unknown
+        _append(part, np.full((missing_rows, n_columns), -2, np.int32))
+        _append(loads, np.full((missing_rows, n_columns, 3), np.nan, np.float32))
+
+
 class History:
     """Open (create or continue) ``history.h5``."""
 
@@ -94,6 +109,7 @@ class History:
                  "displacement of the top-layer particles (static/surface)", chunk_rows=4)
         _dataset(self.h5, "damage", (n_particles,), "f2", "", "damage phi (3.14) per particle",
                  chunk_rows=4)
+        _exposed_datasets(self.h5, n_surface)
         _dataset(self.h5, "broken_bonds", (6,), "f8", "window, i, j, m, m, m",
                  "bonds broken in a window: window, particles i and j, deformed vector x_j - x_i")
         _dataset(self.h5, "detachments", (9,), "f8", "window, s, particle, m, m, m, N/m^3 x3",
@@ -106,9 +122,15 @@ class History:
 
     def append(self, window: dict, surface_loads: np.ndarray,
                surface_displacement: np.ndarray, damage: np.ndarray, broken: np.ndarray,
-               detachments: np.ndarray) -> None:
-        """Add one window and flush."""
+               detachments: np.ndarray, exposed: tuple[np.ndarray, np.ndarray] | None = None
+               ) -> None:
+        """Add one window and flush; ``exposed`` = (particle per column, their loads)."""
         w = self.h5["windows"]
+        if exposed is not None:
+            if "exposed_particle" not in self.h5:  # a history begun before these existed
+                _exposed_datasets(self.h5, len(exposed[0]), self.windows)
+            _append(self.h5["exposed_particle"], exposed[0][None].astype(np.int32))
+            _append(self.h5["exposed_loads"], exposed[1][None].astype(np.float32))
         for name in _WINDOW_FIELDS:
             _append(w[name], np.asarray([window[name]]))
         _append(self.h5["surface_loads"], surface_loads[None].astype(np.float32))
@@ -124,8 +146,10 @@ class History:
         """Drop everything after the first ``windows`` windows (a restart from a checkpoint)."""
         for name in _WINDOW_FIELDS:
             self.h5["windows"][name].resize(windows, axis=0)
-        for name in ("surface_loads", "surface_displacement", "damage"):
-            self.h5[name].resize(windows, axis=0)
+        for name in ("surface_loads", "surface_displacement", "damage", "exposed_particle",
+                     "exposed_loads"):
+            if name in self.h5:
+                self.h5[name].resize(min(windows, self.h5[name].shape[0]), axis=0)
         for name in ("broken_bonds", "detachments"):
             ds = self.h5[name]
             keep = ds[:][:, 0] < windows if ds.shape[0] else np.zeros(0, bool)

@@ -420,12 +420,18 @@ class CoupledRun:
              "eroded": int(state.eroded.sum()), "bonds_broken": self._bonds_broken,
              "residual": forces.residual, "timing": timing},
             loads[top], state.positions[top] - self.plate.body.reference_positions[top],
-            state.damage, broken, detach)
+            state.damage, broken, detach, exposed=self._exposed_loads(loads, state.eroded))
         self.summary.windows += 1
         self.summary.coupled_windows += int(coupled)
         self.summary.fluid_time = forces.time
         self.summary.eroded = int(state.eroded.sum())
         self.summary.timings += timing
+
+    def _exposed_loads(self, loads: np.ndarray, eroded: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Per column the particle the fluid sees and its load (zero where eroded through)."""
+        index = self.plate.exposed_particles(eroded)
+        return index, np.where((index >= 0)[:, None], loads[np.maximum(index, 0)], 0.0)
 
     def checkpoint(self, fluid_time: float) -> None:
         """Solid state, coupler state; the fluid writes the same window end by itself."""

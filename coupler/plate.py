@@ -79,6 +79,16 @@ class Plate:
         above = np.flip(np.cumsum(np.flip(intact, axis=-1), axis=-1), axis=-1) - intact
         return (intact & (above < layers)).ravel() & ~self.body.anchored
 
+    def exposed_particles(self, eroded: np.ndarray) -> np.ndarray:
+        """Per column (lattice order), the index of its topmost intact free particle; -1 where
+        the column is eroded through. Before any erosion these are the top layer."""
+        shape = self.body.shape if not self.plane_strain else self.body.shape[:2]
+        thickness = shape[-1]
+        intact = (~eroded & ~self.body.anchored).reshape(-1, thickness)
+        top = thickness - 1 - np.argmax(intact[:, ::-1], axis=1)
+        index = np.arange(len(intact)) * thickness + top
+        return np.where(intact.any(axis=1), index, -1)
+
     def eroded_through(self, eroded: np.ndarray) -> np.ndarray:
         """Indices (lattice order, one per column) of the free columns with no intact particle.
 

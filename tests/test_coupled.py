@@ -14,6 +14,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+import tomli_w
 
 from coupler.case import write_case
 from coupler.loop import CoupledRun, latest_checkpoint
@@ -187,6 +188,34 @@ def test_a_killed_process_ends_the_run_cleanly_with_a_checkpoint(tmp_path, victi
     # The checkpoint is usable: the run continues from it.
     summary = CoupledRun(case, stream=None, restart=True).run(max_windows=3)
     assert summary.windows == 3
+
+
+def test_a_terminated_run_stops_its_solvers_and_continues_with_restart(tmp_path):
+    # SIGTERM is what a batch scheduler sends at the time limit: the run must stop as on
+    # Ctrl-C (even when started in the background, where SIGINT is ignored), solvers included.
+    scene = tmp_path / "scene.toml"
+    raw = raw_scene(time={"end_time": 50.0}, coupling={"checkpoint_every": 5})
+    scene.write_text(tomli_w.dumps(raw))
+    case = tmp_path / "case"
+    erosim = Path(sys.executable).parent / "erosim"
+    run = subprocess.Popen([str(erosim), "run", str(scene), "-o", str(case)],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           start_new_session=True)
+    deadline = time.monotonic() + 90
+    while latest_checkpoint(case) is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert latest_checkpoint(case) is not None, "no checkpoint within 90 s"
+    run.send_signal(signal.SIGTERM)
+    out, _ = run.communicate(timeout=60)
+    assert run.returncode == 130, out[-2000:]
+    assert "interrupted" in out
+    deadline = time.monotonic() + 30
+    while (_pids("pimpleFoam", case) or _pids("solid_process", case)) and \
+            time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert not _pids("pimpleFoam", case) and not _pids("solid_process", case)
+    summary = CoupledRun(case, stream=None, restart=True).run(max_windows=2)
+    assert summary.windows == 2
 
 
 def test_a_parallel_run_whose_coupler_died_restarts_from_its_processor_folders(tmp_path):

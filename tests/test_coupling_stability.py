@@ -85,7 +85,14 @@ def test_a_column_eroded_down_to_the_anchors_is_found(scene):
     lattice = np.arange(body.n_particles).reshape(shape)
     column = lattice.reshape(columns, shape[-1])[columns // 3]
     free = column[~body.anchored[column]]
+    top = plate.exposed_particles(eroded)
+    np.testing.assert_array_equal(top, lattice.reshape(columns, shape[-1])[:, -1])
     eroded[free[1:]] = True
     assert len(plate.eroded_through(eroded)) == 0
+    assert plate.exposed_particles(eroded)[columns // 3] == free[0]  # the deepest is exposed
     eroded[free[0]] = True
     np.testing.assert_array_equal(plate.eroded_through(eroded), [columns // 3])
+    exposed = plate.exposed_particles(eroded)
+    assert exposed[columns // 3] == -1
+    np.testing.assert_array_equal(np.delete(exposed, columns // 3),
+                                  np.delete(top, columns // 3))

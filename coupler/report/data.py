@@ -1,0 +1,308 @@
+"""The run a report reads: its history (streamed), scene, scales and particle lattice.
+
+``history.h5`` may be growing while the report reads it (a run in progress): it is opened
+read-only without HDF5 file locking, and every per-window dataset is read in blocks of rows
+(:meth:`RunData.blocks`), never whole. The datasets the run appends to may differ by one row
+while a window is being written: :attr:`RunData.n_windows` is the shortest of them, and only
+rows below it are read. The writer is not in SWMR mode, so a read may meet chunks written
+after the file was opened ("addr overflow"): :meth:`RunData.read` then reopens the file and
+tries again.
+
+Axes: the history keeps the solid's axes; a plane-strain plate's solid y is the fluid's z.
+Everything here is returned in the fluid's axes (x streamwise, y spanwise, z wall-normal).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+__all__ = ["RunData", "open_run"]
+
+#: Rows per block when streaming per-window datasets (damage, loads): small enough for the
+#: thesis plate (580 608 particles, 4 rows ~ 5 MB of float16), large enough for few reads.
+BLOCK_ROWS = 16
+#: Rows per block for the broken-bond table (6 float64 each: 1e6 rows = 48 MB).
+BOND_BLOCK_ROWS = 1_000_000
+#: Reopen-and-retry attempts for a read that meets data written after the file was opened.
+READ_RETRIES = 5
+
+
+@dataclass
+class RunData:
+    """What the analyses need from one coupled run.
+
+    Attributes
+    ----------
+    run_dir : Path
+    h5 : h5py.File
+        The open history (read-only, no locking).
+    scene : dict
+        The scene's values (as ``erosim_case.json`` / the history recorded them).
+    L0, U0, T0, rho_f : float
+        Length [m], velocity [m/s], time [s] and fluid density [kg/m^3] scales.
+    dx : float
+        Lattice spacing in L0 (the fluid's cell size).
+    spacing : float
+        Lattice spacing [m].
+    plane_strain : bool
+        A 2D plate (solid x-y is fluid x-z).
+    reference : numpy.ndarray
+        ``(n, 3)`` particle positions at rest [m], fluid axes.
+    anchored : numpy.ndarray
+        Fixed particles.
+    surface : numpy.ndarray
+        Indices of the top layer at rest (the particles whose loads the history keeps).
+    n_windows : int
+        Complete windows in the history.
+    window_index, time_s, coupled, eroded_count, bonds_broken : numpy.ndarray
+        Per window: number, fluid time [s], 1 once the solid moves, eroded particles so far,
+        bonds broken so far.
+    t0_solid : float
+        Fluid time [s] at which the solid starts (end of the spin-up): the thesis's t = 0.
+    detachments : numpy.ndarray
+        ``(n_eroded, 9)`` rows (window, time_s, particle, x, y, z, bx, by, bz), fluid axes.
+    notes : list of str
+        What the data lacked, for the report's "missing" list.
+    """
+
+    run_dir: Path
+    h5: h5py.File
+    scene: dict
+    L0: float
+    U0: float
+    T0: float
+    rho_f: float
+    dx: float
+    spacing: float
+    plane_strain: bool
+    reference: np.ndarray
+    anchored: np.ndarray
+    surface: np.ndarray
+    n_windows: int
+    window_index: np.ndarray
+    time_s: np.ndarray
+    coupled: np.ndarray
+    eroded_count: np.ndarray
+    bonds_broken: np.ndarray
+    t0_solid: float
+    detachments: np.ndarray
+    n_bonds: int = 0
+    notes: list[str] = field(default_factory=list)
+    _lattice: tuple | None = field(default=None, repr=False)
+
+    # -- axes ------------------------------------------------------------------------------
+    def to_fluid(self, v: np.ndarray) -> np.ndarray:
+        """Solid-axes vectors ``(..., 3)`` in the fluid's axes."""
+        if not self.plane_strain:
+            return v
+        out = np.zeros_like(v)
+        out[..., 0], out[..., 2] = v[..., 0], v[..., 1]
+        return out
+
+    # -- derived per-window quantities ----------------------------------------------------------
+    @property
+    def t_solid(self) -> np.ndarray:
+        """Time since the solid started [s] per window (negative during the spin-up)."""
+        return self.time_s - self.t0_solid
+
+    @property
+    def lengths(self) -> tuple[float, float, float]:
+        """Box lengths lx, ly, lz [m]."""
+        d = self.scene["domain"]
+        return d["lx"] * self.L0, d["ly"] * self.L0, d["lz"] * self.L0
+
+    @property
+    def plate_height(self) -> float:
+        """h_p [m]."""
+        return self.scene["plate"]["height"] * self.L0
+
+    @property
+    def area(self) -> float:
+        """Plate area lx ly [m^2] (plane strain: lx times one cell)."""
+        lx, ly, _ = self.lengths
+        return lx * (self.spacing if self.plane_strain else ly)
+
+    @property
+    def detachment_window(self) -> np.ndarray:
+        """Per particle the window number of its detachment (max int64 if intact)."""
+        out = np.full(len(self.reference), np.iinfo(np.int64).max)
+        if len(self.detachments):
+            particles = self.detachments[:, 2].astype(np.int64)
+            np.minimum.at(out, particles, self.detachments[:, 0].astype(np.int64))
+        return out
+
+    @property
+    def lattice(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, int, int]]:
+        """Column indices ix, iy and layer index iz (0 = lowest) of every particle, and the
+        lattice shape (nx, ny, nz); from the rest positions (plane strain: ny = 1)."""
+        if getattr(self, "_lattice", None) is None:
+            r = self.reference
+            ix = np.floor(r[:, 0] / self.spacing + 1e-6).astype(np.int64)
+            iy = np.floor(r[:, 1] / self.spacing + 1e-6).astype(np.int64)
+            iz = np.rint((r[:, 2] - r[:, 2].min()) / self.spacing).astype(np.int64)
+            for a in (ix, iy):
+                a -= a.min()
+            shape = (int(ix.max()) + 1, int(iy.max()) + 1, int(iz.max()) + 1)
+            self._lattice = (ix, iy, iz, shape)
+        return self._lattice
+
+    def column_heights(self, eroded: np.ndarray) -> np.ndarray:
+        """``(nx, ny)`` plate height [m] per particle column: the top face of its highest
+        intact free particle (0: the column is eroded down to the anchored layers)."""
+        ix, iy, _, shape = self.lattice
+        top = self.reference[:, 2] + 0.5 * self.spacing
+        keep = ~eroded & ~self.anchored
+        height = np.zeros(shape[:2])
+        np.maximum.at(height, (ix[keep], iy[keep]), top[keep])
+        return height
+
+    def eroded_mask(self, window: int) -> np.ndarray:
+        """Particles detached at or before window number ``window``."""
+        return self.detachment_window <= window
+
+    @property
+    def first_detachment(self) -> int | None:
+        """Row position (0-based) of the first window with a detachment, None if none."""
+        if not len(self.detachments):
+            return None
+        first = int(self.detachments[:, 0].min())
+        hits = np.flatnonzero(self.window_index == first)
+        return int(hits[0]) if hits.size else None
+
+    # -- reading -----------------------------------------------------------------------------
+    def read(self, name: str, selection: Any = ()) -> np.ndarray:
+        """``h5[name][selection]``, reopening the file when a run in progress moved it on."""
+        for attempt in range(READ_RETRIES):
+            try:
+                return np.asarray(self.h5[name][selection])
+            except (OSError, KeyError):
+                if attempt == READ_RETRIES - 1:
+                    raise
+                self.h5.close()
+                time.sleep(0.2 * (attempt + 1))
+                self.h5 = h5py.File(self.run_dir / "history.h5", "r", locking=False)
+        raise AssertionError("unreachable")
+
+    @property
+    def has_exposed_loads(self) -> bool:
+        """Whether the history records the loads of the exposed surface for every window."""
+        h5 = self.h5
+        return ("exposed_loads" in h5 and h5["exposed_loads"].shape[0] >= self.n_windows
+                and self.n_windows > 0
+                and bool((h5["exposed_particle"][:self.n_windows, 0] > -2).all()))
+
+    # -- streaming ---------------------------------------------------------------------------
+    def blocks(self, name: str, rows: np.ndarray | None = None,
+               block: int = BLOCK_ROWS) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        """Yield ``(row positions, data)`` of a per-window dataset, ``block`` rows at a time.
+
+        Parameters
+        ----------
+        name : str
+            ``damage``, ``surface_loads``, ``surface_displacement``, ``exposed_loads`` or
+            ``exposed_particle``.
+        rows : numpy.ndarray, optional
+            Sorted row positions to read (default: every complete window).
+        """
+        if rows is None:
+            rows = np.arange(self.n_windows)
+        rows = np.asarray(rows, dtype=np.int64)
+        rows = rows[rows < self.n_windows]
+        i = 0
+        while i < len(rows):
+            start = rows[i]
+            stop = min(start + block, rows[-1] + 1)
+            chunk = self.read(name, np.s_[start:stop])
+            take = rows[(rows >= start) & (rows < stop)]
+            yield take, chunk[take - start]
+            i += len(take)
+
+    def bond_blocks(self, block: int = BOND_BLOCK_ROWS) -> Iterator[np.ndarray]:
+        """Yield blocks of ``broken_bonds`` rows (window, i, j, deformed vector, fluid axes)."""
+        total = self.n_bonds
+        last = self.window_index[-1] if self.n_windows else -1
+        for start in range(0, total, block):
+            rows = self.read("broken_bonds", np.s_[start:min(start + block, total)])
+            rows = rows[rows[:, 0] <= last]
+            rows[:, 3:6] = self.to_fluid(rows[:, 3:6])
+            yield rows
+
+    def close(self) -> None:
+        """Close the history."""
+        self.h5.close()
+
+
+def _scene(run_dir: Path, h5: h5py.File) -> dict:
+    info = run_dir / "erosim_case.json"
+    if info.is_file():
+        return json.loads(info.read_text())["scene"]
+    raw = h5["static"].attrs.get("scene")
+    if raw is None:
+        raise FileNotFoundError(f"{run_dir}: neither erosim_case.json nor a scene in history.h5")
+    return json.loads(raw)
+
+
+def open_run(run_dir: str | Path) -> RunData:
+    """Open a coupled run folder for reading (it may still be running).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder has no ``history.h5``.
+    ValueError
+        If the history holds no complete window.
+    """
+    run_dir = Path(run_dir)
+    path = run_dir / "history.h5"
+    if not path.is_file():
+        raise FileNotFoundError(f"{run_dir}: no history.h5 (is it a coupled run by 'erosim run'?)")
+    h5 = h5py.File(path, "r", locking=False)
+    scene = _scene(run_dir, h5)
+    static = h5["static"]
+    w = h5["windows"]
+    lengths = [w[name].shape[0] for name in ("index", "time_s", "coupled", "eroded")]
+    lengths += [h5[name].shape[0] for name in ("damage", "surface_loads")]
+    n = min(lengths)
+    if n == 0:
+        h5.close()
+        raise ValueError(f"{path}: no complete coupling window yet")
+    plane_strain = scene["solid"]["dimension"] == "plane_strain"
+    units = scene["units"]
+    L0, U0 = float(static.attrs.get("L0", units["length"])), float(
+        static.attrs.get("U0", units["velocity"]))
+    d = scene["domain"]
+    dx = float(static.attrs.get("dx", d["lx"] / d["nx"]))
+    data = RunData(
+        run_dir=run_dir, h5=h5, scene=scene, L0=L0, U0=U0, T0=L0 / U0,
+        rho_f=float(static.attrs.get("rho_f", units["fluid_density"])), dx=dx, spacing=dx * L0,
+        plane_strain=plane_strain, reference=np.zeros((0, 3)),
+        anchored=static["anchored"][:].astype(bool), surface=static["surface"][:],
+        n_windows=n, window_index=w["index"][:n], time_s=w["time_s"][:n],
+        coupled=w["coupled"][:n].astype(bool), eroded_count=w["eroded"][:n],
+        bonds_broken=w["bonds_broken"][:n], t0_solid=0.0, detachments=np.zeros((0, 9)))
+    data.reference = data.to_fluid(static["reference_positions"][:])
+    if data.coupled.any():
+        first = int(np.argmax(data.coupled))
+        data.t0_solid = float(data.time_s[first - 1]) if first > 0 else \
+            float(data.time_s[0] - w["duration"][0] * data.T0)
+    else:
+        data.t0_solid = float(data.time_s[-1])
+        data.notes.append("the solid never moved (every window is spin-up): damage, erosion "
+                          "and elastic-wall loads are those of a rigid plate")
+    data.n_bonds = int(h5["broken_bonds"].shape[0])
+    n_det = int(h5["detachments"].shape[0])
+    det = data.read("detachments", np.s_[:n_det]) if n_det else np.zeros((0, 9))
+    det = det[det[:, 0] <= data.window_index[-1]] if len(det) else det
+    if len(det):
+        det[:, 3:6] = data.to_fluid(det[:, 3:6])
+        det[:, 6:9] = data.to_fluid(det[:, 6:9])
+    data.detachments = det
+    return data

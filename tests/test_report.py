@@ -1,0 +1,387 @@
+"""The run report (coupler.report) on synthetic inputs with known answers."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coupler.cli import main as cli_main
+from coupler.history import History
+from coupler.report.data import open_run
+from coupler.report.erosion import fit_erosion_law, parse_region, sector_grid, sector_heights
+from coupler.report.flow import wall_units
+from coupler.report.loads import empirical_cdf, pdf
+from coupler.report.page import JSON_NAME, MARKDOWN_NAME, make_report
+from coupler.scene import scene_from_dict
+from coupler.stats import KAPPA, LOG_LAW_B, wall_gradient
+
+# Round-off: the synthetic answers are exact in real arithmetic; a few float64 operations on
+# O(1) numbers.
+ROUND_OFF = 1e-12
+
+
+# ------------------------------------------------------------------------ erosion-law fit
+
+def _noisy_law(rng: np.random.Generator, n: int = 12, tau_c: float = 1.84, k_d: float = 7.59e-5,
+               noise: float = 2e-5) -> tuple[np.ndarray, np.ndarray]:
+    tau = rng.uniform(2.5, 6.0, n)
+    return tau, k_d * (tau - tau_c) + rng.normal(0.0, noise, n)
+
+
+def test_erosion_law_fit_recovers_tau_c_and_k_d_within_its_errors():
+    rng = np.random.default_rng(20200101)
+    tau, v = _noisy_law(rng)
+    fit = fit_erosion_law(tau, v)
+    assert fit is not None and fit["n"] == 12
+    # 3 standard errors: a 0.3 % chance of a false failure for a correct fit
+    assert abs(fit["tau_c"] - 1.84) < 3 * fit["tau_c_se"]
+    assert abs(fit["k_d"] - 7.59e-5) < 3 * fit["k_d_se"]
+    # and the errors are informative, not huge: the noise is 2e-5 on a range of 2.7e-4
+    assert fit["k_d_se"] < 0.2 * 7.59e-5
+
+
+def test_erosion_law_fit_is_exact_without_noise():
+    tau = np.array([2.0, 3.0, 4.5, 6.0])
+    fit = fit_erosion_law(tau, 5e-5 * (tau - 1.5))
+    assert fit["tau_c"] == pytest.approx(1.5, rel=ROUND_OFF * 1e3)
+    assert fit["k_d"] == pytest.approx(5e-5, rel=ROUND_OFF * 1e3)
+    assert fit["r2"] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_erosion_law_standard_errors_cover_the_truth_at_the_nominal_rate():
+    rng = np.random.default_rng(7)
+    inside_k, inside_c, trials = 0, 0, 400
+    for _ in range(trials):
+        tau, v = _noisy_law(rng, n=20)
+        fit = fit_erosion_law(tau, v)
+        inside_k += abs(fit["k_d"] - 7.59e-5) < fit["k_d_se"]
+        inside_c += abs(fit["tau_c"] - 1.84) < fit["tau_c_se"]
+    # one standard error covers 68 % (t with 18 dof: 67 %); 400 trials: binomial sd 2.4 %,
+    # so 0.58-0.78 is a 4-sigma band. The delta-method tau_c error is approximate: same band.
+    assert 0.58 < inside_k / trials < 0.78
+    assert 0.58 < inside_c / trials < 0.78
+
+
+def test_erosion_law_fit_needs_three_points():
+    assert fit_erosion_law(np.array([1.0, 2.0]), np.array([0.0, 1.0])) is None
+
+
+# ----------------------------------------------------------------------------- loads
+
+def test_pdf_integrates_to_one_and_cdf_ends_at_one():
+    rng = np.random.default_rng(3)
+    samples = rng.normal(1.2, 0.7, 5000)
+    bins = np.linspace(samples.min(), samples.max(), 61)
+    x, density = pdf(samples, bins)
+    assert np.sum(density * np.diff(bins)) == pytest.approx(1.0, abs=ROUND_OFF)
+    # the PDF's mean is the sample mean within half a bin
+    assert np.sum(x * density * np.diff(bins)) == pytest.approx(samples.mean(),
+                                                                 abs=0.5 * np.diff(bins)[0])
+    xs, f = empirical_cdf(samples)
+    assert np.all(np.diff(xs) >= 0) and f[-1] == 1.0 and f[0] == pytest.approx(1 / 5000)
+
+
+# ------------------------------------------------------------------------------ flow
+
+def test_wall_units_of_a_laminar_profile():
+    # plane Poiseuille u = G/(2 nu) z (2h - z): tau_w = G h, u+ = z+ - z+^2 / (2 h+)
+    nu, h, g = 1e-3, 0.5, 4e-3
+    z = (np.arange(20) + 0.5) * (h / 20)
+    u = g / (2 * nu) * z * (2 * h - z)
+    tau_w = nu * wall_gradient(z[0], z[1], u[0], u[1])  # exact for a parabola
+    assert tau_w == pytest.approx(g * h, rel=1e-12)
+    z_plus, u_plus = wall_units(z, u, tau_w, nu)
+    h_plus = h * math.sqrt(g * h) / nu
+    np.testing.assert_allclose(u_plus, z_plus - z_plus**2 / (2 * h_plus), rtol=1e-11)
+
+
+def test_wall_units_of_a_log_law_profile():
+    nu, u_tau = 2e-4, 0.07
+    z = np.geomspace(30, 180, 12) * nu / u_tau
+    u = u_tau * (np.log(z * u_tau / nu) / KAPPA + LOG_LAW_B)
+    z_plus, u_plus = wall_units(z, u, u_tau**2, nu)
+    np.testing.assert_allclose(z_plus, np.geomspace(30, 180, 12), rtol=1e-12)
+    np.testing.assert_allclose(u_plus, np.log(z_plus) / KAPPA + LOG_LAW_B, rtol=1e-12)
+
+
+# --------------------------------------------------------------- a synthetic coupled run
+
+NX, NY, NZ = 8, 4, 10  # fluid cells; dx = 0.125: plate of 2 layers (0.25), channel 1.0
+LAYERS, ANCHORED = 2, 2
+
+
+def _scene() -> dict:
+    raw = {
+        "scene": {"name": "synthetic"},
+        "domain": {"lx": 1.0, "ly": 0.5, "lz": 1.25, "nx": NX, "ny": NY, "nz": NZ},
+        "flow": {"reynolds_bulk": 100.0, "initial": "laminar"},
+        "plate": {"enabled": True, "height": 0.25, "markers": "coupler"},
+        "coupling": {"enabled": True, "spinup_windows": 2},
+    }
+    return scene_from_dict(raw, check_files=False).values
+
+
+def _lattice(spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    i, j, k = np.meshgrid(np.arange(NX), np.arange(NY), np.arange(LAYERS + ANCHORED),
+                          indexing="ij")  # thickness fastest, as Body.box
+    ref = np.column_stack([(i.ravel() + 0.5) * spacing, (j.ravel() + 0.5) * spacing,
+                           (k.ravel() + 0.5 - ANCHORED) * spacing])
+    return ref, k.ravel() < ANCHORED
+
+
+def _write_labels(path: Path, labels: np.ndarray) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    body = "\n".join(str(v) for v in labels)
+    path.write_text("FoamFile\n{\n    format ascii;\n    class labelList;\n}\n\n"
+                    f"{len(labels)}\n(\n{body}\n)\n")
+
+
+def _write_vector(path: Path, values: np.ndarray) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = "\n".join(f"({a!r} {b!r} {c!r})" for a, b, c in values.tolist())
+    path.write_text("FoamFile\n{\n    format ascii;\n    class volVectorField;\n    object U;\n}"
+                    f"\n\ninternalField nonuniform List<vector>\n{len(values)}\n(\n{rows}\n)\n;"
+                    "\n")
+
+
+def _write_scalar(path: Path, values: np.ndarray) -> None:
+    rows = "\n".join(repr(v) for v in values.tolist())
+    path.write_text("FoamFile\n{\n    format ascii;\n    class volScalarField;\n    object p;\n}"
+                    f"\n\ninternalField nonuniform List<scalar>\n{len(values)}\n(\n{rows}\n)\n;"
+                    "\n")
+
+
+def make_run(case: Path, windows: int = 14) -> dict:
+    """A coupled run folder: erosim_case.json, a laminar snapshot decomposed over two
+    processors, and a history whose plate erodes a known pocket.
+
+    Erosion: the top particle of every column with x < 0.5 L0 detaches at window 6, the one
+    below it for x < 0.25 L0 at window 9. Loads: tau_x = 2 Pa + N(0, 0.1) on the top layer.
+    """
+    scene = _scene()
+    dx, L0 = 0.125, scene["units"]["length"]
+    spacing = dx * L0
+    nu = 1.0 / scene["flow"]["reynolds_bulk"]
+    info = {"scene": scene, "mesh": {"nx": NX, "ny": NY, "nz": NZ, "lx": 1.0, "ly": 0.5,
+                                     "lz": 1.25, "dx": dx},
+            "nu": nu, "reynolds_bulk": 100.0, "walls": {"bottom_z": 0.25, "top_z": 1.25}}
+    (case / "erosim_case.json").write_text(json.dumps(info))
+    # laminar parabola between the plate's top (0.25) and the top wall: u = 6 s (1 - s)
+    z = (np.arange(NZ) + 0.5) * dx
+    s = np.clip(z - 0.25, 0.0, None)
+    u = np.repeat(6.0 * s * (1.0 - s), NX * NY)
+    velocity = np.column_stack([u, np.zeros_like(u), np.zeros_like(u)])
+    half = NX * NY * NZ // 2
+    for rank, cells in enumerate((np.arange(half), np.arange(half, 2 * half))):
+        proc = case / f"processor{rank}"
+        _write_labels(proc / "constant" / "polyMesh" / "cellProcAddressing", cells)
+        _write_vector(proc / "0.5" / "U", velocity[cells])
+        _write_scalar(proc / "0.5" / "p", np.zeros(len(cells)))
+
+    ref, anchored = _lattice(spacing)
+    n = len(ref)
+    top_z = ref[:, 2].max()
+    surface = np.flatnonzero(np.isclose(ref[:, 2], top_z))
+    below = np.flatnonzero(np.isclose(ref[:, 2], top_z - spacing))
+    static = {"arrays": {"reference_positions": (ref, "m", ""), "anchored": (anchored, "", ""),
+                         "surface": (surface, "", "")},
+              "attrs": {"scene": scene, "L0": L0, "U0": scene["units"]["velocity"],
+                        "rho_f": 1000.0, "T0": L0 / scene["units"]["velocity"], "dx": dx},
+              "n_surface": len(surface), "n_particles": n}
+    history = History(case / "history.h5", static)
+    rng = np.random.default_rng(11)
+    detach_at = {int(p): 6 for p in surface if ref[p, 0] < 0.5 * L0}
+    detach_at.update({int(p): 9 for p in below if ref[p, 0] < 0.25 * L0})
+    eroded = np.zeros(n, bool)
+    for w in range(windows):
+        new = [p for p, at in detach_at.items() if at == w]
+        eroded[new] = True
+        damage = np.minimum(1.0, 0.05 * w * ~anchored)
+        damage[eroded] = 1.0
+        loads = np.zeros((len(surface), 3))
+        loads[:, 0] = (2.0 + rng.normal(0.0, 0.1, len(surface))) / spacing
+        broken = np.zeros((0, 6))
+        if w == 3:  # two bonds at 45 deg in x-z, stretched 7 %
+            i, j = surface[0], surface[0] - 1 + 4 * (LAYERS + ANCHORED)  # +x, -z neighbour
+            xi = ref[j] - ref[i]
+            broken = np.array([[w, i, j, *(1.07 * xi)], [w, i, j, *(1.07 * xi)]])
+        det = np.array([[w, 0.01 * w, p, *ref[p], 1.0, 0.0, 0.0] for p in new]).reshape(-1, 9)
+        history.append({"index": w, "time": 0.1 * (w + 1), "time_s": 0.02 * (w + 1),
+                        "duration": 0.1, "steps": 10, "coupled": int(w >= 2),
+                        "force": [0.004, 0.0, 0.0], "force_n": [0.01, 0.0, 0.0],
+                        "solid_load_n": [0.01, 0.0, 0.0], "eroded": int(eroded.sum()),
+                        "bonds_broken": 2 * int(w >= 3), "residual": 1e-4,
+                        "timing": [1.0, 0.1, 0.01, 0.01]},
+                       loads, np.zeros((len(surface), 3)), damage, broken, det)
+    history.close()
+    return {"spacing": spacing, "nu": nu, "plate": 0.25 * L0}
+
+
+def test_sector_heights_of_a_known_eroded_pocket(tmp_path):
+    geometry = make_run(tmp_path)
+    spacing, plate = geometry["spacing"], geometry["plate"]
+    run = open_run(tmp_path)
+    try:
+        last = int(run.window_index[-1])
+        heights = run.column_heights(run.eroded_mask(last))
+        expected = np.full((NX, NY), plate)
+        expected[: NX // 2] = plate - spacing  # x < 0.5 L0: the top layer gone
+        expected[: NX // 4] = plate - 2 * spacing  # x < 0.25 L0: down to the anchored layers
+        np.testing.assert_allclose(heights, expected, rtol=ROUND_OFF)
+        # sectors coarser than the lattice average the columns; finer ones are clamped
+        assert sector_grid((NX, NY), (100, 30)) == (NX, NY)
+        coarse = sector_heights(heights, (2, 1))
+        np.testing.assert_allclose(coarse[:, 0], [plate - 1.5 * spacing, plate], rtol=ROUND_OFF)
+        # before window 6 nothing has eroded
+        np.testing.assert_allclose(run.column_heights(run.eroded_mask(5)), plate, rtol=ROUND_OFF)
+    finally:
+        run.close()
+
+
+def test_report_of_a_synthetic_run_writes_every_output(tmp_path):
+    case = tmp_path / "run"
+    case.mkdir()
+    geometry = make_run(case)
+    out = tmp_path / "report"
+    code = cli_main(["report", str(case), "-o", str(out), "--region", "0,0.5,0,0.5"])
+    assert code == 0
+    report = json.loads((out / JSON_NAME).read_text())
+    for key in ("run", "flow", "loads", "damage", "erosion", "missing", "figures"):
+        assert key in report
+    for name in report["figures"].values():
+        assert (out / name).stat().st_size > 5000, name
+    assert len(report["figures"]) >= 12
+    page = (out / MARKDOWN_NAME).read_text()
+    for name in report["figures"].values():
+        assert f"]({name})" in page
+
+    flow = report["flow"]
+    assert flow["n_snapshots"] == 1 and flow["snapshots_decomposed"]
+    # laminar parabola from the plate's top: tau_mu = 6 nu at both walls, no Reynolds stress
+    assert flow["tau_mu"]["elastic"] == pytest.approx(6 * geometry["nu"], rel=1e-9)
+    assert flow["tau_mu"]["rigid"] == pytest.approx(6 * geometry["nu"], rel=1e-9)
+    assert flow["tau_R"]["elastic"] == pytest.approx(0.0, abs=ROUND_OFF)
+    assert flow["tau_w_ratio_elastic_rigid"] == pytest.approx(1.0, rel=1e-9)
+    # the rigid wall's per-point shear is the same everywhere: 6 nu rho_f U0^2 [Pa]
+    rigid = report["loads"]["rigid"]["tau_x"]
+    assert rigid["std"] == pytest.approx(0.0, abs=1e-9)
+    assert rigid["mean"] == pytest.approx(6 * geometry["nu"] * 1000 * 0.5**2, rel=1e-9)
+    # elastic loads: 2 Pa + N(0, 0.1): mean within 5 standard errors of the sample
+    elastic = report["loads"]["elastic"]["tau_x"]
+    assert elastic["mean"] == pytest.approx(2.0, abs=5 * 0.1 / math.sqrt(elastic["n"]))
+
+    run = report["run"]
+    assert run["eroded_particles"] == NX // 2 * NY + NX // 4 * NY
+    assert run["first_detachment_t_solid_s"] == pytest.approx(0.02 * 5, rel=1e-9)
+    damage = report["damage"]
+    assert damage["early_bonds"]["median_stretch"] == pytest.approx(0.07, rel=1e-9)
+    assert damage["early_bonds"]["most_broken_xz_angle_deg"] == pytest.approx(135.0)
+    erosion = report["erosion"]
+    assert erosion["sectors"] == [NX, NY]
+    assert erosion["max_depth_m"] == pytest.approx(2 * geometry["spacing"], rel=1e-9)
+    assert erosion["regions"][0]["source"] == "user"
+    assert any("100 x 30 sectors asked for" in note for note in report["missing"])
+
+
+def test_report_of_a_run_without_detachments_says_what_is_missing(tmp_path):
+    make_run(tmp_path, windows=5)  # detachments start at window 6
+    report = make_report(tmp_path, tmp_path / "out", quiet=True)
+    notes = " ".join(report["missing"])
+    assert "no detachments yet: first-particle history skipped" in notes
+    assert "nothing has eroded" in notes
+    assert report["run"]["eroded_particles"] == 0
+
+
+def test_region_argument_is_checked():
+    region = parse_region("1.9,2.6,1.2,1.5")
+    assert (region.x0, region.x1, region.y0, region.y1) == (1.9, 2.6, 1.2, 1.5)
+    with pytest.raises(ValueError, match="x0 < x1"):
+        parse_region("2.6,1.9,1.2,1.5")
+    with pytest.raises(ValueError, match="x0,x1,y0,y1"):
+        parse_region("1,2,3")
+
+
+def make_eroding_run(case: Path, tau_c: float, k_d: float, seed: int = 5) -> dict:
+    """A coupled history whose plate erodes by v = k_d (tau - tau_c), with the exposed
+    surface's loads recorded: tau(t) = 1 + 0.02 t Pa on every column (noise 0.05 Pa); column c
+    sheds its top particle whenever its depth d(t) + phi_c passes a layer (phi_c uniform in one
+    spacing, so the mean height over the columns is h_p - d(t))."""
+    nx, ny, layers, anchored = 16, 8, 8, 2
+    raw = {"scene": {"name": "eroding"},
+           "domain": {"lx": 1.0, "ly": 0.5, "lz": 1.5, "nx": nx, "ny": ny, "nz": 24},
+           "flow": {"reynolds_bulk": 100.0, "initial": "laminar"},
+           "plate": {"enabled": True, "height": 0.5, "markers": "coupler"},
+           "coupling": {"enabled": True, "spinup_windows": 1}}
+    scene = scene_from_dict(raw, check_files=False).values
+    L0 = scene["units"]["length"]
+    spacing = L0 / 16
+    (case / "erosim_case.json").write_text(json.dumps({"scene": scene, "mesh": {
+        "nx": nx, "ny": ny, "nz": 24, "lx": 1.0, "ly": 0.5, "lz": 1.5, "dx": 1 / 16},
+        "nu": 0.01, "reynolds_bulk": 100.0, "walls": {"bottom_z": 0.5, "top_z": 1.5}}))
+    i, j, k = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(layers + anchored),
+                          indexing="ij")
+    ref = np.column_stack([(i.ravel() + 0.5) * spacing, (j.ravel() + 0.5) * spacing,
+                           (k.ravel() + 0.5 - anchored) * spacing])
+    fixed = k.ravel() < anchored
+    surface = np.flatnonzero(k.ravel() == layers + anchored - 1)
+    static = {"arrays": {"reference_positions": (ref, "m", ""), "anchored": (fixed, "", ""),
+                         "surface": (surface, "", "")},
+              "attrs": {"scene": scene, "L0": L0, "U0": scene["units"]["velocity"],
+                        "rho_f": 1000.0, "T0": L0 / scene["units"]["velocity"],
+                        "dx": 1 / 16},
+              "n_surface": len(surface), "n_particles": len(ref)}
+    history = History(case / "history.h5", static)
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0.0, spacing, len(surface))
+    t_end, windows = 150.0, 151
+    eroded = np.zeros(len(ref), bool)
+    before = eroded.copy()
+    for w in range(windows):
+        t = t_end * (w - 1) / (windows - 2) if w else 0.0  # window 0: spin-up
+        depth = 0.02 * k_d / 2.0 * max(t - (tau_c - 1.0) / 0.02, 0.0) ** 2  # int v dt
+        shed = np.floor((depth + phase) / spacing).astype(int)  # layers gone per column
+        for c, top in enumerate(surface):
+            eroded[top - min(shed[c], layers) + 1:top + 1] = True
+        new = np.flatnonzero(eroded & ~before)
+        before = eroded.copy()
+        exposed_index = surface - np.minimum(shed, layers)
+        exposed_index = np.where(shed < layers, exposed_index, -1)
+        tau = 1.0 + 0.02 * t + rng.normal(0.0, 0.05, len(surface))
+        exposed_loads = np.zeros((len(surface), 3))
+        exposed_loads[:, 0] = np.where(exposed_index >= 0, tau / spacing, 0.0)
+        damage = eroded.astype(float)
+        det = np.array([[w, t, p, *ref[p], tau[0] / spacing, 0.0, 0.0] for p in new])
+        history.append({"index": w, "time": 0.1 * (w + 1), "time_s": t,
+                        "duration": 0.1, "steps": 10, "coupled": int(w >= 1),
+                        "force": [0.004, 0.0, 0.0], "force_n": [0.01, 0.0, 0.0],
+                        "solid_load_n": [0.01, 0.0, 0.0], "eroded": int(eroded.sum()),
+                        "bonds_broken": 0, "residual": 1e-4, "timing": [1.0, 0.1, 0.01, 0.01]},
+                       np.where((exposed_index == surface)[:, None], exposed_loads, 0.0),
+                       np.zeros((len(surface), 3)), damage, np.zeros((0, 6)),
+                       det.reshape(-1, 9), exposed=(exposed_index, exposed_loads))
+    history.close()
+    return {"spacing": spacing}
+
+
+def test_erosion_law_of_a_plate_eroding_by_a_known_law_is_recovered(tmp_path):
+    # The whole pipeline: sector heights from the detachments, the stress of the exposed
+    # surface as it erodes (history exposed_loads), time bins, the regression.
+    tau_c, k_d = 1.5, 2.0e-4
+    make_eroding_run(tmp_path, tau_c, k_d)
+    report = make_report(tmp_path, tmp_path / "out", regions=[parse_region("0,1,0,0.5")],
+                         quiet=True)
+    fit = report["erosion"]["regions"][0]["fit"]
+    assert fit["determined"]
+    # every time bin has the stress of the surface that erodes (the original top layer's loads
+    # alone would leave 3 of the 8 bins)
+    assert fit["n"] == 8
+    # within three standard errors and within 10 %: the mean of 128 staggered columns follows
+    # h_p - d(t) to about 0.03 spacing, the stress noise averages out over a bin
+    assert abs(fit["tau_c"] - tau_c) < 3 * fit["tau_c_se"] + 1e-3
+    assert abs(fit["k_d"] - k_d) < 3 * fit["k_d_se"] + 1e-9
+    assert fit["tau_c"] == pytest.approx(tau_c, rel=0.1)
+    assert fit["k_d"] == pytest.approx(k_d, rel=0.1)
