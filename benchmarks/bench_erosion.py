@@ -54,6 +54,19 @@ def analyse(run_dir: Path) -> dict:
             "position_L0": (det[0, 3:6] / l0).tolist(),
             "position_dx": (det[0, 3:6] / l0 / dx).tolist(),
             "load_N_per_m3": det[0, 6:9].tolist()}
+        thousand = np.flatnonzero(w["eroded"] >= 1000)
+        if len(thousand):
+            j = int(thousand[0])
+            out["eroded_1000"] = {"window": j, "time_after_coupling_s":
+                                  (float(w["time"][j]) - t_start) * t0,
+                                  "time_after_first_detachment_s":
+                                  (float(w["time"][j]) - float(w["time"][i])) * t0}
+    if len(steps):
+        out["end"] = {"window": int(w["index"][-1]), "time_after_coupling_s":
+                      (float(w["time"][-1]) - t_start) * t0,
+                      "eroded": int(w["eroded"][-1]), "free_particles": int(
+                          (~h_anchored).sum()) if (h_anchored := _anchored(run_dir)) is not None
+                      else None}
     split = w["timing"][coupled].sum(axis=0) if coupled.any() else np.zeros(4)
     out["wall_time_split_s"] = dict(zip(("fluid", "solid", "exchange", "coupler"),
                                         split.tolist()))
@@ -61,6 +74,11 @@ def analyse(run_dir: Path) -> dict:
     out["series"] = {"time_s": ((w["time"] - t_start) * t0).tolist(),
                      "eroded": w["eroded"].tolist(), "bonds_broken": w["bonds_broken"].tolist()}
     return out
+
+
+def _anchored(run_dir: Path) -> np.ndarray | None:
+    with h5py.File(run_dir / "history.h5", "r", locking=False) as h:
+        return h["static/anchored"][:].astype(bool) if "static/anchored" in h else None
 
 
 def plot(result: dict, path: Path, title: str) -> None:

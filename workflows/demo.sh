@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
-# The demo: a turbulent rigid-wall channel at bulk Re 4500 in the reduced box, started from the
-# shipped turbulent state (workflows/states/), run for 15 time units on 2 MPI ranks, then its
-# statistics against Moser-Kim-Mansour and the law of the wall. About 5 minutes on 2 cores.
+# The demo: turbulent erosion of the thesis's soft plate in the reduced box (scene
+# channel_erosion_demo.toml): the flow starts from the shipped turbulent state over the plate,
+# spins up 250 windows with the plate held, then the plate deforms, cracks and sheds particles
+# for about 1 s; then the run's report (erosim report). About 6 minutes on 2 cores.
+#   workflows/demo.sh [RUN_DIR]        (default runs/demo-DATE; NP=1 for one core)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 [ -x .venv/bin/erosim ] || { echo "[demo] .venv missing: run workflows/setup.sh (make setup)" >&2; exit 1; }
-out="${1:-runs/demo}"
+out="${1:-runs/demo-$(date +%Y%m%d-%H%M%S)}"
 np="${NP:-2}"
-.venv/bin/erosim run workflows/scenes/channel_re4500_demo.toml -o "$out" --np "$np" --report-every 15
-.venv/bin/erosim stats "$out" --json "$out/postProcessing/erosim_stats/summary.json"
-echo "[demo] figures: $out/postProcessing/erosim_stats/{u_plus,rms_plus,shear_stress}.png"
+if [ -e "$out/history.h5" ]; then
+  echo "[demo] $out holds a run already: give another folder (nothing was changed)" >&2
+  exit 1
+fi
+.venv/bin/erosim run workflows/scenes/channel_erosion_demo.toml -o "$out" --np "$np" --report-every 15
+.venv/bin/erosim report "$out" -o "$out/report"
+echo "[demo] report: $out/report/report.md (figures beside it); history: $out/history.h5"
