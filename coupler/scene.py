@@ -114,8 +114,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                         lambda v: len(v) == 3 and all(isinstance(c, (int, float))
                                                       and not isinstance(c, bool) for c in v),
                         "a list of 3 numbers"),
-        "iterations": Key(int, 3, "multidirect forcing iterations per time step", _positive_int,
-                          "an integer >= 1"),
+        "iterations": Key(int, 4, "multidirect forcing iterations per time step (erosim bench: "
+                          "no-slip residual 1.8e-2, 1.0e-2, 6.5e-3 U_b at 2, 3, 4 for the same "
+                          "cost on small plates, +3 % per iteration at the thesis's size)",
+                          _positive_int, "an integer >= 1"),
         "predictor": Key(str, "solve", "u* for the forcing: 'solve' (momentum predictor without "
                          "the IBM force) or 'jacobi' (one Jacobi sweep, cheaper)",
                          _one_of("solve", "jacobi"), "solve or jacobi"),
@@ -179,11 +181,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                "1/omega windows)", lambda v: 0 < v <= 1, "in (0, 1]"),
         "added_mass": Key(_NUM, 4.0, "added-mass coefficient C_a: the particles the fluid loads "
                           "get the inertia rho_s + C_a rho_f, and their loads carry C_a rho_f "
-                          "times the acceleration the fluid saw (a consistent correction of the "
-                          "explicit coupling's lag: exact at constant acceleration). The fluid "
-                          "a marker drags weighs 1 to 8 rho_f dx^3 (a dense layer to an isolated "
-                          "marker, the RPB kernel's sum phi^2 = 1/2 per axis); C_a >= 4 keeps "
-                          "the explicit coupling stable for any rho_f/rho_s; 0 switches it off",
+                          "times the acceleration the fluid saw (a correction of the explicit "
+                          "coupling's lag, exact at constant acceleration; the fluid a marker "
+                          "drags weighs 1 to 8 rho_f dx^3). It delays the added-mass instability "
+                          "of light solids but does not remove the lag's feeding of the solid's "
+                          "fastest modes: keep windows short (omega_max dt_window < 0.5) or the "
+                          "plate damped (README, 'Coupled runs'); 0 switches it off",
                           lambda v: v >= 0, ">= 0"),
         "stop_when_eroded_through": Key(bool, True, "end the run when a column of the plate has "
                                         "eroded down to the anchored layers (the erosion depth "

@@ -423,7 +423,11 @@ def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: 
                         label="thesis: tau_c = 1.84 Pa, k_d = 7.59e-5 m^2 s/kg")
             bx.set_xlabel("region mean streamwise wall shear stress tau [Pa]")
             bx.set_ylabel("erosion velocity v_er [mm/s]")
-            bx.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.2))
+            if bx.get_legend_handles_labels()[0]:
+                bx.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.2))
+            else:
+                bx.text(0.5, 0.5, "no time bins: nothing to fit", transform=bx.transAxes,
+                        ha="center", fontsize=8)
             reason = s.get("skipped") or s.get("verdict")
             if reason:
                 bx.set_title(reason if len(reason) < 100 else reason[:97] + "...", fontsize=6)

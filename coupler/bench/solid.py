@@ -1,0 +1,250 @@
+"""Pure peridynamics charts: solid integrator and step fraction, horizon ratio, the step and
+damping stability maps, cost against the number of particles."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from peridynamics.body import Body
+from peridynamics.cases import relax_shear_plate, shear_plate, thesis_material
+from peridynamics.material import PMBMaterial
+from peridynamics.solid import InstabilityError, Solid
+from peridynamics.stability import critical_time_step
+
+from . import charts
+from .analysis import fit_power_law, run_outcome
+
+__all__ = ["horizon_ratio", "particle_scaling", "solid_damping_map", "solid_step",
+           "solid_step_map"]
+
+Say = Callable[[str], None]
+TRACTION = 0.01  # Pa on the top layer (README's shear plate): linear, gamma = 5e-4
+
+
+def _top_history(material: PMBMaterial, integrator: str, safety: float, samples: int,
+                 sample_dt: float, layers: int, width: int) -> tuple[np.ndarray, float, float]:
+    """Mean top displacement of a plane-strain shear plate under a suddenly applied traction,
+    sampled every ``sample_dt`` [s]; returns (history, wall seconds, dt / critical step)."""
+    crit = shear_plate(material, layers, width=width, integrator=integrator).critical_time_step
+    solid = shear_plate(material, layers, width=width, integrator=integrator,
+                        safety_factor=safety, threads=1)
+    top = solid.body.layer(-1)
+    loads = np.zeros((solid.n_particles, 3))
+    loads[top, 0] = TRACTION / material.spacing
+    solid.set_loads(loads)
+    history = np.zeros(samples)
+    wall = math.inf
+    for _ in range(2):  # the second run is timed warm (compiled kernels); best of the two
+        again = shear_plate(material, layers, width=width, integrator=integrator,
+                            safety_factor=safety, threads=1)
+        again.set_loads(loads)
+        t0 = time.perf_counter()
+        substeps = 0
+        for k in range(samples):
+            substeps += again.advance(sample_dt)
+            history[k] = again.displacement[top, 0].mean()
+        wall = min(wall, time.perf_counter() - t0)
+    return history, wall, (samples * sample_dt / substeps) / crit
+
+
+def solid_step(out: Path, quick: bool, say: Say) -> dict[str, Any]:
+    """Velocity-Verlet and RK3 at step fractions of the bound, against a fine RK3 run."""
+    layers, width = 12, 40
+    mat = thesis_material(2.0, "plane_strain", "lattice")
+    h = layers * mat.spacing
+    period = 4 * h / math.sqrt(mat.shear_modulus / mat.density)  # fundamental shear mode
+    samples = 60
+    sample_dt = 2 * period / samples  # two periods of the undamped plate
+    fractions = (0.25, 0.5, 0.9) if quick else (0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
+    reference, _, _ = _top_history(mat, "rk3", 0.02, samples, sample_dt, layers, width)
+    scale = np.abs(reference).max()
+    points = []
+    for integrator in ("verlet", "rk3"):
+        for f in fractions:
+            hist, wall, ratio = _top_history(mat, integrator, f, samples, sample_dt, layers,
+                                             width)
+            error = float(np.abs(hist - reference).max() / scale)
+            points.append({"integrator": integrator, "safety_factor": f, "dt_over_bound": ratio,
+                           "cost": wall / (samples * sample_dt), "error": error,
+                           "label": f"{f:g}"})
+            say(f"solid step: {integrator} safety {f:g}: error {error:.2e}, "
+                f"{points[-1]['cost']:.3g} core-s per simulated s")
+    fig, (ax,) = charts.figure()
+    front = charts.pareto_chart(
+        ax, points, "integrator", "label", "cost [core-s per simulated s of the solid]",
+        "max |u_top - u_ref| / max |u_ref|",
+        f"solid integrator and step fraction (labels): plane-strain plate, {layers} layers, "
+        "m = 2,\nundamped, 2 periods; reference RK3 at 0.02 of its bound")
+    charts.save(fig, out / "speed_solid_step.png")
+    return {"case": f"plane-strain shear plate, {layers} free + 2 anchored layers, {width} "
+            f"wide, thesis material, m = 2, lattice calibration, traction {TRACTION} Pa, "
+            "undamped, two fundamental periods", "reference": "rk3, safety_factor 0.02",
+            "points": points, "pareto": [points[i]["label"] + " " + points[i]["integrator"]
+                                         for i in front]}
+
+
+def _plate_step_cost(material: PMBMaterial, shape=(16, 16, 14)) -> tuple[float, float, int]:
+    """Wall seconds per step of a 3D plate (Verlet, damping 1000, one thread), its default
+    step (0.9 of the bound) [s] and its bond count: the cost of a horizon ratio."""
+    body = Body.box(shape, material.spacing, periodic=(True, True, False), anchored_layers=2)
+    solid = Solid(body, material, damping=1000.0, threads=1)
+    rng = np.random.default_rng(0)
+    solid.set_state(velocity=1e-6 * material.wave_speed * rng.standard_normal((body.n_particles,
+                                                                               3)))
+    solid.step()  # compiled and warm
+    steps = max(20, int(1e7 / solid.bonds.n_bonds))
+    best = math.inf
+    for _ in range(5):  # the best of five: the cores are shared
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            solid.step()
+        best = min(best, (time.perf_counter() - t0) / steps)
+    return best, solid.time_step, int(solid.bonds.n_bonds)
+
+
+def horizon_ratio(out: Path, quick: bool, say: Say) -> dict[str, Any]:
+    """m = 2, 3, 4 against the static shear solution tau h / G (relaxed 3D plate); cost: a
+    16 x 16 x 14 plate at the default step."""
+    layers = (12,) if quick else (12, 24, 48)
+    points = []
+    for m in (2, 3, 4):
+        # one timing per m: the calibrations share the lattice (same bonds), only c0 and
+        # so the step differ
+        per_step, _, bonds = _plate_step_cost(thesis_material(float(m), "3d", "lattice"))
+        for calibration in ("lattice", "continuum"):
+            mat = thesis_material(float(m), "3d", calibration)
+            probe = Solid(Body.box((4, 4, 4), mat.spacing), mat, damping=1000.0)
+            cost = per_step / (0.9 * probe.critical_time_step)
+            for n in layers:
+                t0 = time.perf_counter()
+                u, _ = relax_shear_plate(mat, TRACTION, n, tolerance=1e-7)
+                wall = time.perf_counter() - t0
+                exact = TRACTION * n * mat.spacing / mat.shear_modulus
+                points.append({"m": m, "layers": n, "calibration": calibration,
+                               "series": f"{calibration}, {n} layers",
+                               "ratio": u / exact, "error": abs(u / exact - 1),
+                               "cost": cost, "bonds_16x16x14": bonds, "relax_wall_s": wall,
+                               "label": f"m={m}"})
+                say(f"horizon: m = {m}, {n} layers, {calibration}: u/u_exact = {u / exact:.4f}; "
+                    f"{cost:.3g} core-s per simulated s (16 x 16 x 14 plate)")
+    fig, (ax,) = charts.figure()
+    charts.pareto_chart(ax, points, "series", "label",
+                        "cost [core-s per simulated s], 16 x 16 x 14 plate, Verlet",
+                        "|u_top / (tau h / G) - 1|",
+                        "horizon ratio m: relaxed 3D shear plate (periodic in-plane)\n"
+                        "against tau h / G; thesis material")
+    charts.save(fig, out / "speed_horizon.png")
+    return {"case": "3D shear plate relaxed to rest (peridynamics.cases.relax_shear_plate), "
+            "traction 0.01 Pa; exact: tau h / G; cost: a 16 x 16 x 14 plate (2 anchored), "
+            "Verlet at 0.9 of the bound, damping 1000, one thread", "points": points}
+
+
+def _unstable_block(integrator: str, ratio: float, damping: float = 0.0,
+                    steps: int = 1000) -> Callable[[], dict[str, Any]]:
+    """A periodic 2D block from seeded random velocities at ``ratio`` x the undamped bound."""
+    mat = thesis_material(2.0, "plane_strain", "lattice")
+    body = Body.box((12, 12), mat.spacing, periodic=(True, True, False))
+
+    def run() -> dict[str, Any]:
+        probe = Solid(body, mat, integrator=integrator)
+        crit = probe.critical_time_step
+        solid = Solid(body, mat, integrator=integrator, time_step=ratio * crit,
+                      force_time_step=True, damping=damping, threads=1)
+        rng = np.random.default_rng(0)
+        v0 = 1e-9 * mat.wave_speed * rng.standard_normal((body.n_particles, 3))
+        v0[:, 2] = 0.0
+        solid.set_state(velocity=v0)
+        e0 = solid.initial_energy
+        for _ in range(steps):
+            solid.step()
+        e = solid.kinetic_energy() + solid.strain_energy
+        return {"energy_growth": float(e / e0) if math.isfinite(e) else math.inf,
+                "damped_bound_over_undamped": solid.critical_time_step / crit}
+    return run
+
+
+def _energy_bounded(metrics: dict[str, Any]) -> str | None:
+    growth = metrics["energy_growth"]
+    if not math.isfinite(growth) or growth > 100.0:
+        return f"energy grew {growth:.3g}x without an InstabilityError"
+    return None
+
+
+def solid_step_map(out: Path, quick: bool, say: Say) -> dict[str, Any]:
+    """Solid step over its bound: stable / InstabilityError / undetected."""
+    ratios = (0.5, 0.9, 1.05, 1.5, 3.0) if quick else \
+        (0.5, 0.9, 0.98, 1.0, 1.02, 1.05, 1.1, 1.3, 1.5, 2.0, 3.0)
+    points = []
+    for integrator in ("verlet", "rk3"):
+        for r in ratios:
+            o = run_outcome(_unstable_block(integrator, r), (InstabilityError,), _energy_bounded)
+            points.append({"integrator": integrator, "dt_over_bound": r, **o.as_dict()})
+            say(f"solid step map: {integrator} dt = {r:g} x bound: {o.status}")
+    fig, (ax,) = charts.figure(height=3.0, width=7.0)
+    charts.stability_chart(ax, points, "dt_over_bound", "integrator",
+                           "solid time step / computed stability bound [-]", "integrator",
+                           "solid step over its bound: periodic 12 x 12 block, m = 2, "
+                           "1000 steps", bound=1.0, bound_label="computed bound")
+    charts.save(fig, out / "stability_solid_step.png")
+    return {"case": "periodic 12 x 12 plane-strain block, m = 2, seeded random velocities, "
+            "1000 steps, force_time_step=True", "points": points}
+
+
+def solid_damping_map(out: Path, quick: bool, say: Say) -> dict[str, Any]:
+    """Damping c of 4.7 at a fixed step (a fraction of the undamped bound)."""
+    cs = (0.0, 1e3, 1e5, 1e6, 1e7) if quick else (0.0, 1e3, 1e4, 1e5, 3e5, 1e6, 3e6, 1e7, 3e7)
+    ratios = (0.9,) if quick else (0.5, 0.9)
+    points = []
+    for r in ratios:
+        for c in cs:
+            o = run_outcome(_unstable_block("verlet", r, damping=c, steps=500),
+                            (InstabilityError,), _energy_bounded)
+            points.append({"damping": c, "dt_over_undamped_bound": r,
+                           "row": f"Verlet, dt = {r:g} x undamped bound", **o.as_dict()})
+            say(f"damping map: c = {c:g}, dt = {r:g} x undamped bound: {o.status}")
+    fig, (ax,) = charts.figure(height=3.0, width=7.0)
+    shown = [dict(p, damping=max(p["damping"], 100.0)) for p in points]  # c = 0 at 1e2
+    charts.stability_chart(ax, shown, "damping", "row",
+                           "damping c of eq. 4.7 [kg/(m^3 s)] (c = 0 drawn at 1e2)", "",
+                           "solid damping c at a fixed step (the computed bound shrinks with c)")
+    charts.save(fig, out / "stability_damping.png")
+    mat = thesis_material(2.0, "plane_strain", "lattice")
+    probe = Solid(Body.box((12, 12), mat.spacing, periodic=(True, True, False)), mat)
+    bound = {f"{c:g}": critical_time_step(probe.omega_max, "verlet", 2 * c / mat.density)
+             / probe.critical_time_step for c in cs}
+    return {"case": "as the step map; Verlet; the damping c (v - v_avg) with rho_s = 5000",
+            "damped_bound_over_undamped": bound, "points": points}
+
+
+def particle_scaling(out: Path, quick: bool, say: Say) -> dict[str, Any]:
+    """Cost of a Verlet step (one thread) against the number of particles."""
+    sizes = (8, 16, 32, 48) if quick else (8, 16, 24, 32, 48, 64, 96)
+    mat = thesis_material(2.0, "3d", "lattice")
+    rows = []
+    for n in sizes:
+        body = Body.box((n, n, 8), mat.spacing, periodic=(True, True, False),
+                        anchored_layers=2)
+        solid = Solid(body, mat, damping=1000.0, threads=1)
+        rng = np.random.default_rng(0)  # a state in motion (at rest the energy check sees
+        solid.set_state(velocity=1e-6 * mat.wave_speed *  # only round-off)
+                        rng.standard_normal((body.n_particles, 3)))
+        solid.step()  # compiled and warm
+        steps = max(30, int(1e7 / solid.bonds.n_bonds))
+        per_step = math.inf
+        for _ in range(3):  # the best of three: the cores are shared
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                solid.step()
+            per_step = min(per_step, (time.perf_counter() - t0) / steps)
+        rows.append({"particles": body.n_particles, "bonds": int(solid.bonds.n_bonds),
+                     "seconds_per_step": per_step})
+        say(f"particle scaling: {body.n_particles} particles: {per_step * 1e3:.3g} ms per step")
+    p, a = fit_power_law([r["particles"] for r in rows], [r["seconds_per_step"] for r in rows])
+    return {"case": "3D box n x n x 8 (2 anchored), m = 2, Verlet, damping 1000, one thread",
+            "rows": rows, "exponent": p, "prefactor": a}
