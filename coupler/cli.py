@@ -38,6 +38,36 @@ def _cmd_case(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Sections a restart must not change: the checkpoints hold this mesh, plate and material.
+RESTART_FROZEN = ("domain", "plate", "solid", "units")
+
+
+def _restart_scene_changes(scene, out: Path, nranks: int) -> None:
+    """--restart: apply the scene's changes to time, coupling, exchange, ... and refuse the
+    ones the checkpoints cannot follow (mesh, plate, material, scales)."""
+    from .case import read_case_info, write_case
+    from .scene import SceneError
+
+    info = read_case_info(out)
+    old = info["scene"]
+    new = json.loads(json.dumps(scene.values))  # as the case info stores it (lists, not tuples)
+    frozen = [f"[{section}] {key} = {old.get(section, {}).get(key)!r} -> {value!r}"
+              for section in RESTART_FROZEN for key, value in new[section].items()
+              if old.get(section, {}).get(key) != value]
+    if frozen:
+        raise SceneError(f"--restart continues the run in {out}, whose checkpoints hold its mesh, "
+                         f"plate and material; the scene changes {'; '.join(frozen)}. Write a "
+                         "new case (another -o) to run that")
+    if info["scene_digest"] == scene.digest() and info.get("ranks") == nranks:
+        print(f"[erosim] {out}: continuing the case as it is on disk")
+        return
+    changed = [f"[{section}] {key}" for section in new for key in new[section]
+               if old.get(section, {}).get(key) != new[section][key]]
+    write_case(scene, out, nranks=nranks)
+    print(f"[erosim] {out}: continuing with the scene's changes: "
+          f"{', '.join(changed) or f'{nranks} rank(s)'}")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from .case import CASE_INFO, read_case_info, write_case
     from .foam import run_case
@@ -49,7 +79,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.restart and not (out / CASE_INFO).exists():
         raise FileNotFoundError(f"--restart: {out} holds no case to continue")
     if args.restart:
-        print(f"[erosim] {out}: continuing the case as it is on disk")
+        _restart_scene_changes(scene, out, nranks)
     elif (out / CASE_INFO).exists():
         info = read_case_info(out)
         if info["scene_digest"] == scene.digest() and info.get("ranks") == nranks:
@@ -66,8 +96,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if scene["coupling"]["enabled"]:
         from .loop import CoupledRun
 
-        if nranks > 1:
-            write_case(scene, out, nranks=nranks)
         print(f"[erosim] coupled run: fluid on {nranks} rank(s), solid process, coupler; logs: "
               f"{out / 'log.pimpleFoam'}, {out / 'log.solid'}; history: {out / 'history.h5'}")
         summary = CoupledRun(out, nranks=nranks, restart=args.restart,

@@ -260,3 +260,24 @@ def test_bad_coupled_scenes_are_refused_with_the_key():
     for overrides, pattern in cases:
         with pytest.raises(SceneError, match=pattern):
             scene_from_dict(raw_scene(**overrides))
+
+
+def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path, capsys):
+    from coupler.case import read_case_info
+    from coupler.cli import _restart_scene_changes
+
+    case = tmp_path / "case"
+    write_case(scene_from_dict(raw_scene()), case)
+    # longer windows and a later end: applied, and said
+    _restart_scene_changes(scene_from_dict(raw_scene(coupling={"window_steps": 2},
+                                                     time={"end_time": 40.0})), case, 1)
+    info = read_case_info(case)
+    assert info["scene"]["coupling"]["window_steps"] == 2
+    assert info["scene"]["time"]["end_time"] == 40.0
+    out = capsys.readouterr().out
+    assert "[coupling] window_steps" in out and "[time] end_time" in out
+    # another material: the checkpoints hold the old one
+    with pytest.raises(SceneError, match=r"\[solid\] youngs_modulus = 30.0 -> 60.0"):
+        _restart_scene_changes(scene_from_dict(raw_scene(solid={"youngs_modulus": 60.0})),
+                               case, 1)
+    assert read_case_info(case)["scene"]["solid"]["youngs_modulus"] == 30.0
