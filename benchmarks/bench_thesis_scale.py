@@ -50,7 +50,7 @@ def main() -> int:
     summary = CoupledRun(case, nranks=args.np).run(max_windows=args.windows)
     t_run = time.perf_counter() - t0
     log = (case / "log.pimpleFoam").read_text()
-    cpu = [float(x) for x in re.findall(r"^ExecutionTime = ([0-9.eE+-]+) s", log, re.M)]
+    cpu = [float(x) for x in re.findall(r"^ExecutionTime = ([0-9.eE+-]+) s", log, re.MULTILINE)]
     steps = len(cpu)
     per_step = (cpu[-1] - cpu[0]) / (steps - 1) if steps > 1 else float("nan")
     core_s = per_step * args.np
@@ -59,7 +59,7 @@ def main() -> int:
     result = {
         "scene": "workflows/scenes/thesis.toml",
         "cells": scene.ncells,
-        "particles": int(288 * 144 * 14),
+        "particles": (288 * 144 * 14),
         "ranks": args.np,
         "windows": summary.windows,
         "fluid_steps": steps,

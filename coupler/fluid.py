@@ -13,7 +13,14 @@ from pathlib import Path
 from typing import Self
 
 from .case import read_case_info
-from .foam import FoamError, check_subdomains, decompose, foam_environment, prepare_mesh, reconstruct_new_times
+from .foam import (
+    FoamError,
+    check_subdomains,
+    decompose,
+    foam_environment,
+    prepare_mesh,
+    reconstruct_new_times,
+)
 from .protocol import Forces, Hello, Kind, Markers, ProtocolError
 from .transport import Channel, FileChannel, SocketListener
 

@@ -158,7 +158,7 @@ class CoupledRun:
             with np.load(pending) as data:
                 if "loads" in data:
                     self.pending = (data["loads"], float(data["duration"]),
-                                    data["added"] if "added" in data else None)
+                                    data.get("added"))
                 if "moved" in data:
                     self._moved = data["moved"]
                 if "relaxed" in data:
