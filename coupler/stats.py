@@ -460,6 +460,17 @@ def plane_moments(velocity: np.ndarray, geometry: ChannelGeometry) -> tuple[np.n
     return mean, covariance
 
 
+def combine_moments(means: Sequence[np.ndarray], covariances: Sequence[np.ndarray]
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Plane-and-time mean U(z) and second moment R(z) from each snapshot's plane moments
+    (steps 3 of the module's algorithm: equal weights, fluctuations about the overall mean)."""
+    means_arr = np.array(means)
+    mean_velocity = means_arr.mean(axis=0)
+    drift = means_arr - mean_velocity
+    between = np.einsum("ski,skj->kij", drift, drift) / len(means_arr)
+    return mean_velocity, np.mean(covariances, axis=0) + between
+
+
 def wall_gradient(d1: float, d2: float, u1: float, u2: float) -> float:
     """dU/dn at a no-slip wall from a fit ``U = a n + b n^2`` through two points.
 
@@ -739,11 +750,7 @@ def compute_statistics(
         mean, covariance = plane_moments(velocity, geometry)
         means.append(mean)
         covariances.append(covariance)
-    means_arr = np.array(means)
-    mean_velocity = means_arr.mean(axis=0)
-    drift = means_arr - mean_velocity
-    between_snapshots = np.einsum("ski,skj->kij", drift, drift) / len(times)
-    reynolds_stress = np.mean(covariances, axis=0) + between_snapshots
+    mean_velocity, reynolds_stress = combine_moments(means, covariances)
 
     gradient, source = mean_pressure_gradient(case_dir, times, option_name)
     z = geometry.z

@@ -92,20 +92,34 @@ def solid_step(out: Path, quick: bool, say: Say) -> dict[str, Any]:
 def _plate_step_cost(material: PMBMaterial, shape=(16, 16, 14)) -> tuple[float, float, int]:
     """Wall seconds per step of a 3D plate (Verlet, damping 1000, one thread), its default
     step (0.9 of the bound) [s] and its bond count: the cost of a horizon ratio."""
+    solid = _moving_plate(material, shape)
+    best = _seconds_per_step(solid, min_steps=20, rounds=5)
+    return best, solid.time_step, int(solid.bonds.n_bonds)
+
+
+def _moving_plate(material: PMBMaterial, shape: tuple[int, int, int]) -> Solid:
+    """A 3D plate (2 anchored layers, damping 1000, one thread) in a small random motion (at
+    rest the energy check would see only round-off), compiled and warm."""
     body = Body.box(shape, material.spacing, periodic=(True, True, False), anchored_layers=2)
     solid = Solid(body, material, damping=1000.0, threads=1)
     rng = np.random.default_rng(0)
-    solid.set_state(velocity=1e-6 * material.wave_speed * rng.standard_normal((body.n_particles,
-                                                                               3)))
-    solid.step()  # compiled and warm
-    steps = max(20, int(1e7 / solid.bonds.n_bonds))
+    solid.set_state(velocity=1e-6 * material.wave_speed
+                    * rng.standard_normal((body.n_particles, 3)))
+    solid.step()
+    return solid
+
+
+def _seconds_per_step(solid: Solid, min_steps: int, rounds: int) -> float:
+    """Wall seconds per step, the best of ``rounds`` (the cores are shared), each of about
+    1e7 bond updates."""
+    steps = max(min_steps, int(1e7 / solid.bonds.n_bonds))
     best = math.inf
-    for _ in range(5):  # the best of five: the cores are shared
+    for _ in range(rounds):
         t0 = time.perf_counter()
         for _ in range(steps):
             solid.step()
         best = min(best, (time.perf_counter() - t0) / steps)
-    return best, solid.time_step, int(solid.bonds.n_bonds)
+    return best
 
 
 def horizon_ratio(out: Path, quick: bool, say: Say) -> dict[str, Any]:
@@ -228,23 +242,11 @@ def particle_scaling(out: Path, quick: bool, say: Say) -> dict[str, Any]:
     mat = thesis_material(2.0, "3d", "lattice")
     rows = []
     for n in sizes:
-        body = Body.box((n, n, 8), mat.spacing, periodic=(True, True, False),
-                        anchored_layers=2)
-        solid = Solid(body, mat, damping=1000.0, threads=1)
-        rng = np.random.default_rng(0)  # a state in motion (at rest the energy check sees
-        solid.set_state(velocity=1e-6 * mat.wave_speed *  # only round-off)
-                        rng.standard_normal((body.n_particles, 3)))
-        solid.step()  # compiled and warm
-        steps = max(30, int(1e7 / solid.bonds.n_bonds))
-        per_step = math.inf
-        for _ in range(3):  # the best of three: the cores are shared
-            t0 = time.perf_counter()
-            for _ in range(steps):
-                solid.step()
-            per_step = min(per_step, (time.perf_counter() - t0) / steps)
-        rows.append({"particles": body.n_particles, "bonds": int(solid.bonds.n_bonds),
+        solid = _moving_plate(mat, (n, n, 8))
+        per_step = _seconds_per_step(solid, min_steps=30, rounds=3)
+        rows.append({"particles": solid.n_particles, "bonds": int(solid.bonds.n_bonds),
                      "seconds_per_step": per_step})
-        say(f"particle scaling: {body.n_particles} particles: {per_step * 1e3:.3g} ms per step")
+        say(f"particle scaling: {solid.n_particles} particles: {per_step * 1e3:.3g} ms per step")
     p, a = fit_power_law([r["particles"] for r in rows], [r["seconds_per_step"] for r in rows])
     return {"case": "3D box n x n x 8 (2 anchored), m = 2, Verlet, damping 1000, one thread",
             "rows": rows, "exponent": p, "prefactor": a}

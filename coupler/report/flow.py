@@ -36,6 +36,7 @@ from coupler.stats import (
     _fold_walls,
     _wall_profile,
     _wall_statistics,
+    combine_moments,
     load_channel_geometry,
     load_mkm_chan180,
     mean_pressure_gradient,
@@ -177,10 +178,7 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
         mean, covariance = plane_moments(velocity, geometry)
         means.append(mean)
         covariances.append(covariance)
-    means_arr = np.array(means)
-    mean_velocity = means_arr.mean(axis=0)
-    drift = means_arr - mean_velocity
-    reynolds = np.mean(covariances, axis=0) + np.einsum("ski,skj->kij", drift, drift) / len(means)
+    mean_velocity, reynolds = combine_moments(means, covariances)
     times = [s.time for s in snapshots]
     # one snapshot: the pressure gradient over the run up to it (the log's dt-weighted mean)
     gradient, source = mean_pressure_gradient(case, times if len(times) > 1 else [0.0, times[0]])
