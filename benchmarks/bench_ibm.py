@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import shutil
 import statistics
@@ -175,6 +176,32 @@ def part_multidirect(iterations=(1, 2, 4, 8, 16, 32)) -> dict:
     return {"scene": "laminar plate Re 20, 8 x 4 x 36, Co 0.9", "rows": rows}
 
 
+def _u_plus_comparison(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top: float,
+                       plate: float = 0.125, lz: float = 1.125,
+                       wall_below_top_marker: float = 0.03) -> dict:
+    """u+(z+) at the IBM wall against the same run's rigid top wall, for z+ <= 30.
+
+    The IBM wall sits ``wall_below_top_marker`` dx below the top marker layer (z = h_p - dx/2;
+    the laminar fit of tests/test_ibm_plate.py), u_tau from each wall's own stress (the plate's
+    force, the momentum balance for the top). The IBM side is interpolated onto the top wall's
+    z+; points below the first fluid cell above the plate are left out (no extrapolation).
+    """
+    import h5py
+
+    with h5py.File(run_dir / "postProcessing" / "erosim_stats" / "stats.h5", "r") as h:
+        z, u = h["profiles/z"][:], h["profiles/U_mean"][:]
+    wall = plate - (0.5 + wall_below_top_marker) * dx
+    ut_plate, ut_top = math.sqrt(tau_plate), math.sqrt(tau_top)
+    above = z > plate
+    zp_plate, up_plate = (z[above] - wall) * ut_plate / nu, u[above] / ut_plate
+    order = np.argsort(lz - z)
+    zp_top, up_top = ((lz - z) * ut_top / nu)[order], (u / ut_top)[order]
+    keep = (zp_top <= 30.0) & (zp_top >= zp_plate.min())
+    dev = np.interp(zp_top[keep], zp_plate, up_plate) / up_top[keep] - 1.0
+    return {"wall_z": wall, "z_plus": zp_top[keep].tolist(), "relative_deviation": dev.tolist(),
+            "max_abs_deviation": float(np.abs(dev).max()) if dev.size else None}
+
+
 def part_turbulent(run_dir: Path, end_time: float, nranks: int,
                    cells_per_height: int = 40) -> dict:
     """Turbulent channel over a rigid IBM plate, against the rigid top wall of the same run.
@@ -222,7 +249,9 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     out = {"run_dir": str(run_dir), "cells_per_height": n, "averaged_from": t_from,
            "statistics": summary, "tau_w_ibm_from_force": tau_ibm,
            "tau_w_top_from_balance": g - tau_ibm,
-           "ibm_over_top_wall": tau_ibm / (g - tau_ibm)}
+           "ibm_over_top_wall": tau_ibm / (g - tau_ibm),
+           "u_plus_ibm_vs_top": _u_plus_comparison(run_dir, 1.0 / n, summary["nu"], tau_ibm,
+                                                   g - tau_ibm)}
     if n == 40:
         out["rigid_channel"] = json.loads((RESULTS / "channel_re4500.json").read_text())[
             "statistics"]
