@@ -402,6 +402,12 @@ void Foam::ibm::socketChannel::readExact(char* buf, size_t n, const char* what)
                     + std::to_string(timeout_) + " s");
             }
             usable_ = false;
+            if (errno == ECONNRESET || errno == EPIPE)
+            {
+                // the coupler died with our frames unread in its socket
+                fail(std::string("receiving failed: the coupler has gone (")
+                    + std::strerror(errno) + ")");
+            }
             fail(std::string("receiving failed: ") + std::strerror(errno));
         }
         done += size_t(got);
