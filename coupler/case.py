@@ -14,6 +14,7 @@ the centre of cell (i, j, k) is ((i+1/2) dx, (j+1/2) dx, (k+1/2) dx).
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 import stat
@@ -27,6 +28,15 @@ from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 from . import __version__
 from .protocol import Markers, write_marker_file
 from .scene import Scene, SceneError
+
+
+class ExactVector(Vector):
+    """A PyFoam Vector written with every digit (PyFoam's own writes '%g': 6 significant digits,
+    so a box of 4/24 became 0.166667 and its cells missed the cubic-mesh check by 2e-6)."""
+
+    def __str__(self) -> str:
+        return "(" + " ".join(repr(float(v)) if isinstance(v, float) else str(v)
+                              for v in self.vals) + ")"
 
 __all__ = [
     "CASE_INFO",
@@ -243,7 +253,7 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
     """The value of every owned entry for this scene."""
     d, t, s, par = scene["domain"], scene["time"], scene["solver"], scene["parallel"]
     lx, ly, lz = d["lx"], d["ly"], d["lz"]
-    vertices = [Vector(*v) for v in [(0, 0, 0), (lx, 0, 0), (lx, ly, 0), (0, ly, 0),
+    vertices = [ExactVector(*v) for v in [(0, 0, 0), (lx, 0, 0), (lx, ly, 0), (0, ly, 0),
                                      (0, 0, lz), (lx, 0, lz), (lx, ly, lz), (0, ly, lz)]]
     if s["pressure_solver"] == "GAMG":
         p_solver = {"solver": "GAMG", "smoother": "DIC"}
@@ -336,15 +346,33 @@ def _canonical(v: Any) -> Any:
     plain token sequences (PyFoam may parse a written value into lists or strings)."""
     if isinstance(v, dict):
         return tuple(sorted((str(k), _canonical(x)) for k, x in v.items()))
+    if isinstance(v, Vector):  # every digit (PyFoam's str has 6)
+        return tuple(repr(float(x)) for x in v.vals)
     if isinstance(v, (list, tuple)):
         return tuple(_canonical(x) for x in v)
-    return re.sub(r"[\s\[\]()',\"]", "", str(v))
+    return str(v)
+
+
+def _tokens(v: Any) -> list[str]:
+    return [t for t in re.split(r"[\s\[\]()',\"]+", str(_canonical(v))) if t]
 
 
 def _same(a: Any, b: Any) -> bool:
-    """Equal as OpenFOAM would read them."""
-    flat = lambda c: re.sub(r"[\s\[\]()',\"]", "", str(c))
-    return flat(_canonical(a)) == flat(_canonical(b))
+    """Equal as OpenFOAM would read them: the same tokens, numbers equal to round-off (1e-12)
+    however they are written (1000, 1000.0, 1e+03)."""
+    ta, tb = _tokens(a), _tokens(b)
+    if len(ta) != len(tb):
+        return False
+    for x, y in zip(ta, tb, strict=True):
+        if x == y:
+            continue
+        try:
+            fx, fy = float(x), float(y)
+        except ValueError:
+            return False
+        if not math.isclose(fx, fy, rel_tol=1e-12, abs_tol=1e-300):
+            return False
+    return True
 
 
 def _edit_dictionaries(case_dir: Path, scene: Scene, nranks: int) -> list[str]:

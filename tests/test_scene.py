@@ -95,3 +95,15 @@ def test_readme_documents_every_scene_key():
     for section, keys in SCHEMA.items():
         for key in keys:
             assert f"| `[{section}]` | `{key}` |" in readme, f"README lacks [{section}] {key}"
+
+
+def test_case_vertices_keep_every_digit_and_a_second_write_changes_nothing(tmp_path):
+    # PyFoam writes vectors with '%g' (6 digits): a box of 4/24 became 0.166667 and its cells
+    # were 2e-6 off cubic, which the IBM option refuses.
+    raw = {"domain": {"lx": 4 / 24, "ly": 1 / 24, "lz": 1.0, "nx": 4, "ny": 1, "nz": 24},
+           "flow": {"reynolds_bulk": 20.0, "initial": "laminar"},
+           "plate": {"enabled": True, "height": 0.125}}
+    write_case(scene_from_dict(raw), tmp_path)
+    text = (tmp_path / "system" / "blockMeshDict").read_text()
+    assert "(0.16666666666666666 0.041666666666666664 1.0)" in text
+    assert write_case(scene_from_dict(raw), tmp_path) == []
