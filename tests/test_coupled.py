@@ -153,7 +153,7 @@ def _pids(pattern: str, case: Path) -> list[int]:
 
 @pytest.mark.parametrize("victim", ["solid", "fluid", "coupler"])
 def test_a_killed_process_ends_the_run_cleanly_with_a_checkpoint(tmp_path, victim):
-    raw = raw_scene(time={"end_time": 50.0}, coupling={"checkpoint_every": 5},
+    raw = raw_scene(time={"end_time": 5000.0}, coupling={"checkpoint_every": 5},
                     exchange={"timeout": 20.0})
     case = tmp_path / "case"
     write_case(scene_from_dict(raw), case)
@@ -194,7 +194,7 @@ def test_a_terminated_run_stops_its_solvers_and_continues_with_restart(tmp_path)
     # SIGTERM is what a batch scheduler sends at the time limit: the run must stop as on
     # Ctrl-C (even when started in the background, where SIGINT is ignored), solvers included.
     scene = tmp_path / "scene.toml"
-    raw = raw_scene(time={"end_time": 50.0}, coupling={"checkpoint_every": 5})
+    raw = raw_scene(time={"end_time": 5000.0}, coupling={"checkpoint_every": 5})  # runs on
     scene.write_text(tomli_w.dumps(raw))
     case = tmp_path / "case"
     erosim = Path(sys.executable).parent / "erosim"
@@ -221,7 +221,7 @@ def test_a_terminated_run_stops_its_solvers_and_continues_with_restart(tmp_path)
 def test_a_parallel_run_whose_coupler_died_restarts_from_its_processor_folders(tmp_path):
     # With 2 fluid ranks the checkpoints' fields exist only in processor*/ when the coupler is
     # killed (nobody reconstructs them); --restart must find and use them.
-    raw = raw_scene(time={"end_time": 50.0}, coupling={"checkpoint_every": 5},
+    raw = raw_scene(time={"end_time": 5000.0}, coupling={"checkpoint_every": 5},
                     exchange={"timeout": 20.0}, parallel={"ranks": 2})
     case = tmp_path / "case"
     write_case(scene_from_dict(raw), case)
