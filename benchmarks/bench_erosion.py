@@ -32,6 +32,7 @@ def analyse(run_dir: Path) -> dict:
         t0 = float(h["static"].attrs["T0"])
         dx = float(h["static"].attrs["dx"])
         l0 = float(h["static"].attrs["L0"])
+        anchored = h["static/anchored"][:].astype(bool)
     coupled = w["coupled"].astype(bool)
     steps = np.cumsum(w["steps"])
     start = int(np.argmax(coupled)) if coupled.any() else len(coupled)
@@ -64,9 +65,7 @@ def analyse(run_dir: Path) -> dict:
     if len(steps):
         out["end"] = {"window": int(w["index"][-1]), "time_after_coupling_s":
                       (float(w["time"][-1]) - t_start) * t0,
-                      "eroded": int(w["eroded"][-1]), "free_particles": int(
-                          (~h_anchored).sum()) if (h_anchored := _anchored(run_dir)) is not None
-                      else None}
+                      "eroded": int(w["eroded"][-1]), "free_particles": int((~anchored).sum())}
     split = w["timing"][coupled].sum(axis=0) if coupled.any() else np.zeros(4)
     out["wall_time_split_s"] = dict(zip(("fluid", "solid", "exchange", "coupler"),
                                         split.tolist()))
@@ -74,11 +73,6 @@ def analyse(run_dir: Path) -> dict:
     out["series"] = {"time_s": ((w["time"] - t_start) * t0).tolist(),
                      "eroded": w["eroded"].tolist(), "bonds_broken": w["bonds_broken"].tolist()}
     return out
-
-
-def _anchored(run_dir: Path) -> np.ndarray | None:
-    with h5py.File(run_dir / "history.h5", "r", locking=False) as h:
-        return h["static/anchored"][:].astype(bool) if "static/anchored" in h else None
 
 
 def plot(result: dict, path: Path, title: str) -> None:

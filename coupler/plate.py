@@ -80,25 +80,17 @@ class Plate:
         return (intact & (above < layers)).ravel() & ~self.body.anchored
 
     def exposed_particles(self, eroded: np.ndarray) -> np.ndarray:
-        """Per column (lattice order), the index of its topmost intact free particle; -1 where
-        the column is eroded through. Before any erosion these are the top layer."""
-        shape = self.body.shape if not self.plane_strain else self.body.shape[:2]
-        thickness = shape[-1]
-        intact = (~eroded & ~self.body.anchored).reshape(-1, thickness)
-        top = thickness - 1 - np.argmax(intact[:, ::-1], axis=1)
-        index = np.arange(len(intact)) * thickness + top
-        return np.where(intact.any(axis=1), index, -1)
+        """Per column (lattice order), the index of its topmost intact free particle (the one
+        ``exposed`` with one layer marks); -1 where the column is eroded through."""
+        thickness = (self.body.shape if not self.plane_strain else self.body.shape[:2])[-1]
+        mask = self.exposed(eroded, 1).reshape(-1, thickness)
+        index = np.arange(len(mask)) * thickness + np.argmax(mask, axis=1)
+        return np.where(mask.any(axis=1), index, -1)
 
     def eroded_through(self, eroded: np.ndarray) -> np.ndarray:
-        """Indices (lattice order, one per column) of the free columns with no intact particle.
-
-        A column of the plate is eroded through when every free particle in it has detached:
-        the erosion depth has reached the plate's thickness there (the thesis stops its run
-        there).
-        """
-        shape = self.body.shape if not self.plane_strain else self.body.shape[:2]
-        gone = (eroded | self.body.anchored).reshape(shape).all(axis=-1)
-        return np.flatnonzero(gone.ravel())
+        """Columns (lattice order) with no intact free particle left: the erosion depth has
+        reached the plate's thickness there (the thesis stops its run there)."""
+        return np.flatnonzero(self.exposed_particles(eroded) < 0)
 
     def markers(self, positions: np.ndarray, velocities: np.ndarray, eroded: np.ndarray,
                 window_steps: int, time: float, layers: int | None = None) -> Markers:

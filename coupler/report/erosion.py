@@ -12,8 +12,8 @@ whose top layer has gone has no recorded stress (NaN) until the run records deep
 Regions are rectangles x0 <= x <= x1, y0 <= y <= y1 in channel heights L0 (the units of the
 thesis's 5.9: 1.9 <= x <= 2.6, 1.2 <= y <= 1.5). A region's erosion velocity (5.10) is the
 drop of its mean sector height over consecutive time bins, its stress the bin's mean
-streamwise wall shear stress while at least ``MIN_TOP_LAYER`` of the region's top layer is
-intact (its loads are recorded); the law is fitted by least squares to the bins that erode, with
+streamwise wall shear stress of the surface the fluid sees (history ``exposed_loads``; older
+histories: the original top layer's, while at least ``MIN_TOP_LAYER`` of it is intact); the law is fitted by least squares to the bins that erode, with
 standard errors from the residual variance (tau_c = -a/b from v = a + b tau by the delta
 method).
 """
@@ -50,8 +50,9 @@ DEFAULT_SECTORS = (100, 30)
 #: Time bins of the erosion-velocity series: enough points for a fit with errors, each bin
 #: at least two windows long so that a height step of one particle is averaged over time.
 MAX_BINS = 8
-#: A region's stress counts only while at least this fraction of its top-layer particles is
-#: intact: the mean over the few survivors of an eroded region is a biased, rattling sample.
+#: A region's stress counts only while at least this fraction of its columns has a known surface
+#: load (without exposed loads: its original top layer intact; the mean over the few survivors
+#: of an eroded region is a biased, rattling sample).
 MIN_TOP_LAYER = 0.5
 
 
