@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from coupler.case import write_case
-from coupler.foam import foam_environment, run_case
+from coupler.foam import foam_environment, read_ibm_forces, run_case
 from coupler.foamio import list_time_directories, read_scalar_entry
 from coupler.protocol import Forces, Hello, Kind, Markers
 from coupler.scene import scene_from_dict
@@ -165,7 +165,7 @@ def part_multidirect(iterations=(1, 2, 4, 8, 16, 32)) -> dict:
             t0 = time.perf_counter()
             run_case(case, stream=None)
             wall = time.perf_counter() - t0
-            forces = np.loadtxt(case / "postProcessing" / "ibm" / "forces.dat")
+            forces = read_ibm_forces(case)
             last = list_time_directories(case)[-1][1]
             g = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
             rows.append({"iterations": n, "residual": float(forces[-1, 4]),
@@ -239,7 +239,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     times = [t for t, _ in list_time_directories(run_dir) if t > 0]
     t_from = times[len(times) // 3]
     summary = run_stats(run_dir, t_start=t_from)
-    forces = np.loadtxt(run_dir / "postProcessing" / "ibm" / "forces.dat")
+    forces = read_ibm_forces(run_dir)
     late = forces[forces[:, 0] >= t_from]
     area = lx * ly
     tau_ibm = float(np.mean(late[:, 1]) / area)

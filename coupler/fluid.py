@@ -18,6 +18,7 @@ from .foam import (
     check_subdomains,
     decompose,
     foam_environment,
+    keep_earlier_log,
     prepare_mesh,
     reconstruct_new_times,
 )
@@ -100,6 +101,7 @@ class FluidProcess:
         cmd = ["pimpleFoam"]
         if self.nranks > 1:
             cmd = ["mpirun", "--oversubscribe", "-np", str(self.nranks), *cmd, "-parallel"]
+        keep_earlier_log(self.case)  # a restart keeps the log of the run before it
         self._log = open(self.case / "log.pimpleFoam", "w")  # noqa: SIM115
         self.proc = subprocess.Popen(cmd, cwd=self.case, env=env, stdout=self._log,
                                      stderr=subprocess.STDOUT)

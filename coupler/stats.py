@@ -618,6 +618,42 @@ def _fold_walls(
 _LOG_LINE = re.compile(rb"^Time = (\S+)\s*$|pressure gradient = ([-+0-9.eE]+)", re.MULTILINE)
 
 
+def _solver_logs(case_dir: Path) -> list[tuple[float, Path]]:
+    """The solver's logs in run order, each with the time up to which its steps hold.
+
+    ``log.pimpleFoam.until_<t>`` are earlier runs kept by :func:`coupler.foam.keep_earlier_log`
+    when the case was continued from t (run order: the order they were last written);
+    ``log.pimpleFoam`` is the latest run (valid to its end).
+    """
+    kept = []
+    for path in case_dir.glob(SOLVER_LOG + ".until_*"):
+        try:
+            kept.append((path.stat().st_mtime, float(path.name.rsplit("_", 1)[1]), path))
+        except ValueError:
+            continue
+    logs = [(until, path) for _, until, path in sorted(kept)]
+    if (case_dir / SOLVER_LOG).is_file():
+        logs.append((math.inf, case_dir / SOLVER_LOG))
+    return logs
+
+
+def _case_pressure_gradient(case_dir: Path) -> dict[float, float]:
+    """Per time step the gradient, joined over the kept logs of earlier runs.
+
+    Each run started from the time its predecessor's log was cut at: the steps after that time
+    are replaced by the run's own (a restart from an earlier time supersedes them).
+    """
+    gradients: dict[float, float] = {}
+    start = -math.inf
+    for until, log in _solver_logs(case_dir):
+        slack = 1e-9 * max(1.0, abs(start)) if math.isfinite(start) else 0.0
+        gradients = {t: g for t, g in gradients.items() if t <= start + slack}
+        gradients.update({t: g for t, g in _log_pressure_gradient(log).items()
+                          if start + slack < t <= until + slack})
+        start = until
+    return gradients
+
+
 def _log_pressure_gradient(log: Path) -> dict[float, float]:
     """Map each solver time step in ``log.pimpleFoam`` to the last gradient printed in it."""
     gradients: dict[float, float] = {}
@@ -662,9 +698,8 @@ def mean_pressure_gradient(
         A one-line description of where it came from.
     """
     case_dir = Path(case_dir)
-    log = case_dir / SOLVER_LOG
-    if log.is_file() and len(times) > 1:
-        per_step = _log_pressure_gradient(log)
+    if _solver_logs(case_dir) and len(times) > 1:
+        per_step = _case_pressure_gradient(case_dir)
         steps = np.array(sorted(per_step))
         if steps.size > 1:
             dt = np.diff(steps, prepend=steps[0] - (steps[1] - steps[0]))

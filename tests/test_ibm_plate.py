@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from coupler.case import cell_centres, write_case
-from coupler.foam import FoamError, run_case
+from coupler.foam import FoamError, read_ibm_forces, run_case
 from coupler.foamio import list_time_directories, read_internal_field, read_scalar_entry
 from coupler.scene import scene_from_dict
+from coupler.stats import mean_pressure_gradient
 
 pytestmark = pytest.mark.openfoam
 
@@ -58,7 +59,7 @@ def final_state(case, scene):
     last = list_time_directories(case)[-1][1]
     u = read_internal_field(last / "U", scene.ncells)
     g = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
-    forces = np.loadtxt(case / "postProcessing" / "ibm" / "forces.dat")
+    forces = read_ibm_forces(case)
     return u, g, forces
 
 
@@ -184,3 +185,54 @@ def test_markers_sit_on_the_solid_lattice(tmp_path):
     inside = z < H_P
     np.testing.assert_allclose(np.sort(m.positions[:, 2]), np.sort(z[inside]))
     np.testing.assert_allclose(m.volumes, dx**3)
+
+
+def test_a_continued_run_keeps_the_earlier_force_record(tmp_path):
+    # The option writes forces.dat from t = 0 and forces_<t>.dat when a run continues from a
+    # written time t; read_ibm_forces joins them. The joined record must be the uninterrupted
+    # run's: same steps, forces equal to the 8 digits of the ascii restart fields.
+    from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
+
+    scene = plate_scene()
+    scene["time"].update(end_time=1.0, write_interval=0.5)
+    whole, split = tmp_path / "whole", tmp_path / "split"
+    for case in (whole, split):
+        write_case(scene, case)
+    run_case(whole, stream=None)
+    control = ParsedParameterFile(str(split / "system" / "controlDict"))
+    control["endTime"] = 0.5
+    control.writeFile()
+    run_case(split, stream=None)
+    control["endTime"] = 1.0
+    control.writeFile()
+    run_case(split, stream=None)
+    folder = split / "postProcessing" / "ibm"
+    assert (folder / "forces.dat").exists() and (folder / "forces_0.5.dat").exists()
+    a, b = read_ibm_forces(whole), read_ibm_forces(split)
+    assert np.all(np.diff(b[:, 0]) > 0)
+    assert a.shape == b.shape
+    np.testing.assert_allclose(b[:, 0], a[:, 0], rtol=1e-9)
+    np.testing.assert_allclose(b[:, 1], a[:, 1], rtol=1e-5, atol=1e-7 * np.abs(a[:, 1]).max())
+    # the first run's log is kept and joined: the same dt-weighted mean pressure gradient
+    assert (split / "log.pimpleFoam.until_0.5").exists()
+    g_whole, _ = mean_pressure_gradient(whole, [0.0, 1.0])
+    g_split, source = mean_pressure_gradient(split, [0.0, 1.0])
+    assert "log.pimpleFoam" in source
+    assert g_split == pytest.approx(g_whole, rel=1e-6)
+
+
+def test_force_records_join_with_a_restart_from_an_earlier_time(tmp_path):
+    # A restart from t = 2 after a run that reached t = 3: the later file's rows replace the
+    # earlier file's from t = 2 on; rows up to and at t = 2 are kept.
+    folder = tmp_path / "postProcessing" / "ibm"
+    folder.mkdir(parents=True)
+    header = "# time Fx Fy Fz residual active\n"
+    first = [[t, t, 0, 0, 1e-4, 8] for t in (1.0, 2.0, 3.0)]
+    again = [[t, -t, 0, 0, 1e-4, 8] for t in (2.5, 3.0, 3.5)]
+    for name, rows in (("forces.dat", first), ("forces_2.dat", again)):
+        (folder / name).write_text(header + "".join(" ".join(map(str, r)) + "\n" for r in rows))
+    joined = read_ibm_forces(tmp_path)
+    np.testing.assert_array_equal(joined[:, 0], [1.0, 2.0, 2.5, 3.0, 3.5])
+    np.testing.assert_array_equal(joined[:, 1], [1.0, 2.0, -2.5, -3.0, -3.5])
+    with pytest.raises(FoamError, match="forces"):
+        read_ibm_forces(tmp_path / "nothing")

@@ -315,3 +315,24 @@ def test_clear_errors_for_unusable_cases(tmp_path: Path, capsys) -> None:
     (case.root / "erosim_case.json").write_text(json.dumps(meta))
     with pytest.raises(StatsError, match="missing key 'nu'"):
         compute_statistics(case.root)
+
+
+def test_pressure_gradient_joins_the_logs_of_continued_runs(tmp_path):
+    # Run A (0 -> 3, G = 1), continued from t = 2 by run B (G = 2), whose log is kept when the
+    # case is continued again from t = 1 (time directories after 1 removed) by run C (G = 4).
+    # The steps that hold: A up to 1, C after it; B's are all superseded.
+    import os
+
+    from coupler.stats import mean_pressure_gradient
+
+    def log(path, times, g, mtime):
+        path.write_text("".join(f"Time = {t:g}\n\npressure gradient = {g}\n" for t in times))
+        os.utime(path, (mtime, mtime))
+
+    log(tmp_path / "log.pimpleFoam.until_2", [0.5, 1.0, 1.5, 2.0, 2.5, 3.0], 1.0, 1000)
+    log(tmp_path / "log.pimpleFoam.until_1", [2.5, 3.0], 2.0, 2000)
+    log(tmp_path / "log.pimpleFoam", [1.5, 2.0, 2.5], 4.0, 3000)
+    # window (0, 2.5]: A's steps 0.5, 1 and C's 1.5, 2, 2.5, each dt = 0.5
+    g, source = mean_pressure_gradient(tmp_path, [0.0, 2.5])
+    assert g == pytest.approx((2 * 1.0 + 3 * 4.0) / 5, rel=1e-12)
+    assert "5 time steps" in source

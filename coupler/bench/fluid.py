@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..case import write_case
-from ..foam import FoamError, prepare_mesh, project_root, run_case
+from ..foam import FoamError, prepare_mesh, project_root, read_ibm_forces, run_case
 from ..foamio import list_time_directories, read_internal_field, read_scalar_entry
 from ..scene import Scene, scene_from_dict
 from . import charts
@@ -86,7 +86,7 @@ def _final(case: Path, scene: Scene) -> tuple[np.ndarray, float, np.ndarray]:
     last = list_time_directories(case)[-1][1]
     u = read_internal_field(last / "U", scene.ncells)
     g = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
-    forces = np.atleast_2d(np.loadtxt(case / "postProcessing" / "ibm" / "forces.dat"))
+    forces = read_ibm_forces(case)
     return u, g, forces
 
 

@@ -514,7 +514,16 @@ Foam::fv::immersedBoundaryForce::immersedBoundaryForce
     {
         const fileName dir(mesh_.time().globalPath()/"postProcessing"/name_);
         mkDir(dir);
-        forceFile_.reset(new OFstream(dir/"forces.dat"));
+        // A continued run (start time > 0) starts its own file, so that what the earlier run
+        // wrote is kept: forces_<startTime>.dat (coupler.foam.read_ibm_forces joins them).
+        const Time& runTime = mesh_.time();
+        const word file
+        (
+            runTime.value() > 0
+          ? word("forces_" + runTime.timeName() + ".dat")
+          : word("forces.dat")
+        );
+        forceFile_.reset(new OFstream(dir/file));
         forceFile_()
             << "# time  Fx Fy Fz (force of the fluid on the body, per unit density)"
             << "  residual max|U_l - U_target|  active_markers" << endl;
