@@ -24,6 +24,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import re
@@ -176,16 +177,9 @@ def part_multidirect(iterations=(1, 2, 4, 8, 16, 32)) -> dict:
     return {"scene": "laminar plate Re 20, 8 x 4 x 36, Co 0.9", "rows": rows}
 
 
-def _u_plus_comparison(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top: float,
-                       plate: float = 0.125, lz: float = 1.125,
-                       wall_below_top_marker: float = 0.03) -> dict:
-    """u+(z+) at the IBM wall against the same run's rigid top wall, for z+ <= 30.
-
-    The IBM wall sits ``wall_below_top_marker`` dx below the top marker layer (z = h_p - dx/2;
-    the laminar fit of tests/test_ibm_plate.py), u_tau from each wall's own stress (the plate's
-    force, the momentum balance for the top). The IBM side is interpolated onto the top wall's
-    z+; points below the first fluid cell above the plate are left out (no extrapolation).
-    """
+def _u_plus_profiles(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top: float,
+                     plate: float, lz: float, wall_below_top_marker: float):
+    """(z+, u+) above the IBM wall and (z+, u+) at the top wall, nearest point first."""
     import h5py
 
     with h5py.File(run_dir / "postProcessing" / "erosim_stats" / "stats.h5", "r") as h:
@@ -193,17 +187,112 @@ def _u_plus_comparison(run_dir: Path, dx: float, nu: float, tau_plate: float, ta
     wall = plate - (0.5 + wall_below_top_marker) * dx
     ut_plate, ut_top = math.sqrt(tau_plate), math.sqrt(tau_top)
     above = z > plate
-    zp_plate, up_plate = (z[above] - wall) * ut_plate / nu, u[above] / ut_plate
     order = np.argsort(lz - z)
-    zp_top, up_top = ((lz - z) * ut_top / nu)[order], (u / ut_top)[order]
-    keep = (zp_top <= 30.0) & (zp_top >= zp_plate.min())
+    return (wall, (z[above] - wall) * ut_plate / nu, u[above] / ut_plate,
+            ((lz - z) * ut_top / nu)[order], (u / ut_top)[order])
+
+
+def _u_plus_comparison(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top: float,
+                       plate: float = 0.125, lz: float = 1.125,
+                       wall_below_top_marker: float = 0.03, z_plus_max: float = 30.0) -> dict:
+    """u+(z+) at the IBM wall against the same run's rigid top wall, for z+ <= 30.
+
+    The IBM wall sits ``wall_below_top_marker`` dx below the top marker layer (z = h_p - dx/2;
+    the laminar fit of tests/test_ibm_plate.py), u_tau from each wall's own stress (the plate's
+    force, the momentum balance for the top). The IBM side is interpolated onto the top wall's
+    z+; points below the first fluid cell above the plate are left out (no extrapolation).
+    """
+    wall, zp_plate, up_plate, zp_top, up_top = _u_plus_profiles(
+        run_dir, dx, nu, tau_plate, tau_top, plate, lz, wall_below_top_marker)
+    keep = (zp_top <= z_plus_max) & (zp_top >= zp_plate.min())
     dev = np.interp(zp_top[keep], zp_plate, up_plate) / up_top[keep] - 1.0
     return {"wall_z": wall, "z_plus": zp_top[keep].tolist(), "relative_deviation": dev.tolist(),
             "max_abs_deviation": float(np.abs(dev).max()) if dev.size else None}
 
 
+def _virtual_origin(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top: float,
+                    plate: float = 0.125, lz: float = 1.125, z_plus_max: float = 30.0) -> dict:
+    """The IBM wall's origin in turbulent flow: the wall position (one parameter) that brings
+    the plate's u+(z+) closest (least squares in relative terms, z+ <= 30) to the top wall's.
+
+    A diffuse wall has no sharp position; this is the virtual origin of the rough-wall
+    literature, found from the mean profile. Searched from 1.5 dx below the top marker layer
+    to the plate surface plus 1 dx. Returns the origin's height above the top marker layer
+    (in dx) and the deviations that remain with it.
+    """
+    best = None
+    for shift in np.arange(-1.5, 1.5 + 1e-9, 0.01):  # wall above the top marker layer, dx
+        comparison = _u_plus_comparison(run_dir, dx, nu, tau_plate, tau_top, plate, lz,
+                                        wall_below_top_marker=-shift, z_plus_max=z_plus_max)
+        dev = np.asarray(comparison["relative_deviation"])
+        if dev.size < 3:
+            continue
+        score = float(np.mean(dev**2))
+        if best is None or score < best[0]:
+            best = (score, float(shift), comparison)
+    if best is None:
+        return {"origin_above_top_marker_dx": None}
+    score, shift, comparison = best
+    return {"origin_above_top_marker_dx": round(shift, 2),
+            "origin_below_plate_surface_dx": round(0.5 - shift, 2),
+            "rms_deviation": math.sqrt(score), **comparison}
+
+
+def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int = 8) -> dict:
+    """The plate/top-wall stress ratio with its statistical error, by batch means.
+
+    Per solver step the plate's stress tau_p = F_x / A (forces files) and the mean pressure
+    gradient G (solver logs); the top wall's stress is G h - tau_p (h = 1, the fluid above the
+    plate). The window t > t_from is cut into ``batches`` equal spans; the standard error of
+    the ratio is the scatter of the batch ratios over sqrt(batches), valid when a batch is
+    longer than the correlation time of the wall stress (the result for 4 batches is given as
+    a check).
+    """
+    from coupler.stats import pressure_gradient_series
+
+    forces = read_ibm_forces(run_dir)
+    t_g, g = pressure_gradient_series(run_dir)
+    t = forces[:, 0]
+    sel = t > t_from + 1e-9
+    t, tau = t[sel], forces[sel, 1] / area
+    g_at = np.interp(t, t_g, g)
+    dt = np.diff(t, prepend=t_from)
+    out = {"window": [float(t_from), float(t[-1])], "steps": int(t.size)}
+    for n in sorted({batches, 4}):
+        edges = np.linspace(t_from, t[-1] + 1e-12, n + 1)
+        ratios = []
+        for a, b in itertools.pairwise(edges):
+            m = (t > a) & (t <= b)
+            tp = np.sum(tau[m] * dt[m]) / np.sum(dt[m])
+            gb = np.sum(g_at[m] * dt[m]) / np.sum(dt[m])
+            ratios.append(tp / (gb - tp))
+        ratios = np.asarray(ratios)
+        out[f"batch_ratios_{n}"] = ratios.tolist()
+        out[f"standard_error_{n}"] = float(ratios.std(ddof=1) / math.sqrt(n))
+    tp = np.sum(tau * dt) / np.sum(dt)
+    gm = np.sum(g_at * dt) / np.sum(dt)
+    out["ratio"] = float(tp / (gm - tp))
+    out["standard_error"] = out[f"standard_error_{batches}"]
+    # Cross-check from the autocorrelation of the instantaneous ratio (the bulk velocity is
+    # held, so G(t) h = tau_p(t) + tau_top(t) at every step): integral time T_i up to the
+    # first zero of the autocorrelation, standard error sd sqrt(2 T_i / T).
+    grid = np.arange(t_from, t[-1], 0.05)
+    r = np.interp(grid, t, tau / (g_at - tau))
+    x = r - r.mean()
+    acf = np.correlate(x, x, "full")[x.size - 1:] / (x.var() * np.arange(x.size, 0, -1))
+    first_zero = int(np.argmax(acf[: x.size // 2] <= 0)) or x.size // 2
+    t_int = float(np.sum(acf[:first_zero]) * 0.05)
+    span = float(grid[-1] - grid[0])
+    out["instantaneous_ratio_sd"] = float(r.std())
+    out["integral_time"] = t_int
+    out["standard_error_autocorrelation"] = float(r.std() * math.sqrt(2 * t_int / span))
+    # averaging time for a standard error of 1 % of the ratio
+    out["time_for_1_percent_error"] = float(2 * t_int * (r.std() / (0.01 * out["ratio"])) ** 2)
+    return out
+
+
 def part_turbulent(run_dir: Path, end_time: float, nranks: int,
-                   cells_per_height: int = 40) -> dict:
+                   cells_per_height: int = 40, average_from: float | None = None) -> dict:
     """Turbulent channel over a rigid IBM plate, against the rigid top wall of the same run.
 
     40 cells per channel height: the reduced box of the rigid benchmark (1.2 x 0.6 x 1.125,
@@ -237,12 +326,13 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
         write_case(scene, run_dir, nranks=nranks)
     run_case(run_dir, nranks=nranks, report_every=60)
     times = [t for t, _ in list_time_directories(run_dir) if t > 0]
-    t_from = times[len(times) // 3]
+    t_from = times[len(times) // 3] if average_from is None else average_from
     summary = run_stats(run_dir, t_start=t_from)
     forces = read_ibm_forces(run_dir)
-    late = forces[forces[:, 0] >= t_from]
+    late = forces[forces[:, 0] > t_from + 1e-9]
     area = lx * ly
-    tau_ibm = float(np.mean(late[:, 1]) / area)
+    dt = np.diff(late[:, 0], prepend=t_from)
+    tau_ibm = float(np.sum(late[:, 1] * dt) / np.sum(dt) / area)  # dt-weighted, as G is
     # the same run's rigid top wall, from the momentum balance of the fluid above the plate:
     # G x (fluid height 1) = tau_plate + tau_top
     g = summary["pressure_gradient"]
@@ -250,14 +340,73 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
            "statistics": summary, "tau_w_ibm_from_force": tau_ibm,
            "tau_w_top_from_balance": g - tau_ibm,
            "ibm_over_top_wall": tau_ibm / (g - tau_ibm),
+           "ratio_statistics": _stress_ratio_error(run_dir, t_from, area),
            "u_plus_ibm_vs_top": _u_plus_comparison(run_dir, 1.0 / n, summary["nu"], tau_ibm,
-                                                   g - tau_ibm)}
+                                                   g - tau_ibm),
+           "u_plus_virtual_origin": _virtual_origin(run_dir, 1.0 / n, summary["nu"], tau_ibm,
+                                                    g - tau_ibm)}
     if n == 40:
         out["rigid_channel"] = json.loads((RESULTS / "channel_re4500.json").read_text())[
             "statistics"]
-    print(f"[turbulent] {n} cells per height: plate tau_w {tau_ibm:.4e}, top wall "
-          f"{g - tau_ibm:.4e}, ratio {tau_ibm / (g - tau_ibm):.4f}")
+    origin = out["u_plus_virtual_origin"]
+    out["profiles"] = {}
+    for label, below in (("ibm_laminar_origin", 0.03),
+                         ("ibm_virtual_origin", -origin["origin_above_top_marker_dx"])):
+        _, zp, up, zt, ut = _u_plus_profiles(run_dir, 1.0 / n, summary["nu"], tau_ibm,
+                                             g - tau_ibm, 0.125, 1.125, below)
+        near = zp <= 100
+        out["profiles"][label] = [zp[near].tolist(), up[near].tolist()]
+    near = zt <= 100
+    out["profiles"]["top_wall"] = [zt[near].tolist(), ut[near].tolist()]
+    err = out["ratio_statistics"]
+    print(f"[turbulent] {n} cells per height, t = {t_from:g}..{err['window'][1]:g}: plate "
+          f"tau_w {tau_ibm:.4e}, top wall {g - tau_ibm:.4e}, ratio {tau_ibm / (g - tau_ibm):.4f} "
+          f"+- {err['standard_error']:.4f} (8 batches; 4: +- {err['standard_error_4']:.4f}; "
+          f"autocorrelation: +- {err['standard_error_autocorrelation']:.4f}, integral time "
+          f"{err['integral_time']:.2f}, {err['time_for_1_percent_error']:.0f} time units for "
+          "1 %)")
+    print(f"[turbulent] u+ at z+ <= 30, origin from the laminar fit: max deviation "
+          f"{out['u_plus_ibm_vs_top']['max_abs_deviation']:.3f}; virtual origin "
+          f"{origin['origin_below_plate_surface_dx']} dx below the plate surface: max "
+          f"{origin['max_abs_deviation']:.3f}")
     return out
+
+
+def plot_turbulent(result: dict, path: Path) -> Path | None:
+    """u+(z+) at the IBM and the rigid top wall per resolution, and the stress ratio with its
+    standard error against dx+ (the turbulent_* entries of ibm.json)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = sorted((v["cells_per_height"], v) for k, v in result.items()
+                  if k.startswith("turbulent") and isinstance(v, dict) and "profiles" in v)
+    if not runs:
+        return None
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    dxp, ratio, error = [], [], []
+    for (n, run), colour in zip(runs, ("C0", "C1", "C2", "C3", "C4"), strict=False):
+        prof = run["profiles"]
+        left.semilogx(*prof["top_wall"], "-", color=colour, lw=1, label=f"{n} cells: rigid top")
+        left.semilogx(*prof["ibm_virtual_origin"], "o", color=colour, ms=4, mfc="none",
+                      label=f"{n}: IBM, virtual origin")
+        left.semilogx(*prof["ibm_laminar_origin"], "x", color=colour, ms=4,
+                      label=f"{n}: IBM, laminar origin")
+        dxp.append(math.sqrt(run["tau_w_top_from_balance"]) / run["statistics"]["nu"] / n)
+        ratio.append(run["ratio_statistics"]["ratio"])
+        error.append(run["ratio_statistics"]["standard_error"])
+    left.set(xlabel="z+", ylabel="u+", xlim=(1, 100), title="mean velocity in wall units")
+    left.legend(fontsize=7)
+    right.errorbar(dxp, ratio, yerr=error, fmt="o", capsize=4, label="mean +- 1 standard error")
+    right.axhspan(0.97, 1.03, color="0.85", label="within 3 %")
+    right.set(xlabel="dx+ (top wall)", ylabel="tau_plate / tau_top",
+              title="wall shear stress: IBM plate over rigid wall")
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def main() -> int:
@@ -270,6 +419,9 @@ def main() -> int:
     parser.add_argument("--cells-per-height", type=int, default=40,
                         help="turbulent run's resolution (40: the reduced box; 48, 56, 64: "
                         "the box 1.25 x 0.625 x 1.125 from the resampled shipped state)")
+    parser.add_argument("--average-from", type=float, default=None,
+                        help="turbulent statistics from this time on (default: the written "
+                        "times after the first third)")
     args = parser.parse_args()
     RESULTS.mkdir(parents=True, exist_ok=True)
     out_path = RESULTS / "ibm.json"
@@ -282,7 +434,10 @@ def main() -> int:
         key = "turbulent" if args.cells_per_height == 40 else \
             f"turbulent_{args.cells_per_height}"
         result[key] = part_turbulent(Path(args.run_dir), args.end_time, args.np,
-                                     args.cells_per_height)
+                                     args.cells_per_height, args.average_from)
+    figure = plot_turbulent(result, RESULTS / "ibm_turbulent.png")
+    if figure is not None:
+        print(f"[bench] wrote {figure}")
     result["date"] = time.strftime("%Y-%m-%d %H:%M")
     out_path.write_text(json.dumps(result, indent=2) + "\n")
     print(f"[bench] wrote {out_path}")

@@ -654,6 +654,14 @@ def _case_pressure_gradient(case_dir: Path) -> dict[float, float]:
     return gradients
 
 
+def pressure_gradient_series(case_dir: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """The mean pressure gradient per solver time step: (times, gradients), from the solver's
+    logs joined over continued runs (empty arrays when there is no log)."""
+    per_step = _case_pressure_gradient(Path(case_dir))
+    times = np.array(sorted(per_step))
+    return times, np.array([per_step[t] for t in times])
+
+
 def _log_pressure_gradient(log: Path) -> dict[float, float]:
     """Map each solver time step in ``log.pimpleFoam`` to the last gradient printed in it."""
     gradients: dict[float, float] = {}
