@@ -246,9 +246,10 @@ def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int 
     plate). The window t > t_from is cut into ``batches`` equal spans; the standard error of
     the ratio is the scatter of the batch ratios over sqrt(batches), valid when a batch is
     longer than the correlation time of the wall stress (the result for 4 batches is given as
-    a check).
+    a check). A second estimate comes from the autocorrelation of the instantaneous ratio
+    (:func:`coupler.stats.mean_with_error`); ``standard_error`` is the larger of the two.
     """
-    from coupler.stats import pressure_gradient_series
+    from coupler.stats import mean_with_error, pressure_gradient_series
 
     forces = read_ibm_forces(run_dir)
     t_g, g = pressure_gradient_series(run_dir)
@@ -272,22 +273,19 @@ def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int 
     tp = np.sum(tau * dt) / np.sum(dt)
     gm = np.sum(g_at * dt) / np.sum(dt)
     out["ratio"] = float(tp / (gm - tp))
-    out["standard_error"] = out[f"standard_error_{batches}"]
     # Cross-check from the autocorrelation of the instantaneous ratio (the bulk velocity is
     # held, so G(t) h = tau_p(t) + tau_top(t) at every step): integral time T_i up to the
     # first zero of the autocorrelation, standard error sd sqrt(2 T_i / T).
     grid = np.arange(t_from, t[-1], 0.05)
-    r = np.interp(grid, t, tau / (g_at - tau))
-    x = r - r.mean()
-    acf = np.correlate(x, x, "full")[x.size - 1:] / (x.var() * np.arange(x.size, 0, -1))
-    first_zero = int(np.argmax(acf[: x.size // 2] <= 0)) or x.size // 2
-    t_int = float(np.sum(acf[:first_zero]) * 0.05)
-    span = float(grid[-1] - grid[0])
-    out["instantaneous_ratio_sd"] = float(r.std())
-    out["integral_time"] = t_int
-    out["standard_error_autocorrelation"] = float(r.std() * math.sqrt(2 * t_int / span))
+    series = mean_with_error(np.interp(grid, t, tau / (g_at - tau)), 0.05)
+    out["instantaneous_ratio_sd"] = series["sd"]
+    out["integral_time"] = series["integral_time"]
+    out["standard_error_autocorrelation"] = series["standard_error"]
     # averaging time for a standard error of 1 % of the ratio
-    out["time_for_1_percent_error"] = float(2 * t_int * (r.std() / (0.01 * out["ratio"])) ** 2)
+    out["time_for_1_percent_error"] = float(
+        2 * series["integral_time"] * (series["sd"] / (0.01 * out["ratio"])) ** 2)
+    # the larger of the two estimates (batch means understate it when batches are short)
+    out["standard_error"] = max(out[f"standard_error_{batches}"], series["standard_error"])
     return out
 
 

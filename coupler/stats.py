@@ -662,6 +662,33 @@ def pressure_gradient_series(case_dir: str | Path) -> tuple[np.ndarray, np.ndarr
     return times, np.array([per_step[t] for t in times])
 
 
+def mean_with_error(series: np.ndarray, dt: float) -> dict[str, float]:
+    """Mean of an evenly sampled, correlated series with its standard error.
+
+    The integral time T_i = dt (1/2 + sum_k>=1 rho_k), the autocorrelation rho summed up to
+    its first zero; the standard error sd sqrt(2 T_i / T) for a span T = N dt (exact for a
+    first-order autoregressive series, whose T_i = dt (1 + phi) / (2 (1 - phi))).
+    """
+    x = np.asarray(series, dtype=float)
+    n = x.size
+    if n < 4:
+        raise ValueError(f"mean_with_error: {n} samples are too few for an error estimate")
+    d = x - x.mean()
+    var = float(d @ d) / n
+    if var == 0.0:
+        return {"mean": float(x.mean()), "sd": 0.0, "integral_time": 0.0,
+                "standard_error": 0.0}
+    spectrum = np.fft.rfft(d, 2 * n)  # autocovariance by FFT, zero-padded (no wrap-around)
+    acov = np.fft.irfft(spectrum * np.conj(spectrum))[:n] / np.arange(n, 0, -1)
+    rho = acov / acov[0]
+    half = rho[: max(2, n // 2)]
+    first_zero = int(np.argmax(half <= 0)) or half.size
+    integral = dt * (float(np.sum(rho[:first_zero])) - 0.5)
+    integral = max(integral, 0.5 * dt)
+    return {"mean": float(x.mean()), "sd": math.sqrt(var), "integral_time": integral,
+            "standard_error": math.sqrt(var * 2 * integral / (n * dt))}
+
+
 def _log_pressure_gradient(log: Path) -> dict[float, float]:
     """Map each solver time step in ``log.pimpleFoam`` to the last gradient printed in it."""
     gradients: dict[float, float] = {}
