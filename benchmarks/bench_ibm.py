@@ -47,6 +47,9 @@ from coupler.transport import FileChannel, SocketListener
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
 STATE = ROOT / "workflows" / "states" / "channel_re4500_reduced.npz"
+# The thesis's wall for its turbulent statistics (3.3.2, h_c = 1.0017 at dx = 1.04e-2): dx/3
+# above the outermost marker layer, i.e. dx/6 below the plate surface.
+THESIS_ORIGIN_ABOVE_TOP_MARKER = 1.0 / 3.0
 
 
 def _box(plate: dict | None, nz: int = 45, lz: float = 1.125, steps: int = 0) -> dict:
@@ -341,6 +344,9 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
            "ratio_statistics": _stress_ratio_error(run_dir, t_from, area),
            "u_plus_ibm_vs_top": _u_plus_comparison(run_dir, 1.0 / n, summary["nu"], tau_ibm,
                                                    g - tau_ibm),
+           "u_plus_thesis_origin": _u_plus_comparison(
+               run_dir, 1.0 / n, summary["nu"], tau_ibm, g - tau_ibm,
+               wall_below_top_marker=-THESIS_ORIGIN_ABOVE_TOP_MARKER),
            "u_plus_virtual_origin": _virtual_origin(run_dir, 1.0 / n, summary["nu"], tau_ibm,
                                                     g - tau_ibm)}
     if n == 40:
@@ -349,6 +355,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     origin = out["u_plus_virtual_origin"]
     out["profiles"] = {}
     for label, below in (("ibm_laminar_origin", 0.03),
+                         ("ibm_thesis_origin", -THESIS_ORIGIN_ABOVE_TOP_MARKER),
                          ("ibm_virtual_origin", -origin["origin_above_top_marker_dx"])):
         _, zp, up, zt, ut = _u_plus_profiles(run_dir, 1.0 / n, summary["nu"], tau_ibm,
                                              g - tau_ibm, 0.125, 1.125, below)
@@ -364,7 +371,9 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
           f"{err['integral_time']:.2f}, {err['time_for_1_percent_error']:.0f} time units for "
           "1 %)")
     print(f"[turbulent] u+ at z+ <= 30, origin from the laminar fit: max deviation "
-          f"{out['u_plus_ibm_vs_top']['max_abs_deviation']:.3f}; virtual origin "
+          f"{out['u_plus_ibm_vs_top']['max_abs_deviation']:.3f}; the thesis's (dx/3 above the "
+          f"top marker layer): {out['u_plus_thesis_origin']['max_abs_deviation']:.3f}; virtual "
+          "origin "
           f"{origin['origin_below_plate_surface_dx']} dx below the plate surface: max "
           f"{origin['max_abs_deviation']:.3f}")
     return out
@@ -391,6 +400,9 @@ def plot_turbulent(result: dict, path: Path) -> Path | None:
                       label=f"{n}: IBM, virtual origin")
         left.semilogx(*prof["ibm_laminar_origin"], "x", color=colour, ms=4,
                       label=f"{n}: IBM, laminar origin")
+        if "ibm_thesis_origin" in prof:
+            left.semilogx(*prof["ibm_thesis_origin"], "+", color=colour, ms=6,
+                          label=f"{n}: IBM, thesis origin (dx/3)")
         dxp.append(math.sqrt(run["tau_w_top_from_balance"]) / run["statistics"]["nu"] / n)
         ratio.append(run["ratio_statistics"]["ratio"])
         error.append(run["ratio_statistics"]["standard_error"])
