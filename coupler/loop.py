@@ -72,7 +72,10 @@ def latest_checkpoint(case: Path) -> int | None:
     best = None
     for path in (case / "checkpoints").glob("coupler_*.json"):
         w = int(path.stem.split("_")[1])
-        info = json.loads(path.read_text())
+        try:
+            info = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue  # not a complete checkpoint
         if (case / "checkpoints" / f"solid_{w}.h5").exists() and _time_dir(case, info["fluid_time"]):
             best = w if best is None else max(best, w)
     return best
@@ -453,11 +456,17 @@ class CoupledRun:
         if self._relaxed is not None:
             arrays["relaxed"] = self._relaxed
         arrays["seen"] = self._seen
+        # Each file appears whole (written aside, then renamed), the JSON last: a coupler
+        # killed while it writes leaves no checkpoint that looks complete and is not.
         if arrays:
-            np.savez(ck / f"coupler_{self.window}.npz", **arrays)
-        (ck / f"coupler_{self.window}.json").write_text(json.dumps(
+            partial = ck / f"coupler_{self.window}.partial.npz"
+            np.savez(partial, **arrays)
+            partial.replace(ck / f"coupler_{self.window}.npz")
+        partial = ck / f"coupler_{self.window}.json.partial"
+        partial.write_text(json.dumps(
             {"window": self.window, "fluid_time": fluid_time,
              "eroded": int(self.state.eroded.sum()) if self.state is not None else 0}))
+        partial.replace(ck / f"coupler_{self.window}.json")
 
     # -- the run ----------------------------------------------------------------------------
     def run(self, max_windows: int | None = None) -> RunSummary:

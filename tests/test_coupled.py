@@ -281,3 +281,18 @@ def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path,
         _restart_scene_changes(scene_from_dict(raw_scene(solid={"youngs_modulus": 60.0})),
                                case, 1)
     assert read_case_info(case)["scene"]["solid"]["youngs_modulus"] == 30.0
+
+
+def test_a_checkpoint_cut_short_is_not_taken_for_a_complete_one(tmp_path):
+    # A coupler killed while it writes window 10's checkpoint leaves an empty (or partial)
+    # JSON: restarts and whoever polls for checkpoints must take window 5, the last whole one.
+    ck = tmp_path / "checkpoints"
+    ck.mkdir()
+    for w, t in ((5, 0.5), (10, 1.0)):
+        (tmp_path / f"{t:g}").mkdir()
+        (ck / f"solid_{w}.h5").write_bytes(b"")
+    (ck / "coupler_5.json").write_text('{"window": 5, "fluid_time": 0.5, "eroded": 0}')
+    (ck / "coupler_10.json").write_text('{"window": 10, "fluid_ti')
+    assert latest_checkpoint(tmp_path) == 5
+    (ck / "coupler_10.json").write_text("")
+    assert latest_checkpoint(tmp_path) == 5
