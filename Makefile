@@ -22,11 +22,11 @@ test-fast: setup       ## tests that do not run OpenFOAM
 bench-channel: setup   ## turbulent channel benchmark at Re_b 4500 (about 1 h on 2 cores)
 	$(ENV) $(PY) benchmarks/bench_channel.py --np $(NP)
 
-bench-peridynamics: setup
+bench-peridynamics: setup ## peridynamics speed and accuracy benchmark
 	$(PY) benchmarks/bench_peridynamics.py
 
-lint:
+lint:                  ## ruff on the Python sources
 	$(VENV)/bin/ruff check coupler peridynamics tests benchmarks
 
-clean:
+clean:                 ## remove build/ and runs/
 	rm -rf build runs

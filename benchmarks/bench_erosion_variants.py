@@ -2,7 +2,7 @@
 
 Copies a finished coupled run (``--run-dir``) up to its checkpoint at ``--window`` (fields,
 solid state, coupler state, history truncated there by the restart), continues each copy with
-changed ``[coupling]`` keys for ``--windows`` windows, and compares the plate's path at equal
+changed ``[coupling]`` keys for ``--physical`` seconds after coupling, and compares the plate's path at equal
 times after coupling started: the top layer's mean streamwise displacement, the rms of its
 wall-normal displacement (the undulations) and the broken bonds. Writes
 ``benchmarks/results/erosion_variants.json``.

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The demo: turbulent erosion of the thesis's soft plate in the reduced box (scene
 # channel_erosion_demo.toml): the flow starts from the shipped turbulent state over the plate,
-# spins up 250 windows with the plate held, then the plate deforms, cracks and sheds particles
-# for about 1 s; then the run's report (erosim report). About 6 minutes on 2 cores.
+# spins up 100 windows with the plate held, then the plate deforms, cracks and sheds particles
+# until t = 7 time units; then the run's report (erosim report). About 6 minutes on 2 cores.
 #   workflows/demo.sh [RUN_DIR]        (default runs/demo-DATE; NP=1 for one core)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,6 +14,6 @@ if [ -e "$out/history.h5" ]; then
   echo "[demo] $out holds a run already: give another folder (nothing was changed)" >&2
   exit 1
 fi
-.venv/bin/erosim run workflows/scenes/channel_erosion_demo.toml -o "$out" --np "$np" --report-every 15
+.venv/bin/erosim run workflows/scenes/channel_erosion_demo.toml -o "$out" --np "$np"
 .venv/bin/erosim report "$out" -o "$out/report"
 echo "[demo] report: $out/report/report.md (figures beside it); history: $out/history.h5"
