@@ -379,6 +379,42 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     return out
 
 
+def part_rigid_control(run_dir: Path = ROOT / "runs" / "channel_re4500",
+                       t_from: float = 35.0) -> dict:
+    """The error estimate's control: both walls of the rigid channel (bench_channel.py's run,
+    48 x 24 x 40) must carry the same mean stress, so their ratio must come out 1 within its
+    standard error. Per written snapshot the first-cell stress nu u_1 / (dz/2) (as OpenFOAM
+    applies it) of each wall, plane-averaged; the ratio's error from its autocorrelation.
+    """
+    from coupler.foamio import read_internal_field
+    from coupler.stats import mean_with_error
+
+    info = json.loads((run_dir / "erosim_case.json").read_text())["scene"]
+    d = info["domain"]
+    nu = 1.0 / info["flow"]["reynolds_bulk"]
+    plane = d["nx"] * d["ny"]
+    half = 0.5 * d["lz"] / d["nz"]
+    times, ratios = [], []
+    for t, folder in list_time_directories(run_dir):
+        if t < t_from - 1e-9 or not (folder / "U").exists():
+            continue
+        ux = read_internal_field(folder / "U", plane * d["nz"])[:, 0]
+        bottom, top = nu * ux[:plane].mean() / half, nu * ux[-plane:].mean() / half
+        times.append(t)
+        ratios.append(bottom / top)
+    spacing = float(np.median(np.diff(times)))
+    series = mean_with_error(np.asarray(ratios), spacing)
+    out = {"run_dir": str(run_dir), "window": [times[0], times[-1]], "snapshots": len(times),
+           "ratio_bottom_over_top": series["mean"], "standard_error": series["standard_error"],
+           "integral_time": series["integral_time"], "instantaneous_sd": series["sd"],
+           "deviation_in_standard_errors":
+               (series["mean"] - 1.0) / series["standard_error"]}
+    print(f"[rigid_control] rigid channel t = {times[0]:g}..{times[-1]:g} ({len(times)} "
+          f"snapshots): bottom/top wall stress {series['mean']:.4f} +- "
+          f"{series['standard_error']:.4f} (integral time {series['integral_time']:.2f})")
+    return out
+
+
 def plot_turbulent(result: dict, path: Path) -> Path | None:
     """u+(z+) at the IBM and the rigid top wall per resolution, and the stress ratio with its
     standard error against dx+ (the turbulent_* entries of ibm.json)."""
@@ -436,7 +472,8 @@ def main() -> int:
     RESULTS.mkdir(parents=True, exist_ok=True)
     out_path = RESULTS / "ibm.json"
     result = json.loads(out_path.read_text()) if out_path.exists() else {}
-    parts = {"cost": part_cost, "exchange": part_exchange, "multidirect": part_multidirect}
+    parts = {"cost": part_cost, "exchange": part_exchange, "multidirect": part_multidirect,
+             "rigid_control": part_rigid_control}
     for name in filter(None, args.parts.split(",")):
         result[name] = parts[name]()
         out_path.write_text(json.dumps(result, indent=2) + "\n")
