@@ -239,18 +239,21 @@ class CoupledRun:
 
     def close(self) -> None:
         """Stop whatever still runs; keep every file."""
+        # The solid answers STOP at once unless it is inside a window; 10 s each way bound
+        # the wait (a solid that does not end is killed: its checkpoints are on disk).
         if self.solid_channel is not None:
             try:
                 self.solid_channel.send(Kind.STOP)
-                self.solid_channel.receive(timeout=30)
+                self.solid_channel.receive(timeout=10)
             except (ProtocolError, OSError):
                 pass
             self.solid_channel.close()
         if self.solid_proc is not None:
             try:
-                self.solid_proc.wait(30)
+                self.solid_proc.wait(10)
             except subprocess.TimeoutExpired:
                 self.solid_proc.kill()
+                self.solid_proc.wait()
         if self._listener is not None:
             self._listener.close()
         if self.fluid is not None:

@@ -206,7 +206,12 @@ def test_a_terminated_run_stops_its_solvers_and_continues_with_restart(tmp_path)
         time.sleep(0.2)
     assert latest_checkpoint(case) is not None, "no checkpoint within 90 s"
     run.send_signal(signal.SIGTERM)
-    out, _ = run.communicate(timeout=60)
+    try:
+        out, _ = run.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        run.kill()
+        out, _ = run.communicate()
+        pytest.fail(f"erosim run did not end within 60 s of SIGTERM; its output:\n{out[-3000:]}")
     assert run.returncode == 130, out[-2000:]
     assert "interrupted" in out
     deadline = time.monotonic() + 30
