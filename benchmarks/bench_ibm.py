@@ -241,6 +241,22 @@ def _virtual_origin(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_t
             "rms_deviation": math.sqrt(score), **comparison}
 
 
+def _first_cells(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top: float,
+                 plate: float = 0.125, lz: float = 1.125) -> dict:
+    """Mean velocity at the first cell above the plate and below the top wall, and the
+    distance (dx) from each cell to the wall that a linear sublayer with that wall's stress
+    puts there: d = nu u_1 / tau_w (0.5 dx at the rigid wall, by its discretisation)."""
+    import h5py
+
+    with h5py.File(run_dir / "postProcessing" / "erosim_stats" / "stats.h5", "r") as h:
+        z, u = h["profiles/z"][:], h["profiles/U_mean"][:]
+    above = int(np.argmax(z > plate))
+    u_plate, u_top = float(u[above]), float(u[-1])
+    return {"u_first_cell_above_plate": u_plate, "u_first_cell_below_top": u_top,
+            "sublayer_distance_plate_dx": nu * u_plate / tau_plate / dx,
+            "sublayer_distance_top_dx": nu * u_top / tau_top / dx}
+
+
 def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int = 8) -> dict:
     """The plate/top-wall stress ratio with its statistical error, by batch means.
 
@@ -352,6 +368,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     if n == 40:
         out["rigid_channel"] = json.loads((RESULTS / "channel_re4500.json").read_text())[
             "statistics"]
+    out["first_cells"] = _first_cells(run_dir, 1.0 / n, summary["nu"], tau_ibm, g - tau_ibm)
     origin = out["u_plus_virtual_origin"]
     out["profiles"] = {}
     for label, below in (("ibm_laminar_origin", 0.03),
