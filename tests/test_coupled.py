@@ -244,12 +244,16 @@ def test_a_parallel_run_whose_coupler_died_restarts_from_its_processor_folders(t
         time.sleep(0.5)
     times = [d.name for d in case.iterdir() if d.is_dir() and d.name[0].isdigit()]
     assert times == ["0"], f"expected the fields in processor*/ only, found {times}"
-    summary = CoupledRun(case, nranks=2, stream=None, restart=True).run(max_windows=3)
+    run = CoupledRun(case, nranks=2, stream=None, restart=True)
+    summary = run.run(max_windows=3)
+    # the coupler may have gone past window 10 before the kill landed (idle cores)
+    checkpoint = run.restart_window
+    assert checkpoint is not None and checkpoint >= 10
     assert summary.windows == 3
     with h5py.File(case / "history.h5") as h:
         index = h["windows/index"][:].tolist()
     assert index[-3:] == [index[-4] + 1, index[-4] + 2, index[-4] + 3]
-    assert index[-3] in (5, 10)  # continued from a checkpoint, not from the start
+    assert index[-3] == checkpoint  # continued from the latest checkpoint, not the start
 
 
 def test_bad_coupled_scenes_are_refused_with_the_key():
