@@ -24,6 +24,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import functools
 import itertools
 import json
 import math
@@ -180,13 +181,20 @@ def part_multidirect(iterations=(1, 2, 4, 8, 16, 32)) -> dict:
     return {"scene": "laminar plate Re 20, 8 x 4 x 36, Co 0.9", "rows": rows}
 
 
+@functools.lru_cache(maxsize=4)
+def _mean_profile(run_dir: str) -> tuple[np.ndarray, np.ndarray]:
+    """(z, mean u) of a run's ``erosim stats`` output, read once per run."""
+    import h5py
+
+    with h5py.File(Path(run_dir) / "postProcessing" / "erosim_stats" / "stats.h5", "r") as h:
+        return h["profiles/z"][:], h["profiles/U_mean"][:]
+
+
 def _u_plus_profiles(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top: float,
                      plate: float, lz: float, wall_below_top_marker: float):
     """(z+, u+) above the IBM wall and (z+, u+) at the top wall, nearest point first."""
-    import h5py
 
-    with h5py.File(run_dir / "postProcessing" / "erosim_stats" / "stats.h5", "r") as h:
-        z, u = h["profiles/z"][:], h["profiles/U_mean"][:]
+    z, u = _mean_profile(str(run_dir))
     wall = plate - (0.5 + wall_below_top_marker) * dx
     ut_plate, ut_top = math.sqrt(tau_plate), math.sqrt(tau_top)
     above = z > plate
@@ -246,10 +254,8 @@ def _first_cells(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top:
     """Mean velocity at the first cell above the plate and below the top wall, and the
     distance (dx) from each cell to the wall that a linear sublayer with that wall's stress
     puts there: d = nu u_1 / tau_w (0.5 dx at the rigid wall, by its discretisation)."""
-    import h5py
 
-    with h5py.File(run_dir / "postProcessing" / "erosim_stats" / "stats.h5", "r") as h:
-        z, u = h["profiles/z"][:], h["profiles/U_mean"][:]
+    z, u = _mean_profile(str(run_dir))
     above = int(np.argmax(z > plate))
     u_plate, u_top = float(u[above]), float(u[-1])
     return {"u_first_cell_above_plate": u_plate, "u_first_cell_below_top": u_top,
