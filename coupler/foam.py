@@ -24,6 +24,8 @@ from typing import TextIO
 
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
+from .foamio import kept_log_path
+
 __all__ = [
     "FoamError",
     "SolverProgress",
@@ -250,7 +252,7 @@ def keep_earlier_log(case_dir: Path, app: str = "pimpleFoam") -> Path | None:
     latest = _latest_time(case_dir)
     if not log.is_file() or latest <= 0:
         return None
-    kept = case_dir / f"log.{app}.until_{latest:.12g}"
+    kept = kept_log_path(case_dir, app, latest)
     log.replace(kept)  # a second attempt from the same time supersedes the first
     return kept
 

@@ -34,10 +34,13 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
+    "KEPT_LOG",
     "FoamFileError",
+    "kept_log_path",
     "list_time_directories",
     "read_internal_field",
     "read_scalar_entry",
+    "solver_logs",
 ]
 
 #: Components per value for the OpenFOAM list types this reader knows.
@@ -228,3 +231,32 @@ def list_time_directories(case_dir: str | Path) -> list[tuple[float, Path]]:
             times.append((time, entry))
     times.sort(key=lambda item: item[0])
     return times
+
+
+KEPT_LOG = "log.{app}.until_{time}"  # an earlier run's log, its steps valid up to time
+
+
+def kept_log_path(case_dir: str | Path, app: str, time: float) -> Path:
+    """Where :func:`coupler.foam.keep_earlier_log` keeps the log of a run continued at time."""
+    return Path(case_dir) / KEPT_LOG.format(app=app, time=f"{time:.12g}")
+
+
+def solver_logs(case_dir: str | Path, app: str = "pimpleFoam") -> list[tuple[float, Path]]:
+    """An application's logs in run order, each with the time up to which its steps hold.
+
+    The kept logs of earlier runs (:func:`kept_log_path`) in the order they were last written,
+    then ``log.<app>``, the latest run (valid to its end: ``math.inf``).
+    """
+    case_dir = Path(case_dir)
+    prefix = KEPT_LOG.format(app=app, time="")
+    kept = []
+    for path in case_dir.glob(prefix + "*"):
+        try:
+            kept.append((path.stat().st_mtime, float(path.name[len(prefix):]), path))
+        except ValueError:
+            continue
+    logs = [(until, path) for _, until, path in sorted(kept)]
+    if (case_dir / f"log.{app}").is_file():
+        logs.append((math.inf, case_dir / f"log.{app}"))
+    return logs
+

@@ -207,7 +207,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "parallel": {
         "ranks": Key(int, 1, "MPI ranks for the fluid (overridden by --np)", _positive_int, ">= 1"),
-        "method": Key(str, "simple", "decomposition method: simple or hierarchical (Debian's scotch is a stub)",
+        "method": Key(str, "simple",
+                      "decomposition method: simple or hierarchical (Debian's scotch is a stub)",
                       _one_of("simple", "hierarchical"), "simple or hierarchical"),
     },
 }

@@ -41,6 +41,7 @@ from coupler.foamio import (
     list_time_directories,
     read_internal_field,
     read_scalar_entry,
+    solver_logs,
 )
 
 __all__ = [
@@ -618,25 +619,6 @@ def _fold_walls(
 _LOG_LINE = re.compile(rb"^Time = (\S+)\s*$|pressure gradient = ([-+0-9.eE]+)", re.MULTILINE)
 
 
-def _solver_logs(case_dir: Path) -> list[tuple[float, Path]]:
-    """The solver's logs in run order, each with the time up to which its steps hold.
-
-    ``log.pimpleFoam.until_<t>`` are earlier runs kept by :func:`coupler.foam.keep_earlier_log`
-    when the case was continued from t (run order: the order they were last written);
-    ``log.pimpleFoam`` is the latest run (valid to its end).
-    """
-    kept = []
-    for path in case_dir.glob(SOLVER_LOG + ".until_*"):
-        try:
-            kept.append((path.stat().st_mtime, float(path.name.rsplit("_", 1)[1]), path))
-        except ValueError:
-            continue
-    logs = [(until, path) for _, until, path in sorted(kept)]
-    if (case_dir / SOLVER_LOG).is_file():
-        logs.append((math.inf, case_dir / SOLVER_LOG))
-    return logs
-
-
 def _case_pressure_gradient(case_dir: Path) -> dict[float, float]:
     """Per time step the gradient, joined over the kept logs of earlier runs.
 
@@ -645,7 +627,7 @@ def _case_pressure_gradient(case_dir: Path) -> dict[float, float]:
     """
     gradients: dict[float, float] = {}
     start = -math.inf
-    for until, log in _solver_logs(case_dir):
+    for until, log in solver_logs(case_dir):
         slack = 1e-9 * max(1.0, abs(start)) if math.isfinite(start) else 0.0
         gradients = {t: g for t, g in gradients.items() if t <= start + slack}
         gradients.update({t: g for t, g in _log_pressure_gradient(log).items()
@@ -733,7 +715,7 @@ def mean_pressure_gradient(
         A one-line description of where it came from.
     """
     case_dir = Path(case_dir)
-    if _solver_logs(case_dir) and len(times) > 1:
+    if solver_logs(case_dir) and len(times) > 1:
         per_step = _case_pressure_gradient(case_dir)
         steps = np.array(sorted(per_step))
         if steps.size > 1:
