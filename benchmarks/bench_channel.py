@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.case import save_state, write_case
-from coupler.foam import run_case
-from coupler.foamio import list_time_directories
+from coupler.channel.stats import run_stats
+from coupler.foam.case import save_state, write_case
+from coupler.foam.run import run_case
+from coupler.foam.times import time_directories
 from coupler.scene import load_scene
-from coupler.stats import run_stats
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
@@ -72,7 +72,7 @@ def mean_profile_deviation_with_gradient_u_tau(stats_h5: Path, z_plus_max: float
     (exact for the mean wall stress; the wall-gradient fit is biased on a coarse grid)."""
     import h5py
 
-    from coupler.stats import load_mkm_chan180
+    from coupler.channel.stats import load_mkm_chan180
 
     mkm = load_mkm_chan180()
     with h5py.File(stats_h5) as h5:
@@ -133,7 +133,7 @@ def main() -> int:
     log = parse_log(case / "log.pimpleFoam")
     t, g, clock = log["time"], log["gradient"], log["clock"]
     t_steady = steady_state_time(t, g)
-    written = [tw for tw, _ in list_time_directories(case) if tw > 0]
+    written = [tw for tw, _ in time_directories(case) if tw > 0]
     t_avg = min((tw for tw in written if tw >= t_steady), default=written[len(written) // 2])
     RESULTS.mkdir(parents=True, exist_ok=True)
     summary = run_stats(case, t_start=t_avg, output=case / "postProcessing/erosim_stats/stats.h5")
@@ -150,7 +150,7 @@ def main() -> int:
     cost = wall * nranks / max(steps - 1, 1) / scene.ncells * 1e6
     i_steady = int(np.searchsorted(t, t_steady))
     wall_to_steady = float(clock[min(i_steady, len(clock) - 1)]) if steps else float("nan")
-    latest = list_time_directories(case)[-1][1].name
+    latest = time_directories(case)[-1][1].name
     Path(args.state_out).parent.mkdir(parents=True, exist_ok=True)
     save_state(case, latest, Path(args.state_out))
 

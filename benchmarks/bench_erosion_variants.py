@@ -29,6 +29,8 @@ import h5py
 import numpy as np
 import tomli_w
 
+from coupler.foam.times import is_time_name, time_slack
+
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
 TIMES = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
@@ -44,11 +46,9 @@ def copy_at_checkpoint(src: Path, dst: Path, window: int) -> None:
     for item in src.iterdir():
         if item.name in skip or item.name.startswith("processor"):
             continue
-        try:
-            if float(item.name) > info["fluid_time"] + 1e-9:
-                continue
-        except ValueError:
-            pass
+        if is_time_name(item.name) and \
+                float(item.name) > info["fluid_time"] + time_slack(info["fluid_time"]):
+            continue
         (shutil.copytree if item.is_dir() else shutil.copy2)(item, dst / item.name)
     (dst / "checkpoints").mkdir()
     for f in (src / "checkpoints").glob(f"*_{window}.*"):

@@ -38,12 +38,14 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.case import write_case
-from coupler.foam import foam_environment, read_ibm_forces, run_case
-from coupler.foamio import list_time_directories, read_scalar_entry
-from coupler.protocol import Forces, Hello, Kind, Markers
+from coupler.exchange.protocol import Forces, Hello, Kind, Markers
+from coupler.exchange.transport import FileChannel, SocketListener
+from coupler.foam.case import write_case
+from coupler.foam.fields import read_scalar_entry
+from coupler.foam.records import read_ibm_forces
+from coupler.foam.run import foam_environment, run_case
+from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict
-from coupler.transport import FileChannel, SocketListener
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
@@ -171,7 +173,7 @@ def part_multidirect(iterations=(1, 2, 4, 8, 16, 32)) -> dict:
             run_case(case, stream=None)
             wall = time.perf_counter() - t0
             forces = read_ibm_forces(case)
-            last = list_time_directories(case)[-1][1]
+            last = time_directories(case)[-1][1]
             g = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
             rows.append({"iterations": n, "residual": float(forces[-1, 4]),
                          "force_x": float(forces[-1, 1]), "pressure_gradient": g,
@@ -274,7 +276,8 @@ def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int 
     a check). A second estimate comes from the autocorrelation of the instantaneous ratio
     (:func:`coupler.stats.mean_with_error`); ``standard_error`` is the larger of the two.
     """
-    from coupler.stats import mean_with_error, pressure_gradient_series
+    from coupler.channel.stats import mean_with_error
+    from coupler.foam.records import pressure_gradient_series
 
     forces = read_ibm_forces(run_dir)
     t_g, g = pressure_gradient_series(run_dir)
@@ -322,8 +325,8 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     dx+ = 8). Other resolutions take the box 1.25 x 0.625 x 1.125 (whole cells for 48, 56, 64)
     and start from the shipped state resampled onto the channel above the plate.
     """
-    from coupler.case import resample_state
-    from coupler.stats import run_stats
+    from coupler.channel.stats import run_stats
+    from coupler.foam.case import resample_state
 
     n = cells_per_height
     raw = _box({"iterations": 3, "predictor": "solve"})
@@ -348,7 +351,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     if not (run_dir / "erosim_case.json").exists():
         write_case(scene, run_dir, nranks=nranks)
     run_case(run_dir, nranks=nranks, report_every=60)
-    times = [t for t, _ in list_time_directories(run_dir) if t > 0]
+    times = [t for t, _ in time_directories(run_dir) if t > 0]
     t_from = times[len(times) // 3] if average_from is None else average_from
     summary = run_stats(run_dir, t_start=t_from)
     forces = read_ibm_forces(run_dir)
@@ -409,8 +412,8 @@ def part_rigid_control(run_dir: Path = ROOT / "runs" / "channel_re4500",
     standard error. Per written snapshot the first-cell stress nu u_1 / (dz/2) (as OpenFOAM
     applies it) of each wall, plane-averaged; the ratio's error from its autocorrelation.
     """
-    from coupler.foamio import read_internal_field
-    from coupler.stats import mean_with_error
+    from coupler.channel.stats import mean_with_error
+    from coupler.foam.fields import read_internal_field
 
     info = json.loads((run_dir / "erosim_case.json").read_text())["scene"]
     d = info["domain"]
@@ -418,7 +421,7 @@ def part_rigid_control(run_dir: Path = ROOT / "runs" / "channel_re4500",
     plane = d["nx"] * d["ny"]
     half = 0.5 * d["lz"] / d["nz"]
     times, ratios = [], []
-    for t, folder in list_time_directories(run_dir):
+    for t, folder in time_directories(run_dir):
         if t < t_from - 1e-9 or not (folder / "U").exists():
             continue
         ux = read_internal_field(folder / "U", plane * d["nz"])[:, 0]

@@ -23,8 +23,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from coupler.case import write_case
-from coupler.loop import CoupledRun
+from coupler.coupling.run import CoupledRun
+from coupler.foam.case import write_case
 from coupler.scene import scene_from_dict
 
 ROOT = Path(__file__).resolve().parent.parent

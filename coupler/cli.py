@@ -24,7 +24,8 @@ __all__ = ["main"]
 
 
 def _cmd_case(args: argparse.Namespace) -> int:
-    from .case import write_case
+    from coupler.foam.case import write_case
+
     from .scene import load_scene
 
     scene = load_scene(args.scene)
@@ -45,7 +46,8 @@ RESTART_FROZEN = ("domain", "plate", "solid", "units")
 def _restart_scene_changes(scene, out: Path, nranks: int) -> None:
     """--restart: apply the scene's changes to time, coupling, exchange, ... and refuse the
     ones the checkpoints cannot follow (mesh, plate, material, scales)."""
-    from .case import read_case_info, write_case
+    from coupler.foam.case import read_case_info, write_case
+
     from .scene import SceneError
 
     info = read_case_info(out)
@@ -69,8 +71,9 @@ def _restart_scene_changes(scene, out: Path, nranks: int) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .case import CASE_INFO, read_case_info, write_case
-    from .foam import run_case
+    from coupler.foam.case import CASE_INFO, read_case_info, write_case
+    from coupler.foam.run import run_case
+
     from .scene import load_scene
 
     scene = load_scene(args.scene)
@@ -94,7 +97,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_case(scene, out, nranks=nranks)
         print(f"[erosim] wrote case '{scene.name}' to {out} ({scene.ncells} cells)")
     if scene["coupling"]["enabled"]:
-        from .loop import CoupledRun
+        from coupler.coupling.run import CoupledRun
 
         print(f"[erosim] coupled run: fluid on {nranks} rank(s), solid process, coupler; logs: "
               f"{out / 'log.pimpleFoam'}, {out / 'log.solid'}; history: {out / 'history.h5'}")
@@ -156,7 +159,7 @@ def _cmd_similar(args: argparse.Namespace) -> int:
 
 
 def _cmd_stats(args: argparse.Namespace) -> int:
-    from .stats import run_stats
+    from coupler.channel.stats import run_stats
 
     summary = run_stats(Path(args.case), t_start=args.t_from, t_end=args.t_to,
                         output=Path(args.output) if args.output else None,
@@ -167,11 +170,11 @@ def _cmd_stats(args: argparse.Namespace) -> int:
 
 
 def _cmd_save_state(args: argparse.Namespace) -> int:
-    from .case import save_state
-    from .foamio import list_time_directories
+    from coupler.foam.case import save_state
+    from coupler.foam.times import time_directories
 
     case = Path(args.case)
-    times = list_time_directories(case)
+    times = time_directories(case)
     if not times:
         raise FileNotFoundError(f"{case} has no written times")
     time_name = args.time or times[-1][1].name
@@ -295,8 +298,9 @@ def _interrupt_on_terminate() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``erosim`` console command."""
-    from .foam import FoamError
-    from .protocol import ProtocolError
+    from coupler.exchange.protocol import ProtocolError
+    from coupler.foam.run import FoamError
+
     from .scene import SceneError
 
     args = build_parser().parse_args(argv)

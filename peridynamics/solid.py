@@ -379,7 +379,7 @@ class Solid:
         """Added mass per unit volume rho_a [kg/m^3] per particle: inertia rho_s + rho_a.
 
         A partitioned fluid-solid coupling gives the particles that the fluid loads the inertia
-        of the fluid they drag (the added-mass correction of ``coupler.loop``); the loads then
+        of the fluid they drag (the added-mass correction of ``coupler.coupling.run``); the loads then
         carry rho_a times the acceleration the fluid saw. Zero restores the plain solid.
         The acceleration follows at once (a = total force / inertia), and the kinetic energy's
         jump from the new inertia enters the energy balance, so the stability check is not

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.loop import added_mass_correction
-from coupler.protocol import Loads, ProtocolError
+from coupler.coupling.run import added_mass_correction
+from coupler.exchange.protocol import Loads, ProtocolError
 from peridynamics.body import Body
 from peridynamics.material import PMBMaterial
 from peridynamics.solid import Solid

@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupler.case import cell_centres, write_case
-from coupler.foam import run_case
-from coupler.foamio import list_time_directories, read_internal_field, read_scalar_entry
+from coupler.foam.case import cell_centres, write_case
+from coupler.foam.fields import read_internal_field, read_scalar_entry
+from coupler.foam.run import run_case
+from coupler.foam.times import time_directories
 from coupler.scene import load_scene
 
 pytestmark = pytest.mark.openfoam
@@ -28,7 +29,7 @@ def laminar_scene():
 
 
 def _final(case: Path, n: int) -> tuple[np.ndarray, float]:
-    last = list_time_directories(case)[-1][1]
+    last = time_directories(case)[-1][1]
     u = read_internal_field(last / "U", n)
     gradient = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
     return u, gradient
@@ -67,7 +68,7 @@ def test_two_rank_mpi_run_matches_serial(laminar_scene, serial_run, tmp_path):
     write_case(laminar_scene, case, nranks=2)
     run_case(case, nranks=2, stream=None)
     # the parallel run was reconstructed: its times are in the case root
-    assert [t for t, _ in list_time_directories(case)][-1] == pytest.approx(25.0)
+    assert [t for t, _ in time_directories(case)][-1] == pytest.approx(25.0)
     u_par, g_par = _final(case, laminar_scene.ncells)
     u_ser, g_ser = _final(serial_run, laminar_scene.ncells)
     # Both runs converge to the same discrete steady state; they differ only by the linear
@@ -96,7 +97,7 @@ def test_hand_edits_survive_regeneration(laminar_scene, tmp_path):
 def test_unstable_time_step_is_detected_and_written_times_kept(laminar_scene, tmp_path):
     from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
-    from coupler.foam import FoamError
+    from coupler.foam.run import FoamError
 
     case = tmp_path / "unstable"
     write_case(laminar_scene, case)
@@ -111,7 +112,7 @@ def test_unstable_time_step_is_detected_and_written_times_kept(laminar_scene, tm
 
 
 def test_solver_failure_reports_log_tail(laminar_scene, tmp_path):
-    from coupler.foam import FoamError
+    from coupler.foam.run import FoamError
 
     case = tmp_path / "broken"
     write_case(laminar_scene, case)

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 import tomli_w
 
-from coupler.case import write_case
-from coupler.loop import CoupledRun, latest_checkpoint
+from coupler.coupling.run import CoupledRun, latest_checkpoint
+from coupler.foam.case import write_case
 from coupler.scene import SceneError, scene_from_dict
 
 pytestmark = pytest.mark.openfoam
@@ -128,7 +128,7 @@ def test_restart_matches_an_uninterrupted_run(tmp_path):
 
 
 def _start_coupler(case: Path, nranks: int = 1) -> subprocess.Popen:
-    code = ("import sys; from coupler.loop import CoupledRun; "
+    code = ("import sys; from coupler.coupling.run import CoupledRun; "
             "CoupledRun(sys.argv[1], nranks=int(sys.argv[2])).run()")
     return subprocess.Popen([sys.executable, "-c", code, str(case), str(nranks)],
                             stdout=subprocess.PIPE,
@@ -165,7 +165,7 @@ def test_a_killed_process_ends_the_run_cleanly_with_a_checkpoint(tmp_path, victi
     if victim == "coupler":
         os.kill(coupler.pid, signal.SIGKILL)
     else:
-        pattern = "coupler.solid_process" if victim == "solid" else "pimpleFoam"
+        pattern = "coupler.coupling.solid_process" if victim == "solid" else "pimpleFoam"
         pids = [p for p in _pids(pattern, case) if p != coupler.pid]
         assert pids, f"no {victim} process of this case found"
         os.kill(pids[0], signal.SIGKILL)
@@ -272,8 +272,8 @@ def test_bad_coupled_scenes_are_refused_with_the_key():
 
 
 def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path, capsys):
-    from coupler.case import read_case_info
     from coupler.cli import _restart_scene_changes
+    from coupler.foam.case import read_case_info
 
     case = tmp_path / "case"
     write_case(scene_from_dict(raw_scene()), case)

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.loop import window_problem
-from coupler.protocol import Forces, State
+from coupler.coupling.run import window_problem
+from coupler.exchange.protocol import Forces, State
 
 N = 6
 DX = 1e-3  # m
@@ -66,7 +66,7 @@ def _plate(name: str):
     import tomllib
     from pathlib import Path
 
-    from coupler.plate import plate_from_scene
+    from coupler.coupling.plate import plate_from_scene
     from coupler.scene import scene_from_dict
 
     path = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / name

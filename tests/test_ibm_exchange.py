@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
-from coupler.case import plate_markers, write_case
-from coupler.fluid import FluidFinished, FluidProcess
-from coupler.protocol import Hello, Kind, Markers, PeerError, ProtocolError, encode_frame
+from coupler.coupling.fluid import FluidFinished, FluidProcess
+from coupler.exchange.protocol import Hello, Kind, Markers, PeerError, ProtocolError, encode_frame
+from coupler.foam.case import plate_markers, write_case
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam

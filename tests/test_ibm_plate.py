@@ -10,11 +10,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.case import cell_centres, write_case
-from coupler.foam import FoamError, read_ibm_forces, run_case
-from coupler.foamio import list_time_directories, read_internal_field, read_scalar_entry
+from coupler.channel.stats import mean_pressure_gradient
+from coupler.foam.case import cell_centres, write_case
+from coupler.foam.fields import read_internal_field, read_scalar_entry
+from coupler.foam.records import read_ibm_forces
+from coupler.foam.run import FoamError, run_case
+from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict
-from coupler.stats import mean_pressure_gradient
 
 pytestmark = pytest.mark.openfoam
 
@@ -56,7 +58,7 @@ def test_rpb_kernel_partition_of_unity_and_first_moment():
 
 
 def final_state(case, scene):
-    last = list_time_directories(case)[-1][1]
+    last = time_directories(case)[-1][1]
     u = read_internal_field(last / "U", scene.ncells)
     g = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
     forces = read_ibm_forces(case)
@@ -175,7 +177,7 @@ def test_non_uniform_mesh_near_markers_is_refused(tmp_path):
 
 
 def test_markers_sit_on_the_solid_lattice(tmp_path):
-    from coupler.case import plate_markers
+    from coupler.foam.case import plate_markers
 
     scene = plate_scene()
     m = plate_markers(scene)

@@ -9,15 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from coupler.channel.stats import KAPPA, LOG_LAW_B, wall_gradient
 from coupler.cli import main as cli_main
-from coupler.history import History
+from coupler.coupling.history import History
 from coupler.report.data import open_run
 from coupler.report.erosion import fit_erosion_law, parse_region, sector_grid, sector_heights
 from coupler.report.flow import wall_units
 from coupler.report.loads import empirical_cdf, pdf
 from coupler.report.page import JSON_NAME, MARKDOWN_NAME, make_report
 from coupler.scene import scene_from_dict
-from coupler.stats import KAPPA, LOG_LAW_B, wall_gradient
 
 # Round-off: the synthetic answers are exact in real arithmetic; a few float64 operations on
 # O(1) numbers.

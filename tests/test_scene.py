@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupler.case import cell_centres, initial_velocity, read_case_info, write_case
-from coupler.foamio import read_internal_field
+from coupler.foam.case import cell_centres, initial_velocity, read_case_info, write_case
+from coupler.foam.fields import read_internal_field
 from coupler.scene import SCHEMA, SceneError, load_scene, scene_from_dict
 
 SCENES = Path(__file__).resolve().parent.parent / "workflows" / "scenes"

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from coupler.case import resample_state
+from coupler.foam.case import resample_state
 
 LX, LY, LZ = 1.2, 0.6, 1.0
 

@@ -1,4 +1,4 @@
-"""Channel statistics (coupler.stats) on synthetic OpenFOAM cases with known answers."""
+"""Channel statistics (coupler.channel.stats) on synthetic OpenFOAM cases with known answers."""
 
 from __future__ import annotations
 
@@ -11,8 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from coupler.cli import main as cli_main
-from coupler.stats import (
+from coupler.channel.stats import (
     KAPPA,
     LOG_LAW_B,
     StatsError,
@@ -23,6 +22,7 @@ from coupler.stats import (
     select_window,
     wall_gradient,
 )
+from coupler.cli import main as cli_main
 
 # Round-off tolerance: every synthetic field is written with repr() (exact float64) and the
 # operations are a few sums and a two-point fit, so errors are a few ulps of O(1) numbers.
@@ -323,7 +323,7 @@ def test_pressure_gradient_joins_the_logs_of_continued_runs(tmp_path):
     # The steps that hold: A up to 1, C after it; B's are all superseded.
     import os
 
-    from coupler.stats import mean_pressure_gradient
+    from coupler.channel.stats import mean_pressure_gradient
 
     def log(path, times, g, mtime):
         path.write_text("".join(f"Time = {t:g}\n\npressure gradient = {g}\n" for t in times))
@@ -343,7 +343,7 @@ def test_mean_with_error_of_an_autoregressive_series():
     # error of the mean sd sqrt((1 + phi) / (1 - phi) / N). Over 200 independent series the
     # estimated error must match the scatter of the means (within the 10 % that 200 samples
     # and the truncated autocorrelation allow) and cover the true mean 0 at the normal rate.
-    from coupler.stats import mean_with_error
+    from coupler.channel.stats import mean_with_error
 
     rng = np.random.default_rng(7)
     phi, n, dt = 0.9, 4000, 0.05

@@ -1,4 +1,4 @@
-"""The numpy reader of OpenFOAM ASCII field files (coupler.foamio)."""
+"""The numpy reader of OpenFOAM ASCII field files (coupler.foam.fields)."""
 
 from __future__ import annotations
 
@@ -8,12 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupler.foamio import (
-    FoamFileError,
-    list_time_directories,
-    read_internal_field,
-    read_scalar_entry,
-)
+from coupler.foam.fields import FoamFileError, read_internal_field, read_scalar_entry
+from coupler.foam.times import time_directories
 
 HEADER = """/*--------------------------------*- C++ -*----------------------------------*\\
   =========                 |
@@ -117,4 +113,4 @@ def test_scalar_entry_and_time_directories(tmp_path: Path) -> None:
         read_scalar_entry(props, "missing")
     for name in ("0", "0.5", "10", "1e-05", "constant", "system", "processor0"):
         (tmp_path / name).mkdir()
-    assert [t for t, _ in list_time_directories(tmp_path)] == [0.0, 1e-05, 0.5, 10.0]
+    assert [t for t, _ in time_directories(tmp_path)] == [0.0, 1e-05, 0.5, 10.0]

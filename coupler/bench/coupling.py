@@ -15,10 +15,11 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ..case import write_case
-from ..foam import FoamError, project_root
-from ..loop import CoupledInstability, CoupledRun
-from ..protocol import ProtocolError
+from coupler.coupling.run import CoupledInstability, CoupledRun
+from coupler.exchange.protocol import ProtocolError
+from coupler.foam.case import write_case
+from coupler.foam.run import FoamError, project_root
+
 from ..scene import scene_from_dict
 from . import charts
 from .analysis import STABLE, run_outcome

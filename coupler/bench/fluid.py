@@ -15,9 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from ..case import write_case
-from ..foam import FoamError, prepare_mesh, project_root, read_ibm_forces, run_case
-from ..foamio import list_time_directories, read_internal_field, read_scalar_entry
+from coupler.foam.case import write_case
+from coupler.foam.fields import read_internal_field, read_scalar_entry
+from coupler.foam.records import read_ibm_forces
+from coupler.foam.run import FoamError, prepare_mesh, project_root, run_case
+from coupler.foam.times import time_directories
+
 from ..scene import Scene, scene_from_dict
 from . import charts
 from .analysis import fit_power_law, run_outcome
@@ -83,7 +86,7 @@ def timed_run(scene: Scene, case: Path, nranks: int = 1,
 
 
 def _final(case: Path, scene: Scene) -> tuple[np.ndarray, float, np.ndarray]:
-    last = list_time_directories(case)[-1][1]
+    last = time_directories(case)[-1][1]
     u = read_internal_field(last / "U", scene.ncells)
     g = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
     forces = read_ibm_forces(case)

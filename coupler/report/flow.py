@@ -1,6 +1,6 @@
 """The flow over the elastic wall: mean profiles, u+(z+) at both walls, stresses, rms (5.1-5.6).
 
-The statistics are those of :mod:`coupler.stats` (x-y plane moments per snapshot, then an
+The statistics are those of :mod:`coupler.channel.stats` (x-y plane moments per snapshot, then an
 equal-weight time average, second-order no-slip wall fits), on the walls that the case records
 in ``erosim_case.json``: the rigid top wall and, as in ``benchmarks/bench_ibm.py``'s turbulent
 IBM comparison, the plate's top face ``walls.bottom_z`` for the elastic (IBM) wall. The wall
@@ -25,8 +25,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from coupler.foamio import FoamFileError, list_time_directories, read_internal_field
-from coupler.stats import (
+from coupler.channel.stats import (
     KAPPA,
     LOG_LAW_B,
     ChannelGeometry,
@@ -42,6 +41,8 @@ from coupler.stats import (
     mean_pressure_gradient,
     plane_moments,
 )
+from coupler.foam.fields import FoamFileError, read_internal_field
+from coupler.foam.times import time_directories
 
 from .data import RunData
 from .figures import save as _save
@@ -62,14 +63,14 @@ class Snapshot:
 def find_snapshots(case_dir: Path) -> list[Snapshot]:
     """Written times after 0 holding ``U``, reconstructed or decomposed (reconstructed first)."""
     found: dict[float, Snapshot] = {}
-    for time, directory in list_time_directories(case_dir):
+    for time, directory in time_directories(case_dir):
         if time > 0 and (directory / "U").exists():
             found[time] = Snapshot(time, [directory], [])
     processors = sorted(case_dir.glob("processor[0-9]*"), key=lambda p: int(p.name[9:]))
     if processors:
         per_time: dict[float, list[Path]] = {}
         for proc in processors:
-            for time, directory in list_time_directories(proc):
+            for time, directory in time_directories(proc):
                 if time > 0 and (directory / "U").exists():
                     per_time.setdefault(time, []).append(directory)
         for time, dirs in per_time.items():

@@ -25,9 +25,9 @@ import numpy as np
 from PyFoam.Basics.DataStructures import Vector
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
-from . import __version__
-from .protocol import Markers, write_marker_file
-from .scene import Scene, SceneError
+from coupler import __version__
+from coupler.exchange.protocol import Markers, write_marker_file
+from coupler.scene import Scene, SceneError
 
 
 class ExactVector(Vector):
@@ -53,7 +53,7 @@ __all__ = [
     "write_case",
 ]
 
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "openfoam_case" / "template"
+TEMPLATE_DIR = Path(__file__).resolve().parents[2] / "openfoam_case" / "template"
 CASE_INFO = "erosim_case.json"
 
 #: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
@@ -138,7 +138,7 @@ def plate_markers(scene: Scene) -> Markers:
 
 def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
     """Save the velocity and pressure of one written time of a case as a compressed .npz."""
-    from .foamio import read_internal_field
+    from coupler.foam.fields import read_internal_field
 
     info = read_case_info(case_dir)
     mesh = info["mesh"]
@@ -482,7 +482,7 @@ def _write_scripts(case_dir: Path) -> None:
 
 def case_scene(case_dir: Path) -> Scene:
     """The validated scene a case was written from (as recorded in ``erosim_case.json``)."""
-    from .scene import scene_from_dict
+    from coupler.scene import scene_from_dict
 
     info = read_case_info(case_dir)
     source = Path(info["scene_file"]) if info.get("scene_file") else None

@@ -27,16 +27,16 @@ from typing import TextIO
 
 import numpy as np
 
+from coupler.coupling.fluid import FluidFinished, FluidProcess
+from coupler.coupling.history import History
+from coupler.coupling.plate import plate_from_scene
+from coupler.exchange.protocol import Forces, Hello, Kind, Loads, ProtocolError, State
+from coupler.exchange.transport import Channel, FileChannel, SocketListener
+from coupler.foam.case import case_scene
+from coupler.foam.run import foam_environment, reconstruct_new_times
+from coupler.foam.times import time_directories, time_directory, time_slack
+from coupler.scene import Scene
 from peridynamics.stability import lattice_max_frequency
-
-from .case import case_scene
-from .fluid import FluidFinished, FluidProcess
-from .foam import foam_environment, reconstruct_new_times
-from .history import History
-from .plate import plate_from_scene
-from .protocol import Forces, Hello, Kind, Loads, ProtocolError, State
-from .scene import Scene
-from .transport import Channel, FileChannel, SocketListener
 
 __all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "added_mass_correction",
            "latest_checkpoint", "window_problem"]
@@ -76,20 +76,10 @@ def latest_checkpoint(case: Path) -> int | None:
             info = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError):
             continue  # not a complete checkpoint
-        if (case / "checkpoints" / f"solid_{w}.h5").exists() and _time_dir(case, info["fluid_time"]):
+        if (case / "checkpoints" / f"solid_{w}.h5").exists() and time_directory(case, info["fluid_time"]):
             best = w if best is None else max(best, w)
     return best
 
-
-def _time_dir(case: Path, t: float) -> Path | None:
-    for d in case.iterdir():
-        try:
-            # time folder names carry timePrecision (12) significant digits
-            if d.is_dir() and abs(float(d.name) - t) <= 1e-10 * max(1.0, abs(t)):
-                return d
-        except ValueError:
-            continue
-    return None
 
 
 class CoupledRun:
@@ -144,10 +134,10 @@ class CoupledRun:
         w = self.restart_window
         assert w is not None
         info = json.loads((self.case / "checkpoints" / f"coupler_{w}.json").read_text())
-        keep = _time_dir(self.case, info["fluid_time"])
+        keep = time_directory(self.case, info["fluid_time"])
         assert keep is not None
-        later = [d for d in self.case.iterdir() if d.is_dir() and _is_time(d.name)
-                 and float(d.name) > float(keep.name) + 1e-12]
+        later = [d for t, d in time_directories(self.case)
+                 if t > float(keep.name) + time_slack(float(keep.name))]
         if later:  # written after the checkpoint: kept aside, never deleted
             aside = self.case / "after_checkpoint" / time.strftime("%Y%m%d-%H%M%S")
             aside.mkdir(parents=True)
@@ -179,7 +169,7 @@ class CoupledRun:
             self.solid_channel = FileChannel(self.case / ex["directory"] / "solid",
                                              me="coupler", peer="solid", timeout=timeout)
         if self.launch:
-            cmd = [sys.executable, "-m", "coupler.solid_process", str(self.case)]
+            cmd = [sys.executable, "-m", "coupler.coupling.solid_process", str(self.case)]
             if self.restart_window is not None:
                 cmd += ["--restart", str(self.case / "checkpoints" /
                                          f"solid_{self.restart_window}.h5")]
@@ -571,10 +561,3 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
             return f"the fluid's time step collapsed from {last_dt:.3g} to {dt:.3g} T0"
     return None
 
-
-def _is_time(name: str) -> bool:
-    try:
-        float(name)
-    except ValueError:
-        return False
-    return True

@@ -1,6 +1,6 @@
 """The solid process: the numba peridynamics solver of a coupled case, driven by the coupler.
 
-Run as its own process (``erosim-solid-server CASE`` or ``python -m coupler.solid_process CASE``),
+Run as its own process (``erosim-solid-server CASE`` or ``python -m coupler.coupling.solid_process CASE``),
 as a cluster job script would. It builds the plate of the case's scene, connects to the
 coupler (socket ``exchange/solid.sock`` or frame files in ``exchange/solid/``), and serves:
 LOADS -> advance the window under those loads, answer STATE; SAVE -> write a checkpoint, answer
@@ -18,12 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
+from coupler.coupling.plate import Plate, plate_from_scene
+from coupler.exchange.protocol import Hello, Kind, Loads, ProtocolError, State
+from coupler.exchange.transport import Channel, FileChannel, SocketChannel
+from coupler.foam.case import case_scene
 from peridynamics.solid import InstabilityError, Solid
-
-from .case import case_scene
-from .plate import Plate, plate_from_scene
-from .protocol import Hello, Kind, Loads, ProtocolError, State
-from .transport import Channel, FileChannel, SocketChannel
 
 __all__ = ["build_solid", "connect", "main", "serve"]
 

@@ -26,7 +26,6 @@ Every problem raises :class:`FoamFileError` with the file's path in the message.
 from __future__ import annotations
 
 import gzip
-import math
 import re
 import warnings
 from pathlib import Path
@@ -34,13 +33,9 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
-    "KEPT_LOG",
     "FoamFileError",
-    "kept_log_path",
-    "list_time_directories",
     "read_internal_field",
     "read_scalar_entry",
-    "solver_logs",
 ]
 
 #: Components per value for the OpenFOAM list types this reader knows.
@@ -203,60 +198,4 @@ def read_scalar_entry(path: str | Path, key: str) -> float:
         raise FoamFileError(
             f"{path}: entry '{key}' is {match.group(1).decode()!r}, expected a number"
         ) from None
-
-
-def list_time_directories(case_dir: str | Path) -> list[tuple[float, Path]]:
-    """List the time directories of a case root, sorted by time.
-
-    Parameters
-    ----------
-    case_dir : str or Path
-        The case directory. Only its own time directories count (``processor*``
-        directories of an unreconstructed parallel run are not searched).
-
-    Returns
-    -------
-    list of (float, Path)
-        ``(time, directory)`` pairs for every sub-directory whose name is a finite number.
-    """
-    times = []
-    for entry in Path(case_dir).iterdir():
-        if not entry.is_dir():
-            continue
-        try:
-            time = float(entry.name)
-        except ValueError:
-            continue
-        if math.isfinite(time):
-            times.append((time, entry))
-    times.sort(key=lambda item: item[0])
-    return times
-
-
-KEPT_LOG = "log.{app}.until_{time}"  # an earlier run's log, its steps valid up to time
-
-
-def kept_log_path(case_dir: str | Path, app: str, time: float) -> Path:
-    """Where :func:`coupler.foam.keep_earlier_log` keeps the log of a run continued at time."""
-    return Path(case_dir) / KEPT_LOG.format(app=app, time=f"{time:.12g}")
-
-
-def solver_logs(case_dir: str | Path, app: str = "pimpleFoam") -> list[tuple[float, Path]]:
-    """An application's logs in run order, each with the time up to which its steps hold.
-
-    The kept logs of earlier runs (:func:`kept_log_path`) in the order they were last written,
-    then ``log.<app>``, the latest run (valid to its end: ``math.inf``).
-    """
-    case_dir = Path(case_dir)
-    prefix = KEPT_LOG.format(app=app, time="")
-    kept = []
-    for path in case_dir.glob(prefix + "*"):
-        try:
-            kept.append((path.stat().st_mtime, float(path.name[len(prefix):]), path))
-        except ValueError:
-            continue
-    logs = [(until, path) for _, until, path in sorted(kept)]
-    if (case_dir / f"log.{app}").is_file():
-        logs.append((math.inf, case_dir / f"log.{app}"))
-    return logs
 

@@ -3,7 +3,7 @@
 The wire format is written down once in ``openfoam_case/src/immersedBoundaryForce/PROTOCOL.md``,
 next to its C++ implementation (``couplerChannel.C``); this module is the Python end. A frame is
 a 24-byte little-endian header (magic ``ERSM``, version, kind, reserved, payload length) and its
-payload. Transports (socket, file buffers) are in :mod:`coupler.transport`.
+payload. Transports (socket, file buffers) are in :mod:`coupler.exchange.transport`.
 """
 
 from __future__ import annotations

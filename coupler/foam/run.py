@@ -24,7 +24,9 @@ from typing import TextIO
 
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
-from .foamio import kept_log_path
+from coupler.foam.errors import FoamError
+from coupler.foam.records import keep_earlier_log
+from coupler.foam.times import latest_time, time_slack
 
 __all__ = [
     "FoamError",
@@ -35,11 +37,7 @@ __all__ = [
     "run_case",
 ]
 
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
-
-
-class FoamError(RuntimeError):
-    """An OpenFOAM application failed or became unstable."""
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
 def project_root() -> Path:
@@ -229,34 +227,6 @@ def _uses_cell_zone(case_dir: Path) -> bool:
                for v in options.content.values())
 
 
-def _latest_time(case_dir: Path) -> float:
-    times = []
-    for d in case_dir.iterdir():
-        try:
-            times.append(float(d.name))
-        except ValueError:
-            continue
-    return max(times, default=0.0)
-
-
-def keep_earlier_log(case_dir: Path, app: str = "pimpleFoam") -> Path | None:
-    """Keep ``log.<app>`` of an earlier run before a continued run writes its own.
-
-    A case with written times continues from the latest one, t; the earlier log is renamed
-    ``log.<app>.until_<t>`` (its steps up to t stay valid; readers such as
-    :func:`coupler.stats.mean_pressure_gradient` join them). Returns the kept log's path, or
-    None when there is nothing to keep (no log, or a start from t = 0).
-    """
-    case_dir = Path(case_dir)
-    log = case_dir / f"log.{app}"
-    latest = _latest_time(case_dir)
-    if not log.is_file() or latest <= 0:
-        return None
-    kept = kept_log_path(case_dir, app, latest)
-    log.replace(kept)  # a second attempt from the same time supersedes the first
-    return kept
-
-
 def prepare_mesh(case_dir: Path) -> None:
     """blockMesh (and topoSet for the fluid zone above a plate) unless the mesh exists."""
     if not (case_dir / "constant" / "polyMesh" / "faces").exists():
@@ -306,11 +276,11 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
     prepare_mesh(case_dir)
     control = ParsedParameterFile(str(case_dir / "system" / "controlDict"))
     end_time = float(control["endTime"])
-    if _latest_time(case_dir) >= end_time - 1e-12:
+    if latest_time(case_dir) >= end_time - time_slack(end_time):
         if stream is not None:
             print(f"[erosim] {case_dir}: already at endTime = {end_time:g}; raise [time] end_time "
                   "to continue", file=stream)
-        return SolverProgress(time=_latest_time(case_dir), end_time=end_time)
+        return SolverProgress(time=latest_time(case_dir), end_time=end_time)
     max_co = float(control["maxCo"]) if "maxCo" in control else None
     progress = SolverProgress(end_time=end_time)
     keep_earlier_log(case_dir)
@@ -328,35 +298,3 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
                         report_every=report_every, max_courant=max_co, check=check)
     return progress
 
-
-def read_ibm_forces(case_dir: Path, name: str = "ibm"):
-    """The immersed-boundary option's per-step record, joined across continued runs.
-
-    Rows of ``postProcessing/<name>/forces.dat`` (a run from t = 0) and of every
-    ``forces_<startTime>.dat`` (a run continued from a written time): time, Fx, Fy, Fz (the
-    fluid's force on the body per unit density), the marker residual and the active markers.
-    A later start replaces the rows an earlier file holds from that time on (a restart from an
-    earlier checkpoint repeats those steps). FoamError if there is no record.
-    """
-    import numpy as np
-
-    folder = Path(case_dir) / "postProcessing" / name
-    files = []
-    for path in folder.glob("forces*.dat"):
-        match = re.fullmatch(r"forces(?:_(.+))?\.dat", path.name)
-        if match:
-            files.append((_float(match.group(1)) if match.group(1) else 0.0, path))
-    if not files:
-        raise FoamError(f"no forces*.dat in {folder}: was the immersed-boundary option loaded?")
-    rows = None
-    for start, path in sorted(files):
-        block = np.loadtxt(path, ndmin=2)
-        if block.size == 0:
-            continue
-        if rows is None:
-            rows = block
-        else:
-            rows = np.vstack([rows[rows[:, 0] <= start + 1e-9 * max(1.0, start)], block])
-    if rows is None:
-        raise FoamError(f"{folder}: the forces files hold no rows yet")
-    return rows

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -36,13 +35,9 @@ from typing import Any
 
 import numpy as np
 
-from coupler.foamio import (
-    FoamFileError,
-    list_time_directories,
-    read_internal_field,
-    read_scalar_entry,
-    solver_logs,
-)
+from coupler.foam.fields import FoamFileError, read_internal_field, read_scalar_entry
+from coupler.foam.records import pressure_gradient_per_step, solver_logs
+from coupler.foam.times import time_directories, time_slack
 
 __all__ = [
     "KAPPA",
@@ -427,15 +422,11 @@ def select_window(
         The chosen times (possibly empty).
     """
 
-    # Tolerance for matching a time given on the command line to a directory name.
-    def slack(t: float) -> float:
-        return 1e-9 * max(1.0, abs(t))
-
-    chosen = [t for t in times if t_end is None or t <= t_end + slack(t_end)]
+    chosen = [t for t in times if t_end is None or t <= t_end + time_slack(t_end)]
     if t_start is None:
         chosen = [t for t in chosen if t != 0.0]
         return chosen[len(chosen) // 2 :]
-    return [t for t in chosen if t >= t_start - slack(t_start)]
+    return [t for t in chosen if t >= t_start - time_slack(t_start)]
 
 
 def plane_moments(velocity: np.ndarray, geometry: ChannelGeometry) -> tuple[np.ndarray, np.ndarray]:
@@ -616,34 +607,6 @@ def _fold_walls(
     )
 
 
-_LOG_LINE = re.compile(rb"^Time = (\S+)\s*$|pressure gradient = ([-+0-9.eE]+)", re.MULTILINE)
-
-
-def _case_pressure_gradient(case_dir: Path) -> dict[float, float]:
-    """Per time step the gradient, joined over the kept logs of earlier runs.
-
-    Each run started from the time its predecessor's log was cut at: the steps after that time
-    are replaced by the run's own (a restart from an earlier time supersedes them).
-    """
-    gradients: dict[float, float] = {}
-    start = -math.inf
-    for until, log in solver_logs(case_dir):
-        slack = 1e-9 * max(1.0, abs(start)) if math.isfinite(start) else 0.0
-        gradients = {t: g for t, g in gradients.items() if t <= start + slack}
-        gradients.update({t: g for t, g in _log_pressure_gradient(log).items()
-                          if start + slack < t <= until + slack})
-        start = until
-    return gradients
-
-
-def pressure_gradient_series(case_dir: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """The mean pressure gradient per solver time step: (times, gradients), from the solver's
-    logs joined over continued runs (empty arrays when there is no log)."""
-    per_step = _case_pressure_gradient(Path(case_dir))
-    times = np.array(sorted(per_step))
-    return times, np.array([per_step[t] for t in times])
-
-
 def mean_with_error(series: np.ndarray, dt: float) -> dict[str, float]:
     """Mean of an evenly sampled, correlated series with its standard error.
 
@@ -669,21 +632,6 @@ def mean_with_error(series: np.ndarray, dt: float) -> dict[str, float]:
     integral = max(integral, 0.5 * dt)
     return {"mean": float(x.mean()), "sd": math.sqrt(var), "integral_time": integral,
             "standard_error": math.sqrt(var * 2 * integral / (n * dt))}
-
-
-def _log_pressure_gradient(log: Path) -> dict[float, float]:
-    """Map each solver time step in ``log.pimpleFoam`` to the last gradient printed in it."""
-    gradients: dict[float, float] = {}
-    time = None
-    for match in _LOG_LINE.finditer(log.read_bytes()):
-        if match.group(1) is not None:
-            try:
-                time = float(match.group(1))
-            except ValueError:
-                time = None
-        elif time is not None:
-            gradients[time] = float(match.group(2))  # later correctors/restarts override
-    return gradients
 
 
 def mean_pressure_gradient(
@@ -716,18 +664,18 @@ def mean_pressure_gradient(
     """
     case_dir = Path(case_dir)
     if solver_logs(case_dir) and len(times) > 1:
-        per_step = _case_pressure_gradient(case_dir)
+        per_step = pressure_gradient_per_step(case_dir)
         steps = np.array(sorted(per_step))
         if steps.size > 1:
             dt = np.diff(steps, prepend=steps[0] - (steps[1] - steps[0]))
-            slack = 1e-9 * max(1.0, abs(times[-1]))
+            slack = time_slack(times[-1])
             inside = (steps > times[0] + slack) & (steps <= times[-1] + slack)
             if inside.any():
                 values = np.array([per_step[t] for t in steps[inside]])
                 mean = float(np.sum(values * dt[inside]) / np.sum(dt[inside]))
                 return mean, f"{SOLVER_LOG} ({int(inside.sum())} time steps, dt-weighted)"
     values = []
-    for time, directory in list_time_directories(case_dir):
+    for time, directory in time_directories(case_dir):
         if time not in times:
             continue
         props = directory / "uniform" / f"{option_name}Properties"
@@ -774,7 +722,7 @@ def compute_statistics(
     """
     case_dir = Path(case_dir)
     geometry = load_channel_geometry(case_dir)
-    written = list_time_directories(case_dir)
+    written = time_directories(case_dir)
     if not written:
         hint = ""
         if any(case_dir.glob("processor*")):
@@ -1186,7 +1134,7 @@ def run_stats(
     path = Path(output) if output is not None else Path(case_dir) / DEFAULT_OUTPUT
     outputs = [write_statistics_hdf5(stats, path, comparison)]
     if plots:
-        from coupler.plots import plot_statistics
+        from coupler.channel.plots import plot_statistics
 
         outputs += plot_statistics(stats, path.parent, load_mkm_chan180())
     summary = summary_dict(stats, comparison, outputs)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from coupler.stats import KAPPA, LOG_LAW_B, ChannelStatistics, MKMReference
+from coupler.channel.stats import KAPPA, LOG_LAW_B, ChannelStatistics, MKMReference
 
 __all__ = ["plot_mean_velocity", "plot_rms", "plot_shear_stress", "plot_statistics"]
 

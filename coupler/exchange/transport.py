@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Self
 
-from .protocol import (
+from coupler.exchange.protocol import (
     HEADER,
     MAGIC,
     PROTOCOL_VERSION,

@@ -13,12 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from coupler.exchange.protocol import Markers
+from coupler.scaling import Scaling
+from coupler.scene import Scene
 from peridynamics.body import Body
 from peridynamics.material import PMBMaterial
-
-from .protocol import Markers
-from .scaling import Scaling
-from .scene import Scene
 
 __all__ = ["Plate", "plate_from_scene", "scaling_from_scene"]
 

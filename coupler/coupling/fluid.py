@@ -12,18 +12,18 @@ import subprocess
 from pathlib import Path
 from typing import Self
 
-from .case import read_case_info
-from .foam import (
+from coupler.exchange.protocol import Forces, Hello, Kind, Markers, ProtocolError
+from coupler.exchange.transport import Channel, FileChannel, SocketListener
+from coupler.foam.case import read_case_info
+from coupler.foam.records import keep_earlier_log
+from coupler.foam.run import (
     FoamError,
     check_subdomains,
     decompose,
     foam_environment,
-    keep_earlier_log,
     prepare_mesh,
     reconstruct_new_times,
 )
-from .protocol import Forces, Hello, Kind, Markers, ProtocolError
-from .transport import Channel, FileChannel, SocketListener
 
 __all__ = ["FluidFinished", "FluidProcess"]
 

@@ -1,0 +1,50 @@
+"""The coupled laminar scene's history is the one the coupler wrote before its code was moved.
+
+``tests/data/coupled_laminar_reference.npz`` was written once, by the coupler at commit f181656
+(before the coupling, channel and foam packages were split), from ``coupled_laminar_shear.toml``
+run to t = 3 T0 with 2 spin-up windows, once with each scheme. Restructuring the code must not
+change what a run computes: every recorded quantity (times, forces, loads, displacements, damage,
+the exposed surface) must come back the same.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from coupler.coupling.run import CoupledRun
+from coupler.foam.case import write_case
+from coupler.scene import scene_from_dict
+
+pytestmark = pytest.mark.openfoam
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENE = ROOT / "workflows" / "scenes" / "coupled_laminar_shear.toml"
+REFERENCE = Path(__file__).resolve().parent / "data" / "coupled_laminar_reference.npz"
+WINDOW_FIELDS = ["index", "time", "time_s", "duration", "steps", "coupled", "force", "force_n",
+                 "solid_load_n", "eroded", "bonds_broken", "residual"]
+ARRAYS = ["surface_loads", "surface_displacement", "damage", "exposed_particle", "exposed_loads"]
+
+
+@pytest.mark.parametrize("scheme", ["serial", "parallel"])
+def test_coupled_laminar_history_equals_the_reference(tmp_path, scheme):
+    raw = tomllib.loads(SCENE.read_text())
+    raw["time"]["end_time"] = 3.0
+    raw["coupling"].update(scheme=scheme, spinup_windows=2, checkpoint_every=100)
+    write_case(scene_from_dict(raw), tmp_path)
+    summary = CoupledRun(tmp_path, stream=None).run()
+    assert summary.ended_by == "end time"
+    with np.load(REFERENCE) as ref, h5py.File(tmp_path / "history.h5") as h:
+        names = [f"windows/{f}" for f in WINDOW_FIELDS] + ARRAYS
+        for name in names:
+            expected, got = ref[f"{scheme}/{name}"], h[name][:]
+            assert got.shape == expected.shape, name
+            # 1e-10 relative to the field's largest value: the same arithmetic in the same
+            # order gives identical bits on one machine (seen: equal); the margin covers a
+            # CPU whose numba build vectorises the solid's sums differently.
+            scale = max(float(np.abs(expected).max(initial=0.0)), 1e-300)
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-10 * scale, err_msg=name)
