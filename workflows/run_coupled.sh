@@ -23,34 +23,33 @@ if [ -z "$restart" ]; then
   "$erosim" case "$scene" -o "$run" --np "$np"
 fi
 cd "$run"
-# The mesh, the fluid zone above the plate, the decomposition (what Allrun does)
-[ -f constant/polyMesh/faces ] || { blockMesh > log.blockMesh 2>&1 && topoSet > log.topoSet 2>&1; }
-
-# A parallel fluid writes its checkpoints into processor*/: bring them to the case first
-if [ -n "$restart" ] && [ -d processor0 ]; then
-  reconstructPar -newTimes > log.reconstructPar 2>&1
+py="$root/.venv/bin/python"
+# Every step below asks erosim's Python, so that this script starts the fluid as `erosim run` does.
+solid_args=()
+if [ -n "$restart" ]; then
+  # a parallel fluid writes its checkpoints into processor*/: bring them to the case first,
+  # then the solid restarts from the latest checkpoint that is complete (coupler, solid, fluid)
+  "$py" -m coupler.foam.run finish .
+  solid_checkpoint=$("$py" -m coupler.coupling.checkpoint .) \
+    || { echo "[run] no complete checkpoint in $run to restart from" >&2; exit 1; }
+  solid_args=(--restart "$solid_checkpoint")
 fi
 
 # 1. the coupler: it creates the sockets in exchange/ and waits for both solvers
 "$erosim" run "$scene" -o . --np "$np" --attach $restart > log.coupler 2>&1 &
 coupler=$!
-sleep 2
+sleep 2  # the coupler sets a restart's time folders aside before the fluid is decomposed
+# 2. the fluid: mesh if missing, decomposition, the earlier log kept; then pimpleFoam
+#    (connects to exchange/fluid.sock)
+"$py" -m coupler.foam.run prepare . --np "$np"
 if [ "$np" -gt 1 ]; then
-  rm -rf processor*
-  decomposePar -force -latestTime > log.decomposePar 2>&1
   fluid_cmd=(mpirun -np "$np" pimpleFoam -parallel)
 else
   fluid_cmd=(pimpleFoam)
 fi
-# 2. the fluid (connects to exchange/fluid.sock)
 "${fluid_cmd[@]}" > log.pimpleFoam 2>&1 &
 fluid=$!
-# 3. the solid (connects to exchange/solid.sock); with --restart the coupler says which checkpoint
-solid_args=()
-if [ -n "$restart" ]; then
-  last=$(ls checkpoints/coupler_*.json 2>/dev/null | sed 's/.*coupler_\([0-9]*\)\.json/\1/' | sort -n | tail -1)
-  [ -n "$last" ] && solid_args=(--restart "checkpoints/solid_$last.h5")
-fi
+# 3. the solid (connects to exchange/solid.sock)
 "$root/.venv/bin/erosim-solid-server" . "${solid_args[@]}" > log.solid 2>&1 &
 solid=$!
 
@@ -58,8 +57,8 @@ status=0
 wait "$coupler" || status=$?
 wait "$fluid" || true
 wait "$solid" || true
-if [ "$np" -gt 1 ] && [ -d processor0 ]; then
-  reconstructPar -newTimes >> log.reconstructPar 2>&1 || echo "[run] reconstructPar failed: see log.reconstructPar" >&2
+if [ "$np" -gt 1 ]; then
+  "$py" -m coupler.foam.run finish . || echo "[run] reconstructing the new times failed: see log.reconstructPar" >&2
 fi
 if [ "$status" -ne 0 ]; then
   echo "[run] the coupler ended with status $status; last lines of log.coupler:" >&2

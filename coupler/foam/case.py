@@ -439,26 +439,17 @@ def _write_initial_fields(case_dir: Path, scene: Scene) -> None:
 
 
 _ALLRUN = """#!/usr/bin/env bash
-# Run this case without erosim: mesh, (decompose), pimpleFoam, (reconstruct). Logs: log.<app>.
-# Needs the OpenFOAM v1912 environment: erosim's workflows/env.sh is sourced when EROSIM_ROOT is set.
+# Run this case as erosim does: mesh, (decompose), pimpleFoam, (reconstruct); logs: log.<app>.
+# The sequence is erosim's own (python -m coupler.foam.run), so this script and every other way
+# of starting the fluid do the same. EROSIM_ROOT: the erosim checkout (default: the one that
+# wrote this case). The number of ranks is the case's numberOfSubdomains.
 set -euo pipefail
 cd "$(dirname "$0")"
-if [ -n "${{EROSIM_ROOT:-}}" ]; then . "$EROSIM_ROOT/workflows/env.sh"; fi
-command -v pimpleFoam >/dev/null || {{ echo "pimpleFoam not found: source workflows/env.sh" >&2; exit 1; }}
-run() {{ local app=$1; shift; echo "running $app"; "$app" "$@" > "log.$app" 2>&1 || {{ tail -20 "log.$app"; exit 1; }}; }}
-if [ ! -f constant/polyMesh/faces ]; then
-    run blockMesh
-    if grep -q "selectionMode *cellZone" constant/fvOptions; then run topoSet; fi
-fi
+root="${{EROSIM_ROOT:-{root}}}"
+[ -f "$root/workflows/env.sh" ] || {{ echo "no erosim checkout at $root: set EROSIM_ROOT" >&2; exit 1; }}
+. "$root/workflows/env.sh"
 n=$(foamDictionary -entry numberOfSubdomains -value system/decomposeParDict 2>/dev/null || echo 1)
-if [ "$n" -gt 1 ]; then
-    run decomposePar -force -latestTime
-    echo "running pimpleFoam on $n ranks"
-    mpirun -np "$n" pimpleFoam -parallel > log.pimpleFoam 2>&1 || {{ tail -20 log.pimpleFoam; exit 1; }}
-    run reconstructPar -newTimes
-else
-    run pimpleFoam
-fi
+exec "$root/.venv/bin/python" -m coupler.foam.run run . --np "$n"
 """
 
 _ALLCLEAN = """#!/usr/bin/env bash
@@ -473,7 +464,7 @@ done
 
 
 def _write_scripts(case_dir: Path) -> None:
-    for name, text in (("Allrun", _ALLRUN.format()), ("Allclean", _ALLCLEAN)):
+    for name, text in (("Allrun", _ALLRUN.format(root=TEMPLATE_DIR.parents[1])), ("Allclean", _ALLCLEAN)):
         path = case_dir / name
         if not path.exists():
             path.write_text(text)

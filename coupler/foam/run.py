@@ -131,6 +131,23 @@ def _tail(path: Path, lines: int = 25) -> str:
         return "(no log)"
 
 
+def application_command(app: str, nranks: int = 1, args: list[str] | None = None) -> list[str]:
+    """The command line of an OpenFOAM application: ``app args`` on one rank, else
+    ``mpirun --oversubscribe -np nranks app args -parallel``."""
+    cmd = [app, *(args or [])]
+    if nranks > 1:
+        mpirun = shutil.which("mpirun", path=foam_environment().get("PATH"))
+        if mpirun is None:
+            raise FoamError("mpirun not found: install openmpi-bin (workflows/setup.sh)")
+        cmd = [mpirun, "--oversubscribe", "-np", str(nranks), *cmd, "-parallel"]
+    return cmd
+
+
+def fluid_command(nranks: int = 1) -> list[str]:
+    """The fluid solver's command line (pimpleFoam, under mpirun when ``nranks`` > 1)."""
+    return application_command("pimpleFoam", nranks)
+
+
 def run_application(
     app: str,
     case_dir: Path,
@@ -160,12 +177,7 @@ def run_application(
         Called on each time step with the progress; a returned string stops the run with it.
     """
     env = foam_environment()
-    cmd = [app, *(args or [])]
-    if nranks > 1:
-        mpirun = shutil.which("mpirun", path=env.get("PATH"))
-        if mpirun is None:
-            raise FoamError("mpirun not found: install openmpi-bin (workflows/setup.sh)")
-        cmd = [mpirun, "--oversubscribe", "-np", str(nranks), *cmd, "-parallel"]
+    cmd = application_command(app, nranks, args)
     log_path = case_dir / f"log.{app}"
     progress = progress or SolverProgress()
     last_report = monotonic()
@@ -235,6 +247,30 @@ def prepare_mesh(case_dir: Path) -> None:
             run_application("topoSet", case_dir, stream=None)
 
 
+def prepare_fluid(case_dir: Path, nranks: int = 1) -> None:
+    """Everything before the fluid solver starts: the mesh (if missing), the decomposition of the
+    latest time (if parallel, after checking the case is split into ``nranks``), and the earlier
+    run's log kept (a continued run writes its own).
+
+    The one sequence for every way the fluid is started: :func:`run_case`, the coupled run's
+    fluid peer, the case's ``Allrun`` and ``workflows/run_coupled.sh`` (both through
+    ``python -m coupler.foam.run prepare``). A restart of a parallel run reconstructs the times
+    its processor folders hold first (:func:`finish_fluid`), so that it decomposes the latest.
+    """
+    case_dir = Path(case_dir)
+    prepare_mesh(case_dir)
+    if nranks > 1:
+        check_subdomains(case_dir, nranks)
+        decompose(case_dir)
+    keep_earlier_log(case_dir)
+
+
+def finish_fluid(case_dir: Path) -> None:
+    """Everything after the fluid solver ends (normally or not): the times a parallel run wrote
+    into its processor folders reconstructed into the case (:func:`reconstruct_new_times`)."""
+    reconstruct_new_times(Path(case_dir))
+
+
 def decompose(case_dir: Path) -> None:
     """decomposePar of the latest time, replacing any earlier decomposition."""
     for proc_dir in case_dir.glob("processor*"):
@@ -267,7 +303,7 @@ def reconstruct_new_times(case_dir: Path) -> None:
 def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout,
              report_every: float = 5.0,
              check: Callable[[SolverProgress], str | None] | None = None) -> SolverProgress:
-    """Mesh (if needed), decompose (if parallel), run pimpleFoam, reconstruct.
+    """Run a fluid-only case: :func:`prepare_fluid`, pimpleFoam, :func:`finish_fluid`.
 
     The case's dictionaries are used as they are on disk. A case with written times continues
     from the latest one (``startFrom latestTime``).
@@ -283,18 +319,44 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
         return SolverProgress(time=latest_time(case_dir), end_time=end_time)
     max_co = float(control["maxCo"]) if "maxCo" in control else None
     progress = SolverProgress(end_time=end_time)
-    keep_earlier_log(case_dir)
-    if nranks > 1:
-        check_subdomains(case_dir, nranks)
-        decompose(case_dir)
-        try:
-            run_application("pimpleFoam", case_dir, nranks=nranks, progress=progress,
-                            stream=stream, report_every=report_every, max_courant=max_co,
-                            check=check)
-        finally:
-            reconstruct_new_times(case_dir)  # keep what was written even if the solver failed
-    else:
-        run_application("pimpleFoam", case_dir, progress=progress, stream=stream,
-                        report_every=report_every, max_courant=max_co, check=check)
+    prepare_fluid(case_dir, nranks)
+    try:
+        run_application("pimpleFoam", case_dir, nranks=nranks, progress=progress,
+                        stream=stream, report_every=report_every, max_courant=max_co,
+                        check=check)
+    finally:
+        if nranks > 1:
+            finish_fluid(case_dir)  # keep what was written even if the solver failed
     return progress
 
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m coupler.foam.run {prepare,finish,run} CASE [--np N]``: the fluid's start and
+    end sequence for shell scripts (the case's Allrun, workflows/run_coupled.sh)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m coupler.foam.run",
+                                     description="the fluid's start and end sequence, as erosim runs it")
+    parser.add_argument("step", choices=("prepare", "finish", "run"),
+                        help="prepare: mesh, decompose, keep the earlier log; finish: "
+                             "reconstruct a parallel run's new times; run: all three around "
+                             "pimpleFoam, with progress")
+    parser.add_argument("case", type=Path, help="the case folder")
+    parser.add_argument("--np", type=int, default=1, help="MPI ranks of the fluid (default 1)")
+    args = parser.parse_args(argv)
+    try:
+        if args.step == "prepare":
+            prepare_fluid(args.case, args.np)
+        elif args.step == "finish":
+            finish_fluid(args.case)
+        else:
+            run_case(args.case, args.np)
+    except FoamError as exc:
+        print(f"[erosim] error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
