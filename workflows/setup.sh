@@ -46,10 +46,12 @@ if [ ! -f "$foam_tree/.erosim-extracted" ]; then
   tarball="$third_party/openfoam_$foam_version.orig.tar.bz2"
   if [ ! -f "$tarball" ]; then
     src_list=/etc/apt/sources.list.d/erosim-deb-src.sources
-    if [ ! -f "$src_list" ]; then
+    # a deb-src entry with the URIs of the machine's own bookworm sources (a mirror or proxy
+    # keeps working); none is added when the machine has one already
+    entry=$("$root/workflows/deb_src_entry.sh") || fail "cannot derive a deb-src entry from /etc/apt (see above)"
+    if [ ! -f "$src_list" ] && [ -n "$entry" ]; then
       say "adding a deb-src entry for bookworm main ($src_list)"
-      printf 'Types: deb-src\nURIs: http://deb.debian.org/debian\nSuites: bookworm\nComponents: main\nSigned-By: /usr/share/keyrings/debian-archive-keyring.gpg\n' \
-        | as_root tee "$src_list" >/dev/null
+      printf '%s\n' "$entry" | as_root tee "$src_list" >/dev/null
       as_root apt-get update >>"$log_dir/apt.log" 2>&1 || { tail -20 "$log_dir/apt.log"; fail "apt-get update (deb-src) failed"; }
     fi
     say "downloading the openfoam source package (45 MB)"
