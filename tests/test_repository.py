@@ -1,0 +1,99 @@
+"""The house rules a newcomer relies on: the repository stands alone, every unit fits in one's
+head, and the packages import one way."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MAX_LINES = 600  # "no file over about 600 lines" (the project's style)
+README_LINES = 250  # README is the entry point; the rest lives in docs/
+
+
+def tracked(*patterns: str) -> list[Path]:
+    out = subprocess.run(["git", "ls-files", *patterns], cwd=ROOT, capture_output=True,
+                         text=True, check=True).stdout.split()
+    return [ROOT / p for p in out]
+
+
+def test_nothing_cites_files_outside_the_repository():
+    for needle in ("SPEC.md", "shared/docs"):
+        found = subprocess.run(["git", "grep", "-n", "--cached", needle, "--", ".",
+                                ":!tests/test_repository.py"], cwd=ROOT,
+                               capture_output=True, text=True, check=False).stdout
+        assert found == "", f"{needle} is cited:\n{found}"
+
+
+def test_no_source_file_is_over_600_lines():
+    long = {str(p.relative_to(ROOT)): n for p in tracked("*.py", "*.C", "*.H", "*.sh")
+            if (n := len(p.read_text().splitlines())) > MAX_LINES}
+    assert long == {}
+
+
+def test_the_readme_is_an_entry_point():
+    assert len((ROOT / "README.md").read_text().splitlines()) <= README_LINES
+
+
+def imports_of(path: Path, package_root: Path) -> set[str]:
+    """The modules a module imports, lazy imports inside functions included (a deferred import
+    hides a circle, it does not remove it); imports for type checkers only are left out."""
+    module = ".".join(path.relative_to(package_root).with_suffix("").parts)
+    if module.endswith(".__init__"):
+        module = module[: -len(".__init__")]
+        base = module.split(".")
+    else:
+        base = module.split(".")[:-1]
+    tree = ast.parse(path.read_text())
+    typing_only = {id(n) for block in ast.walk(tree) if isinstance(block, ast.If)
+                   and "TYPE_CHECKING" in ast.unparse(block.test)
+                   for n in ast.walk(block)}
+    found = set()
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = base[: len(base) - node.level + 1]
+                name = ".".join(parts + ([node.module] if node.module else []))
+            else:
+                name = node.module or ""
+            found.add(name)
+            found.update(f"{name}.{alias.name}" for alias in node.names)
+        elif isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+    return found
+
+
+def test_no_import_circle_in_coupler_or_peridynamics():
+    modules = {}
+    for path in tracked("coupler/*.py", "peridynamics/*.py"):
+        name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+        modules[name.removesuffix(".__init__")] = path
+    graph = {}
+    for name, path in modules.items():
+        # a package's __init__ re-exporting its modules is not an edge back into them
+        targets = {m for m in imports_of(path, ROOT) if m in modules and m != name}
+        graph[name] = {t for t in targets if not (name + ".").startswith(t + ".")}
+    cycles = []
+
+    def visit(node, stack, done):
+        if node in stack:
+            cycles.append(stack[stack.index(node):] + [node])
+            return
+        if node in done:
+            return
+        done.add(node)
+        for nxt in sorted(graph[node]):
+            visit(nxt, [*stack, node], done)
+
+    done: set[str] = set()
+    for start in sorted(graph):
+        visit(start, [], done)
+    assert cycles == [], "import circles: " + "; ".join(" -> ".join(c) for c in cycles)
+
+
+def test_peridynamics_imports_nothing_from_coupler():
+    for path in tracked("peridynamics/*.py"):
+        assert not any(m.split(".")[0] == "coupler" for m in imports_of(path, ROOT)), path
