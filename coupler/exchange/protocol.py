@@ -18,6 +18,7 @@ import numpy as np
 __all__ = [
     "HEADER",
     "MAGIC",
+    "MAX_PAYLOAD",
     "PROTOCOL_VERSION",
     "Forces",
     "Hello",
@@ -36,6 +37,7 @@ MAGIC = b"ERSM"
 PROTOCOL_VERSION = 1
 HEADER = struct.Struct("<4sIIIQ")
 MAX_PAYLOAD = 1 << 31
+"""The protocol's largest payload [bytes]; a channel may expect less (``Channel.max_payload``)."""
 
 
 class Kind(enum.IntEnum):
@@ -65,8 +67,12 @@ def encode_frame(kind: Kind, payload: bytes = b"", version: int = PROTOCOL_VERSI
     return HEADER.pack(MAGIC, version, int(kind), 0, len(payload)) + payload
 
 
-def decode_header(header: bytes) -> tuple[Kind, int]:
-    """Check a 24-byte header; return the kind and the payload length."""
+def decode_header(header: bytes, max_payload: int = MAX_PAYLOAD) -> tuple[Kind, int]:
+    """Check a 24-byte header; return the kind and the payload length.
+
+    ``max_payload``: the largest payload the receiver expects [bytes]; a longer one is refused
+    before it is read (a receiver's memory stays bounded whatever a peer claims).
+    """
     if len(header) != HEADER.size:
         raise ProtocolError(f"short frame header: {len(header)} of {HEADER.size} bytes")
     magic, version, kind, _, length = HEADER.unpack(header)
@@ -80,8 +86,9 @@ def decode_header(header: bytes) -> tuple[Kind, int]:
         kind = Kind(kind)
     except ValueError:
         raise ProtocolError(f"unknown message kind {kind}") from None
-    if length > MAX_PAYLOAD:
-        raise ProtocolError(f"implausible payload length {length}")
+    if length > max_payload:
+        raise ProtocolError(f"{kind.name} frame announces {length} payload bytes, more than the "
+                            f"{max_payload} this receiver expects")
     return kind, length
 
 
@@ -95,6 +102,8 @@ class _Reader:
         self.buf, self.pos, self.what = payload, 0, what
 
     def take(self, n: int) -> bytes:
+        if n < 0:
+            raise ProtocolError(f"{self.what} payload announces a negative array length")
         if self.pos + n > len(self.buf):
             raise ProtocolError(f"{self.what} payload too short: needed {self.pos + n} bytes, "
                                 f"got {len(self.buf)}")

@@ -2,9 +2,11 @@
 
 The coupler is the listening side. The socket lives in a folder only its owner can enter and is
 itself mode 0600. File buffers are for file systems shared between machines: each frame is one
-file ``<dir>/<from>_to_<to>.<seq>.frame``, written as ``.tmp`` and renamed. Every receive has a
-timeout; a closed peer, a vanished peer process, a timeout or a malformed frame raises
-:class:`~coupler.protocol.ProtocolError` with a message that says which.
+file ``<dir>/<from>_to_<to>.<seq>.frame`` (mode 0600, in a 0700 folder), written as ``.tmp`` and
+renamed. Every receive has a timeout; a closed peer, a vanished peer process, a timeout or a
+malformed frame raises :class:`~coupler.exchange.protocol.ProtocolError` with a message that
+names the peer and the frame. A channel refuses a payload longer than it expects
+(:attr:`Channel.max_payload`) before reading it, so a peer cannot make it allocate without bound.
 """
 
 from __future__ import annotations
@@ -12,12 +14,14 @@ from __future__ import annotations
 import os
 import socket
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Self
+from typing import Self, TypeVar
 
 from coupler.exchange.protocol import (
     HEADER,
     MAGIC,
+    MAX_PAYLOAD,
     PROTOCOL_VERSION,
     Kind,
     PeerError,
@@ -28,12 +32,34 @@ from coupler.exchange.protocol import (
 
 __all__ = ["Channel", "FileChannel", "SocketChannel", "SocketListener"]
 
+T = TypeVar("T")
+
 
 class Channel:
     """One end of a frame channel."""
 
     peer = "peer"
     me = "coupler"
+    max_payload = MAX_PAYLOAD
+    """The largest payload this end accepts [bytes]; set it from the sizes it expects."""
+
+    def expect(self, kind: Kind, decode: Callable[[bytes], T] | None = None,
+               timeout: float | None = None) -> T | bytes:
+        """The next frame, which must be ``kind``, decoded by ``decode`` (the payload if None).
+
+        Anything else (another kind, a payload that does not decode) tells the peer we give up
+        and raises a :class:`ProtocolError` that names the peer and the frame.
+        """
+        got, payload = self.receive(timeout)
+        if got != kind:
+            self.fail(f"expected {kind.name} from the {self.peer}, received {got.name}")
+        if decode is None:
+            return payload
+        try:
+            return decode(payload)
+        except ProtocolError as exc:
+            self.fail(f"{kind.name} from the {self.peer}: {exc}")
+        raise AssertionError("unreachable")  # fail() raises
 
     def send(self, kind: Kind, payload: bytes | list[bytes | memoryview] = b"") -> None:
         """Send one frame; ``payload`` may be a list of buffers (sent without joining)."""
@@ -86,39 +112,39 @@ class SocketChannel(Channel):
             raise ProtocolError(f"sending {kind.name} to the {self.peer} failed: the "
                                 f"{self.peer} has gone ({exc})") from None
 
-    def _exact(self, n: int, what: str, deadline: float) -> bytes:
+    def _exact(self, n: int, what: str, deadline: float, timeout: float) -> bytes:
         buf = bytearray(n)
         view, got = memoryview(buf), 0
         while got < n:
             left = deadline - time.monotonic()
             if left <= 0:
-                raise ProtocolError(f"no {what} from the {self.peer} within {self.timeout:g} s")
+                raise ProtocolError(f"no {what} from the {self.peer} within {timeout:g} s")
             self.sock.settimeout(left)
             try:
                 count = self.sock.recv_into(view[got:])
             except TimeoutError:
                 raise ProtocolError(
-                    f"no {what} from the {self.peer} within {self.timeout:g} s") from None
+                    f"no {what} from the {self.peer} within {timeout:g} s") from None
             except ConnectionResetError:
                 raise ProtocolError(f"the {self.peer} has gone (connection reset) while the "
-                                    f"{self.me} waited for {what}") from None
+                                    f"{self.me} waited for a {what}") from None
             except OSError as exc:
                 raise ProtocolError(f"receiving from the {self.peer} failed: {exc}") from None
             if not count:
                 raise ProtocolError(f"the {self.peer} closed the connection while the {self.me} "
-                                    f"waited for {what}")
+                                    f"waited for a {what}")
             got += count
         return bytes(buf) if n <= HEADER.size else buf
 
     def _receive(self, timeout: float | None) -> tuple[Kind, bytes]:
         timeout = self.timeout if timeout is None else timeout
         deadline = time.monotonic() + timeout
-        header = self._exact(HEADER.size, "frame header", deadline)
+        header = self._exact(HEADER.size, "frame header", deadline, timeout)
         try:
-            kind, length = decode_header(header)
+            kind, length = decode_header(header, self.max_payload)
         except ProtocolError as exc:
-            self.fail(str(exc))
-        return kind, self._exact(length, kind.name, deadline) if length else b""
+            self.fail(f"frame from the {self.peer}: {exc}")
+        return kind, self._exact(length, f"{kind.name} payload", deadline, timeout) if length else b""
 
     def close(self) -> None:
         self.sock.close()
@@ -190,16 +216,16 @@ class FileChannel(Channel):
                  timeout: float = 600.0, poll: float = 1e-3) -> None:
         self.dir = Path(directory)
         self.dir.mkdir(parents=True, exist_ok=True, mode=0o700)
+        self.dir.chmod(0o700)  # owner-only, also when the folder was there before
         self.me, self.peer, self.timeout, self.poll = me, peer, timeout, poll
         self.sent = self.received = 0
-        (self.dir / f"{me}.pid").write_text(f"{os.getpid()}\n")
+        _write_private(self.dir / f"{me}.pid", f"{os.getpid()}\n".encode())
 
     def send(self, kind: Kind, payload: bytes | list[bytes | memoryview] = b"") -> None:
         parts = payload if isinstance(payload, list) else [payload]
         target = self.dir / f"{self.me}_to_{self.peer}.{self.sent}.frame"
         tmp = target.with_suffix(".tmp")
-        with open(tmp, "wb") as out:
-            out.write(encode_frame(kind, b"".join(parts)))
+        _write_private(tmp, encode_frame(kind, b"".join(parts)))
         os.replace(tmp, target)
         self.sent += 1
 
@@ -228,17 +254,29 @@ class FileChannel(Channel):
                 raise ProtocolError(f"no frame {source.name} from the {self.peer} within "
                                     f"{timeout:g} s")
             time.sleep(self.poll)
+        size = source.stat().st_size
+        if size > HEADER.size + self.max_payload:  # refused unread: memory stays bounded
+            source.unlink()
+            self.fail(f"frame {source.name} from the {self.peer} has {size} bytes, more than "
+                      f"the {self.max_payload} payload bytes this receiver expects")
         data = source.read_bytes()
         source.unlink()
         self.received += 1
         try:
-            kind, length = decode_header(data[:HEADER.size])
+            kind, length = decode_header(data[:HEADER.size], self.max_payload)
         except ProtocolError as exc:
-            self.fail(str(exc))
+            self.fail(f"frame {source.name} from the {self.peer}: {exc}")
         if len(data) != HEADER.size + length:
-            self.fail(f"frame {source.name} has {len(data) - HEADER.size} payload bytes, "
-                      f"its header says {length}")
+            self.fail(f"frame {source.name} from the {self.peer} has {len(data) - HEADER.size} "
+                      f"payload bytes, its header says {length}")
         return kind, data[HEADER.size:]
 
     def close(self) -> None:
         (self.dir / f"{self.me}.pid").unlink(missing_ok=True)
+
+
+def _write_private(path: Path, data: bytes) -> None:
+    """Write a file only its owner can read (mode 0600 from its creation on)."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(fd, "wb") as out:
+        out.write(data)
