@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.channel.stats import run_stats
+from coupler.channel import run_stats
 from coupler.foam.case import save_state, write_case
 from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
@@ -72,7 +72,7 @@ def mean_profile_deviation_with_gradient_u_tau(stats_h5: Path, z_plus_max: float
     (exact for the mean wall stress; the wall-gradient fit is biased on a coarse grid)."""
     import h5py
 
-    from coupler.channel.stats import load_mkm_chan180
+    from coupler.channel import load_mkm_chan180
 
     mkm = load_mkm_chan180()
     with h5py.File(stats_h5) as h5:

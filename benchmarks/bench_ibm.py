@@ -274,10 +274,10 @@ def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int 
     the ratio is the scatter of the batch ratios over sqrt(batches), valid when a batch is
     longer than the correlation time of the wall stress (the result for 4 batches is given as
     a check). A second estimate comes from the autocorrelation of the instantaneous ratio
-    (:func:`coupler.stats.mean_with_error`); ``standard_error`` is the larger of the two.
+    (:func:`coupler.timeseries.mean_with_error`); ``standard_error`` is the larger of the two.
     """
-    from coupler.channel.stats import mean_with_error
     from coupler.foam.records import pressure_gradient_series
+    from coupler.timeseries import mean_with_error
 
     forces = read_ibm_forces(run_dir)
     t_g, g = pressure_gradient_series(run_dir)
@@ -325,7 +325,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     dx+ = 8). Other resolutions take the box 1.25 x 0.625 x 1.125 (whole cells for 48, 56, 64)
     and start from the shipped state resampled onto the channel above the plate.
     """
-    from coupler.channel.stats import run_stats
+    from coupler.channel import run_stats
     from coupler.foam.case import resample_state
 
     n = cells_per_height
@@ -412,8 +412,8 @@ def part_rigid_control(run_dir: Path = ROOT / "runs" / "channel_re4500",
     standard error. Per written snapshot the first-cell stress nu u_1 / (dz/2) (as OpenFOAM
     applies it) of each wall, plane-averaged; the ratio's error from its autocorrelation.
     """
-    from coupler.channel.stats import mean_with_error
     from coupler.foam.fields import read_internal_field
+    from coupler.timeseries import mean_with_error
 
     info = json.loads((run_dir / "erosim_case.json").read_text())["scene"]
     d = info["domain"]

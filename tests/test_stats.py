@@ -1,4 +1,4 @@
-"""Channel statistics (coupler.channel.stats) on synthetic OpenFOAM cases with known answers."""
+"""Channel statistics (coupler.channel) on synthetic OpenFOAM cases with known answers."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from coupler.channel.stats import (
+from coupler.channel import (
     KAPPA,
     LOG_LAW_B,
     StatsError,
@@ -323,7 +323,7 @@ def test_pressure_gradient_joins_the_logs_of_continued_runs(tmp_path):
     # The steps that hold: A up to 1, C after it; B's are all superseded.
     import os
 
-    from coupler.channel.stats import mean_pressure_gradient
+    from coupler.channel import mean_pressure_gradient
 
     def log(path, times, g, mtime):
         path.write_text("".join(f"Time = {t:g}\n\npressure gradient = {g}\n" for t in times))
@@ -343,7 +343,7 @@ def test_mean_with_error_of_an_autoregressive_series():
     # error of the mean sd sqrt((1 + phi) / (1 - phi) / N). Over 200 independent series the
     # estimated error must match the scatter of the means (within the 10 % that 200 samples
     # and the truncated autocorrelation allow) and cover the true mean 0 at the normal rate.
-    from coupler.channel.stats import mean_with_error
+    from coupler.timeseries import mean_with_error
 
     rng = np.random.default_rng(7)
     phi, n, dt = 0.9, 4000, 0.05
@@ -366,3 +366,30 @@ def test_mean_with_error_of_an_autoregressive_series():
     assert 0.89 <= inside <= 0.99
     with pytest.raises(ValueError, match="too few"):
         mean_with_error(np.ones(3), dt)
+
+
+def test_channel_package_imports_without_matplotlib() -> None:
+    # The statistics need no plotting library: the figures' module is imported only to draw.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, coupler.channel, coupler.channel.stats; "
+        "sys.exit(any(m.split('.')[0] == 'matplotlib' for m in sys.modules))"
+    )
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_wall_profile_in_the_units_of_another_wall_stress(tmp_path: Path) -> None:
+    from coupler.channel import with_wall_stress
+
+    case = laminar_channel(tmp_path)
+    stats = compute_statistics(case.root)
+    wall = stats.walls["bottom"]
+    rescaled = with_wall_stress(wall, 4.0 * wall.tau_w, stats.geometry, stats.pressure_gradient)
+    assert rescaled.tau_w == 4.0 * wall.tau_w
+    assert rescaled.u_tau == pytest.approx(2.0 * wall.u_tau, rel=ROUND_OFF)
+    assert rescaled.velocity_gradient == wall.velocity_gradient
+    np.testing.assert_allclose(rescaled.u_plus, 0.5 * wall.u_plus, rtol=ROUND_OFF)
+    np.testing.assert_allclose(rescaled.z_plus, 2.0 * wall.z_plus, rtol=ROUND_OFF)
+    assert rescaled.tau_w_first_cell == pytest.approx(wall.tau_w_first_cell, rel=ROUND_OFF)

@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from coupler.channel.stats import KAPPA, LOG_LAW_B, ChannelStatistics, MKMReference
+from coupler.channel.reference import KAPPA, LOG_LAW_B, MKMReference
+from coupler.channel.statistics import ChannelStatistics
 
 __all__ = ["plot_mean_velocity", "plot_rms", "plot_shear_stress", "plot_statistics"]
 

@@ -1,6 +1,6 @@
 """The flow over the elastic wall: mean profiles, u+(z+) at both walls, stresses, rms (5.1-5.6).
 
-The statistics are those of :mod:`coupler.channel.stats` (x-y plane moments per snapshot, then an
+The statistics are those of :mod:`coupler.channel` (x-y plane moments per snapshot, then an
 equal-weight time average, second-order no-slip wall fits), on the walls that the case records
 in ``erosim_case.json``: the rigid top wall and, as in ``benchmarks/bench_ibm.py``'s turbulent
 IBM comparison, the plate's top face ``walls.bottom_z`` for the elastic (IBM) wall. The wall
@@ -25,21 +25,19 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from coupler.channel.stats import (
+from coupler.channel import (
     KAPPA,
     LOG_LAW_B,
     ChannelGeometry,
     ChannelStatistics,
     MKMReference,
     StatsError,
-    _fold_walls,
-    _wall_profile,
-    _wall_statistics,
-    combine_moments,
     load_channel_geometry,
     load_mkm_chan180,
     mean_pressure_gradient,
-    plane_moments,
+    statistics_from_moments,
+    time_mean_moments,
+    with_wall_stress,
 )
 from coupler.foam.fields import FoamFileError, read_internal_field
 from coupler.foam.times import time_directories
@@ -173,32 +171,20 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
                      f"solid started; {len(snapshots) - len(coupled)} earlier one(s) (rigid plate "
                      "at rest) left out")
         snapshots = coupled
-    means, covariances = [], []
-    for snapshot in snapshots:
-        velocity = read_snapshot(snapshot, "U", geometry.n_cells)
-        mean, covariance = plane_moments(velocity, geometry)
-        means.append(mean)
-        covariances.append(covariance)
-    mean_velocity, reynolds = combine_moments(means, covariances)
+    mean_velocity, reynolds = time_mean_moments(
+        (read_snapshot(snapshot, "U", geometry.n_cells) for snapshot in snapshots), geometry)
     times = [s.time for s in snapshots]
     # one snapshot: the pressure gradient over the run up to it (the log's dt-weighted mean)
     gradient, source = mean_pressure_gradient(case, times if len(times) > 1 else [0.0, times[0]])
-    walls = {name: _wall_profile(name, geometry, geometry.z, mean_velocity, reynolds, gradient)
-             for name in ("bottom", "top")}
-    stats = ChannelStatistics(case, geometry, np.array(times), geometry.z, mean_velocity,
-                              reynolds, walls, _fold_walls(walls["bottom"], walls["top"],
-                                                           geometry, gradient),
-                              gradient, source)
+    stats = statistics_from_moments(case, geometry, times, mean_velocity, reynolds, gradient,
+                                    source)
+    walls = stats.walls
     tau_mu = {"elastic": walls["bottom"].tau_w, "rigid": walls["top"].tau_w}
     tau_r = {"elastic": _elastic_reynolds_stress(stats), "rigid": 0.0}
     tau_w = {k: tau_mu[k] + tau_r[k] for k in tau_mu}
+    # the walls in the units of tau_w = tau_mu + tau_R (the folded profile keeps tau_mu's)
     for key, name in (("elastic", "bottom"), ("rigid", "top")):
-        w = walls[name]
-        u_tau = math.sqrt(tau_w[key]) if tau_w[key] > 0 else float("nan")
-        stats.walls[name] = _wall_statistics(
-            name, w.z_wall, w.velocity_gradient, tau_w[key], u_tau, w.distance,
-            w.u_plus * w.u_tau, w.rms_plus * w.u_tau, w.reynolds_shear_stress_plus * w.u_tau**2,
-            geometry, gradient)
+        stats.walls[name] = with_wall_stress(walls[name], tau_w[key], geometry, gradient)
 
     # the force of the fluid on the plate over the windows the snapshots cover
     t_last = times[-1]
