@@ -37,7 +37,7 @@ def plate_scene(**plate):
 
 
 def rpb_kernel(r: float) -> float:
-    """Roma, Peskin & Berger (1999) three-point kernel (SPEC.md section 4)."""
+    """Roma, Peskin & Berger (1999, J. Comput. Phys. 153) three-point regularized delta kernel."""
     a = abs(r)
     if a <= 0.5:
         return (1 + np.sqrt(1 - 3 * a * a)) / 3

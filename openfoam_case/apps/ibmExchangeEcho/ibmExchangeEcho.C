@@ -6,13 +6,16 @@ Description
     immersedBoundaryForce option (HELLO), then answers every MARKERS frame with a
     FORCES frame of the same size, until STOP. Used by benchmarks/bench_ibm.py to
     time the exchange round trip of the project's two real implementations
-    (couplerChannel.C here, coupler/transport.py there) without a flow solve.
+    (couplerChannel.C and couplerMessages.C here, coupler/exchange/transport.py
+    and protocol.py there) without a flow solve. The frames and payloads are
+    those of the option itself: the same couplerChannel and message classes.
 
 Usage
     ibmExchangeEcho <socket path> | -file <directory>
 \*---------------------------------------------------------------------------*/
 
 #include "couplerChannel.H"
+#include "couplerMessages.H"
 #include "dictionary.H"
 #include "IOstreams.H"
 
@@ -39,12 +42,12 @@ int main(int argc, char* argv[])
     dict.add("timeout", 60.0);
     autoPtr<ibm::couplerChannel> channel(ibm::couplerChannel::New(dict));
 
-    ibm::payloadWriter hello;
-    hello.put(int32_t(1));
-    hello.put(int32_t(1));
-    hello.put(0.0);
-    hello.putText("ibmExchangeEcho");
-    channel->send(ibm::HELLO, hello.bytes());
+    ibm::helloMessage hello;
+    hello.role = ibm::helloMessage::roleFluid;
+    hello.ranks = 1;
+    hello.time = 0.0;
+    hello.name = "ibmExchangeEcho";
+    channel->send(ibm::HELLO, hello.encode());
     std::vector<char> payload;
     channel->receive(payload);
 
@@ -56,30 +59,18 @@ int main(int argc, char* argv[])
         {
             break;
         }
-        ibm::payloadReader in(payload, "MARKERS");
-        const label n = in.getInt();
-        const label steps = in.getInt();
-        const double t = in.getDouble();
-        vectorField X(n), U(n);
-        scalarField V(n);
-        labelList active(n);
-        in.get(X);
-        in.get(U);
-        in.get(V);
-        in.get(active);
-        in.checkEnd();
+        ibm::markersMessage markers(ibm::markersMessage::decode(payload));
 
-        ibm::payloadWriter out;
-        out.put(int32_t(n));
-        out.put(int32_t(steps));
-        out.put(int32_t(0));
-        out.put(int32_t(0));
-        out.put(t);
-        out.put(0.0);
-        out.put(vector(sum(U)));
-        out.put(0.0);
-        out.put(U);  // echo the velocities as forces
-        channel->send(ibm::FORCES, out.bytes());
+        // Echo the velocities as forces
+        ibm::forcesMessage forces;
+        forces.steps = markers.windowSteps;
+        forces.lastWindow = false;
+        forces.time = markers.time;
+        forces.windowDuration = 0.0;
+        forces.total = sum(markers.velocities);
+        forces.residual = 0.0;
+        forces.forces.transfer(markers.velocities);
+        channel->send(ibm::FORCES, forces.encode());
         ++windows;
     }
     channel->send(ibm::BYE, std::vector<char>());

@@ -28,8 +28,7 @@ namespace
     constexpr size_t headerSize = 24;
     constexpr uint64_t maxPayload = uint64_t(1) << 31;
 
-    // The protocol is little-endian; so is every machine OpenFOAM v1912 targets here.
-    static_assert(sizeof(double) == 8, "float64 expected");
+    // The header is little-endian; so is every machine OpenFOAM v1912 targets here.
 
     double now()
     {
@@ -50,113 +49,6 @@ const char* Foam::ibm::kindName(uint32_t kind)
         case ERROR: return "ERROR";
         case BYE: return "BYE";
         default: return "unknown";
-    }
-}
-
-
-// * * * * * * * * * * * * * * * payloadWriter  * * * * * * * * * * * * * * //
-
-void Foam::ibm::payloadWriter::put(int32_t v)
-{
-    const char* p = reinterpret_cast<const char*>(&v);
-    bytes_.insert(bytes_.end(), p, p + 4);
-}
-
-
-void Foam::ibm::payloadWriter::put(double v)
-{
-    const char* p = reinterpret_cast<const char*>(&v);
-    bytes_.insert(bytes_.end(), p, p + 8);
-}
-
-
-void Foam::ibm::payloadWriter::put(const vector& v)
-{
-    put(double(v.x())); put(double(v.y())); put(double(v.z()));
-}
-
-
-void Foam::ibm::payloadWriter::put(const UList<vector>& v)
-{
-    const char* p = reinterpret_cast<const char*>(v.cdata());
-    bytes_.insert(bytes_.end(), p, p + 24*v.size());
-}
-
-
-void Foam::ibm::payloadWriter::putText(const std::string& s)
-{
-    bytes_.insert(bytes_.end(), s.begin(), s.end());
-}
-
-
-// * * * * * * * * * * * * * * * payloadReader  * * * * * * * * * * * * * * //
-
-Foam::ibm::payloadReader::payloadReader
-(
-    const std::vector<char>& bytes,
-    const char* what
-)
-:
-    bytes_(bytes),
-    pos_(0),
-    what_(what)
-{}
-
-
-const char* Foam::ibm::payloadReader::take(size_t n)
-{
-    if (pos_ + n > bytes_.size())
-    {
-        FatalErrorInFunction
-            << "erosim exchange: " << what_ << " payload too short: needed "
-            << (pos_ + n) << " bytes, got " << bytes_.size()
-            << exit(FatalError);
-    }
-    const char* p = bytes_.data() + pos_;
-    pos_ += n;
-    return p;
-}
-
-
-int32_t Foam::ibm::payloadReader::getInt()
-{
-    int32_t v; std::memcpy(&v, take(4), 4); return v;
-}
-
-
-double Foam::ibm::payloadReader::getDouble()
-{
-    double v; std::memcpy(&v, take(8), 8); return v;
-}
-
-
-void Foam::ibm::payloadReader::get(UList<vector>& v)
-{
-    std::memcpy(v.data(), take(24*v.size()), 24*v.size());
-}
-
-
-void Foam::ibm::payloadReader::get(UList<scalar>& v)
-{
-    std::memcpy(v.data(), take(8*v.size()), 8*v.size());
-}
-
-
-void Foam::ibm::payloadReader::get(UList<label>& v)
-{
-    static_assert(sizeof(label) == 4, "erosim expects 32-bit labels (WM_LABEL_SIZE=32)");
-    std::memcpy(v.data(), take(4*v.size()), 4*v.size());
-}
-
-
-void Foam::ibm::payloadReader::checkEnd() const
-{
-    if (pos_ != bytes_.size())
-    {
-        FatalErrorInFunction
-            << "erosim exchange: " << what_ << " payload has "
-            << bytes_.size() << " bytes, expected " << pos_
-            << exit(FatalError);
     }
 }
 
@@ -274,9 +166,8 @@ void Foam::ibm::couplerChannel::fail(const std::string& message)
     if (usable_)
     {
         usable_ = false;
-        payloadWriter w;
-        w.putText("fluid (immersedBoundaryForce): " + message);
-        try { send(ERROR, w.bytes()); } catch (...) {}
+        const std::string text("fluid (immersedBoundaryForce): " + message);
+        try { send(ERROR, std::vector<char>(text.begin(), text.end())); } catch (...) {}
     }
     FatalErrorInFunction
         << "erosim exchange over " << describe().c_str() << ": " << message.c_str()

@@ -8,9 +8,11 @@ Description
     The fluid's end of erosim's versioned binary exchange protocol: frames with a
     24-byte header (magic "ERSM", version, kind, payload length) over a Unix domain
     socket (default) or over file buffers for file systems shared between machines.
-    Used on the master rank only. Every fault (closed peer, timeout, wrong magic,
-    wrong version, bad size) ends the run with a FatalError that says what was
-    received; an ERROR frame is sent first while the connection still works.
+    A frame carries its payload as bytes; the payloads (HELLO, MARKERS, FORCES) are
+    packed and unpacked in couplerMessages.H. Used on the master rank only. Every
+    fault (closed peer, timeout, wrong magic, wrong version, bad size) ends the run
+    with a FatalError that says what was received; an ERROR frame is sent first
+    while the connection still works.
 
     Dictionary (sub-dictionary "coupling" of the immersedBoundaryForce option):
     \verbatim
@@ -31,9 +33,6 @@ SourceFiles
 #include "dictionary.H"
 #include "fileName.H"
 #include "autoPtr.H"
-#include "vectorField.H"
-#include "scalarField.H"
-#include "labelList.H"
 
 #include <cstdint>
 #include <string>
@@ -62,56 +61,6 @@ enum messageKind : uint32_t
 
 //- Name of a message kind, for messages
 const char* kindName(uint32_t kind);
-
-
-/*---------------------------------------------------------------------------*\
-                        Class payloadWriter Declaration
-\*---------------------------------------------------------------------------*/
-
-//- Little-endian packing of a payload
-class payloadWriter
-{
-    std::vector<char> bytes_;
-
-public:
-
-    void put(int32_t v);
-    void put(double v);
-    void put(const vector& v);
-    void put(const UList<vector>& v);
-    void putText(const std::string& s);
-
-    const std::vector<char>& bytes() const { return bytes_; }
-};
-
-
-/*---------------------------------------------------------------------------*\
-                        Class payloadReader Declaration
-\*---------------------------------------------------------------------------*/
-
-//- Unpacking of a payload; a short payload is a FatalError naming the message
-class payloadReader
-{
-    const std::vector<char>& bytes_;
-    size_t pos_;
-    const char* what_;
-
-    const char* take(size_t n);
-
-public:
-
-    payloadReader(const std::vector<char>& bytes, const char* what);
-
-    int32_t getInt();
-    double getDouble();
-    void get(UList<vector>& v);
-    void get(UList<scalar>& v);
-    void get(UList<label>& v);
-    size_t remaining() const { return bytes_.size() - pos_; }
-
-    //- FatalError unless every byte was read
-    void checkEnd() const;
-};
 
 
 /*---------------------------------------------------------------------------*\

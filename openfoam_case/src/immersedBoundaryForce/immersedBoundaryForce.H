@@ -9,7 +9,8 @@ Group
 
 Description
     Multidirect immersed-boundary forcing (Luo et al.; thesis eqs. 3.37-3.40) at
-    Lagrangian markers with the Roma-Peskin-Berger three-point regularized delta.
+    Lagrangian markers with the three-point regularized delta of Roma, Peskin &
+    Berger (J. Comput. Phys. 153, 1999; see deltaStencil.H).
 
     Each time step, in constrain() on the assembled momentum matrix (so before the
     momentum predictor and the pressure equation):
@@ -29,14 +30,16 @@ Description
     is about -1.5 F_l dV_l.
 
     The kernel conserves force and torque only on uniform cubic cells: the option
-    refuses a mesh whose cells are not cubes of one size where the markers are.
+    refuses a mesh whose cells are not cubes of one size where the markers are
+    (ibm::deltaStencil, which also holds the stencils, the interpolation and the
+    spreading).
 
     Markers come from a file (a MARKERS payload of the exchange protocol; a rigid or
     translating body) or from the erosim coupler each coupling window (socket or
     file buffers, see couplerChannel.H and PROTOCOL.md). Markers move with their
     velocity during a window. Window-averaged marker forces go back to the coupler;
     every step the total force and the no-slip residual are written to
-    postProcessing/<name>/forces.dat.
+    postProcessing/<name>/forces.dat (ibm::markerWindow).
 
     MPI: every rank holds all markers; each interpolation is one combine-reduce of
     the marker array, each spreading is local, so a multidirect iteration costs one
@@ -78,6 +81,10 @@ Usage
 
 SourceFiles
     immersedBoundaryForce.C
+    markerWindow.C      (markers, window sums, exchange, force record)
+    deltaStencil.C      (uniform lattice, stencils, interpolation, spreading)
+    couplerChannel.C    (frames over a socket or file buffers)
+    couplerMessages.C   (HELLO, MARKERS, FORCES payloads)
 
 \*---------------------------------------------------------------------------*/
 
@@ -86,8 +93,8 @@ SourceFiles
 
 #include "fvOption.H"
 #include "volFields.H"
-#include "OFstream.H"
-#include "couplerChannel.H"
+#include "markerWindow.H"
+#include "deltaStencil.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -104,7 +111,7 @@ class immersedBoundaryForce
 :
     public option
 {
-    // Settings
+    // Private Data
 
         //- Multidirect iterations
         label nIterations_;
@@ -115,124 +122,21 @@ class immersedBoundaryForce
         //- Marker file (markerSource file)
         fileName markerFile_;
 
-        //- Periodic directions
-        Vector<label> periodic_;
-
         //- Compute the no-slip residual after the iterations
         bool computeResidual_;
 
         //- u* from a momentum solve without the IBM force (else one Jacobi sweep)
         bool exactPredictor_;
 
+        //- The markers, the window sums, the exchange with the coupler and
+        //  the force record
+        ibm::markerWindow markers_;
 
-    // Markers (identical on every rank)
-
-        //- Positions at the start of the window
-        vectorField X0_;
-
-        //- Target (marker) velocities
-        vectorField Um_;
-
-        //- Marker volumes
-        scalarField dVm_;
-
-        //- Active flags (0: eroded or switched off)
-        labelList active_;
-
-        //- Time at the start of the window
-        scalar windowStart_;
-
-        //- Steps per window (coupler)
-        label windowSteps_;
-
-
-    // Lattice of the uniform mesh
-
-        //- Lower corner of the mesh bounding box
-        point origin_;
-
-        //- Cell size
-        scalar dx_;
-
-        //- Global cells per direction
-        Vector<label> nCells_;
-
-        //- Local cell of each lattice index in the checked region (-1: not here)
-        labelList localIndex_;
-
-        //- Lattice index box of localIndex_
-        Vector<label> boxMin_, boxSize_;
-
-        //- Region where the mesh has been checked to be uniform and cubic
-        boundBox checkedBox_;
-
-
-    // Step and window state
-
-        //- Time index of the last constrain() call
-        label lastTimeIndex_;
-
-        //- Steps done in the current window
-        label stepInWindow_;
-
-        //- Force on the body per marker (-F_l dV_l), last step
-        vectorField stepForce_;
-
-        //- Time integral of the force per marker in this window
-        vectorField windowForce_;
-
-        //- Time covered by windowForce_
-        scalar windowTime_;
-
-        //- No-slip residual: last step, and maximum in the window
-        scalar stepResidual_, windowResidual_;
-
-        //- Stencils of the current step (CSR: offsets, local cells, weights)
-        labelList stencilStart_, stencilCell_;
-        scalarField stencilWeight_;
-
-        //- Exchange with the coupler (master only)
-        autoPtr<ibm::couplerChannel> channel_;
-
-        //- postProcessing/<name>/forces.dat (master only)
-        autoPtr<OFstream> forceFile_;
+        //- The uniform lattice and the markers' delta stencils on it
+        ibm::deltaStencil stencil_;
 
 
     // Private Member Functions
-
-        //- Roma-Peskin-Berger three-point kernel, r in cell sizes
-        static scalar kernel(const scalar r);
-
-        //- Set the markers from a MARKERS payload (all ranks)
-        void setMarkers(const std::vector<char>& payload);
-
-        //- Read markerFile_ on the master and send to all ranks
-        void readMarkerFile();
-
-        //- Close the previous step, exchange at window ends
-        void beginStep();
-
-        //- Send the window's forces to the coupler and receive the next markers
-        void exchange(bool withForces);
-
-        //- Mesh lattice (origin, dx, counts) and the uniform-mesh check
-        void checkLattice(const vectorField& X);
-
-        //- Marker positions at the current time (periodic wrap)
-        tmp<vectorField> positions() const;
-
-        //- Stencils of all markers on the local cells
-        void buildStencils(const vectorField& X);
-
-        //- Interpolate a cell field to the markers (summed over ranks)
-        template<class Type>
-        tmp<Field<Type>> interpolate(const Field<Type>& cellValues) const;
-
-        //- Send the window-mean forces (final: the run ends after this window)
-        void sendForces(const bool final, const scalar time);
-
-        //- Spread marker forces per unit volume to the cells (local)
-        void spread(const vectorField& markerForce, vectorField& cellForce) const;
 
         //- No copy
         immersedBoundaryForce(const immersedBoundaryForce&) = delete;
@@ -256,8 +160,9 @@ public:
         );
 
 
-    //- Destructor: sends the last window and BYE to the coupler
-    virtual ~immersedBoundaryForce();
+    //- Destructor: the marker window sends the last window and BYE to the
+    //  coupler
+    virtual ~immersedBoundaryForce() = default;
 
 
     // Member Functions

@@ -1,0 +1,282 @@
+/*---------------------------------------------------------------------------*\
+  erosim: the immersed-boundary markers of one coupling window
+\*---------------------------------------------------------------------------*/
+
+#include "markerWindow.H"
+#include "OSspecific.H"
+
+#include <fstream>
+#include <iterator>
+
+// * * * * * * * * * * * * * Private Member Functions  * * * * * * * * * * * //
+
+void Foam::ibm::markerWindow::setMarkers(markersMessage& markers)
+{
+    X0_.transfer(markers.positions);
+    Um_.transfer(markers.velocities);
+    dVm_.transfer(markers.volumes);
+    active_.transfer(markers.active);
+    windowSteps_ = markers.windowSteps;
+}
+
+
+void Foam::ibm::markerWindow::scatterMarkers()
+{
+    Pstream::scatter(X0_);
+    Pstream::scatter(Um_);
+    Pstream::scatter(dVm_);
+    Pstream::scatter(active_);
+    Pstream::scatter(windowSteps_);
+}
+
+
+void Foam::ibm::markerWindow::addStep(const scalar dt)
+{
+    windowForce_ += stepForce_*dt;
+    windowTime_ += dt;
+    windowResidual_ = max(windowResidual_, stepResidual_);
+    ++stepInWindow_;
+}
+
+
+void Foam::ibm::markerWindow::exchange(const bool withForces)
+{
+    const scalar t = mesh_.time().value();
+    const scalar dt = mesh_.time().deltaTValue();
+    label stop = 0;
+    if (Pstream::master())
+    {
+        if (withForces)
+        {
+            sendForces(false, t - dt);
+        }
+        std::vector<char> payload;
+        const uint32_t kind = channel_->receive(payload);
+        if (kind == MARKERS)
+        {
+            markersMessage markers(markersMessage::decode(payload));
+            setMarkers(markers);
+        }
+        else if (kind == STOP)
+        {
+            stop = 1;
+        }
+        else
+        {
+            channel_->fail
+            (
+                std::string("expected MARKERS or STOP, received ") + kindName(kind)
+            );
+        }
+    }
+    Pstream::scatter(stop);
+    if (stop)
+    {
+        Info<< name_ << ": STOP from the coupler; writing and ending after this step"
+            << endl;
+        mesh_.time().stopAt(Time::stopAtControls::saWriteNow);
+        coupled_ = false;
+    }
+    else
+    {
+        scatterMarkers();
+    }
+    windowStart_ = t - dt;
+    stepInWindow_ = 0;
+    windowForce_.setSize(X0_.size());
+    windowForce_ = Zero;
+    windowTime_ = 0;
+    windowResidual_ = 0;
+}
+
+
+void Foam::ibm::markerWindow::sendForces(const bool final, const scalar time)
+{
+    forcesMessage forces;
+    vectorField mean(windowForce_/max(windowTime_, VSMALL));
+    forces.steps = stepInWindow_;
+    forces.lastWindow = final;
+    forces.time = time;
+    forces.windowDuration = windowTime_;
+    forces.total = sum(mean);
+    forces.residual = windowResidual_;
+    forces.forces.transfer(mean);
+    channel_->send(FORCES, forces.encode());
+}
+
+
+// * * * * * * * * * * * * * * * * Constructors  * * * * * * * * * * * * * * //
+
+Foam::ibm::markerWindow::markerWindow(const word& name, const fvMesh& mesh)
+:
+    name_(name),
+    mesh_(mesh),
+    coupled_(false),
+    windowStart_(0),
+    windowSteps_(1),
+    lastTimeIndex_(-1),
+    stepInWindow_(0),
+    windowTime_(0),
+    stepResidual_(0),
+    windowResidual_(0)
+{}
+
+
+Foam::ibm::markerWindow::~markerWindow()
+{
+    if (Pstream::master() && channel_.valid() && coupled_)
+    {
+        // Close the last step; send its window if complete, then say goodbye
+        if (stepForce_.size() == windowForce_.size() && lastTimeIndex_ >= 0)
+        {
+            addStep(mesh_.time().deltaTValue());
+            if (stepInWindow_ >= windowSteps_)
+            {
+                sendForces(true, mesh_.time().value());
+            }
+        }
+        channel_->send(BYE, std::vector<char>());
+    }
+    else if (Pstream::master() && channel_.valid())
+    {
+        channel_->send(BYE, std::vector<char>());
+    }
+}
+
+
+// * * * * * * * * * * * * * * * Member Functions  * * * * * * * * * * * * * //
+
+void Foam::ibm::markerWindow::readMarkerFile(const fileName& markerFile)
+{
+    if (Pstream::master())
+    {
+        const fileName path(mesh_.time().globalPath()/markerFile);
+        std::ifstream file(path.c_str(), std::ios::binary);
+        if (!file)
+        {
+            FatalErrorInFunction
+                << "cannot read markerFile " << path
+                << " (write it with erosim case, or coupler.exchange.protocol.write_marker_file)"
+                << exit(FatalError);
+        }
+        const std::vector<char> payload
+        (
+            (std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>()
+        );
+        markersMessage markers(markersMessage::decode(payload));
+        setMarkers(markers);
+    }
+    scatterMarkers();
+}
+
+
+void Foam::ibm::markerWindow::connect(const dictionary& coupling)
+{
+    coupled_ = true;
+    if (Pstream::master())
+    {
+        channel_ = couplerChannel::New(coupling);
+        helloMessage hello;
+        hello.role = helloMessage::roleFluid;
+        hello.ranks = Pstream::nProcs();
+        hello.time = mesh_.time().value();
+        hello.name = std::string(name_);
+        channel_->send(HELLO, hello.encode());
+        std::vector<char> reply;
+        const uint32_t kind = channel_->receive(reply);
+        if (kind != HELLO)
+        {
+            channel_->fail
+            (
+                std::string("expected HELLO from the coupler, received ") + kindName(kind)
+            );
+        }
+    }
+}
+
+
+void Foam::ibm::markerWindow::openForceFile()
+{
+    if (Pstream::master())
+    {
+        const fileName dir(mesh_.time().globalPath()/"postProcessing"/name_);
+        mkDir(dir);
+        // A continued run (start time > 0) starts its own file, so that what the earlier run
+        // wrote is kept: forces_<startTime>.dat (coupler.foam.read_ibm_forces joins them).
+        const Time& runTime = mesh_.time();
+        const word file
+        (
+            runTime.value() > 0
+          ? word("forces_" + runTime.timeName() + ".dat")
+          : word("forces.dat")
+        );
+        forceFile_.reset(new OFstream(dir/file));
+        forceFile_()
+            << "# time  Fx Fy Fz (force of the fluid on the body, per unit density)"
+            << "  residual max|U_l - U_target|  active_markers" << endl;
+    }
+}
+
+
+void Foam::ibm::markerWindow::beginStep()
+{
+    const label timeIndex = mesh_.time().timeIndex();
+    if (timeIndex != lastTimeIndex_)  // else another outer corrector of the same step
+    {
+        if (lastTimeIndex_ >= 0 && stepForce_.size() == windowForce_.size())
+        {
+            addStep(mesh_.time().deltaT0Value());
+        }
+        if (coupled_ && (lastTimeIndex_ < 0 || stepInWindow_ >= windowSteps_))
+        {
+            exchange(lastTimeIndex_ >= 0);
+        }
+        else if (lastTimeIndex_ < 0)
+        {
+            windowStart_ = mesh_.time().value() - mesh_.time().deltaTValue();
+            windowForce_.setSize(X0_.size(), Zero);
+        }
+        lastTimeIndex_ = timeIndex;
+    }
+    stepForce_.setSize(X0_.size());
+    stepForce_ = Zero;
+    stepResidual_ = 0;
+}
+
+
+Foam::tmp<Foam::vectorField> Foam::ibm::markerWindow::positions() const
+{
+    const scalar t = mesh_.time().value();
+    return tmp<vectorField>(new vectorField(X0_ + Um_*(t - windowStart_)));
+}
+
+
+Foam::vector Foam::ibm::markerWindow::recordStep
+(
+    const vectorField& force,
+    const scalar residual,
+    const label nActive
+)
+{
+    stepForce_ = force;
+    stepResidual_ = residual;
+    const vector total(sum(stepForce_));
+    if (Pstream::master())
+    {
+        forceFile_()
+            << mesh_.time().value() << tab << total.x() << tab << total.y() << tab
+            << total.z() << tab << stepResidual_ << tab << nActive << endl;
+    }
+    return total;
+}
+
+
+Foam::label Foam::ibm::markerWindow::nActive() const
+{
+    label n = 0;
+    forAll(active_, l) { n += (active_[l] != 0); }
+    return n;
+}
+
+
+// ************************************************************************* //

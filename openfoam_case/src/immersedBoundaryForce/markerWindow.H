@@ -1,0 +1,226 @@
+/*---------------------------------------------------------------------------*\
+  erosim: the immersed-boundary markers of one coupling window
+-------------------------------------------------------------------------------
+Class
+    Foam::ibm::markerWindow
+
+Description
+    The Lagrangian markers of the immersedBoundaryForce option and what it owes
+    the coupler for them, window by window:
+
+      - the markers (positions at the window's start, target velocities,
+        volumes, active flags), identical on every rank, from a marker file (a
+        MARKERS payload: a rigid or translating body) or from the coupler;
+      - their positions during the window, X_l(t) = X_l0 + U_l (t - t_0);
+      - the window sums: the time integral of each marker's force on the body
+        and the largest no-slip residual over the window's steps;
+      - the exchange with the coupler (master rank, couplerChannel): HELLO at
+        the start; at the end of every window FORCES (the window mean), then
+        MARKERS for the next window or STOP (write and end after this step);
+        at the end of the run the last window (if complete) and BYE;
+      - the force record postProcessing/<name>/forces.dat, one line per call
+        of the option with active markers: time, total force on the body,
+        no-slip residual, number of active markers. A continued run (start
+        time > 0) writes forces_<startTime>.dat instead, so that the earlier
+        run's record is kept.
+
+    A step is opened by beginStep() (the first call of a time step closes the
+    previous one into the window sums and exchanges at window ends) and closed
+    by recordStep() with the step's marker forces.
+
+SourceFiles
+    markerWindow.C
+
+\*---------------------------------------------------------------------------*/
+
+#ifndef markerWindow_H
+#define markerWindow_H
+
+#include "fvMesh.H"
+#include "OFstream.H"
+#include "couplerChannel.H"
+#include "couplerMessages.H"
+
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+namespace Foam
+{
+namespace ibm
+{
+
+/*---------------------------------------------------------------------------*\
+                        Class markerWindow Declaration
+\*---------------------------------------------------------------------------*/
+
+class markerWindow
+{
+    // Private Data
+
+        //- Name of the owning option (messages, postProcessing folder)
+        const word name_;
+
+        //- The mesh
+        const fvMesh& mesh_;
+
+        //- Markers come from the coupler (false: from a file, or after STOP)
+        bool coupled_;
+
+
+    // Markers (identical on every rank)
+
+        //- Positions at the start of the window
+        vectorField X0_;
+
+        //- Target (marker) velocities
+        vectorField Um_;
+
+        //- Marker volumes
+        scalarField dVm_;
+
+        //- Active flags (0: eroded or switched off)
+        labelList active_;
+
+        //- Time at the start of the window
+        scalar windowStart_;
+
+        //- Steps per window (coupler)
+        label windowSteps_;
+
+
+    // Step and window state
+
+        //- Time index of the last beginStep() call
+        label lastTimeIndex_;
+
+        //- Steps done in the current window
+        label stepInWindow_;
+
+        //- Force on the body per marker (-F_l dV_l), last step
+        vectorField stepForce_;
+
+        //- Time integral of the force per marker in this window
+        vectorField windowForce_;
+
+        //- Time covered by windowForce_
+        scalar windowTime_;
+
+        //- No-slip residual: last step, and maximum in the window
+        scalar stepResidual_, windowResidual_;
+
+        //- Exchange with the coupler (master only)
+        autoPtr<couplerChannel> channel_;
+
+        //- postProcessing/<name>/forces.dat (master only)
+        autoPtr<OFstream> forceFile_;
+
+
+    // Private Member Functions
+
+        //- Take the markers of a MARKERS message (its fields are moved out)
+        void setMarkers(markersMessage& markers);
+
+        //- Send the markers from the master to all ranks
+        void scatterMarkers();
+
+        //- Add the last step, of duration dt, to the window sums
+        void addStep(const scalar dt);
+
+        //- Send the window's forces to the coupler and receive the next markers
+        void exchange(const bool withForces);
+
+        //- Send the window-mean forces (final: the run ends after this window)
+        void sendForces(const bool final, const scalar time);
+
+        //- No copy
+        markerWindow(const markerWindow&) = delete;
+        void operator=(const markerWindow&) = delete;
+
+
+public:
+
+    // Constructors
+
+        //- Construct for the option of this name on this mesh, with no markers
+        markerWindow(const word& name, const fvMesh& mesh);
+
+
+    //- Destructor: sends the last window, if complete, and BYE to the coupler
+    ~markerWindow();
+
+
+    // Member Functions
+
+        // Sources of markers
+
+            //- Read the markers from a MARKERS payload file (path relative to
+            //  the case) on the master and send them to all ranks
+            void readMarkerFile(const fileName& markerFile);
+
+            //- Connect to the coupler (coupling dictionary, see couplerChannel.H)
+            //  and exchange HELLO; the markers come with the first step
+            void connect(const dictionary& coupling);
+
+            //- Start the force record postProcessing/<name>/forces*.dat
+            void openForceFile();
+
+
+        // Steps
+
+            //- Open a time step: the first call of a step closes the previous
+            //  one and, at a window's end, exchanges with the coupler; every
+            //  call (each outer corrector) starts the step's record at zero
+            void beginStep();
+
+            //- Marker positions at the current time (not wrapped periodically)
+            tmp<vectorField> positions() const;
+
+            //- Record the step: the force of the fluid on the body per marker,
+            //  the no-slip residual; writes the forces.dat line and returns the
+            //  total force
+            vector recordStep
+            (
+                const vectorField& force,
+                const scalar residual,
+                const label nActive
+            );
+
+
+        // Access
+
+            //- Number of markers
+            label size() const
+            {
+                return X0_.size();
+            }
+
+            //- Number of active markers
+            label nActive() const;
+
+            //- Target (marker) velocities
+            const vectorField& velocities() const
+            {
+                return Um_;
+            }
+
+            //- Marker volumes
+            const scalarField& volumes() const
+            {
+                return dVm_;
+            }
+
+            //- Active flags
+            const labelList& active() const
+            {
+                return active_;
+            }
+};
+
+
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+} // End namespace ibm
+} // End namespace Foam
+
+#endif
+
+// ************************************************************************* //
