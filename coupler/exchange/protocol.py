@@ -1,7 +1,8 @@
 """The erosim exchange protocol, version 1: frames and the messages they carry.
 
 The wire format is written down once in ``openfoam_case/src/immersedBoundaryForce/PROTOCOL.md``,
-next to its C++ implementation (``couplerChannel.C``); this module is the Python end. A frame is
+next to its C++ implementation (``couplerChannel.C``: frames; ``couplerMessages.C``: payloads);
+this module is the Python end. A frame is
 a 24-byte little-endian header (magic ``ERSM``, version, kind, reserved, payload length) and its
 payload. Transports (socket, file buffers) are in :mod:`coupler.exchange.transport`.
 """

@@ -107,7 +107,8 @@ class SocketChannel(Channel):
         try:
             self.sock.sendall(HEADER.pack(MAGIC, PROTOCOL_VERSION, int(kind), 0, length))
             for part in parts:
-                self.sock.sendall(part)
+                if memoryview(part).nbytes:  # an empty part would write to a closed peer
+                    self.sock.sendall(part)
         except OSError as exc:
             raise ProtocolError(f"sending {kind.name} to the {self.peer} failed: the "
                                 f"{self.peer} has gone ({exc})") from None
