@@ -1,8 +1,14 @@
 """Scene files: the TOML schema of an erosim run, its defaults and its validation.
 
 A scene is a TOML file with the sections below. Every key has a default set here, so a scene
-names only what differs. Loading validates everything in one pass before anything runs; an error
-names the section and key, the value found and what was expected.
+names only what differs; ``base = "other.toml"`` at the top starts from another scene and
+states what differs from it (``peridynamics.scene`` says how bases merge). Loading validates
+everything in one pass before anything runs; an error names the file, the section and key, the
+value found and what was expected. The key table of ``docs/scenes.md`` is made from ``SCHEMA``
+(``python -m coupler.scene_doc``).
+
+The ``[solid]`` section is the standalone solid scenes' ``[solid]`` (``peridynamics.scene``):
+one set of keys and defaults for both.
 
 All fluid quantities are non-dimensional: lengths by the channel height scale L0, velocities by
 the bulk velocity U0, times by T0 = L0/U0, so the bulk velocity is 1 and nu = 1/Re.
@@ -10,31 +16,25 @@ the bulk velocity U0, times by T0 = L0/U0, so the bulk velocity is 1 and nu = 1/
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import math
-import tomllib
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["SCHEMA", "Scene", "SceneError", "load_scene", "scene_from_dict", "schema_markdown"]
+from peridynamics.scene import (
+    NUMBER,
+    SOLID_KEYS,
+    Key,
+    SceneError,
+    merge_base,
+    read_scene_file,
+    type_name,
+    validate_sections,
+)
 
-
-class SceneError(ValueError):
-    """A scene file that cannot be used; the message names the offending key."""
-
-
-@dataclass(frozen=True)
-class Key:
-    """One scene key: its type, default, check and documentation."""
-
-    kind: type | tuple[type, ...]
-    default: Any
-    doc: str
-    check: Callable[[Any], bool] | None = None
-    expected: str = ""
+__all__ = ["SCHEMA", "Key", "Scene", "SceneError", "load_scene", "scene_from_dict",
+           "schema_markdown"]
 
 
 def _positive(v: Any) -> bool:
@@ -45,11 +45,7 @@ def _positive_int(v: Any) -> bool:
     return isinstance(v, int) and v >= 1
 
 
-def _one_of(*options: str) -> Callable[[Any], bool]:
-    return lambda v: v in options
-
-
-_NUM = (int, float)
+_NUM = NUMBER
 
 #: The schema: section -> key -> Key. Defaults give a small laminar channel.
 SCHEMA: dict[str, dict[str, Key]] = {
@@ -71,8 +67,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                              _positive, "> 0"),
         "initial": Key(str, "thesis", "initial velocity: 'thesis' (eq. 4.18), 'laminar' (parabola), "
                        "'uniform' (plug u = 1), 'rest', or 'state' (from initial_state)",
-                       _one_of("thesis", "laminar", "uniform", "rest", "state"),
-                       "one of thesis, laminar, uniform, rest, state"),
+                       choices=("thesis", "laminar", "uniform", "rest", "state")),
         "perturbation_y": Key(_NUM, 6.0, "A_y of eq. 4.18 (spanwise perturbation amplitude)"),
         "perturbation_z": Key(_NUM, 1.0, "A_z of eq. 4.18 (wall-normal perturbation amplitude)"),
         "noise_amplitude": Key(_NUM, 0.0, "amplitude of seeded uniform random noise added to every "
@@ -81,7 +76,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                lambda v: v >= 0, ">= 0"),
         "noise_seed": Key(int, 1, "seed of that noise"),
         "initial_state": Key(str, "", "path of a saved flow state (.npz, see workflows/states/), "
-                             "relative to the scene file; used when initial = 'state'"),
+                             "relative to the scene file that states it; used when initial = "
+                             "'state'", path=True),
     },
     "time": {
         "end_time": Key(_NUM, 10.0, "simulated time to stop at, in T0", _positive, "> 0"),
@@ -99,7 +95,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "pressure_correctors": Key(int, 2, "PIMPLE pressure correctors (PISO loops)",
                                    _positive_int, ">= 1"),
         "pressure_solver": Key(str, "GAMG", "linear solver for p: GAMG or PCG",
-                               _one_of("GAMG", "PCG"), "GAMG or PCG"),
+                               choices=("GAMG", "PCG")),
         "pressure_tolerance": Key(_NUM, 1e-6, "absolute tolerance of the final p solve",
                                   _positive, "> 0"),
         "velocity_tolerance": Key(_NUM, 1e-9, "absolute tolerance of the U solve", _positive, "> 0"),
@@ -110,20 +106,18 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "height": Key(_NUM, 0.125, "plate thickness h_p in channel heights, a whole number of "
                       "cells (thesis: 0.125 = 12 cells of 0.0104)", _positive, "> 0"),
         "velocity": Key(list, [0.0, 0.0, 0.0], "velocity of the rigid plate's markers [u, v, w] "
-                        "(a translating plate gives Couette-Poiseuille flow)",
-                        lambda v: len(v) == 3 and all(isinstance(c, (int, float))
-                                                      and not isinstance(c, bool) for c in v),
-                        "a list of 3 numbers"),
+                        "(a translating plate gives Couette-Poiseuille flow)", items=_NUM,
+                        length=(3,)),
         "iterations": Key(int, 4, "multidirect forcing iterations per time step (erosim bench: "
                           "no-slip residual 1.8e-2, 1.0e-2, 6.5e-3 U_b at 2, 3, 4 for the same "
                           "cost on small plates, +3 % per iteration at the thesis's size)",
                           _positive_int, "an integer >= 1"),
         "predictor": Key(str, "solve", "u* for the forcing: 'solve' (momentum predictor without "
                          "the IBM force) or 'jacobi' (one Jacobi sweep, cheaper)",
-                         _one_of("solve", "jacobi"), "solve or jacobi"),
+                         choices=("solve", "jacobi")),
         "markers": Key(str, "file", "where the markers come from: 'file' (a rigid or translating "
                        "plate written with the case) or 'coupler' (each coupling window)",
-                       _one_of("file", "coupler"), "file or coupler"),
+                       choices=("file", "coupler")),
     },
     "units": {
         "length": Key(_NUM, 0.1, "L0 [m]: the length scale (channel height; thesis 0.1)",
@@ -131,35 +125,16 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "velocity": Key(_NUM, 0.5, "U0 [m/s]: the bulk velocity (thesis 0.5)", _positive, "> 0"),
         "fluid_density": Key(_NUM, 1000.0, "rho_f [kg/m^3] (thesis 1000)", _positive, "> 0"),
     },
-    "solid": {
-        "youngs_modulus": Key(_NUM, 50.0, "E [Pa] of the PMB plate (thesis 50)", _positive, "> 0"),
-        "density": Key(_NUM, 5000.0, "rho_s [kg/m^3] (thesis 5000)", _positive, "> 0"),
-        "fracture_energy": Key(_NUM, 1.32e-3, "G0 [J/m^2] (thesis 1.32e-3)", _positive, "> 0"),
-        "horizon_ratio": Key(_NUM, 2.0, "m = delta/dx (thesis 2)", lambda v: 1 <= v <= 10,
-                             "1 <= m <= 10"),
-        "calibration": Key(str, "continuum", "'continuum' (thesis: 3.8-3.13) or 'lattice' (c0, s0 "
-                           "rescaled to the discrete lattice's bulk and fracture energies)",
-                           _one_of("continuum", "lattice"), "continuum or lattice"),
-        "dimension": Key(str, "3d", "'3d', or 'plane_strain' for a 2D scene with one cell in y",
-                         _one_of("3d", "plane_strain"), "3d or plane_strain"),
-        "damping": Key(_NUM, 1000.0, "c of eq. 4.7 [kg/(m^3 s)] (thesis 1000)",
-                       lambda v: v >= 0, ">= 0"),
-        "background_damping": Key(_NUM, 0.0, "absolute damping -c_b v [kg/(m^3 s)] for relaxing "
-                                  "to a static state (0: the thesis's model)",
-                                  lambda v: v >= 0, ">= 0"),
-        "anchored_layers": Key(int, 2, "fixed particle layers under the plate (thesis 2)",
-                               lambda v: v >= 1, ">= 1"),
-        "integrator": Key(str, "verlet", "'verlet' or 'rk3'", _one_of("verlet", "rk3"),
-                          "verlet or rk3"),
-        "safety_factor": Key(_NUM, 0.9, "solid step as a fraction of its computed stability "
-                             "bound", lambda v: 0 < v <= 1, "in (0, 1]"),
-    },
+    "solid": SOLID_KEYS,  # shared with the standalone solid scenes (peridynamics.scene)
     "coupling": {
         "enabled": Key(bool, False, "two-way coupling with the peridynamic plate (needs [plate])"),
         "window_steps": Key(int, 10, "fluid steps per coupling window", _positive_int, ">= 1"),
-        "scheme": Key(str, "serial", "'serial' (fluid, then solid) or 'parallel' (both at once, "
-                      "the solid lagged by one window)", _one_of("serial", "parallel"),
-                      "serial or parallel"),
+        "scheme": Key(str, "serial-explicit", "how a window advances the two solvers: "
+                      "'serial-explicit' (the fluid, then the solid with the loads of that "
+                      "window) or 'parallel-explicit' (both at once, the solid one window "
+                      "behind, on the loads of the window before)",
+                      choices=("serial-explicit", "parallel-explicit"),
+                      renamed={"serial": "serial-explicit", "parallel": "parallel-explicit"}),
         "spinup_windows": Key(int, 0, "fluid-only windows first (rigid plate at rest)",
                               lambda v: v >= 0, ">= 0"),
         "checkpoint_every": Key(int, 10, "windows between checkpoints of all three processes",
@@ -173,8 +148,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                "'displacement' (the particles' displacement over the last "
                                "window / its duration) or 'particle' (the particles' velocity "
                                "at the window's end, which carries the lattice's vibration)",
-                               _one_of("displacement", "particle"),
-                               "displacement or particle"),
+                               choices=("displacement", "particle")),
         "load_relaxation": Key(_NUM, 1.0, "omega of b = omega b_fluid + (1 - omega) b_previous "
                                "(1: the loads as the fluid gives them; below 1 damps the explicit "
                                "coupling's added-mass instability at the cost of a lag of about "
@@ -199,7 +173,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "exchange": {
         "transport": Key(str, "socket", "fluid-coupler channel: 'socket' (Unix domain socket) or "
                          "'file' (frame files, for file systems shared between machines)",
-                         _one_of("socket", "file"), "socket or file"),
+                         choices=("socket", "file")),
         "address": Key(str, "exchange/fluid.sock", "socket path, relative to the case folder"),
         "directory": Key(str, "exchange", "frame folder for transport 'file', relative to the case"),
         "timeout": Key(_NUM, 600.0, "seconds either side waits for the other before giving up",
@@ -209,7 +183,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "ranks": Key(int, 1, "MPI ranks for the fluid (overridden by --np)", _positive_int, ">= 1"),
         "method": Key(str, "simple",
                       "decomposition method: simple or hierarchical (Debian's scotch is a stub)",
-                      _one_of("simple", "hierarchical"), "simple or hierarchical"),
+                      choices=("simple", "hierarchical")),
     },
 }
 
@@ -258,58 +232,26 @@ class Scene:
         return p
 
 
-def _type_name(kind: type | tuple[type, ...]) -> str:
-    if kind == _NUM:
-        return "a number"
-    return {int: "an integer", str: "a string", bool: "true or false",
-            list: "a list"}.get(kind, str(kind))
-
-
-def _check_value(section: str, key: str, spec: Key, value: Any) -> Any:
-    where = f"[{section}] {key}"
-    if isinstance(value, bool) and spec.kind is not bool:
-        raise SceneError(f"{where} = {value!r}: expected {_type_name(spec.kind)}")
-    if not isinstance(value, spec.kind):
-        raise SceneError(f"{where} = {value!r}: expected {_type_name(spec.kind)}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise SceneError(f"{where} = {value!r}: expected a finite number")
-    if spec.check is not None and not spec.check(value):
-        raise SceneError(f"{where} = {value!r}: expected {spec.expected}")
-    if spec.kind is list:
-        return [float(c) for c in value]
-    return float(value) if spec.kind == _NUM else value
-
-
-def _unknown(name: str, known: list[str], what: str) -> SceneError:
-    close = difflib.get_close_matches(name, known, n=1)
-    hint = f" (did you mean '{close[0]}'?)" if close else ""
-    return SceneError(f"unknown {what} '{name}'{hint}; known: {', '.join(known)}")
-
-
 def scene_from_dict(raw: dict[str, Any], source: Path | None = None,
                     check_files: bool = True) -> Scene:
     """Validate a scene given as a nested dict (as read from TOML).
 
-    ``check_files=False`` skips the existence of files the scene names (for a scene read back
-    from a case that has used them already).
+    A ``base`` in ``raw`` is read relative to ``source``'s folder (the current folder without
+    one). ``check_files=False`` skips the existence of files the scene names (for a scene read
+    back from a case that has used them already). Errors name ``source`` when it is given.
     """
-    values: dict[str, dict[str, Any]] = {}
-    for section, table in raw.items():
-        if section not in SCHEMA:
-            raise _unknown(section, list(SCHEMA), "section")
-        if not isinstance(table, dict):
-            raise SceneError(f"[{section}] must be a table of keys, found {table!r}")
-    for section, keys in SCHEMA.items():
-        given = raw.get(section, {})
-        for key in given:
-            if key not in keys:
-                raise _unknown(key, list(keys), f"key in [{section}]")
-        values[section] = {
-            key: _check_value(section, key, spec, given[key]) if key in given else spec.default
-            for key, spec in keys.items()
-        }
+    merged, origins = merge_base(raw, source, SCHEMA)
+    return _validated(merged, origins, source, source, check_files)
+
+
+def _validated(raw: dict[str, Any], origins: dict, source: Path | None,
+               label: Path | str | None, check_files: bool) -> Scene:
+    values = validate_sections(raw, SCHEMA, origins, label)
     scene = Scene(values=values, source=source, raw=raw)
-    _check_consistency(scene, check_files)
+    try:
+        _check_consistency(scene, check_files)
+    except SceneError as exc:
+        raise SceneError(f"{label}: {exc}" if label else str(exc)) from None
     return scene
 
 
@@ -337,6 +279,13 @@ def _check_consistency(scene: Scene, check_files: bool = True) -> None:
         if round(layers) > d["nz"] - 4:
             raise SceneError(f"[plate] height = {p['height']:g} leaves fewer than 4 fluid cells "
                              f"above the plate (nz = {d['nz']})")
+    s = scene["solid"]
+    if s["dimension"] == "plane_stress":
+        raise SceneError("[solid] dimension = 'plane_stress': expected '3d' or 'plane_strain' in "
+                         "a coupled scene (plane stress is for standalone solid scenes)")
+    if s["anchored_layers"] < 1:
+        raise SceneError(f"[solid] anchored_layers = {s['anchored_layers']}: expected >= 1 in a "
+                         "coupled scene (the plate stands on its anchored layers)")
     c = scene["coupling"]
     if c["enabled"]:
         if not p["enabled"]:
@@ -356,30 +305,50 @@ def _check_consistency(scene: Scene, check_files: bool = True) -> None:
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Read and validate a scene TOML file.
+    """Read and validate a scene TOML file, merged over the scenes its ``base`` names.
 
     Raises
     ------
     SceneError
-        With a message that names the file and the bad key.
+        With a message that names the file, the key, the value and what was expected.
     """
     path = Path(path)
-    if not path.is_file():
-        raise SceneError(f"scene file {path} does not exist")
-    try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{path}: not valid TOML: {exc}") from None
-    try:
-        return scene_from_dict(raw, source=path.resolve())
-    except SceneError as exc:
-        raise SceneError(f"{path}: {exc}") from None
+    raw, origins = read_scene_file(path, SCHEMA)
+    return _validated(raw, origins, path.resolve(), path, check_files=True)
 
 
-def schema_markdown() -> str:
-    """The schema as a Markdown table (for the README)."""
-    lines = ["| section | key | default | meaning |", "|---|---|---|---|"]
-    for section, keys in SCHEMA.items():
+def _toml(value: Any) -> str:
+    """A default as a scene would write it ('unset' for None)."""
+    if value is None:
+        return "unset"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    return repr(value)
+
+
+def _allowed(spec: Key) -> str:
+    if spec.choices:
+        text = ", ".join(f"`{_toml(c)}`" for c in spec.choices)
+    else:
+        text = spec.expected.replace("|", "\\|")
+    if spec.renamed:
+        old = ", ".join(f"`{_toml(o)}` (now `{_toml(n)}`)" for o, n in spec.renamed.items())
+        text += f"; old names still load: {old}"
+    return text
+
+
+def schema_markdown(schema: dict[str, dict[str, Key]] | None = None) -> str:
+    """A schema (default: ``SCHEMA``) as a Markdown table: section, key, type, default, what it
+    is, allowed values."""
+    rows = ["| section | key | type | default | what it is | allowed |",
+            "|---|---|---|---|---|---|"]
+    for section, keys in (SCHEMA if schema is None else schema).items():
         for key, spec in keys.items():
-            lines.append(f"| `[{section}]` | `{key}` | `{spec.default!r}` | {spec.doc} |")
-    return "\n".join(lines)
+            kind = type_name(spec).removeprefix("an ").removeprefix("a ")
+            rows.append(f"| `[{section}]` | `{key}` | {kind} | `{_toml(spec.default)}` | "
+                        f"{spec.doc} | {_allowed(spec)} |")
+    return "\n".join(rows)

@@ -28,16 +28,34 @@ __all__ = ["build_solid", "main"]
 
 
 def build_solid(scene: dict) -> Solid:
-    """The ``Solid`` of a validated scene, with its surface traction applied."""
-    mat, lat, sol = scene["material"], scene["lattice"], scene["solver"]
-    material = PMBMaterial(spacing=lat["spacing"], **mat)
+    """The ``Solid`` of a validated standalone scene, with its surface traction applied."""
+    sol, lat, run = scene["solid"], scene["lattice"], scene["run"]
+    material = PMBMaterial(
+        youngs_modulus=sol["youngs_modulus"],
+        density=sol["density"],
+        fracture_energy=sol["fracture_energy"],
+        spacing=lat["spacing"],
+        horizon_ratio=sol["horizon_ratio"],
+        dimension=sol["dimension"],
+        thickness=lat["thickness"],
+        calibration=sol["calibration"],
+    )
     body = Body.box(
         lat["shape"],
         lat["spacing"],
         periodic=lat["periodic"],
-        anchored_layers=lat["anchored_layers"],
+        anchored_layers=sol["anchored_layers"],
     )
-    solid = Solid(body, material, **sol)
+    solid = Solid(
+        body,
+        material,
+        integrator=sol["integrator"],
+        time_step=run["time_step"],
+        safety_factor=sol["safety_factor"],
+        force_time_step=run["force_time_step"],
+        damping=sol["damping"],
+        background_damping=sol["background_damping"],
+    )
     apply_surface_traction(solid, scene["load"]["surface_traction"])
     return solid
 

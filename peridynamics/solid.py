@@ -2,8 +2,9 @@
 
 ``Solid`` owns the state (displacements, velocities, bond states, loads, damage) and exposes
 what a driver needs: set loads per particle, advance by a physical time in stable substeps,
-read positions/velocities/damage/eroded flags, save and restore. One ``step()`` is a flat
-sequence of named calls (see ``integrators``); the arithmetic lives in ``kernels``.
+read positions/velocities/damage/eroded flags, save and restore (HDF5 restart files:
+``Solid.save``, ``Solid.load``, bit-for-bit). One ``step()`` is a flat sequence of named calls
+(see ``integrators``); the arithmetic lives in ``kernels``.
 
 Equation of motion (4.7), per unit volume:
 
@@ -17,9 +18,14 @@ default), b_i the external load per unit volume [N/m^3]. A particle whose bonds 
 from __future__ import annotations
 
 import contextlib
+import json
 import math
+import os
+import zlib
 from collections.abc import Iterator, Sequence
+from pathlib import Path
 
+import h5py
 import numba
 import numpy as np
 
@@ -30,7 +36,20 @@ from .material import PMBMaterial
 from .neighbours import build_bonds
 from .stability import critical_time_step, lattice_max_frequency
 
-__all__ = ["InstabilityError", "Solid"]
+__all__ = ["RESTART_ARRAYS", "RESTART_OPTIONS", "RESTART_SCALARS", "InstabilityError", "Solid"]
+
+#: restart files (``Solid.save``): their format name and version
+RESTART_FORMAT, RESTART_VERSION = "erosim-peridynamics-state", 1
+#: the per-particle arrays a restart file holds
+RESTART_ARRAYS = ("displacement", "velocity", "acceleration", "force", "damping_force", "load",
+                  "prescribed_velocity", "intact_volume", "damage", "eroded", "free", "inertia")
+#: the scalars it holds (clock, energy bookkeeping)
+RESTART_SCALARS = ("step_count", "time", "time_step", "external_work", "damping_work",
+                   "anchor_work", "initial_energy", "fracture_energy_released", "bonds_broken",
+                   "strain_energy", "_energy_floor")
+#: the constructor options it holds
+RESTART_OPTIONS = ("integrator", "damping", "background_damping", "safety_factor",
+                   "energy_growth_limit", "check_interval", "threads")
 
 
 class InstabilityError(RuntimeError):
@@ -379,7 +398,7 @@ class Solid:
         """Added mass per unit volume rho_a [kg/m^3] per particle: inertia rho_s + rho_a.
 
         A partitioned fluid-solid coupling gives the particles that the fluid loads the inertia
-        of the fluid they drag (the added-mass correction of ``coupler.coupling.run``); the loads then
+        of the fluid they drag (the added-mass correction of ``coupler.coupling.loads``); the loads then
         carry rho_a times the acceleration the fluid saw. Zero restores the plain solid.
         The acceleration follows at once (a = total force / inertia), and the kinetic energy's
         jump from the new inertia enters the energy balance, so the stability check is not
@@ -464,20 +483,80 @@ class Solid:
         w = self.material.density * self.volume * self.free
         return (w[:, None] * self.velocity).sum(axis=0)
 
-    def save(self, path) -> None:
-        """Write the full state to HDF5 (see ``state.save_state``)."""
-        from .state import save_state
+    # -- restart files -------------------------------------------------------------------------
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the full state to the HDF5 file ``path`` (atomically, via a temporary file).
 
-        save_state(self, path)
+        Layout, everything needed to continue bit-for-bit: ``/body`` (lattice_index, anchored,
+        volume; attrs spacing, shape, periodic, origin), ``/state`` (the arrays of
+        ``RESTART_ARRAYS`` and ``bond_state``, the bonds' states as packed bits), and attrs
+        material (JSON), options (JSON, ``RESTART_OPTIONS``), the scalars of
+        ``RESTART_SCALARS`` and a bond checksum (CRC32 of the bond list, checked on load). The
+        bonds themselves are rebuilt from the body on load; only their states are stored.
+        """
+        path = Path(path)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = RESTART_FORMAT
+            f.attrs["format_version"] = RESTART_VERSION
+            f.attrs["material"] = json.dumps(self.material.to_dict())
+            f.attrs["options"] = json.dumps({k: getattr(self, k) for k in RESTART_OPTIONS})
+            for k in RESTART_SCALARS:
+                f.attrs[k] = getattr(self, k)
+            f.attrs["bond_checksum"] = self._bond_checksum()
+            b = f.create_group("body")
+            b["lattice_index"] = self.body.lattice_index
+            b["anchored"] = self.anchored
+            b["volume"] = self.volume
+            b.attrs["spacing"] = self.body.spacing
+            b.attrs["shape"] = np.array(self.body.shape)
+            b.attrs["periodic"] = np.array(self.body.periodic)
+            b.attrs["origin"] = self.body.origin
+            s = f.create_group("state")
+            for k in RESTART_ARRAYS:
+                s.create_dataset(k, data=getattr(self, k), compression="gzip", compression_opts=1)
+            s.create_dataset("bond_state", data=np.packbits(self.bonds.bond[:, 3] != 0),
+                             compression="gzip", compression_opts=1)
+            s["bond_state"].attrs["n_bonds"] = self.bonds.n_bonds
+        os.replace(tmp, path)
 
     @classmethod
-    def load(cls, path) -> Solid:
-        """Rebuild a ``Solid`` from ``save``'s HDF5 file, bit-for-bit."""
-        from .state import load_state
-
-        return load_state(path)
+    def load(cls, path: str | os.PathLike) -> Solid:
+        """Rebuild the ``Solid`` that ``save`` wrote; continuing it reproduces the original run."""
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != RESTART_FORMAT:
+                raise ValueError(f"{path}: not a peridynamics state file")
+            if int(f.attrs["format_version"]) != RESTART_VERSION:
+                raise ValueError(f"{path}: format_version {f.attrs['format_version']}, "
+                                 f"expected {RESTART_VERSION}")
+            material = PMBMaterial(**json.loads(f.attrs["material"]))
+            b = f["body"]
+            body = Body(b["lattice_index"][...], float(b.attrs["spacing"]),
+                        tuple(int(n) for n in b.attrs["shape"]),
+                        tuple(bool(p) for p in b.attrs["periodic"]), b["anchored"][...],
+                        b.attrs["origin"][...], b["volume"][...])
+            solid = cls(body, material, time_step=float(f.attrs["time_step"]),
+                        force_time_step=True, **json.loads(f.attrs["options"]))
+            if solid._bond_checksum() != int(f.attrs["bond_checksum"]):
+                raise ValueError(f"{path}: the rebuilt bond list differs from the saved one")
+            s = f["state"]
+            nb = int(s["bond_state"].attrs["n_bonds"])
+            solid.bonds.bond[:, 3] = np.unpackbits(s["bond_state"][...], count=nb)
+            for k in RESTART_ARRAYS:
+                if k in s:  # files written before a field existed keep its default
+                    getattr(solid, k)[...] = s[k][...]
+            for k in RESTART_SCALARS:
+                v = f.attrs[k]
+                setattr(solid, k, v.item() if hasattr(v, "item") else v)
+            solid._new_breaks = 0
+            solid._anchors_move = bool(np.any(solid.prescribed_velocity != 0.0))
+        return solid
 
     # -- internals -------------------------------------------------------------------------------
+    def _bond_checksum(self) -> int:
+        b = self.bonds
+        return zlib.crc32(b.partner.tobytes()) ^ zlib.crc32(b.bond[:, :3].tobytes())
+
     @contextlib.contextmanager
     def _thread_count(self) -> Iterator[None]:
         before = numba.get_num_threads()

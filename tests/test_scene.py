@@ -12,6 +12,8 @@ import pytest
 from coupler.foam.case import cell_centres, initial_velocity, read_case_info, write_case
 from coupler.foam.fields import read_internal_field
 from coupler.scene import SCHEMA, SceneError, load_scene, scene_from_dict
+from coupler.scene_doc import DOC, REGENERATE, scene_doc
+from peridynamics.scene import SOLID_KEYS
 
 SCENES = Path(__file__).resolve().parent.parent / "workflows" / "scenes"
 
@@ -90,13 +92,6 @@ def test_noise_is_seeded():
     assert np.abs(a - c).max() > 0.01
 
 
-def test_readme_documents_every_scene_key():
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    for section, keys in SCHEMA.items():
-        for key in keys:
-            assert f"| `[{section}]` | `{key}` |" in readme, f"README lacks [{section}] {key}"
-
-
 def test_case_vertices_keep_every_digit_and_a_second_write_changes_nothing(tmp_path):
     # PyFoam writes vectors with '%g' (6 digits): a box of 4/24 became 0.166667 and its cells
     # were 2e-6 off cubic, which the IBM option refuses.
@@ -107,3 +102,137 @@ def test_case_vertices_keep_every_digit_and_a_second_write_changes_nothing(tmp_p
     text = (tmp_path / "system" / "blockMeshDict").read_text()
     assert "(0.16666666666666666 0.041666666666666664 1.0)" in text
     assert write_case(scene_from_dict(raw), tmp_path) == []
+
+
+# -- docs ----------------------------------------------------------------------------------------
+def test_scene_docs_are_made_from_the_schema():
+    current = DOC.read_text()
+    assert current == scene_doc(current), f"{DOC} is out of date: run {REGENERATE}"
+
+
+def test_coupled_and_standalone_scenes_share_one_solid_section():
+    assert SCHEMA["solid"] is SOLID_KEYS
+
+
+# -- scenes built on a base ----------------------------------------------------------------------
+def _differences(a, b) -> dict[str, tuple]:
+    return {f"{s}.{k}": (a[s][k], b[s][k]) for s in a.values for k in a[s] if a[s][k] != b[s][k]}
+
+
+@pytest.mark.parametrize(
+    ("variant", "base", "keys"),
+    [
+        ("channel_erosion_demo.toml", "channel_erosion_reduced.toml",
+         {"time.end_time", "coupling.spinup_windows"}),
+        ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
+         {"flow.initial", "flow.initial_state", "flow.noise_amplitude", "time.end_time",
+          "time.initial_dt", "time.write_interval"}),
+        ("thesis_realistic.toml", "thesis.toml",
+         {"units.velocity", "solid.youngs_modulus", "solid.fracture_energy"}),
+    ],
+)
+def test_a_shipped_variant_differs_from_its_base_in_the_keys_its_comments_name(variant, base,
+                                                                                keys):
+    got = _differences(load_scene(SCENES / variant), load_scene(SCENES / base))
+    assert set(got) == keys | {"scene.name", "scene.description"}
+
+
+def test_the_demo_is_the_reduced_erosion_scene_run_shorter():
+    demo = load_scene(SCENES / "channel_erosion_demo.toml")
+    assert (demo["time"]["end_time"], demo["coupling"]["spinup_windows"]) == (7.0, 100)
+    assert demo["solid"]["fracture_energy"] == 3.17e-3  # the base's, see its comments
+    assert demo["coupling"]["window_steps"] == 2
+    assert "base" not in demo.raw  # the merged scene, as `erosim similar` writes it out
+
+
+def _write(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+def test_a_base_is_merged_key_by_key_and_the_digest_is_the_merged_scenes(tmp_path):
+    _write(tmp_path / "a.toml", "[time]\nend_time = 5.0\nmax_dt = 0.02\n[flow]\n"
+                                "reynolds_bulk = 50.0\n")
+    _write(tmp_path / "b.toml", 'base = "a.toml"\n[time]\nend_time = 6.0\n')
+    child = _write(tmp_path / "c.toml", 'base = "b.toml"\n[flow]\ninitial = "laminar"\n')
+    flat = _write(tmp_path / "flat.toml", "[time]\nend_time = 6.0\nmax_dt = 0.02\n[flow]\n"
+                                          'reynolds_bulk = 50.0\ninitial = "laminar"\n')
+    merged = load_scene(child)
+    assert merged.values == load_scene(flat).values
+    assert merged.digest() == load_scene(flat).digest()
+    assert scene_from_dict({"base": "b.toml"}, source=child).values["time"]["end_time"] == 6.0
+
+
+def test_a_cycle_of_bases_is_refused_naming_the_files(tmp_path):
+    _write(tmp_path / "a.toml", 'base = "b.toml"\n')
+    _write(tmp_path / "b.toml", 'base = "a.toml"\n')
+    with pytest.raises(SceneError, match=r"b\.toml: base = 'a\.toml': a cycle of bases: "
+                                         r"a\.toml -> b\.toml -> a\.toml"):
+        load_scene(tmp_path / "a.toml")
+
+
+def test_a_missing_base_is_refused_naming_the_file(tmp_path):
+    scene = _write(tmp_path / "a.toml", 'base = "gone.toml"\n')
+    with pytest.raises(SceneError, match=r"a\.toml: base = 'gone\.toml': expected an existing "
+                                         r"scene file; there is no file .*gone\.toml"):
+        load_scene(scene)
+    with pytest.raises(SceneError, match=r"base = 3: expected the path of a scene file"):
+        load_scene(_write(tmp_path / "b.toml", "base = 3\n"))
+
+
+def test_an_error_in_a_base_names_the_file_that_set_the_key(tmp_path):
+    _write(tmp_path / "base.toml", "[time]\nmax_courant = 2.0\n")
+    child = _write(tmp_path / "child.toml", 'base = "base.toml"\n')
+    with pytest.raises(SceneError, match=r"base\.toml: \[time\] max_courant = 2\.0: expected "
+                                         r"in \(0, 1\]"):
+        load_scene(child)
+
+
+def test_a_base_in_another_folder_keeps_its_paths_relative_to_itself(tmp_path):
+    state = _write(tmp_path / "states" / "s.npz", "")
+    _write(tmp_path / "scenes" / "base.toml",
+           '[flow]\ninitial = "state"\ninitial_state = "../states/s.npz"\n')
+    child = _write(tmp_path / "mine" / "deeper" / "child.toml",
+                   'base = "../../scenes/base.toml"\n')
+    scene = load_scene(child)
+    assert scene.resolve(scene["flow"]["initial_state"]).resolve() == state.resolve()
+
+
+# -- scheme names --------------------------------------------------------------------------------
+@pytest.mark.parametrize(("old", "new"), [("serial", "serial-explicit"),
+                                          ("parallel", "parallel-explicit")])
+def test_old_scheme_names_load_as_the_new_ones_with_one_notice(tmp_path, capsys, old, new):
+    scene = _write(tmp_path / "s.toml", f'[coupling]\nscheme = "{old}"\n')
+    assert load_scene(scene)["coupling"]["scheme"] == new
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1
+    assert "s.toml" in err[0] and f"scheme = '{old}'" in err[0] and f"'{new}'" in err[0]
+    assert scene_from_dict({"coupling": {"scheme": new}})["coupling"]["scheme"] == new
+    assert capsys.readouterr().err == ""
+
+
+def test_an_unknown_scheme_is_refused_with_the_names_that_load(tmp_path):
+    scene = _write(tmp_path / "s.toml", '[coupling]\nscheme = "implicit"\n')
+    with pytest.raises(SceneError, match=r"s\.toml: \[coupling\] scheme = 'implicit': expected "
+                                         r"'serial-explicit' or 'parallel-explicit' \(old names: "
+                                         r"'serial', 'parallel'\)"):
+        load_scene(scene)
+
+
+# -- the solid section in a coupled scene --------------------------------------------------------
+@pytest.mark.parametrize(
+    ("solid", "pattern"),
+    [
+        ({"dimension": "plane_stress"}, (r"\[solid\] dimension = 'plane_stress': expected '3d' or "
+                                        r"'plane_strain' in a coupled scene")),
+        ({"anchored_layers": 0}, r"\[solid\] anchored_layers = 0: expected >= 1 in a coupled"),
+        ({"calibration": "exact"}, (r"\[solid\] calibration = 'exact': expected 'continuum' or "
+                                   r"'lattice'")),
+    ],
+)
+def test_a_coupled_scene_refuses_what_its_plate_cannot_be(tmp_path, solid, pattern):
+    body = "".join(f"{k} = {v!r}\n".replace("'", '"') for k, v in solid.items())
+    scene = _write(tmp_path / "plate.toml", f"[solid]\n{body}")
+    with pytest.raises(SceneError, match=r"plate\.toml: " + pattern):
+        load_scene(scene)
