@@ -2,9 +2,10 @@
 
 ``tests/data/coupled_laminar_reference.npz`` was written once, by the coupler at commit f181656
 (before the coupling, channel and foam packages were split), from ``coupled_laminar_shear.toml``
-run to t = 3 T0 with 2 spin-up windows, once with each scheme. Restructuring the code must not
-change what a run computes: every recorded quantity (times, forces, loads, displacements, damage,
-the exposed surface) must come back the same.
+run to t = 3 T0 with 2 spin-up windows, once with each scheme (stored under the schemes' old
+names, serial and parallel). Restructuring the code must not change what a run computes: every
+recorded quantity (times, forces, loads, displacements, damage, the exposed surface) must come
+back the same.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ WINDOW_FIELDS = ["index", "time", "time_s", "duration", "steps", "coupled", "for
 ARRAYS = ["surface_loads", "surface_displacement", "damage", "exposed_particle", "exposed_loads"]
 
 
-@pytest.mark.parametrize("scheme", ["serial", "parallel"])
+@pytest.mark.parametrize("scheme", ["serial-explicit", "parallel-explicit"])
 def test_coupled_laminar_history_equals_the_reference(tmp_path, scheme):
     raw = tomllib.loads(SCENE.read_text())
     raw["time"]["end_time"] = 3.0
@@ -41,7 +42,7 @@ def test_coupled_laminar_history_equals_the_reference(tmp_path, scheme):
     with np.load(REFERENCE) as ref, h5py.File(tmp_path / "history.h5") as h:
         names = [f"windows/{f}" for f in WINDOW_FIELDS] + ARRAYS
         for name in names:
-            expected, got = ref[f"{scheme}/{name}"], h[name][:]
+            expected, got = ref[f"{scheme.split('-')[0]}/{name}"], h[name][:]
             assert got.shape == expected.shape, name
             # 1e-10 relative to the field's largest value: the same arithmetic in the same
             # order gives identical bits on one machine (seen: equal); the margin covers a

@@ -1,4 +1,4 @@
-"""Resampling a saved flow state onto another channel mesh (coupler.case.resample_state)."""
+"""Resampling a saved flow state onto another channel mesh (coupler.foam.case.resample_state)."""
 
 from __future__ import annotations
 
