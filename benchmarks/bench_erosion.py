@@ -21,22 +21,26 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from coupler.coupling.history import DETACHMENT, TIMING, time_since_coupling
+from coupler.scaling import Scaling
+
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
 
 
 def analyse(run_dir: Path) -> dict:
+    """The numbers of ``benchmarks/results/<name>.json``; times are counted from the start of
+    the solid (:func:`coupler.coupling.history.time_since_coupling`)."""
     with h5py.File(run_dir / "history.h5", "r", locking=False) as h:
         w = {k: h["windows"][k][:] for k in h["windows"]}
         det = h["detachments"][:]
-        t0 = float(h["static"].attrs["T0"])
+        scaling = Scaling.from_history_attrs(h["static"].attrs)
         dx = float(h["static"].attrs["dx"])
-        l0 = float(h["static"].attrs["L0"])
         anchored = h["static/anchored"][:].astype(bool)
+        t = time_since_coupling(h, scaling=scaling)
     coupled = w["coupled"].astype(bool)
     steps = np.cumsum(w["steps"])
     start = int(np.argmax(coupled)) if coupled.any() else len(coupled)
-    t_start = float(w["time"][start - 1]) if start > 0 else 0.0
     out: dict = {"windows": len(w["index"]), "coupled_from_window": start,
                  "fluid_steps": int(steps[-1]) if len(steps) else 0,
                  "time_T0": float(w["time"][-1]) if len(steps) else 0.0,
@@ -46,31 +50,31 @@ def analyse(run_dir: Path) -> dict:
     if len(first_bond):
         i = int(first_bond[0])
         out["first_bond_break"] = {"window": i, "fluid_step": int(steps[i]),
-                                   "time_after_coupling_s": (float(w["time"][i]) - t_start) * t0}
+                                   "time_after_coupling_s": float(t[i])}
     if len(det):
-        i = int(det[0, 0])
+        first = det[0]
+        i = int(first[DETACHMENT.window])
+        position_l0 = scaling.position_to_fluid(first[DETACHMENT.position])
         out["first_detachment"] = {
             "window": i, "fluid_step": int(steps[i]),
-            "time_after_coupling_s": (float(w["time"][i]) - t_start) * t0,
-            "position_L0": (det[0, 3:6] / l0).tolist(),
-            "position_dx": (det[0, 3:6] / l0 / dx).tolist(),
-            "load_N_per_m3": det[0, 6:9].tolist()}
+            "time_after_coupling_s": float(t[i]),
+            "position_L0": position_l0.tolist(),
+            "position_dx": (position_l0 / dx).tolist(),
+            "load_N_per_m3": first[DETACHMENT.load].tolist()}
         thousand = np.flatnonzero(w["eroded"] >= 1000)
         if len(thousand):
             j = int(thousand[0])
-            out["eroded_1000"] = {"window": j, "time_after_coupling_s":
-                                  (float(w["time"][j]) - t_start) * t0,
-                                  "time_after_first_detachment_s":
-                                  (float(w["time"][j]) - float(w["time"][i])) * t0}
+            out["eroded_1000"] = {"window": j, "time_after_coupling_s": float(t[j]),
+                                  "time_after_first_detachment_s": float(t[j] - t[i])}
     if len(steps):
-        out["end"] = {"window": int(w["index"][-1]), "time_after_coupling_s":
-                      (float(w["time"][-1]) - t_start) * t0,
+        out["end"] = {"window": int(w["index"][-1]), "time_after_coupling_s": float(t[-1]),
                       "eroded": int(w["eroded"][-1]), "free_particles": int((~anchored).sum())}
-    split = w["timing"][coupled].sum(axis=0) if coupled.any() else np.zeros(4)
-    out["wall_time_split_s"] = dict(zip(("fluid", "solid", "exchange", "coupler"),
-                                        split.tolist()))
-    out["others_over_fluid"] = float(split[1:].sum() / split[0]) if split[0] > 0 else None
-    out["series"] = {"time_s": ((w["time"] - t_start) * t0).tolist(),
+    split = w["timing"][coupled].sum(axis=0) if coupled.any() else np.zeros(len(TIMING))
+    out["wall_time_split_s"] = dict(zip(TIMING._fields, split.tolist(), strict=True))
+    fluid = split[TIMING.fluid]
+    others = sum(split[column] for column in (TIMING.solid, TIMING.exchange, TIMING.coupler))
+    out["others_over_fluid"] = float(others / fluid) if fluid > 0 else None
+    out["series"] = {"time_s": t.tolist(),
                      "eroded": w["eroded"].tolist(), "bonds_broken": w["bonds_broken"].tolist()}
     return out
 

@@ -2,10 +2,11 @@
 
 Copies a finished coupled run (``--run-dir``) up to its checkpoint at ``--window`` (fields,
 solid state, coupler state, history truncated there by the restart), continues each copy with
-changed ``[coupling]`` keys for ``--physical`` seconds after coupling, and compares the plate's path at equal
-times after coupling started: the top layer's mean streamwise displacement, the rms of its
-wall-normal displacement (the undulations) and the broken bonds. Writes
-``benchmarks/results/erosion_variants.json``.
+changed ``[coupling]`` keys for ``--physical`` seconds after coupling, and compares the plate's
+path at equal times since coupling started (the history's clock,
+:func:`coupler.coupling.history.time_since_coupling`): the top layer's mean streamwise
+displacement, the rms of its wall-normal displacement (the undulations) and the broken bonds.
+Writes ``benchmarks/results/erosion_variants.json``.
 
 Usage (the variants of README, "Coupled runs")::
 
@@ -29,7 +30,9 @@ import h5py
 import numpy as np
 import tomli_w
 
+from coupler.coupling.history import time_since_coupling
 from coupler.foam.times import is_time_name, time_slack
+from coupler.scaling import Scaling
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
@@ -56,14 +59,14 @@ def copy_at_checkpoint(src: Path, dst: Path, window: int) -> None:
 
 
 def path_of(run: Path, spacing: float) -> dict:
-    """The plate's path at ``TIMES`` seconds after coupling started."""
+    """The plate's path at ``TIMES`` seconds after coupling started
+    (:func:`coupler.coupling.history.time_since_coupling`)."""
     with h5py.File(run / "history.h5", "r", locking=False) as h:
         w = h["windows"]
-        t, coupled = w["time_s"][:], w["coupled"][:].astype(bool)
-        start = t[np.argmax(coupled) - 1]
+        t = time_since_coupling(h)
         rows = {}
         for target in TIMES:
-            i = int(np.searchsorted(t - start, target))
+            i = int(np.searchsorted(t, target))
             if i >= len(t):
                 break
             d = h["surface_displacement"][i] / spacing
@@ -89,9 +92,9 @@ def main() -> int:
     with h5py.File(src / "history.h5", "r", locking=False) as h:
         coupled = h["windows/coupled"][:].astype(bool)
         step_t0 = float(np.mean(h["windows/duration"][:][coupled] / h["windows/steps"][:][coupled]))
-        t0_s = float(h["static"].attrs["T0"])
-    spacing = scene_values["units"]["length"] * scene_values["domain"]["lx"] / \
-        scene_values["domain"]["nx"]
+        scaling = Scaling.from_history_attrs(h["static"].attrs, scene_values["units"])
+    domain = scene_values["domain"]
+    spacing = float(scaling.position_to_solid(domain["lx"] / domain["nx"]))
     result = {"run_dir": str(src), "window": args.window,
               "baseline": path_of(src, spacing), "variants": {}}
     for variant in args.variant:
@@ -105,7 +108,7 @@ def main() -> int:
         copy_at_checkpoint(src, dst, args.window)
         scene = dst / "variant.toml"
         scene.write_text(tomli_w.dumps(raw))
-        windows = math.ceil(args.physical / t0_s
+        windows = math.ceil(scaling.time_to_fluid(args.physical)
                             / (step_t0 * raw["coupling"]["window_steps"]))
         t0 = time.perf_counter()
         cmd = [str(Path(sys.executable).parent / "erosim"), "run", str(scene), "-o", str(dst),

@@ -23,6 +23,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from coupler.coupling.history import TIMING
 from coupler.coupling.run import CoupledRun
 from coupler.foam.case import write_case
 from coupler.scene import scene_from_dict
@@ -65,8 +66,7 @@ def main() -> int:
         "fluid_steps": steps,
         "fluid_cpu_s_per_step_per_rank": per_step,
         "core_s_per_step": core_s,
-        "wall_time_split_s": dict(zip(("fluid", "solid", "exchange", "coupler"),
-                                      timing.tolist())),
+        "wall_time_split_s": dict(zip(TIMING._fields, timing.tolist(), strict=True)),
         "case_writing_s": t_case,
         "run_s_including_start_up": t_run,
         "projected_core_hours_for_45500_steps": core_s * 45500 / 3600,

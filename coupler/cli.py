@@ -9,6 +9,10 @@ save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start o
 report RUN_DIR [-o OUT]              the analyses of a coupled run (thesis ch. 5): PNG, JSON, Markdown
 similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
 bench  [--quick] [-o DIR]            speed against accuracy, stability maps, scaling: JSON + PNG
+
+Each subcommand parses its arguments and calls the room that does the work: what ``run`` does
+with the case on disk (write, update, continue, a restart's changes) is
+:func:`coupler.coupling.restart.prepare_case`; unit conversions are :mod:`coupler.scaling`'s.
 """
 
 from __future__ import annotations
@@ -20,7 +24,19 @@ from pathlib import Path
 
 from . import __version__
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
+
+
+def __getattr__(name: str) -> object:
+    """The restart decisions' old names here, kept importable: they live in
+    :mod:`coupler.coupling.restart` (``RESTART_FROZEN``; ``_restart_scene_changes`` is
+    :func:`~coupler.coupling.restart.apply_restart_changes`)."""
+    old = {"RESTART_FROZEN": "RESTART_FROZEN", "_restart_scene_changes": "apply_restart_changes"}
+    if name in old:
+        from coupler.coupling import restart
+
+        return getattr(restart, old[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _cmd_case(args: argparse.Namespace) -> int:
@@ -39,39 +55,8 @@ def _cmd_case(args: argparse.Namespace) -> int:
     return 0
 
 
-#: Sections a restart must not change: the checkpoints hold this mesh, plate and material.
-RESTART_FROZEN = ("domain", "plate", "solid", "units")
-
-
-def _restart_scene_changes(scene, out: Path, nranks: int) -> None:
-    """--restart: apply the scene's changes to time, coupling, exchange, ... and refuse the
-    ones the checkpoints cannot follow (mesh, plate, material, scales)."""
-    from coupler.foam.case import read_case_info, write_case
-
-    from .scene import SceneError
-
-    info = read_case_info(out)
-    old = info["scene"]
-    new = json.loads(json.dumps(scene.values))  # as the case info stores it (lists, not tuples)
-    frozen = [f"[{section}] {key} = {old.get(section, {}).get(key)!r} -> {value!r}"
-              for section in RESTART_FROZEN for key, value in new[section].items()
-              if old.get(section, {}).get(key) != value]
-    if frozen:
-        raise SceneError(f"--restart continues the run in {out}, whose checkpoints hold its mesh, "
-                         f"plate and material; the scene changes {'; '.join(frozen)}. Write a "
-                         "new case (another -o) to run that")
-    if info["scene_digest"] == scene.digest() and info.get("ranks") == nranks:
-        print(f"[erosim] {out}: continuing the case as it is on disk")
-        return
-    changed = [f"[{section}] {key}" for section in new for key in new[section]
-               if old.get(section, {}).get(key) != new[section][key]]
-    write_case(scene, out, nranks=nranks)
-    print(f"[erosim] {out}: continuing with the scene's changes: "
-          f"{', '.join(changed) or f'{nranks} rank(s)'}")
-
-
 def _cmd_run(args: argparse.Namespace) -> int:
-    from coupler.foam.case import CASE_INFO, read_case_info, write_case
+    from coupler.coupling.restart import prepare_case
     from coupler.foam.run import run_case
 
     from .scene import load_scene
@@ -79,34 +64,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     out = Path(args.output)
     nranks = args.np or scene["parallel"]["ranks"]
-    if args.restart and not (out / CASE_INFO).exists():
-        raise FileNotFoundError(f"--restart: {out} holds no case to continue")
-    if args.restart:
-        _restart_scene_changes(scene, out, nranks)
-    elif (out / CASE_INFO).exists():
-        info = read_case_info(out)
-        if info["scene_digest"] == scene.digest() and info.get("ranks") == nranks:
-            print(f"[erosim] {out}: case up to date with the scene; running it as it is on disk")
-        else:
-            changed = write_case(scene, out, nranks=nranks)
-            print(f"[erosim] {out}: scene changed; updated {len(changed)} owned entries "
-                  "(hand edits elsewhere kept)")
-            for entry in changed:
-                print(f"[erosim]   set {entry}")
-    else:
-        write_case(scene, out, nranks=nranks)
-        print(f"[erosim] wrote case '{scene.name}' to {out} ({scene.ncells} cells)")
+    prepare_case(scene, out, nranks, restart=args.restart)
     if scene["coupling"]["enabled"]:
+        from coupler.coupling.history import TIMING
         from coupler.coupling.run import CoupledRun
 
         print(f"[erosim] coupled run: fluid on {nranks} rank(s), solid process, coupler; logs: "
               f"{out / 'log.pimpleFoam'}, {out / 'log.solid'}; history: {out / 'history.h5'}")
         summary = CoupledRun(out, nranks=nranks, restart=args.restart,
                              launch=not args.attach).run(max_windows=args.windows)
+        wall = summary.timings
         print(f"[erosim] {summary.windows} windows ({summary.ended_by}), t = "
               f"{summary.fluid_time:.5g} T0, eroded particles {summary.eroded}; wall time "
-              f"fluid {summary.timings[0]:.1f} s, solid {summary.timings[1]:.1f} s, exchange "
-              f"{summary.timings[2]:.1f} s, coupler {summary.timings[3]:.1f} s")
+              f"fluid {wall[TIMING.fluid]:.1f} s, solid {wall[TIMING.solid]:.1f} s, exchange "
+              f"{wall[TIMING.exchange]:.1f} s, coupler {wall[TIMING.coupler]:.1f} s")
         return 0
     print(f"[erosim] running pimpleFoam on {nranks} rank(s); log: {out / 'log.pimpleFoam'}")
     run_case(out, nranks=nranks, report_every=args.report_every)
@@ -138,12 +109,11 @@ def _cmd_similar(args: argparse.Namespace) -> int:
     if args.velocity is None:
         return 0
     new = similar_material(s["youngs_modulus"], s["density"], s["fracture_energy"],
-                           s["damping"], u["velocity"], args.velocity)
+                           s["damping"], u["velocity"], args.velocity,
+                           background_damping=s["background_damping"])
     units = {**u, "velocity": new["velocity"]}
-    ratio = args.velocity / u["velocity"]  # absolute damping scales like c (Phic)
-    solid = {**s, "youngs_modulus": new["youngs_modulus"],
-             "fracture_energy": new["fracture_energy"], "damping": new["damping"],
-             "background_damping": s["background_damping"] * ratio}
+    solid = {**s, **{key: new[key] for key in ("youngs_modulus", "fracture_energy", "damping",
+                                               "background_damping")}}
     show("similar scene", units, solid)
     if args.output:
         raw = {k: dict(v) for k, v in scene.raw.items()}
@@ -193,7 +163,6 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -201,6 +170,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               parts=args.parts.split(",") if args.parts else None,
               work=Path(args.work) if args.work else None)
     return 0
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(

@@ -278,6 +278,9 @@ def test_report_of_a_synthetic_run_writes_every_output(tmp_path):
     assert run["eroded_particles"] == NX // 2 * NY + NX // 4 * NY
     assert run["first_detachment_t_solid_s"] == pytest.approx(0.02 * 5, rel=1e-9)
     damage = report["damage"]
+    # one clock: the first detachment's time is its window's time since the solid started
+    # (the history's detachment rows carry another, the solid's, which the report ignores)
+    assert damage["first_detachment"]["t_solid_s"] == run["first_detachment_t_solid_s"]
     assert damage["early_bonds"]["median_stretch"] == pytest.approx(0.07, rel=1e-9)
     assert damage["early_bonds"]["most_broken_xz_angle_deg"] == pytest.approx(135.0)
     erosion = report["erosion"]

@@ -20,6 +20,7 @@ from coupler.exchange.protocol import ProtocolError
 from coupler.foam.case import write_case
 from coupler.foam.run import FoamError, project_root
 
+from ..scaling import Scaling
 from ..scene import scene_from_dict
 from . import charts
 from .analysis import STABLE, run_outcome
@@ -55,21 +56,21 @@ def soft_plate(end_time: float, density_ratio: float = 1.0, added_mass: float = 
     """The same channel with a soft, undamped plate: rho_s = rho_f / ratio, E = Phi2 rho_s U0^2,
     no damping; laminar Re 2000 (stable laminar Poiseuille flow, small loads)."""
     raw = stiff_plate(end_time)
-    rho_f, u0 = raw["units"]["fluid_density"], raw["units"]["velocity"]
-    rho_s = rho_f / density_ratio
+    scaling = Scaling.from_units(raw["units"])
+    rho_s = scaling.fluid_density / density_ratio
     raw["flow"]["reynolds_bulk"] = SOFT_RE
-    raw["solid"].update(density=rho_s, youngs_modulus=SOFT_PHI2 * rho_s * u0**2, damping=0.0,
-                        background_damping=0.0)
+    raw["solid"].update(density=rho_s, youngs_modulus=SOFT_PHI2 * scaling.dynamic_pressure(rho_s),
+                        damping=0.0, background_damping=0.0)
     raw["coupling"]["added_mass"] = added_mass
     return raw
 
 
 def static_displacement(raw: dict[str, Any]) -> float:
     """tau_w h_p / G [m] with the Poiseuille wall stress 6/Re rho_f U0^2 (PMB: nu = 1/4)."""
-    tau = 6.0 / raw["flow"]["reynolds_bulk"] * raw["units"]["fluid_density"] * \
-        raw["units"]["velocity"] ** 2
+    scaling = Scaling.from_units(raw["units"])
+    tau = 6.0 / raw["flow"]["reynolds_bulk"] * scaling.stress
     g = raw["solid"]["youngs_modulus"] / 2.5
-    return tau * raw["plate"]["height"] * raw["units"]["length"] / g
+    return float(tau * scaling.position_to_solid(raw["plate"]["height"]) / g)
 
 
 def coupled_run(raw: dict[str, Any], case: Path) -> dict[str, Any]:
@@ -126,9 +127,9 @@ DETECTED_ERRORS = (CoupledInstability, FoamError, SolidInstability)
 
 
 def window_length(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any]:
-    """Window length (fluid steps) and scheme against a window-of-1 serial reference, for the
-    stiff damped scene and a soft undamped plate; every run is also a point of the window
-    stability map."""
+    """Window length (fluid steps) and scheme against a window-of-1 serial-explicit reference,
+    for the stiff damped scene and a soft undamped plate; every run is also a point of the
+    window stability map."""
     windows = (1, 5, 20, 50) if quick else (1, 2, 5, 10, 20, 50, 100)
     end = 4.0 if quick else 20.0
     plates = (("stiff, damped (scene)", stiff_plate(end)),
@@ -136,7 +137,7 @@ def window_length(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
     points, speed = [], []
     for plate, base in plates:
         ref = None
-        for scheme in ("serial", "parallel"):
+        for scheme in ("serial-explicit", "parallel-explicit"):
             for w in windows:
                 raw = {k: dict(v) for k, v in base.items()}
                 raw["coupling"] = {**raw["coupling"], "window_steps": w, "scheme": scheme}
@@ -153,7 +154,7 @@ def window_length(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
                 point["metrics"] = {k: v for k, v in result.items()
                                     if not isinstance(v, np.ndarray)}
                 points.append(point)
-                if o.status == STABLE and scheme == "serial" and w == 1:
+                if o.status == STABLE and scheme == "serial-explicit" and w == 1:
                     ref = result
                 if o.status == STABLE and ref is not None:
                     err = _compare(result, ref)
@@ -182,7 +183,7 @@ def window_length(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
                                 "series", "label",
                                 "cost [core-s per T0] (2 cores: fluid rank + solid)", name,
                                 f"{plate} plate, t = {end:g} T0\nwindow (labels: "
-                                "fluid steps) against a window of 1 step, serial")
+                                "fluid steps) against a window of 1 step, serial-explicit")
     charts.save(fig, out / "speed_window.png")
     fig, (ax,) = charts.figure(height=3.4, width=9.0)
     charts.stability_chart(ax, points, "window_steps", "row", "coupling window [fluid steps]",
@@ -223,8 +224,8 @@ def density_ratio(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
     charts.stability_chart(ax, points, "density_ratio", "row",
                            "density ratio rho_f / rho_s [-]", "added-mass coefficient",
                            f"explicit coupling against the density ratio: soft undamped plate "
-                           f"(Phi2 = {SOFT_PHI2:g}),\n5-step windows, serial, t = {end:g} T0 "
-                           f"({int(end / 0.094)} windows)")
+                           f"(Phi2 = {SOFT_PHI2:g}),\n5-step windows, serial-explicit, "
+                           f"t = {end:g} T0 ({int(end / 0.094)} windows)")
     for p in points:
         if p["failed_at_window"] is not None:
             ax.annotate(f"w{p['failed_at_window']}", (p["density_ratio"],
@@ -232,7 +233,8 @@ def density_ratio(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
                         fontsize=7, xytext=(4, -10), textcoords="offset points")
     charts.save(fig, out / "stability_density.png")
     return {"case": f"soft undamped plate: rho_s = rho_f / ratio, E = {SOFT_PHI2} rho_s U0^2, "
-            f"c = c_b = 0, Re {SOFT_RE:g} laminar, 5-step windows, serial, t = {end:g} T0; "
+            f"c = c_b = 0, Re {SOFT_RE:g} laminar, 5-step windows, serial-explicit, "
+            f"t = {end:g} T0; "
             "labels w<N>: the window at which the coupler stopped; last row: "
             "coupled_laminar_shear.toml's stiff plate (E = 30 Pa, c_b = 5e4) at C_a = 0",
             "points": points}

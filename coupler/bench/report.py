@@ -17,7 +17,7 @@ __all__ = ["recommendations", "write_outputs"]
 
 #: the scene defaults the recommendations are compared with (coupler/scene.py)
 DEFAULTS = {"cells per channel height": "scene-specific", "multidirect iterations": 3,
-            "window": "10 steps, serial", "solid step": "verlet, safety_factor 0.9",
+            "window": "10 steps, serial-explicit", "solid step": "verlet, safety_factor 0.9",
             "horizon ratio": "m = 2, continuum"}
 # the horizon ratio's cost is that of a 3D plate at the same step fraction
 

@@ -5,8 +5,10 @@ Layout of ``history.h5`` (every dataset has ``units`` and ``description`` attrib
 - ``/static``: particle reference positions [m], anchored flags, the surface particles (the top
   layer, whose loads are kept every window), the scene (JSON attribute), the scales.
 - ``/windows``: ``index``, ``time`` (fluid, T0), ``time_s`` [s], ``duration`` (T0), ``steps``,
-  ``force`` (total force of the fluid on the plate, non-dimensional and [N]), ``eroded``,
-  ``bonds_broken``, ``residual``, ``timing`` (fluid, solid, exchange, coupler) [s].
+  ``coupled`` (1 once the solid moves), ``force`` and ``force_n`` (total force of the fluid on
+  the plate, non-dimensional and [N]), ``solid_load_n`` (the total load the solid received
+  [N]), ``eroded``, ``bonds_broken``, ``residual``, ``timing`` (fluid, solid, exchange,
+  coupler) [s].
 - ``/surface_loads``: (window, surface particle, 3) loads b [N/m^3] of the top layer.
 - ``/surface_displacement``: (window, surface particle, 3) displacement [m] of the top layer.
 - ``/exposed_particle``: (window, column) the particle the fluid sees in each column of the
@@ -15,9 +17,22 @@ Layout of ``history.h5`` (every dataset has ``units`` and ``description`` attrib
   plate erodes these follow the surface down, where ``surface_loads`` keeps the original layer.
 - ``/damage``: (window, particle) damage phi (float16).
 - ``/broken_bonds``: rows (window, i, j, x, y, z): bonds that broke and their deformed bond
-  vector [m].
+  vector [m] (:data:`BROKEN_BOND` names the columns).
 - ``/detachments``: rows (window, time_s, particle, x, y, z, bx, by, bz): particles that reached
-  damage 1, where, and the load on them in the window before.
+  damage 1, the solid's clock at the window's end, where, and the load on them in the window
+  before (:data:`DETACHMENT` names the columns).
+
+The row tables and the window fields with columns (``timing``, the forces) carry a ``columns``
+attribute with their column names (files written before it have none; the layout is the same).
+Readers take columns by name: ``rows[:, DETACHMENT.position]``, ``timing[:, TIMING.fluid]``.
+
+Time since coupling. The thesis counts time from the start of the solid (t = 0). In a history
+that is :func:`coupling_start_time`: the fluid time at the end of the last spin-up window (the
+start of the first window with ``coupled`` = 1). :func:`time_since_coupling` gives every
+window's end on that clock (negative during the spin-up); every reader uses these two. The
+``time_s`` column of ``detachments`` is the solid's own clock instead: the same in the
+serial-explicit scheme, one window behind in the parallel-explicit one (its solid integrates a
+window's loads during the next window).
 
 The file is flushed after each window, so a run that dies keeps every finished window. A restart
 truncates the history to its checkpoint's window.
@@ -27,11 +42,60 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import NamedTuple
 
 import h5py
 import numpy as np
 
-__all__ = ["History"]
+from coupler.scaling import Scaling
+
+__all__ = ["BROKEN_BOND", "DETACHMENT", "TIMING", "BrokenBondColumns", "DetachmentColumns",
+           "History", "TimingColumns", "coupling_start_time", "time_since_coupling"]
+
+
+class DetachmentColumns(NamedTuple):
+    """Columns of a ``detachments`` row (solid axes, SI)."""
+
+    window: int = 0  #: window number
+    time_s: int = 1  #: the solid's clock at the window's end [s]
+    particle: int = 2  #: particle index
+    position: slice = slice(3, 6)  #: position at detachment [m]
+    load: slice = slice(6, 9)  #: load b in the window before [N/m^3]
+
+
+class BrokenBondColumns(NamedTuple):
+    """Columns of a ``broken_bonds`` row (solid axes, SI)."""
+
+    window: int = 0  #: window number
+    i: int = 1  #: first particle
+    j: int = 2  #: second particle
+    vector: slice = slice(3, 6)  #: deformed bond vector x_j - x_i at breaking [m]
+
+
+class TimingColumns(NamedTuple):
+    """Columns of ``windows/timing``: wall time [s] of each part of a window."""
+
+    fluid: int = 0
+    solid: int = 1
+    exchange: int = 2
+    coupler: int = 3
+
+
+#: Where each quantity sits in a ``detachments`` row.
+DETACHMENT = DetachmentColumns()
+#: Where each quantity sits in a ``broken_bonds`` row.
+BROKEN_BOND = BrokenBondColumns()
+#: Where each part's wall time sits in a ``windows/timing`` row.
+TIMING = TimingColumns()
+
+
+def _column_names(layout: NamedTuple, vectors: dict[str, tuple[str, str, str]]) -> list[str]:
+    """The ``columns`` attribute of a row table: a name per column, ``vectors`` naming the
+    components of the layout's slices."""
+    names: list[str] = []
+    for name, where in zip(layout._fields, layout, strict=True):
+        names += list(vectors[name]) if isinstance(where, slice) else [name]
+    return names
 
 _WINDOW_FIELDS = {
     "index": ((), "i8", "", "window number from the start of the run"),
@@ -48,6 +112,9 @@ _WINDOW_FIELDS = {
     "residual": ((), "f8", "U0", "largest no-slip residual at the markers in the window"),
     "timing": ((4,), "f8", "s", "wall time: fluid, solid, exchange, coupler"),
 }
+#: Column names of the window fields with several columns (the ``columns`` attribute).
+_WINDOW_COLUMNS = {"timing": TimingColumns._fields, "force": ("x", "y", "z"),
+                   "force_n": ("x", "y", "z"), "solid_load_n": ("x", "y", "z")}
 
 
 def _dataset(group: h5py.Group, name: str, shape: tuple, dtype: str, units: str,
@@ -100,7 +167,9 @@ class History:
             g.attrs[name] = value if not isinstance(value, dict) else json.dumps(value)
         w = self.h5.create_group("windows")
         for name, (shape, dtype, units, description) in _WINDOW_FIELDS.items():
-            _dataset(w, name, shape, dtype, units, description)
+            ds = _dataset(w, name, shape, dtype, units, description)
+            if name in _WINDOW_COLUMNS:
+                ds.attrs["columns"] = list(_WINDOW_COLUMNS[name])
         n_surface = int(static.get("n_surface", 0))
         n_particles = int(static.get("n_particles", 0))
         _dataset(self.h5, "surface_loads", (n_surface, 3), "f4", "N/m^3",
@@ -110,14 +179,21 @@ class History:
         _dataset(self.h5, "damage", (n_particles,), "f2", "", "damage phi (3.14) per particle",
                  chunk_rows=4)
         _exposed_datasets(self.h5, n_surface)
-        _dataset(self.h5, "broken_bonds", (6,), "f8", "window, i, j, m, m, m",
-                 "bonds broken in a window: window, particles i and j, deformed vector x_j - x_i")
-        _dataset(self.h5, "detachments", (9,), "f8", "window, s, particle, m, m, m, N/m^3 x3",
-                 "particles that reached damage 1: window, time, particle, position, load")
+        bonds = _dataset(self.h5, "broken_bonds", (6,), "f8", "window, i, j, m, m, m",
+                         "bonds broken in a window: window, particles i and j, deformed vector "
+                         "x_j - x_i")
+        bonds.attrs["columns"] = _column_names(BROKEN_BOND, {"vector": ("x", "y", "z")})
+        detached = _dataset(self.h5, "detachments", (9,), "f8",
+                            "window, s, particle, m, m, m, N/m^3 x3",
+                            "particles that reached damage 1: window, time, particle, position, "
+                            "load")
+        detached.attrs["columns"] = _column_names(
+            DETACHMENT, {"position": ("x", "y", "z"), "load": ("bx", "by", "bz")})
         self.h5.flush()
 
     @property
     def windows(self) -> int:
+        """Windows recorded so far."""
         return int(self.h5["windows/index"].shape[0])
 
     def append(self, window: dict, surface_loads: np.ndarray,
@@ -150,9 +226,10 @@ class History:
                      "exposed_loads"):
             if name in self.h5:
                 self.h5[name].resize(min(windows, self.h5[name].shape[0]), axis=0)
-        for name in ("broken_bonds", "detachments"):
+        for name, window_column in (("broken_bonds", BROKEN_BOND.window),
+                                    ("detachments", DETACHMENT.window)):
             ds = self.h5[name]
-            keep = ds[:][:, 0] < windows if ds.shape[0] else np.zeros(0, bool)
+            keep = ds[:][:, window_column] < windows if ds.shape[0] else np.zeros(0, bool)
             rows = ds[:][keep]
             ds.resize(len(rows), axis=0)
             if len(rows):
@@ -161,3 +238,44 @@ class History:
 
     def close(self) -> None:
         self.h5.close()
+
+
+def coupling_start_time(h5: h5py.File, windows: int | None = None,
+                        scaling: Scaling | None = None) -> float:
+    """Fluid time [s] at which the solid started: t = 0 of the thesis's time axis.
+
+    The end of the last spin-up window, i.e. the start of the first window with ``coupled`` = 1
+    (a run coupled from its first window: that window's start). While the solid has not started
+    yet, the end of the last window (every window then lies at t <= 0).
+
+    Parameters
+    ----------
+    h5 : h5py.File
+        An open history.
+    windows : int, optional
+        Read only the first ``windows`` rows (a history still being written); default all.
+    scaling : Scaling, optional
+        The run's scales (default: the history's own, :meth:`Scaling.from_history_attrs`).
+    """
+    w = h5["windows"]
+    n = w["time_s"].shape[0] if windows is None else int(windows)
+    if n == 0:
+        return float("nan")
+    time_s = w["time_s"][:n]
+    coupled = w["coupled"][:n].astype(bool)
+    if not coupled.any():
+        return float(time_s[-1])
+    first = int(np.argmax(coupled))
+    if first > 0:
+        return float(time_s[first - 1])
+    if scaling is None:
+        scaling = Scaling.from_history_attrs(h5["static"].attrs)
+    return float(time_s[0] - scaling.time_to_solid(w["duration"][0]))
+
+
+def time_since_coupling(h5: h5py.File, windows: int | None = None,
+                        scaling: Scaling | None = None) -> np.ndarray:
+    """Per window the time [s] from the start of the solid to the window's end (negative
+    during the spin-up); see :func:`coupling_start_time` for the parameters."""
+    n = h5["windows/time_s"].shape[0] if windows is None else int(windows)
+    return h5["windows/time_s"][:n] - coupling_start_time(h5, n, scaling)

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from coupler.coupling.history import BROKEN_BOND, DETACHMENT
 from peridynamics.material import PMBMaterial
 
 from .data import RunData
@@ -103,6 +104,19 @@ class DamageResult:
     numbers: dict[str, Any]
 
 
+def _first_detachment_row(run: RunData) -> np.ndarray:
+    """The ``detachments`` row of the first particle to detach (the first row of the earliest
+    window)."""
+    return run.detachments[np.argmin(run.detachments[:, DETACHMENT.window])]
+
+
+def _detachment_time(run: RunData, row: np.ndarray) -> float:
+    """Time since the solid started [s] at the end of the window of a ``detachments`` row
+    (NaN if the history holds no such window)."""
+    hits = np.flatnonzero(run.window_index == row[DETACHMENT.window])
+    return float(run.t_solid[hits[0]]) if hits.size else float("nan")
+
+
 def _default_map_rows(run: RunData) -> list[int]:
     last = run.n_windows - 1
     first = run.first_detachment
@@ -140,7 +154,7 @@ def analyse_damage(run: RunData, notes: list[str],
     det = run.detachments
     first_particle = None
     if len(det):
-        first_particle = int(det[np.argmin(det[:, 0]), 2])
+        first_particle = int(_first_detachment_row(run)[DETACHMENT.particle])
     else:
         notes.append("no detachments yet: first-particle history skipped")
     maps: dict[int, np.ndarray] = {}
@@ -174,12 +188,12 @@ def analyse_damage(run: RunData, notes: list[str],
     for block in run.bond_blocks():
         n_total += len(block)
         if limit is not None:
-            block = block[block[:, 0] < limit]
-        i, j = block[:, 1].astype(np.int64), block[:, 2].astype(np.int64)
+            block = block[block[:, BROKEN_BOND.window] < limit]
+        i, j = block[:, BROKEN_BOND.i].astype(np.int64), block[:, BROKEN_BOND.j].astype(np.int64)
         block = block[in_surface[i] | in_surface[j]]
-        i, j = block[:, 1].astype(np.int64), block[:, 2].astype(np.int64)
+        i, j = block[:, BROKEN_BOND.i].astype(np.int64), block[:, BROKEN_BOND.j].astype(np.int64)
         xi_all.append(_periodic(run.reference[j] - run.reference[i], run))
-        eta_all.append(block[:, 3:6])
+        eta_all.append(block[:, BROKEN_BOND.vector])
     xi = np.concatenate(xi_all) if xi_all else np.zeros((0, 3))
     eta = np.concatenate(eta_all) if eta_all else np.zeros((0, 3))
     if not n_total:
@@ -201,10 +215,11 @@ def analyse_damage(run: RunData, notes: list[str],
         "thesis_shear_strength_Pa": 1.716,
     }
     if first_particle is not None:
-        row = det[np.argmin(det[:, 0])]
+        row = _first_detachment_row(run)
         numbers["first_detachment"] = {
-            "window": int(row[0]), "t_solid_s": float(row[1]),
-            "position_m": row[3:6].tolist(), "load_N_per_m3": row[6:9].tolist()}
+            "window": int(row[DETACHMENT.window]), "t_solid_s": _detachment_time(run, row),
+            "position_m": row[DETACHMENT.position].tolist(),
+            "load_N_per_m3": row[DETACHMENT.load].tolist()}
     if len(xi):
         stretch, angle = bond_kinematics(xi, eta)
         in_plane = np.abs(xi[:, 1]) < 0.5 * run.spacing
@@ -257,7 +272,7 @@ def plot_damage_maps(run: RunData, result: DamageResult, out: Path) -> Path:
     fig = Figure(figsize=(3.3 * n + 0.8, 5.4), layout="constrained")
     axes = fig.subplots(2, n, squeeze=False)
     ix, iy, iz, shape = run.lattice
-    lx, ly, _ = (v / run.L0 for v in run.lengths)
+    lx, ly, _ = run.lengths_l0
     image = None
     for c, (row, damage) in enumerate(zip(result.map_rows, result.maps, strict=True)):
         eroded = run.eroded_mask(int(run.window_index[row]))
@@ -277,7 +292,7 @@ def plot_damage_maps(run: RunData, result: DamageResult, out: Path) -> Path:
         section[ix[pick], iz[pick]] = values
         ax = axes[1, c]
         ax.set_facecolor("0.75")
-        z = run.reference[:, 2] / run.L0
+        z = run.scaling.position_to_fluid(run.reference[:, 2])
         ax.imshow(section.T, origin="lower", extent=(0, lx, z.min() - 0.5 * run.dx,
                                                      z.max() + 0.5 * run.dx),
                   vmin=0, vmax=1, cmap="viridis", aspect="auto")
@@ -322,13 +337,15 @@ def plot_first_particle(run: RunData, result: DamageResult, out: Path) -> Path |
     fig = Figure(figsize=(6.4, 4.2))
     ax = fig.subplots()
     t = run.t_solid
-    sel = run.coupled & (run.window_index <= run.detachments[:, 0].min())
+    row = _first_detachment_row(run)
+    sel = run.coupled & (run.window_index <= row[DETACHMENT.window])
     if result.first_loads is not None:
         for c, name in enumerate(("b_x", "b_y", "b_z")):
             ax.plot(t[sel], result.first_loads[sel, c], "-", lw=1, label=name)
-    row = run.detachments[np.argmin(run.detachments[:, 0])]
-    for c, name in enumerate(("b_x", "b_y", "b_z")):
-        ax.plot([row[1]], [row[6 + c]], "o", ms=4, color=f"C{c}",
+    t_detached = _detachment_time(run, row)
+    for c, (name, load) in enumerate(zip(("b_x", "b_y", "b_z"), row[DETACHMENT.load],
+                                         strict=True)):
+        ax.plot([t_detached], [load], "o", ms=4, color=f"C{c}",
                 label=f"{name} in the window before detachment")
     ax.set_xlabel("time since the solid started t [s]")
     ax.set_ylabel("load on the particle b [N/m^3]")
@@ -338,7 +355,7 @@ def plot_first_particle(run: RunData, result: DamageResult, out: Path) -> Path |
     twin.set_ylim(0, 1.05)
     lines, more = ax.get_legend_handles_labels(), twin.get_legend_handles_labels()
     ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=7, loc="upper left")
-    ax.set_title(f"first particle to detach: #{result.first_particle} at t = {row[1]:.3f} s",
+    ax.set_title(f"first particle to detach: #{result.first_particle} at t = {t_detached:.3f} s",
                  fontsize=9)
     return save(fig, out / "damage_first_particle.png")
 

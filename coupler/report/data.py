@@ -10,6 +10,8 @@ tries again.
 
 Axes: the history keeps the solid's axes; a plane-strain plate's solid y is the fluid's z.
 Everything here is returned in the fluid's axes (x streamwise, y spanwise, z wall-normal).
+Units: SI, converted by the run's :class:`~coupler.scaling.Scaling`; times are counted from the
+start of the solid as the history defines it (:func:`coupler.coupling.history.coupling_start_time`).
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from typing import Any
 
 import h5py
 import numpy as np
+
+from coupler.coupling.history import BROKEN_BOND, DETACHMENT, coupling_start_time
+from coupler.scaling import Scaling
 
 __all__ = ["RunData", "open_run"]
 
@@ -46,8 +51,8 @@ class RunData:
         The open history (read-only, no locking).
     scene : dict
         The scene's values (as ``erosim_case.json`` / the history recorded them).
-    L0, U0, T0, rho_f : float
-        Length [m], velocity [m/s], time [s] and fluid density [kg/m^3] scales.
+    scaling : Scaling
+        The run's scales L0, U0, T0, rho_f (the history's, else the scene's).
     dx : float
         Lattice spacing in L0 (the fluid's cell size).
     spacing : float
@@ -66,9 +71,11 @@ class RunData:
         Per window: number, fluid time [s], 1 once the solid moves, eroded particles so far,
         bonds broken so far.
     t0_solid : float
-        Fluid time [s] at which the solid starts (end of the spin-up): the thesis's t = 0.
+        Fluid time [s] at which the solid starts (end of the spin-up): the thesis's t = 0
+        (:func:`~coupler.coupling.history.coupling_start_time`).
     detachments : numpy.ndarray
-        ``(n_eroded, 9)`` rows (window, time_s, particle, x, y, z, bx, by, bz), fluid axes.
+        ``(n_eroded, 9)`` rows, columns as
+        :data:`~coupler.coupling.history.DETACHMENT`, vectors in the fluid's axes.
     notes : list of str
         What the data lacked, for the report's "missing" list.
     """
@@ -76,10 +83,7 @@ class RunData:
     run_dir: Path
     h5: h5py.File
     scene: dict
-    L0: float
-    U0: float
-    T0: float
-    rho_f: float
+    scaling: Scaling
     dx: float
     spacing: float
     plane_strain: bool
@@ -97,6 +101,27 @@ class RunData:
     n_bonds: int = 0
     notes: list[str] = field(default_factory=list)
     _lattice: tuple | None = field(default=None, repr=False)
+
+    # -- scales ----------------------------------------------------------------------------
+    @property
+    def L0(self) -> float:
+        """Length scale [m] (``scaling.length``)."""
+        return self.scaling.length
+
+    @property
+    def U0(self) -> float:
+        """Velocity scale [m/s] (``scaling.velocity``)."""
+        return self.scaling.velocity
+
+    @property
+    def T0(self) -> float:
+        """Time scale L0 / U0 [s] (``scaling.time``)."""
+        return self.scaling.time
+
+    @property
+    def rho_f(self) -> float:
+        """Fluid density [kg/m^3] (``scaling.fluid_density``)."""
+        return self.scaling.fluid_density
 
     # -- axes ------------------------------------------------------------------------------
     def to_fluid(self, v: np.ndarray) -> np.ndarray:
@@ -117,12 +142,19 @@ class RunData:
     def lengths(self) -> tuple[float, float, float]:
         """Box lengths lx, ly, lz [m]."""
         d = self.scene["domain"]
-        return d["lx"] * self.L0, d["ly"] * self.L0, d["lz"] * self.L0
+        lx, ly, lz = self.scaling.position_to_solid(np.array([d["lx"], d["ly"], d["lz"]]))
+        return float(lx), float(ly), float(lz)
+
+    @property
+    def lengths_l0(self) -> tuple[float, float, float]:
+        """Box lengths lx, ly, lz in L0 (from :attr:`lengths`)."""
+        lx, ly, lz = self.scaling.position_to_fluid(np.array(self.lengths))
+        return float(lx), float(ly), float(lz)
 
     @property
     def plate_height(self) -> float:
         """h_p [m]."""
-        return self.scene["plate"]["height"] * self.L0
+        return float(self.scaling.position_to_solid(self.scene["plate"]["height"]))
 
     @property
     def area(self) -> float:
@@ -135,8 +167,9 @@ class RunData:
         """Per particle the window number of its detachment (max int64 if intact)."""
         out = np.full(len(self.reference), np.iinfo(np.int64).max)
         if len(self.detachments):
-            particles = self.detachments[:, 2].astype(np.int64)
-            np.minimum.at(out, particles, self.detachments[:, 0].astype(np.int64))
+            particles = self.detachments[:, DETACHMENT.particle].astype(np.int64)
+            np.minimum.at(out, particles,
+                          self.detachments[:, DETACHMENT.window].astype(np.int64))
         return out
 
     @property
@@ -173,7 +206,7 @@ class RunData:
         """Row position (0-based) of the first window with a detachment, None if none."""
         if not len(self.detachments):
             return None
-        first = int(self.detachments[:, 0].min())
+        first = int(self.detachments[:, DETACHMENT.window].min())
         hits = np.flatnonzero(self.window_index == first)
         return int(hits[0]) if hits.size else None
 
@@ -226,13 +259,14 @@ class RunData:
             i += len(take)
 
     def bond_blocks(self, block: int = BOND_BLOCK_ROWS) -> Iterator[np.ndarray]:
-        """Yield blocks of ``broken_bonds`` rows (window, i, j, deformed vector, fluid axes)."""
+        """Yield blocks of ``broken_bonds`` rows (columns as
+        :data:`~coupler.coupling.history.BROKEN_BOND`, the deformed vector in fluid axes)."""
         total = self.n_bonds
         last = self.window_index[-1] if self.n_windows else -1
         for start in range(0, total, block):
             rows = self.read("broken_bonds", np.s_[start:min(start + block, total)])
-            rows = rows[rows[:, 0] <= last]
-            rows[:, 3:6] = self.to_fluid(rows[:, 3:6])
+            rows = rows[rows[:, BROKEN_BOND.window] <= last]
+            rows[:, BROKEN_BOND.vector] = self.to_fluid(rows[:, BROKEN_BOND.vector])
             yield rows
 
     def close(self) -> None:
@@ -275,34 +309,28 @@ def open_run(run_dir: str | Path) -> RunData:
         h5.close()
         raise ValueError(f"{path}: no complete coupling window yet")
     plane_strain = scene["solid"]["dimension"] == "plane_strain"
-    units = scene["units"]
-    L0, U0 = float(static.attrs.get("L0", units["length"])), float(
-        static.attrs.get("U0", units["velocity"]))
+    scaling = Scaling.from_history_attrs(static.attrs, scene["units"])
     d = scene["domain"]
     dx = float(static.attrs.get("dx", d["lx"] / d["nx"]))
     data = RunData(
-        run_dir=run_dir, h5=h5, scene=scene, L0=L0, U0=U0, T0=L0 / U0,
-        rho_f=float(static.attrs.get("rho_f", units["fluid_density"])), dx=dx, spacing=dx * L0,
+        run_dir=run_dir, h5=h5, scene=scene, scaling=scaling, dx=dx,
+        spacing=float(scaling.position_to_solid(dx)),
         plane_strain=plane_strain, reference=np.zeros((0, 3)),
         anchored=static["anchored"][:].astype(bool), surface=static["surface"][:],
         n_windows=n, window_index=w["index"][:n], time_s=w["time_s"][:n],
         coupled=w["coupled"][:n].astype(bool), eroded_count=w["eroded"][:n],
         bonds_broken=w["bonds_broken"][:n], t0_solid=0.0, detachments=np.zeros((0, 9)))
     data.reference = data.to_fluid(static["reference_positions"][:])
-    if data.coupled.any():
-        first = int(np.argmax(data.coupled))
-        data.t0_solid = float(data.time_s[first - 1]) if first > 0 else \
-            float(data.time_s[0] - w["duration"][0] * data.T0)
-    else:
-        data.t0_solid = float(data.time_s[-1])
+    data.t0_solid = coupling_start_time(h5, n, scaling)
+    if not data.coupled.any():
         data.notes.append("the solid never moved (every window is spin-up): damage, erosion "
                           "and elastic-wall loads are those of a rigid plate")
     data.n_bonds = int(h5["broken_bonds"].shape[0])
     n_det = int(h5["detachments"].shape[0])
     det = data.read("detachments", np.s_[:n_det]) if n_det else np.zeros((0, 9))
-    det = det[det[:, 0] <= data.window_index[-1]] if len(det) else det
+    det = det[det[:, DETACHMENT.window] <= data.window_index[-1]] if len(det) else det
     if len(det):
-        det[:, 3:6] = data.to_fluid(det[:, 3:6])
-        det[:, 6:9] = data.to_fluid(det[:, 6:9])
+        det[:, DETACHMENT.position] = data.to_fluid(det[:, DETACHMENT.position])
+        det[:, DETACHMENT.load] = data.to_fluid(det[:, DETACHMENT.load])
     data.detachments = det
     return data

@@ -13,9 +13,10 @@ Regions are rectangles x0 <= x <= x1, y0 <= y <= y1 in channel heights L0 (the u
 thesis's 5.9: 1.9 <= x <= 2.6, 1.2 <= y <= 1.5). A region's erosion velocity (5.10) is the
 drop of its mean sector height over consecutive time bins, its stress the bin's mean
 streamwise wall shear stress of the surface the fluid sees (history ``exposed_loads``; older
-histories: the original top layer's, while at least ``MIN_TOP_LAYER`` of it is intact); the law is fitted by least squares to the bins that erode, with
-standard errors from the residual variance (tau_c = -a/b from v = a + b tau by the delta
-method).
+histories: the original top layer's, while at least ``MIN_TOP_LAYER`` of it is intact); the
+law is fitted by least squares to the bins that erode, with standard errors from the residual
+variance (tau_c = -a/b from v = a + b tau by the delta method). Times are counted from the
+start of the solid (:attr:`RunData.t_solid`).
 """
 
 from __future__ import annotations
@@ -30,6 +31,9 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
+
+from coupler.coupling.history import DETACHMENT
+from coupler.scaling import load_to_stress
 
 from .data import RunData
 from .figures import save
@@ -173,7 +177,7 @@ class ErosionResult:
 
 
 def _sector_masks(run: RunData, region: Region, sectors: tuple[int, int]) -> np.ndarray:
-    lx, ly, _ = (v / run.L0 for v in run.lengths)
+    lx, ly, _ = run.lengths_l0
     cx = (np.arange(sectors[0]) + 0.5) * lx / sectors[0]
     cy = (np.arange(sectors[1]) + 0.5) * ly / sectors[1]
     return ((cx[:, None] >= region.x0) & (cx[:, None] <= region.x1)
@@ -270,7 +274,7 @@ def analyse_erosion(run: RunData, notes: list[str], regions: list[Region] | None
             intact = seen[k] >= 0 if exposed else surface_detached > run.window_index[r]
             if not intact.any():
                 continue
-            tau = run.to_fluid(loads[intact].astype(np.float64)) * run.spacing
+            tau = load_to_stress(run.to_fluid(loads[intact].astype(np.float64)), run.spacing)
             total = np.zeros((*grid, 3))
             count = np.zeros(grid)
             np.add.at(total, (sx[intact], sy[intact]), tau)
@@ -284,7 +288,7 @@ def analyse_erosion(run: RunData, notes: list[str], regions: list[Region] | None
                      "its loads): sectors whose top particle eroded have no stress, and the "
                      "stress-depth figure adds the loads of detaching particles at their depth")
     result = ErosionResult(grid, heights, stress, wall_shear, top_layer, [])
-    lx, ly, _ = (v / run.L0 for v in run.lengths)
+    lx, ly, _ = run.lengths_l0
     found = None
     if regions:
         result.regions = list(regions)
@@ -332,7 +336,7 @@ def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: 
                  rigid_tau: float | None) -> dict[str, Path]:
     """Sector map with regions, stresses against depth, wall shear against time, regions."""
     paths = {}
-    lx, ly, _ = (v / run.L0 for v in run.lengths)
+    lx, ly, _ = run.lengths_l0
     hp = run.plate_height
 
     fig = Figure(figsize=(7.4, 3.9))
@@ -363,9 +367,11 @@ def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: 
                          label=f"sectors, t = {run.t_solid[r]:.3f} s")
     det = run.detachments
     if len(det):
-        z = (run.reference[det[:, 2].astype(np.int64), 2] + 0.5 * run.spacing) * 1e3
+        z = (run.reference[det[:, DETACHMENT.particle].astype(np.int64), 2]
+             + 0.5 * run.spacing) * 1e3
+        stress = load_to_stress(det[:, DETACHMENT.load], run.spacing)
         for c in range(3):
-            axes[c].plot(det[:, 6 + c] * run.spacing, z, "x", ms=3, color="0.4",
+            axes[c].plot(stress[:, c], z, "x", ms=3, color="0.4",
                          label="detaching particles at their rest height (load before "
                          "detachment)")
     for c in range(3):

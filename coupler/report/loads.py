@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from coupler.scaling import load_to_stress
+
 from .data import RunData
 
 __all__ = ["LoadsResult", "analyse_loads", "elastic_wall_samples", "empirical_cdf", "pdf",
@@ -52,9 +54,9 @@ def elastic_wall_samples(run: RunData, rows: np.ndarray) -> np.ndarray:
     for positions, block in run.blocks("surface_loads", rows):
         for position, loads in zip(positions, block, strict=True):
             intact = detached > run.window_index[position]
-            b = run.to_fluid(loads[intact].astype(np.float64)) * run.spacing
-            b[:, 2] *= -1.0  # positive into the (bottom) wall
-            out.append(b)
+            tau = load_to_stress(run.to_fluid(loads[intact].astype(np.float64)), run.spacing)
+            tau[:, 2] *= -1.0  # positive into the (bottom) wall
+            out.append(tau)
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 

@@ -65,7 +65,7 @@ def _run_numbers(run: RunData) -> dict[str, Any]:
         "coupled_windows": int(coupled.size),
         "spinup_windows": int(run.n_windows - coupled.size),
         "t_solid_last_s": float(run.t_solid[-1]),
-        "time_fluid_last_T0": float(run.time_s[-1] / run.T0),
+        "time_fluid_last_T0": float(run.scaling.time_to_fluid(run.time_s[-1])),
         "eroded_particles": int(run.eroded_count[-1]),
         "particles": len(run.reference),
         "free_particles": int((~run.anchored).sum()),
