@@ -129,7 +129,7 @@ def _cmd_similar(args: argparse.Namespace) -> int:
 
 
 def _cmd_stats(args: argparse.Namespace) -> int:
-    from coupler.channel.stats import run_stats
+    from coupler.channel import run_stats
 
     summary = run_stats(Path(args.case), t_start=args.t_from, t_end=args.t_to,
                         output=Path(args.output) if args.output else None,

@@ -95,10 +95,11 @@ class Scaling:
     @property
     def stress(self) -> float:
         """rho_f U0^2 [Pa]: the fluid's stress scale."""
-        return self.dynamic_pressure(self.fluid_density)
+        return self.inertial_stress(self.fluid_density)
 
-    def dynamic_pressure(self, density: float) -> float:
-        """density U0^2 [Pa]; with the solid's density, the stress scale of Phi2 (4.16)."""
+    def inertial_stress(self, density: float) -> float:
+        """density U0^2 [Pa] (twice the dynamic pressure); with the solid's density, the stress
+        scale of Phi2 (4.16)."""
         return density * self.velocity**2
 
     # -- solid (SI) -> fluid -------------------------------------------------------------------

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.channel.stats import mean_pressure_gradient
+from coupler.channel import mean_pressure_gradient
 from coupler.foam.case import cell_centres, write_case
 from coupler.foam.fields import read_internal_field, read_scalar_entry
 from coupler.foam.records import read_ibm_forces

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupler.channel.stats import KAPPA, LOG_LAW_B, wall_gradient
+from coupler.channel import KAPPA, LOG_LAW_B, wall_gradient
 from coupler.cli import main as cli_main
 from coupler.coupling.history import History
 from coupler.report.data import open_run

@@ -28,7 +28,7 @@ def test_thesis_scales():
     assert THESIS.time == pytest.approx(0.2, rel=ROUND_OFF)
     assert THESIS.stress == pytest.approx(250.0, rel=ROUND_OFF)  # rho_f U0^2
     assert THESIS.force_density == pytest.approx(2500.0, rel=ROUND_OFF)  # rho_f U0^2 / L0
-    assert THESIS.dynamic_pressure(1200.0) == pytest.approx(300.0, rel=ROUND_OFF)
+    assert THESIS.inertial_stress(1200.0) == pytest.approx(300.0, rel=ROUND_OFF)
 
 
 def test_conversions_go_there_and_back():

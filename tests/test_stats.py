@@ -344,7 +344,7 @@ def test_channel_package_imports_without_matplotlib() -> None:
     import sys
 
     code = (
-        "import sys, coupler.channel, coupler.channel.stats; "
+        "import sys, coupler.channel; "
         "sys.exit(any(m.split('.')[0] == 'matplotlib' for m in sys.modules))"
     )
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

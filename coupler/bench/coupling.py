@@ -59,7 +59,7 @@ def soft_plate(end_time: float, density_ratio: float = 1.0, added_mass: float = 
     scaling = Scaling.from_units(raw["units"])
     rho_s = scaling.fluid_density / density_ratio
     raw["flow"]["reynolds_bulk"] = SOFT_RE
-    raw["solid"].update(density=rho_s, youngs_modulus=SOFT_PHI2 * scaling.dynamic_pressure(rho_s),
+    raw["solid"].update(density=rho_s, youngs_modulus=SOFT_PHI2 * scaling.inertial_stress(rho_s),
                         damping=0.0, background_damping=0.0)
     raw["coupling"]["added_mass"] = added_mass
     return raw

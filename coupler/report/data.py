@@ -102,27 +102,6 @@ class RunData:
     notes: list[str] = field(default_factory=list)
     _lattice: tuple | None = field(default=None, repr=False)
 
-    # -- scales ----------------------------------------------------------------------------
-    @property
-    def L0(self) -> float:
-        """Length scale [m] (``scaling.length``)."""
-        return self.scaling.length
-
-    @property
-    def U0(self) -> float:
-        """Velocity scale [m/s] (``scaling.velocity``)."""
-        return self.scaling.velocity
-
-    @property
-    def T0(self) -> float:
-        """Time scale L0 / U0 [s] (``scaling.time``)."""
-        return self.scaling.time
-
-    @property
-    def rho_f(self) -> float:
-        """Fluid density [kg/m^3] (``scaling.fluid_density``)."""
-        return self.scaling.fluid_density
-
     # -- axes ------------------------------------------------------------------------------
     def to_fluid(self, v: np.ndarray) -> np.ndarray:
         """Solid-axes vectors ``(..., 3)`` in the fluid's axes."""

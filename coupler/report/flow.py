@@ -165,7 +165,7 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
         notes.append("no flow field written after t = 0 (coupled runs write fields only at "
                      "checkpoints): flow statistics and rigid-wall stresses skipped")
         return None
-    coupled = [s for s in snapshots if s.time * run.T0 > run.t0_solid * (1 + 1e-9)]
+    coupled = [s for s in snapshots if run.scaling.time_to_solid(s.time) > run.t0_solid * (1 + 1e-9)]
     if coupled and len(coupled) < len(snapshots):
         notes.append(f"flow statistics from the {len(coupled)} snapshot(s) written after the "
                      f"solid started; {len(snapshots) - len(coupled)} earlier one(s) (rigid plate "
@@ -196,15 +196,15 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
         force = run.read("windows/force", np.s_[:run.n_windows, 0])[inside]
         tau_force = float(force.mean() / (geometry.lx * (geometry.ly if not run.plane_strain
                                                          else geometry.dx)))
-    stress_scale = run.rho_f * run.U0**2
+    stress_scale = run.scaling.stress
     samples = _top_wall_samples(snapshots, geometry, stress_scale)
     decomposed = any(s.addressing for s in snapshots)
     numbers = {
         "n_snapshots": len(snapshots),
         "snapshot_times_T0": times,
-        "snapshot_times_s": [t * run.T0 for t in times],
+        "snapshot_times_s": [run.scaling.time_to_solid(t) for t in times],
         "snapshots_decomposed": decomposed,
-        "snapshots_before_coupling": int(sum(t * run.T0 <= run.t0_solid * (1 + 1e-9)
+        "snapshots_before_coupling": int(sum(run.scaling.time_to_solid(t) <= run.t0_solid * (1 + 1e-9)
                                              for t in times)),
         "pressure_gradient": gradient,
         "pressure_gradient_source": source,
@@ -226,7 +226,7 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
                      "written at checkpoints): profiles are plane averages of few fields, "
                      "noisy in the rms and Reynolds stress")
     first = run.first_detachment
-    if first is not None and times[0] * run.T0 >= run.time_s[first] * (1 - 1e-9):
+    if first is not None and run.scaling.time_to_solid(times[0]) >= run.time_s[first] * (1 - 1e-9):
         notes.append("every flow snapshot used was written after the first detachment: the "
                      f"elastic wall at z = {geometry.bottom_z:g} L0 is the original surface of an "
                      f"eroding plate ({int(run.eroded_count[-1])} particles gone by the end), so "
