@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.coupling.run import added_mass_correction
+from coupler.coupling.loads import added_mass_correction
 from coupler.exchange.protocol import Loads, ProtocolError
 from peridynamics.body import Body
 from peridynamics.material import PMBMaterial

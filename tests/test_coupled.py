@@ -3,6 +3,7 @@ the coupler, on the small laminar scene ``coupled_laminar_shear.toml`` (plane st
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -16,7 +17,9 @@ import numpy as np
 import pytest
 import tomli_w
 
-from coupler.coupling.run import CoupledRun, latest_checkpoint
+from coupler.coupling.checkpoint import latest_checkpoint
+from coupler.coupling.run import CoupledRun
+from coupler.coupling.schemes import parallel_explicit, scheme_named, serial_explicit
 from coupler.foam.case import write_case
 from coupler.scene import SceneError, scene_from_dict
 
@@ -305,3 +308,31 @@ def test_a_checkpoint_cut_short_is_not_taken_for_a_complete_one(tmp_path):
     assert latest_checkpoint(tmp_path) == 5
     (ck / "coupler_10.json").write_text("")
     assert latest_checkpoint(tmp_path) == 5
+
+
+def _ask_for_checkpoint(case: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "coupler.coupling.checkpoint", str(case)],
+                          capture_output=True, text=True, check=False)
+
+
+def test_a_job_script_asks_for_the_solid_file_of_the_latest_complete_checkpoint(tmp_path):
+    ck = tmp_path / "checkpoints"
+    ck.mkdir()
+    answer = _ask_for_checkpoint(tmp_path)
+    assert answer.returncode == 1 and not answer.stdout
+    assert "no complete checkpoint" in answer.stderr
+    for w, t in ((5, 0.5), (10, 1.0)):
+        (tmp_path / f"{t:g}").mkdir()
+        (ck / f"solid_{w}.h5").write_bytes(b"")
+        (ck / f"coupler_{w}.json").write_text(json.dumps({"window": w, "fluid_time": t}))
+    (ck / "coupler_10.json").write_text('{"window": 10, "fluid_ti')  # cut short
+    answer = _ask_for_checkpoint(tmp_path)
+    assert answer.returncode == 0, answer.stderr
+    assert Path(answer.stdout.strip()) == (ck / "solid_5.h5").resolve()
+
+
+def test_a_scheme_is_found_by_its_name_and_by_its_earlier_name():
+    assert scheme_named("serial-explicit") is scheme_named("serial") is serial_explicit
+    assert scheme_named("parallel-explicit") is scheme_named("parallel") is parallel_explicit
+    with pytest.raises(ValueError, match="serial-explicit, parallel-explicit"):
+        scheme_named("implicit")

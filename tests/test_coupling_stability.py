@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.coupling.run import window_problem
+from coupler.coupling.checks import window_problem
 from coupler.exchange.protocol import Forces, State
 
 N = 6

@@ -1,38 +1,37 @@
 """The fluid process seen from the coupler: pimpleFoam with the immersedBoundaryForce option.
 
-:class:`FluidProcess` starts (or attaches to) pimpleFoam for a case whose option reads its
-markers from the coupler, performs the HELLO handshake, and then trades MARKERS for FORCES once
-per coupling window. All quantities are the fluid's non-dimensional ones; unit conversion is the
-caller's (``coupler.scaling``).
+:class:`FluidPeer` starts (or attaches to) pimpleFoam for a case whose option reads its markers
+from the coupler, performs the HELLO handshake, and then trades MARKERS for FORCES once per
+coupling window. All quantities are the fluid's non-dimensional ones; unit conversion is the
+caller's (``coupler.scaling``). The channel, the handshake and the end are a
+:class:`~coupler.coupling.peers.Peer`'s; the fluid's own part is its launch (the one fluid
+start of ``coupler.foam.run``) and its end (STOP, or SIGTERM when the coupler gives up).
 """
 
 from __future__ import annotations
 
 import subprocess
 from pathlib import Path
-from typing import Self
 
-from coupler.exchange.protocol import Forces, Hello, Kind, Markers, ProtocolError
-from coupler.exchange.transport import Channel, FileChannel, SocketListener
+from coupler.coupling.peers import Peer
+from coupler.exchange.protocol import Forces, Kind, Markers, ProtocolError
 from coupler.foam.case import read_case_info
-from coupler.foam.records import keep_earlier_log
 from coupler.foam.run import (
     FoamError,
-    check_subdomains,
-    decompose,
+    finish_fluid,
+    fluid_command,
     foam_environment,
-    prepare_mesh,
-    reconstruct_new_times,
+    prepare_fluid,
 )
 
-__all__ = ["FluidFinished", "FluidProcess"]
+__all__ = ["FluidFinished", "FluidPeer", "FluidProcess"]
 
 
 class FluidFinished(RuntimeError):
     """The fluid ended normally (BYE) before the coupler asked it to stop."""
 
 
-class FluidProcess:
+class FluidPeer(Peer):
     """pimpleFoam in coupler mode.
 
     Parameters
@@ -46,83 +45,34 @@ class FluidProcess:
         Start pimpleFoam here; False only attaches (the solver is launched by a job script).
     """
 
+    role = "fluid"
+    log_name = "log.pimpleFoam"
+    hint_lines = 12
+
     def __init__(self, case_dir: str | Path, nranks: int = 1, launch: bool = True) -> None:
-        self.case = Path(case_dir)
-        info = read_case_info(self.case)
-        self.exchange = info["scene"]["exchange"]
+        case = Path(case_dir)
+        info = read_case_info(case)
         if not info.get("plate") or info["plate"]["markers"] != "coupler":
-            raise ValueError(f"{self.case}: the case's plate does not take markers from the "
+            raise ValueError(f"{case}: the case's plate does not take markers from the "
                              "coupler ([plate] markers = 'coupler')")
+        super().__init__(case, info["scene"]["exchange"], launch)
         self.nranks = nranks
-        self.launch = launch
-        self.timeout = float(self.exchange["timeout"])
-        self.proc: subprocess.Popen[bytes] | None = None
-        self.channel: Channel | None = None
-        self.hello: Hello | None = None
-        self._listener: SocketListener | None = None
-        self._log = None
 
-    # -- life cycle ---------------------------------------------------------------------------
-    def start(self) -> Hello:
-        """Open the channel, launch pimpleFoam, and shake hands; returns the fluid's HELLO."""
-        self.connect()
-        return self.handshake()
+    def socket_path(self) -> Path:
+        return self.case / self.exchange["address"]
 
-    def connect(self) -> Channel:
-        """Open the channel and launch pimpleFoam (if launching); wait for it to connect."""
-        if self.exchange["transport"] == "socket":
-            self._listener = SocketListener(self.case / self.exchange["address"], self.timeout)
-        else:
-            self.channel = FileChannel(self.case / self.exchange["directory"], me="coupler",
-                                       peer="fluid", timeout=self.timeout)
-        if self.launch:
-            self._launch()
-        if self._listener is not None:
-            self.channel = self._listener.accept(peer="fluid", alive=self.alive)
-        assert self.channel is not None
-        return self.channel
-
-    def handshake(self) -> Hello:
-        """Receive the fluid's HELLO and answer with the coupler's."""
-        assert self.channel is not None
-        kind, payload = self._receive()
-        if kind != Kind.HELLO:
-            self.channel.fail(f"expected HELLO from the fluid, received {kind.name}")
-        self.hello = Hello.decode(payload)
-        self.channel.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "erosim").encode())
-        return self.hello
+    def frame_directory(self) -> Path:
+        return self.case / self.exchange["directory"]
 
     def _launch(self) -> None:
-        prepare_mesh(self.case)
-        if self.nranks > 1:
-            check_subdomains(self.case, self.nranks)
-            decompose(self.case)
-        env = foam_environment()
-        cmd = ["pimpleFoam"]
-        if self.nranks > 1:
-            cmd = ["mpirun", "--oversubscribe", "-np", str(self.nranks), *cmd, "-parallel"]
-        keep_earlier_log(self.case)  # a restart keeps the log of the run before it
-        self._log = open(self.case / "log.pimpleFoam", "w")  # noqa: SIM115
-        self.proc = subprocess.Popen(cmd, cwd=self.case, env=env, stdout=self._log,
-                                     stderr=subprocess.STDOUT)
+        prepare_fluid(self.case, self.nranks)  # mesh, decomposition, the earlier log kept
+        cmd = fluid_command(self.nranks)
+        self._log = open(self.case / self.log_name, "w")  # noqa: SIM115
+        self.proc = subprocess.Popen(cmd, cwd=self.case, env=foam_environment(),
+                                     stdout=self._log, stderr=subprocess.STDOUT)
 
-    def alive(self) -> bool:
-        """Whether the launched solver still runs (True when attached)."""
-        return self.proc is None or self.proc.poll() is None
-
-    def _receive(self) -> tuple[Kind, bytes]:
-        assert self.channel is not None
-        try:
-            return self.channel.receive()
-        except ProtocolError as exc:
-            raise ProtocolError(f"{exc}{self._log_hint()}") from None
-
-    def _log_hint(self) -> str:
-        if self.proc is not None and self.proc.poll() is not None:
-            tail = (self.case / "log.pimpleFoam").read_text(errors="replace").splitlines()[-12:]
-            return (f"\npimpleFoam exited with code {self.proc.returncode}; last lines of "
-                    f"{self.case / 'log.pimpleFoam'}:\n" + "\n".join(tail))
-        return ""
+    def _exited(self, code: int, log: Path) -> str:
+        return f"pimpleFoam exited with code {code}; last lines of {log}"
 
     # -- one coupling window ------------------------------------------------------------------
     def send_markers(self, markers: Markers) -> None:
@@ -132,7 +82,7 @@ class FluidProcess:
 
     def receive_forces(self) -> Forces:
         """The window-averaged forces of the fluid on the markers."""
-        kind, payload = self._receive()
+        kind, payload = self.receive()
         if kind == Kind.BYE:
             raise FluidFinished("the fluid reached its end time")
         if kind != Kind.FORCES:
@@ -140,6 +90,7 @@ class FluidProcess:
             self.channel.fail(f"expected FORCES from the fluid, received {kind.name}")
         return Forces.decode(payload)
 
+    # -- the end ------------------------------------------------------------------------------
     def stop(self, wait: float = 120.0) -> int:
         """Ask the fluid to write and end, wait for it, and return its exit code."""
         if self.channel is not None:
@@ -153,6 +104,7 @@ class FluidProcess:
         return self.wait(wait)
 
     def wait(self, timeout: float = 120.0) -> int:
+        """Wait for the launched solver to end and return its exit code (0 when attached)."""
         if self.proc is None:
             return 0
         try:
@@ -161,25 +113,21 @@ class FluidProcess:
             self.proc.kill()
             raise FoamError(f"pimpleFoam did not end within {timeout:g} s; killed") from None
 
-    def close(self) -> None:
-        """End everything: the solver (if still running), the channel, the socket."""
+    def request_end(self) -> None:
+        """A solver still running when the coupler closes is terminated (10 s, then killed)."""
         if self.proc is not None and self.proc.poll() is None:
             self.proc.terminate()
             try:
                 self.proc.wait(10)
             except subprocess.TimeoutExpired:
                 self.proc.kill()
-        if self.channel is not None:
-            self.channel.close()
-        if self._listener is not None:
-            self._listener.close()
-        if self._log is not None:
-            self._log.close()
+
+    def close(self) -> None:
+        """End everything: the solver (if still running), the channel, the socket."""
+        super().close()
         if self.launch and self.nranks > 1:
-            reconstruct_new_times(self.case)  # the checkpoints' fields, for --restart and stats
+            finish_fluid(self.case)  # the checkpoints' fields, for --restart and stats
 
-    def __enter__(self) -> Self:
-        return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+FluidProcess = FluidPeer
+"""The fluid peer's earlier name."""

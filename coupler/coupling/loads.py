@@ -1,0 +1,48 @@
+"""The solid's loads from the fluid's forces: relaxation and the added-mass correction.
+
+The fluid returns the window-mean force on each marker; the plate turns it into loads
+b = f* F / dV per particle (the reaction: exactly minus what the fluid received,
+:meth:`~coupler.coupling.plate.Plate.loads`). Before they reach the solid:
+
+1. relaxation, b = omega b_fluid + (1 - omega) b_previous (``[coupling] load_relaxation``);
+2. the added-mass correction (``[coupling] added_mass``, :func:`added_mass_correction`).
+
+Why the correction: the fluid's window-mean force holds the reaction of the fluid that the
+markers dragged when their velocity changed from the last window's to this one's,
+-rho_f w (dv/dt) (w: the dragged fluid's volume per particle volume, 1 to 8). Given to the solid
+as it is, the solid's reply comes one window late and the exchange amplifies by w rho_f / rho_s
+per window: explicit coupling fails for light solids and for isolated particles. The exposed
+particles therefore get the inertia rho_s + rho_a (rho_a = C_a rho_f) and the load rho_a dv/dt
+of the acceleration the fluid saw: at constant acceleration the two cancel exactly; a change of
+acceleration is amplified by |rho_a - w rho_f| / (rho_s + rho_a) < 1 whenever
+rho_a > w rho_f / 2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["added_mass_correction", "relax"]
+
+
+def relax(loads: np.ndarray, previous: np.ndarray | None, omega: float) -> np.ndarray:
+    """b = omega b_fluid + (1 - omega) b_previous; the loads as they are for omega = 1 or
+    without previous loads."""
+    if omega < 1.0 and previous is not None:
+        return omega * loads + (1.0 - omega) * previous
+    return loads
+
+
+def added_mass_correction(loads: np.ndarray, exposed: np.ndarray, added_density: float,
+                          seen: np.ndarray, seen_before: np.ndarray,
+                          duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Loads [N/m^3] and added density [kg/m^3] per particle for the added-mass correction.
+
+    ``exposed``: indices of the particles the fluid loads; ``seen``/``seen_before``: the
+    marker velocities [m/s] the fluid saw in this window and the one before; ``duration`` [s].
+    The exposed particles get ``added_density`` and the load ``added_density`` times the
+    acceleration the fluid saw, (seen - seen_before) / duration; the others get neither.
+    """
+    rho_a = np.zeros(len(loads))
+    rho_a[exposed] = added_density
+    return loads + rho_a[:, None] * ((seen - seen_before) / duration), rho_a

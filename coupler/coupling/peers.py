@@ -1,0 +1,170 @@
+"""A solver process seen from the coupler: its channel, its launch, the handshake, its end.
+
+The coupler is the listening side of every channel. For each peer (the fluid, the solid) it
+
+1. opens the channel: a Unix socket it listens on, or a folder of frame files;
+2. launches the solver (or, attached, waits for a job script's solver to connect);
+3. receives the peer's HELLO and answers with its own;
+4. trades frames; a failed receive names the peer and, if the launched solver has exited,
+   appends the tail of its log;
+5. closes: asks the solver to end, closes the channel, and makes sure the solver has ended.
+
+:class:`Peer` holds this sequence; :class:`~coupler.coupling.fluid.FluidPeer` and
+:class:`~coupler.coupling.solid.SolidPeer` say where each channel lives, how each solver is
+launched and how each is asked to end.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+from typing import IO, NoReturn, Self
+
+from coupler.exchange.protocol import Hello, Kind, ProtocolError
+from coupler.exchange.transport import Channel, FileChannel, SocketListener
+
+__all__ = ["Peer"]
+
+
+class Peer:
+    """One solver process, seen from the coupler.
+
+    Parameters
+    ----------
+    case
+        The coupled case folder.
+    exchange
+        The scene's ``[exchange]`` settings (transport, address, directory, timeout).
+    launch
+        Start the solver here; False only attaches (the solver is started by a job script).
+    """
+
+    role = "peer"
+    """The peer's name on the channel (``fluid``, ``solid``)."""
+    log_name = "log"
+    """The launched solver's log, in the case folder."""
+    hint_lines = 10
+    """Lines of the log's tail that a failed receive quotes once the solver has exited."""
+
+    def __init__(self, case: str | Path, exchange: dict, launch: bool = True) -> None:
+        self.case = Path(case)
+        self.exchange = exchange
+        self.launch = launch
+        self.timeout = float(exchange["timeout"])
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.channel: Channel | None = None
+        self.hello: Hello | None = None
+        self._listener: SocketListener | None = None
+        self._log: IO[str] | None = None
+
+    # -- what each peer says for itself -------------------------------------------------------
+    def socket_path(self) -> Path:
+        """The Unix socket the coupler listens on for this peer."""
+        raise NotImplementedError
+
+    def frame_directory(self) -> Path:
+        """The folder of frame files for this peer (file transport)."""
+        raise NotImplementedError
+
+    def _launch(self) -> None:
+        """Start the solver: set ``proc`` (and ``_log``, the log file it writes to)."""
+        raise NotImplementedError
+
+    def _exited(self, code: int, log: Path) -> str:
+        """The line that introduces the log's tail of a solver that exited with ``code``."""
+        return f"the {self.role} exited ({code}); {log}"
+
+    def request_end(self) -> None:
+        """Ask the solver to end (before the channel closes); nothing by default."""
+
+    # -- life cycle ---------------------------------------------------------------------------
+    def start(self) -> Hello:
+        """Open the channel, launch the solver, and shake hands; returns the peer's HELLO."""
+        self.connect()
+        return self.handshake()
+
+    def connect(self) -> Channel:
+        """Open the channel and launch the solver (if launching); wait for it to connect."""
+        if self.exchange["transport"] == "socket":
+            self._listener = SocketListener(self.socket_path(), self.timeout)
+        else:
+            self.channel = FileChannel(self.frame_directory(), me="coupler", peer=self.role,
+                                       timeout=self.timeout)
+        if self.launch:
+            self._launch()
+        if self._listener is not None:
+            alive = self.alive if self.proc is not None else None
+            try:
+                self.channel = self._listener.accept(peer=self.role, alive=alive)
+            except ProtocolError as exc:
+                self._raise_with_log(exc)
+        assert self.channel is not None
+        return self.channel
+
+    def handshake(self) -> Hello:
+        """Receive the peer's HELLO and answer with the coupler's."""
+        self.hello = Hello.decode(self.expect(Kind.HELLO))
+        assert self.channel is not None
+        self.channel.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "erosim").encode())
+        return self.hello
+
+    def alive(self) -> bool:
+        """Whether the launched solver still runs (True when attached)."""
+        return self.proc is None or self.proc.poll() is None
+
+    # -- frames -------------------------------------------------------------------------------
+    def receive(self, timeout: float | None = None) -> tuple[Kind, bytes]:
+        """The next frame; a failure says so with the solver's log tail if it has exited."""
+        assert self.channel is not None
+        try:
+            return self.channel.receive(timeout)
+        except ProtocolError as exc:
+            self._raise_with_log(exc)
+
+    def expect(self, kind: Kind) -> bytes:
+        """The payload of the next frame, which must be ``kind``; else ERROR to the peer."""
+        got, payload = self.receive()
+        if got != kind:
+            assert self.channel is not None
+            self.channel.fail(f"expected {kind.name} from the {self.role}, received {got.name}")
+        return payload
+
+    def log_hint(self) -> str:
+        """The tail of the launched solver's log once it has exited; else ''."""
+        log = self.case / self.log_name
+        if self.proc is None or self.proc.poll() is None or not log.exists():
+            return ""
+        tail = log.read_text(errors="replace").splitlines()[-self.hint_lines:]
+        return f"\n{self._exited(self.proc.returncode, log)}:\n" + "\n".join(tail)
+
+    def _raise_with_log(self, exc: ProtocolError) -> NoReturn:
+        hint = self.log_hint()
+        if not hint:
+            raise exc
+        raise type(exc)(f"{exc}{hint}") from None
+
+    # -- the end ------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Ask the solver to end, close the channel, make sure the solver ended; keep files.
+
+        A launched solver that has not ended 10 s after the channel closed is killed.
+        """
+        self.request_end()
+        if self.channel is not None:
+            self.channel.close()
+        if self.proc is not None:
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        if self._listener is not None:
+            self._listener.close()
+        if self._log is not None:
+            self._log.close()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,98 @@
+"""What the coupler writes to ``history.h5``: the run's static part and one row per window.
+
+Each window's row: times, the fluid's total force (non-dimensional and [N]) and the total load
+the solid received, eroded particles and broken bonds so far, the no-slip residual, the wall
+times; the loads and displacements of the plate's top layer; the damage of every particle; the
+bonds that broke in the window; the particles that detached (reached damage 1), where, and the
+load on them; per column the particle the fluid sees and its load. The layout is
+:mod:`coupler.coupling.history`'s.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from coupler.coupling.history import History
+from coupler.coupling.plate import Plate
+from coupler.exchange.protocol import Forces, State
+from coupler.scene import Scene
+
+__all__ = ["WindowRecorder", "surface_particles"]
+
+
+def surface_particles(plate: Plate) -> np.ndarray:
+    """Indices of the plate's top layer at rest (the history keeps their loads)."""
+    ref = plate.body.reference_positions
+    axis = 1 if plate.plane_strain else 2
+    return np.flatnonzero(np.isclose(ref[:, axis], ref[:, axis].max()))
+
+
+class WindowRecorder:
+    """The history of a coupled run, a row per window.
+
+    Parameters
+    ----------
+    case
+        The case folder (``history.h5`` is written there).
+    scene, plate
+        The case's scene and plate (the static part of the history).
+    restart_window
+        A restart's checkpoint window: the history is cut back to it.
+    """
+
+    def __init__(self, case: Path, scene: Scene, plate: Plate,
+                 restart_window: int | None = None) -> None:
+        self.plate = plate
+        self.surface = surface_particles(plate)
+        body, scaling = plate.body, plate.scaling
+        static = {
+            "arrays": {
+                "reference_positions": (body.reference_positions, "m",
+                                        "particle positions at rest"),
+                "anchored": (body.anchored, "", "fixed particles (4.17)"),
+                "surface": (self.surface, "", "indices of the top-layer particles"),
+            },
+            "attrs": {"scene": scene.values, "L0": scaling.length, "U0": scaling.velocity,
+                      "rho_f": scaling.fluid_density, "T0": scaling.time, "dx": plate.dx},
+            "n_surface": len(self.surface), "n_particles": body.n_particles,
+        }
+        self.history = History(case / "history.h5", static, truncate_to=restart_window)
+        # a continued history holds the count so far
+        self.bonds_broken = (int(self.history.h5["windows/bonds_broken"][-1])
+                             if self.history.windows else 0)
+
+    def append(self, window: int, forces: Forces, loads: np.ndarray, state: State,
+               previous: State, coupled: bool, timing: np.ndarray) -> np.ndarray:
+        """Write the row of ``window``; returns the particles that detached in it."""
+        plate, scaling, top = self.plate, self.plate.scaling, self.surface
+        new = np.flatnonzero(state.eroded & ~previous.eroded)
+        detach = np.column_stack([np.full(len(new), window), np.full(len(new), state.time),
+                                  new, state.positions[new], loads[new]]) if len(new) else \
+            np.zeros((0, 9))
+        broken = np.column_stack([np.full(len(state.broken), window), state.broken,
+                                  state.broken_vector]) if len(state.broken) else np.zeros((0, 6))
+        self.bonds_broken += len(state.broken)
+        solid_load = plate.to_fluid_axes(
+            (loads * plate.particle_volume[:, None]).sum(axis=0, keepdims=True))[0]
+        self.history.append(
+            {"index": window, "time": forces.time,
+             "time_s": scaling.time_to_solid(forces.time),
+             "duration": forces.window_duration, "steps": forces.steps, "coupled": int(coupled),
+             "force": forces.total, "force_n": scaling.force_to_newton(forces.total),
+             "solid_load_n": solid_load,
+             "eroded": int(state.eroded.sum()), "bonds_broken": self.bonds_broken,
+             "residual": forces.residual, "timing": timing},
+            loads[top], state.positions[top] - plate.body.reference_positions[top],
+            state.damage, broken, detach, exposed=self._exposed_loads(loads, state.eroded))
+        return new
+
+    def _exposed_loads(self, loads: np.ndarray, eroded: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Per column the particle the fluid sees and its load (zero where eroded through)."""
+        index = self.plate.exposed_particles(eroded)
+        return index, np.where((index >= 0)[:, None], loads[np.maximum(index, 0)], 0.0)
+
+    def close(self) -> None:
+        self.history.close()
