@@ -23,8 +23,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from coupler.coupling import CoupledRun
 from coupler.coupling.history import TIMING
-from coupler.coupling.run import CoupledRun
 from coupler.foam.case import write_case
 from coupler.scene import scene_from_dict
 

@@ -27,18 +27,6 @@ from . import __version__
 __all__ = ["build_parser", "main"]
 
 
-def __getattr__(name: str) -> object:
-    """The restart decisions' old names here, kept importable: they live in
-    :mod:`coupler.coupling.restart` (``RESTART_FROZEN``; ``_restart_scene_changes`` is
-    :func:`~coupler.coupling.restart.apply_restart_changes`)."""
-    old = {"RESTART_FROZEN": "RESTART_FROZEN", "_restart_scene_changes": "apply_restart_changes"}
-    if name in old:
-        from coupler.coupling import restart
-
-        return getattr(restart, old[name])
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def _cmd_case(args: argparse.Namespace) -> int:
     from coupler.foam.case import write_case
 
@@ -66,8 +54,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     nranks = args.np or scene["parallel"]["ranks"]
     prepare_case(scene, out, nranks, restart=args.restart)
     if scene["coupling"]["enabled"]:
+        from coupler.coupling import CoupledRun
         from coupler.coupling.history import TIMING
-        from coupler.coupling.run import CoupledRun
 
         print(f"[erosim] coupled run: fluid on {nranks} rank(s), solid process, coupler; logs: "
               f"{out / 'log.pimpleFoam'}, {out / 'log.solid'}; history: {out / 'history.h5'}")

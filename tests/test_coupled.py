@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 import tomli_w
 
+from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import latest_checkpoint
-from coupler.coupling.run import CoupledRun
 from coupler.coupling.schemes import parallel_explicit, scheme_named, serial_explicit
 from coupler.foam.case import write_case
 from coupler.scene import SceneError, scene_from_dict
@@ -275,14 +275,14 @@ def test_bad_coupled_scenes_are_refused_with_the_key():
 
 
 def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path, capsys):
-    from coupler.cli import _restart_scene_changes
+    from coupler.coupling.restart import apply_restart_changes
     from coupler.foam.case import read_case_info
 
     case = tmp_path / "case"
     write_case(scene_from_dict(raw_scene()), case)
     # longer windows and a later end: applied, and said
-    _restart_scene_changes(scene_from_dict(raw_scene(coupling={"window_steps": 2},
-                                                     time={"end_time": 40.0})), case, 1)
+    apply_restart_changes(scene_from_dict(raw_scene(coupling={"window_steps": 2},
+                                                   time={"end_time": 40.0})), case, 1)
     info = read_case_info(case)
     assert info["scene"]["coupling"]["window_steps"] == 2
     assert info["scene"]["time"]["end_time"] == 40.0
@@ -290,8 +290,8 @@ def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path,
     assert "[coupling] window_steps" in out and "[time] end_time" in out
     # another material: the checkpoints hold the old one
     with pytest.raises(SceneError, match=r"\[solid\] youngs_modulus = 30.0 -> 60.0"):
-        _restart_scene_changes(scene_from_dict(raw_scene(solid={"youngs_modulus": 60.0})),
-                               case, 1)
+        apply_restart_changes(scene_from_dict(raw_scene(solid={"youngs_modulus": 60.0})),
+                              case, 1)
     assert read_case_info(case)["scene"]["solid"]["youngs_modulus"] == 30.0
 
 

@@ -17,7 +17,7 @@ import h5py
 import numpy as np
 import pytest
 
-from coupler.coupling.run import CoupledRun
+from coupler.coupling import CoupledRun
 from coupler.foam.case import write_case
 from coupler.scene import scene_from_dict
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
-from coupler.coupling.fluid import FluidFinished, FluidProcess
+from coupler.coupling.fluid import FluidFinished, FluidPeer
 from coupler.exchange.protocol import Hello, Kind, Markers, PeerError, ProtocolError, encode_frame
 from coupler.foam.case import plate_markers, write_case
 from coupler.scene import scene_from_dict
@@ -48,7 +48,7 @@ def markers_for(scene, steps=WINDOW):
 def run_windows(case, scene, nranks, windows):
     """Drive ``windows`` coupling windows; return the FORCES of each."""
     out = []
-    with FluidProcess(case, nranks=nranks) as fluid:
+    with FluidPeer(case, nranks=nranks) as fluid:
         hello = fluid.start()
         assert hello.role == Hello.ROLE_FLUID and hello.ranks == nranks
         for _ in range(windows):
@@ -97,7 +97,7 @@ def test_window_forces_average_the_steps_and_stop_writes(tmp_path):
 def test_fluid_reaching_end_time_says_bye(tmp_path):
     scene = coupled_scene(end_time=0.05)  # exactly one window of 5 steps of 0.01
     write_case(scene, tmp_path)
-    with FluidProcess(tmp_path) as fluid:
+    with FluidPeer(tmp_path) as fluid:
         fluid.start()
         fluid.send_markers(markers_for(scene))
         f = fluid.receive_forces()
@@ -118,7 +118,7 @@ def test_file_buffer_transport_round_trip(tmp_path):
 def _fault_case(tmp_path):
     scene = coupled_scene()
     write_case(scene, tmp_path)
-    fluid = FluidProcess(tmp_path)
+    fluid = FluidPeer(tmp_path)
     fluid.connect()
     return scene, fluid
 

@@ -15,7 +15,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from coupler.coupling.run import CoupledInstability, CoupledRun
+from coupler.coupling import CoupledInstability, CoupledRun
 from coupler.exchange.protocol import ProtocolError
 from coupler.foam.case import write_case
 from coupler.foam.run import FoamError, project_root

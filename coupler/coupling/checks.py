@@ -103,7 +103,7 @@ class WindowChecks:
         if problem:
             raise CoupledInstability(
                 f"window {window}: {problem}: lower [coupling] window_steps or "
-                "load_relaxation, use scheme = 'serial', raise [solid] damping, or lower "
+                "load_relaxation, use scheme = 'serial-explicit', raise [solid] damping, or lower "
                 "[time] max_courant; everything written so far is kept")
         if forces.steps:
             self.last_dt = forces.window_duration / forces.steps

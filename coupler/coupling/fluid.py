@@ -24,7 +24,7 @@ from coupler.foam.run import (
     prepare_fluid,
 )
 
-__all__ = ["FluidFinished", "FluidPeer", "FluidProcess"]
+__all__ = ["FluidFinished", "FluidPeer"]
 
 
 class FluidFinished(RuntimeError):
@@ -127,7 +127,4 @@ class FluidPeer(Peer):
         super().close()
         if self.launch and self.nranks > 1:
             finish_fluid(self.case)  # the checkpoints' fields, for --restart and stats
-
-
-FluidProcess = FluidPeer
 """The fluid peer's earlier name."""

@@ -19,13 +19,7 @@ from coupler.scene import Scene
 from peridynamics.body import Body
 from peridynamics.material import PMBMaterial
 
-__all__ = ["Plate", "plate_from_scene", "scaling_from_scene"]
-
-
-def scaling_from_scene(scene: Scene) -> Scaling:
-    """The scene's reference scales L0, U0, rho_f."""
-    u = scene["units"]
-    return Scaling(u["length"], u["velocity"], u["fluid_density"])
+__all__ = ["Plate", "plate_from_scene"]
 
 
 @dataclass
@@ -133,7 +127,7 @@ class Plate:
 def plate_from_scene(scene: Scene) -> Plate:
     """Build the plate of a coupled scene."""
     d, p, s = scene["domain"], scene["plate"], scene["solid"]
-    scaling = scaling_from_scene(scene)
+    scaling = Scaling.from_units(scene["units"])
     dx = scene.cell_size
     layers = round(p["height"] / dx)
     anchored = s["anchored_layers"]
