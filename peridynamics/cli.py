@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .body import Body
-from .material import PMBMaterial
+from .build import material_from, solid_from
 from .scene import load_scene
 from .solid import InstabilityError, Solid
 from .state import ParticleWriter, load_state, save_state
@@ -30,32 +30,10 @@ __all__ = ["build_solid", "main"]
 def build_solid(scene: dict) -> Solid:
     """The ``Solid`` of a validated standalone scene, with its surface traction applied."""
     sol, lat, run = scene["solid"], scene["lattice"], scene["run"]
-    material = PMBMaterial(
-        youngs_modulus=sol["youngs_modulus"],
-        density=sol["density"],
-        fracture_energy=sol["fracture_energy"],
-        spacing=lat["spacing"],
-        horizon_ratio=sol["horizon_ratio"],
-        dimension=sol["dimension"],
-        thickness=lat["thickness"],
-        calibration=sol["calibration"],
-    )
-    body = Body.box(
-        lat["shape"],
-        lat["spacing"],
-        periodic=lat["periodic"],
-        anchored_layers=sol["anchored_layers"],
-    )
-    solid = Solid(
-        body,
-        material,
-        integrator=sol["integrator"],
-        time_step=run["time_step"],
-        safety_factor=sol["safety_factor"],
-        force_time_step=run["force_time_step"],
-        damping=sol["damping"],
-        background_damping=sol["background_damping"],
-    )
+    material = material_from(sol, lat["spacing"], lat["thickness"])
+    body = Body.box(lat["shape"], lat["spacing"], periodic=lat["periodic"],
+                    anchored_layers=sol["anchored_layers"])
+    solid = solid_from(body, material, sol, run["time_step"], run["force_time_step"])
     apply_surface_traction(solid, scene["load"]["surface_traction"])
     return solid
 

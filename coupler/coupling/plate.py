@@ -17,6 +17,7 @@ from coupler.exchange.protocol import Markers
 from coupler.scaling import Scaling
 from coupler.scene import Scene
 from peridynamics.body import Body
+from peridynamics.build import material_from
 from peridynamics.material import PMBMaterial
 
 __all__ = ["Plate", "plate_from_scene"]
@@ -133,12 +134,7 @@ def plate_from_scene(scene: Scene) -> Plate:
     anchored = s["anchored_layers"]
     spacing = dx * scaling.length
     plane_strain = s["dimension"] == "plane_strain"
-    material = PMBMaterial(
-        youngs_modulus=s["youngs_modulus"], density=s["density"],
-        fracture_energy=s["fracture_energy"], spacing=spacing,
-        horizon_ratio=s["horizon_ratio"], dimension=s["dimension"],
-        calibration=s["calibration"], **({"thickness": spacing} if plane_strain else {}),
-    )
+    material = material_from(s, spacing)  # a plane-strain plate one spacing thick
     origin_z = (0.5 - anchored) * spacing
     if plane_strain:
         body = Body.box((d["nx"], layers + anchored), spacing, periodic=(True, False, False),

@@ -22,6 +22,7 @@ from coupler.coupling.plate import Plate, plate_from_scene
 from coupler.exchange.protocol import Hello, Kind, Loads, ProtocolError, State
 from coupler.exchange.transport import Channel, FileChannel, SocketChannel
 from coupler.foam.case import case_scene
+from peridynamics.build import solid_from
 from peridynamics.solid import InstabilityError, Solid
 
 __all__ = ["build_solid", "connect", "main", "serve"]
@@ -29,9 +30,7 @@ __all__ = ["build_solid", "connect", "main", "serve"]
 
 def build_solid(plate: Plate, scene_solid: dict) -> Solid:
     """The Solid of a plate with the scene's [solid] settings."""
-    return Solid(plate.body, plate.material, integrator=scene_solid["integrator"],
-                 safety_factor=scene_solid["safety_factor"], damping=scene_solid["damping"],
-                 background_damping=scene_solid["background_damping"])
+    return solid_from(plate.body, plate.material, scene_solid)
 
 
 def connect(case: Path, exchange: dict) -> Channel:
