@@ -17,7 +17,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupler.exchange.protocol import HEADER, MAGIC, Kind, ProtocolError, State, encode_frame
+from coupler.exchange.protocol import (
+    HEADER,
+    MAGIC,
+    PROTOCOL_VERSION,
+    Kind,
+    ProtocolError,
+    State,
+    encode_frame,
+)
 from coupler.exchange.transport import FileChannel, SocketListener
 
 TIMEOUT = 3.0  # s: each receive's limit in these tests; every case must end well inside it
@@ -40,7 +48,7 @@ s.close()
 """
 
 
-def header(kind: int, length: int, magic: bytes = MAGIC, version: int = 1) -> bytes:
+def header(kind: int, length: int, magic: bytes = MAGIC, version: int = PROTOCOL_VERSION) -> bytes:
     return HEADER.pack(magic, version, kind, 0, length)
 
 

@@ -144,11 +144,11 @@ def test_wrong_protocol_version_ends_both_sides_with_a_message(tmp_path):
     with fluid:
         fluid.channel.receive(timeout=20)
         hello = Hello(Hello.ROLE_COUPLER, 1, 0.0, "old coupler").encode()
-        fluid.channel.sock.sendall(encode_frame(Kind.HELLO, hello, version=2))
-        with pytest.raises(PeerError, match="version 2"):
+        fluid.channel.sock.sendall(encode_frame(Kind.HELLO, hello, version=3))
+        with pytest.raises(PeerError, match="version 3"):
             fluid.channel.receive(timeout=20)
         assert fluid.wait(30) != 0
-    assert "protocol version mismatch: the peer speaks version 2" in _log(tmp_path)
+    assert "protocol version mismatch: the peer speaks version 3" in _log(tmp_path)
 
 
 def test_vanished_coupler_ends_the_fluid_with_a_message(tmp_path):
@@ -169,7 +169,8 @@ def test_vanished_fluid_ends_the_coupler_with_a_message(tmp_path):
         time.sleep(0.5)
         fluid.proc.send_signal(signal.SIGKILL)
         start = time.monotonic()
-        with pytest.raises(ProtocolError, match="closed the connection"):
+        # a killed peer's socket reads as closed or, when data was in flight, as reset
+        with pytest.raises(ProtocolError, match="closed the connection|has gone"):
             fluid.receive_forces()
         assert time.monotonic() - start < 20
 

@@ -63,7 +63,8 @@ def _state(solid: Solid, substeps: int, intact_before: np.ndarray) -> State:
     vector = (bonds.bond[broke, :3].astype(float) * solid.material.spacing
               + solid.displacement[partner] - solid.displacement[owner])
     return State(solid.time, substeps, solid.positions, solid.velocity, solid.damage,
-                 solid.eroded, np.column_stack([owner, partner]), vector)
+                 solid.eroded, np.column_stack([owner, partner]), vector,
+                 solid.kinetic_energy(), solid.strain_energy)
 
 
 def serve(solid: Solid, channel: Channel) -> int:

@@ -1,4 +1,4 @@
-"""The erosim exchange protocol, version 1: frames and the messages they carry.
+"""The erosim exchange protocol, version 2: frames and the messages they carry.
 
 The wire format is written down once in ``openfoam_case/src/immersedBoundaryForce/PROTOCOL.md``,
 next to its C++ implementation (``couplerChannel.C``: frames; ``couplerMessages.C``: payloads);
@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 MAGIC = b"ERSM"
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2  # 2: STATE carries the solid's kinetic and strain energy
 HEADER = struct.Struct("<4sIIIQ")
 MAX_PAYLOAD = 1 << 31
 """The protocol's largest payload [bytes]; a channel may expect less (``Channel.max_payload``)."""
@@ -266,7 +266,9 @@ class State:
     """STATE (solid -> coupler): the solid after a window, SI units.
 
     ``broken`` holds the bonds that broke in the window as (i, j) particle pairs and
-    ``broken_vector`` their deformed bond vectors x_j - x_i at the end of the window [m].
+    ``broken_vector`` their deformed bond vectors x_j - x_i at the end of the window [m];
+    ``kinetic_energy`` and ``strain_energy`` [J] are the solid's at the end of the window (its
+    free particles' and its intact bonds').
     """
 
     time: float
@@ -277,6 +279,8 @@ class State:
     eroded: np.ndarray
     broken: np.ndarray
     broken_vector: np.ndarray
+    kinetic_energy: float = 0.0
+    strain_energy: float = 0.0
 
     def parts(self) -> list[bytes | memoryview]:
         n, nb = len(self.positions), len(self.broken)
@@ -287,7 +291,8 @@ class State:
                   np.ascontiguousarray(self.broken, dtype="<i4").reshape(nb, 2),
                   np.ascontiguousarray(self.broken_vector, dtype="<f8").reshape(nb, 3)]
         return [struct.pack("<iiid", n, self.substeps, nb, self.time),
-                *(_buffer(a) for a in arrays)]
+                *(_buffer(a) for a in arrays),
+                struct.pack("<dd", self.kinetic_energy, self.strain_energy)]
 
     def encode(self) -> bytes:
         return b"".join(self.parts())
@@ -301,6 +306,7 @@ class State:
                     r.doubles(3 * n).reshape(n, 3).copy(), r.doubles(n).copy(),
                     r.ints(n).astype(bool), r.ints(2 * nb).reshape(nb, 2).copy(),
                     r.doubles(3 * nb).reshape(nb, 3).copy())
+        state.kinetic_energy, state.strain_energy = (float(v) for v in r.doubles(2))
         r.end()
         return state
 

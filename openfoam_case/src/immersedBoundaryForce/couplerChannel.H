@@ -46,7 +46,7 @@ namespace ibm
 {
 
 //- Protocol version checked on every frame (PROTOCOL.md)
-constexpr uint32_t protocolVersion = 1;
+constexpr uint32_t protocolVersion = 2;
 
 //- Message kinds (PROTOCOL.md)
 enum messageKind : uint32_t
