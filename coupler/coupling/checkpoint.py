@@ -7,10 +7,18 @@ Every ``[coupling] checkpoint_every`` windows all three processes write the same
 3. the coupler writes ``checkpoints/coupler_<window>.json`` (window, fluid time, eroded count);
 4. the fluid writes its time folder at the same window end by itself.
 
-Each file appears whole (written aside, then renamed) and the JSON comes last, so a coupler
-killed while it writes leaves no checkpoint that looks complete and is not. A checkpoint is
-complete when its JSON reads, its solid file exists, and the fluid's time folder of its
-``fluid_time`` exists: :func:`latest_checkpoint` takes the newest such window.
+Each file appears whole (written aside, flushed to disk, then renamed) and the JSON comes last;
+the window's JSON of an earlier attempt is removed before anything else is written. So a
+coupler killed while it writes, or a write that fails (a full or read-only disk), leaves no
+checkpoint that looks complete and is not; a failed write removes what it left aside and raises
+:class:`WriteFailure`. A checkpoint is complete when its JSON reads, its solid file exists, and
+the fluid's time folder of its ``fluid_time`` exists with every file in it whole (OpenFOAM ends
+each file with its closing divider line; a fluid that meets a full disk leaves the file it was
+writing cut short and exits): :func:`latest_checkpoint` takes the newest such window.
+
+A write that fails stops the run with one message (:func:`write_failure_advice`): what could
+not be written and why, the latest complete checkpoint, and what to do (free space, or copy the
+run folder elsewhere, then ``erosim run SCENE -o DIR --restart``).
 
 ``python -m coupler.coupling.checkpoint CASE`` prints the solid file of the latest complete
 checkpoint (exit status 1 and a message on stderr when there is none), for job scripts that
@@ -20,7 +28,9 @@ start the solid process themselves.
 from __future__ import annotations
 
 import argparse
+import errno
 import json
+import os
 import shutil
 import sys
 import time
@@ -32,9 +42,34 @@ import numpy as np
 
 from coupler.foam.times import time_directories, time_directory, time_slack
 
-__all__ = ["CHECKPOINT_FIELDS", "CouplerState", "latest_checkpoint", "main",
-           "restore_checkpoint", "set_later_times_aside", "solid_checkpoint",
-           "write_checkpoint"]
+__all__ = ["CHECKPOINT_FIELDS", "CouplerState", "WriteFailure", "disk_trouble",
+           "fluid_time_is_whole", "latest_checkpoint", "main", "restore_checkpoint",
+           "set_later_times_aside", "solid_checkpoint", "write_checkpoint",
+           "write_failure_advice"]
+
+
+class WriteFailure(RuntimeError):
+    """A file of the run (history, checkpoint, a solver's output) could not be written.
+
+    Parameters
+    ----------
+    path
+        The file (or folder) that could not be written.
+    reason
+        Why: the operating system's words ("No space left on device") or the solver's.
+    """
+
+    def __init__(self, path: str | Path, reason: str) -> None:
+        self.path, self.reason = Path(path), reason
+        super().__init__(f"cannot write {self.path}: {reason}")
+
+    @classmethod
+    def from_os_error(cls, exc: OSError, path: str | Path) -> WriteFailure:
+        """The failure an ``OSError`` met while writing ``path`` describes."""
+        reason = exc.strerror or str(exc)
+        if exc.errno is not None and exc.errno in errno.errorcode:
+            reason = f"{reason} ({errno.errorcode[exc.errno]})"
+        return cls(path, reason)
 
 
 @dataclass
@@ -98,26 +133,55 @@ def solid_checkpoint(case: Path, window: int) -> Path:
     return checkpoint_folder(case) / f"solid_{window}.h5"
 
 
+def _write_whole(target: Path, partial: Path, write: Callable[[object], None]) -> None:
+    """``write(file)`` into ``partial``, flush it to disk, rename it to ``target``.
+
+    Raises
+    ------
+    WriteFailure
+        If any of it fails; ``partial`` is removed (``target`` is left as it was).
+    """
+    try:
+        with open(partial, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        partial.replace(target)
+    except OSError as exc:
+        partial.unlink(missing_ok=True)
+        raise WriteFailure.from_os_error(exc, target) from None
+
+
 def write_checkpoint(case: Path, state: CouplerState, fluid_time: float, eroded: int,
                      save_solid: Callable[[Path], None]) -> None:
     """The solid's file (``save_solid(path)`` returns once it is written), then the coupler's.
 
-    Each file appears whole (written aside, then renamed), the JSON last: a coupler killed while
-    it writes leaves no checkpoint that looks complete and is not.
+    The window's JSON of an earlier attempt goes first; each file appears whole (written aside,
+    flushed, renamed), the JSON last: a coupler killed while it writes, or a write that fails,
+    leaves no checkpoint that looks complete and is not.
+
+    Raises
+    ------
+    WriteFailure
+        If a file cannot be written (``save_solid`` raises it for the solid's).
     """
     ck = checkpoint_folder(case)
-    ck.mkdir(exist_ok=True)
+    info = ck / f"coupler_{state.window}.json"
+    try:
+        ck.mkdir(exist_ok=True)
+        info.unlink(missing_ok=True)  # an earlier attempt's: never paired with new files
+    except OSError as exc:
+        raise WriteFailure.from_os_error(exc, ck) from None
     save_solid(solid_checkpoint(case, state.window))
     arrays = {key: getattr(state, name) for name, key in CHECKPOINT_FIELDS.items()
               if getattr(state, name) is not None}
     if arrays:
-        partial = ck / f"coupler_{state.window}.partial.npz"
-        np.savez(partial, **arrays)
-        partial.replace(ck / f"coupler_{state.window}.npz")
-    partial = ck / f"coupler_{state.window}.json.partial"
-    partial.write_text(json.dumps(
-        {"window": state.window, "fluid_time": fluid_time, "eroded": eroded}))
-    partial.replace(ck / f"coupler_{state.window}.json")
+        _write_whole(ck / f"coupler_{state.window}.npz",
+                     ck / f"coupler_{state.window}.partial.npz",
+                     lambda f: np.savez(f, **arrays))
+    text = json.dumps({"window": state.window, "fluid_time": fluid_time, "eroded": eroded})
+    _write_whole(info, ck / f"coupler_{state.window}.json.partial",
+                 lambda f: f.write(text.encode()))
 
 
 def restore_checkpoint(case: Path, window: int, n_particles: int) -> CouplerState:
@@ -139,38 +203,147 @@ def checkpoint_info(case: Path, window: int) -> dict:
     return json.loads((checkpoint_folder(case) / f"coupler_{window}.json").read_text())
 
 
+#: The line OpenFOAM closes every file it writes with (ASCII and binary formats alike).
+FOAM_END_DIVIDER = b"// " + b"*" * 73 + b" //"
+
+
+def fluid_time_is_whole(folder: Path) -> bool:
+    """Whether every file OpenFOAM wrote into a time folder ends with its closing divider.
+
+    A fluid that meets a full disk stops inside the file it is writing ("FOAM FATAL IO ERROR:
+    error in IOstream") and exits, leaving that file cut short and the later ones unwritten.
+    Compressed files (``.gz``) are taken whole when they are not empty.
+    """
+    for path in folder.rglob("*"):
+        if not path.is_file():
+            continue
+        try:
+            size = path.stat().st_size
+            if path.suffix == ".gz":
+                if size == 0:
+                    return False
+                continue
+            with open(path, "rb") as f:
+                f.seek(max(0, size - 2 * len(FOAM_END_DIVIDER)))
+                if FOAM_END_DIVIDER not in f.read():
+                    return False
+        except OSError:
+            return False
+    return True
+
+
 def latest_checkpoint(case: Path) -> int | None:
-    """The newest window with a complete checkpoint (coupler, solid and fluid)."""
+    """The newest window with a complete checkpoint (coupler, solid and a whole fluid time)."""
     case = Path(case)
     best = None
     for path in checkpoint_folder(case).glob("coupler_*.json"):
-        w = int(path.stem.split("_")[1])
         try:
+            w = int(path.stem.split("_")[1])
             info = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
-            continue  # not a complete checkpoint
-        if solid_checkpoint(case, w).exists() and time_directory(case, info["fluid_time"]):
-            best = w if best is None else max(best, w)
+            fluid = time_directory(case, float(info["fluid_time"]))
+        except (OSError, ValueError, KeyError, TypeError, IndexError):
+            continue  # not a complete checkpoint (json.JSONDecodeError is a ValueError)
+        if solid_checkpoint(case, w).exists() and fluid is not None and \
+                (best is None or w > best) and fluid_time_is_whole(fluid):
+            best = w
     return best
+
+
+def _later_checkpoint_files(case: Path, window: int) -> list[Path]:
+    """The files of checkpoints after ``window`` (incomplete ones: ``window`` is the latest
+    complete), partial files included."""
+    later = []
+    for path in checkpoint_folder(case).glob("*_*"):
+        number = path.name.split("_", 1)[1].split(".", 1)[0]
+        if path.is_file() and number.isdigit() and int(number) > window:
+            later.append(path)
+    return later
 
 
 def set_later_times_aside(case: Path, window: int) -> None:
     """Take the fluid back to the checkpoint of ``window``.
 
-    Time folders written after it move to ``after_checkpoint/<date-time>/`` (kept, never
-    deleted); processor folders are removed (the fluid decomposes the checkpoint's time again).
+    Time folders written after it, and the files of later (incomplete) checkpoints, move to
+    ``after_checkpoint/<date-time>/`` (kept, never deleted: a later checkpoint's leftovers must
+    not pair with the files the continued run writes); processor folders are removed (the fluid
+    decomposes the checkpoint's time again).
     """
     keep = time_directory(case, checkpoint_info(case, window)["fluid_time"])
     assert keep is not None
     later = [d for t, d in time_directories(case)
              if t > float(keep.name) + time_slack(float(keep.name))]
-    if later:
+    stale = _later_checkpoint_files(case, window)
+    if later or stale:
         aside = case / "after_checkpoint" / time.strftime("%Y%m%d-%H%M%S")
-        aside.mkdir(parents=True)
+        aside.mkdir(parents=True, exist_ok=True)
         for d in later:
             shutil.move(str(d), aside / d.name)
+        if stale:
+            (aside / "checkpoints").mkdir(exist_ok=True)
+            for path in stale:
+                shutil.move(str(path), aside / "checkpoints" / path.name)
     for d in case.glob("processor*"):
         shutil.rmtree(d)
+
+
+def disk_trouble(folder: Path) -> str | None:
+    """What keeps ``folder`` from being written, as the operating system would say it, or None.
+
+    "No space left on device" when its file system has less than 1 MiB free (or no free file
+    entries); "Read-only file system" when it is mounted read-only; "Permission denied" when
+    the folder cannot be written to (an immutable folder, or another owner's).
+    """
+    folder = Path(folder)
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        fs = os.statvfs(folder)
+    except OSError:
+        return None
+    if fs.f_flag & os.ST_RDONLY:
+        return os.strerror(errno.EROFS)
+    free = fs.f_bavail * fs.f_frsize
+    if free < 1 << 20 or (fs.f_files and fs.f_favail == 0):
+        return f"{os.strerror(errno.ENOSPC)} ({free // 1024} KiB free)"
+    if not os.access(folder, os.W_OK):
+        return os.strerror(errno.EACCES)
+    try:  # root passes access(); an immutable folder (chattr +i) refuses a new file
+        probe = folder / f".erosim-write-probe-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
+def write_failure_advice(case: Path, windows_recorded: int, reason: str = "") -> str:
+    """What a run stopped by a failed write leaves, and how to go on.
+
+    Parameters
+    ----------
+    case
+        The run folder.
+    windows_recorded
+        Whole windows in ``history.h5``.
+    reason
+        Why the write failed (the advice names what fits it: free space, or a writable disk).
+    """
+    case = Path(case)
+    full = any(words in reason for words in ("No space", "quota", "KiB free"))
+    read_only = any(words in reason for words in ("Read-only", "ermission", "not permitted"))
+    remedy = ("Free space on that disk" if full and not read_only else
+              "Make that folder writable" if read_only and not full else
+              "Free space on that disk (or make it writable)")
+    window = latest_checkpoint(case)
+    if window is None:
+        return (f"history.h5 keeps {windows_recorded} whole window(s); there is no complete "
+                f"checkpoint yet. {remedy}, or use another -o, and run it again from the start "
+                f"(`erosim run SCENE -o {case}`, without --restart)")
+    t = checkpoint_info(case, window)["fluid_time"]
+    return (f"history.h5 keeps {windows_recorded} whole window(s); the latest complete "
+            f"checkpoint is window {window} (t = {t:.6g} T0). {remedy}, or copy the run folder "
+            f"to a disk with room; then continue with `erosim run SCENE -o {case} --restart` "
+            "(or -o the copy)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -36,11 +36,25 @@ window's loads during the next window).
 
 The file is flushed after each window, so a run that dies keeps every finished window. A restart
 truncates the history to its checkpoint's window.
+
+A full or read-only disk. HDF5 cannot be trusted to fail cleanly: on "No space left on device"
+(HDF5 2.0 through h5py 3.16, seen) its write errors surface in dataset closes whose exceptions
+are only printed, and the process then aborts with a corrupted heap. So HDF5 never meets a full
+disk here: before a window is written, :meth:`History.append` has the file system allocate the
+blocks that window can take (``fallocate`` beyond the end of the file, the file's size
+unchanged; where that is not supported, the free space is checked instead). When they cannot be
+had, the append raises ``OSError`` (ENOSPC, EROFS...) before anything is written, and the file
+holds the windows before it, whole. The window's rows go in with ``windows/index`` last, and a
+history opened to continue whose datasets differ in length (a writer killed inside a window) is
+cut back to its last whole window.
 """
 
 from __future__ import annotations
 
+import ctypes
+import errno
 import json
+import os
 from pathlib import Path
 from typing import NamedTuple
 
@@ -119,6 +133,15 @@ _WINDOW_COLUMNS = {"timing": TimingColumns._fields, "force": ("x", "y", "z"),
 
 def _dataset(group: h5py.Group, name: str, shape: tuple, dtype: str, units: str,
              description: str, chunk_rows: int = 64) -> h5py.Dataset:
+    """An appendable dataset of rows of ``shape``.
+
+    Rows of more than 16 values are compressed, one window a chunk (``chunk_rows`` = 1 for
+    them): a compressed chunk that later rows join is rewritten, and may move, at every flush,
+    so a writer killed inside a flush can leave the chunk of earlier windows unreadable ("filter
+    returned failure during read", seen); a chunk written once is never touched again. Small
+    rows stay uncompressed, their chunks rewritten in place with the earlier rows' bytes
+    unchanged.
+    """
     ds = group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
                               chunks=(chunk_rows, *shape) if shape else (chunk_rows,),
                               compression="gzip" if np.prod(shape or (1,)) > 16 else None)
@@ -134,12 +157,57 @@ def _append(ds: h5py.Dataset, rows: np.ndarray) -> None:
     ds[n:] = rows
 
 
+#: The datasets that get one row per window.
+_PER_WINDOW = ("surface_loads", "surface_displacement", "damage", "exposed_particle",
+               "exposed_loads")
+#: Bytes reserved for HDF5's own records (object headers, chunk indices) per dataset written.
+_METADATA_BYTES = 8 << 10
+
+_FALLOC_FL_KEEP_SIZE = 1
+_libc = ctypes.CDLL(None, use_errno=True)  # the C library the interpreter runs on
+_fallocate = getattr(_libc, "fallocate", None)
+if _fallocate is not None:
+    _fallocate.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_longlong, ctypes.c_longlong]
+    _fallocate.restype = ctypes.c_int
+
+
+def reserve_space(path: Path, nbytes: int) -> None:
+    """Have the file system allocate ``nbytes`` past the end of the file ``path`` (its size
+    unchanged), so that writes up to there cannot meet a full disk.
+
+    Raises
+    ------
+    OSError
+        ENOSPC (or EDQUOT) when the blocks cannot be had, EROFS on a read-only file system, ...
+        Where ``fallocate`` is not supported, ENOSPC when less than ``nbytes`` are free.
+    """
+    fd = os.open(path, os.O_RDWR)
+    try:
+        size = os.fstat(fd).st_size
+        if _fallocate is not None:
+            if _fallocate(fd, _FALLOC_FL_KEEP_SIZE, size, nbytes) == 0:
+                return
+            code = ctypes.get_errno()
+            if code not in (errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+                raise OSError(code, os.strerror(code), str(path))
+        fs = os.statvfs(fd)
+        if fs.f_bavail * fs.f_frsize < nbytes:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+    finally:
+        os.close(fd)
+
+
+def _chunk_bytes(ds: h5py.Dataset) -> int:
+    """The bytes of one chunk of ``ds`` (uncompressed: a bound on what a row can add)."""
+    return int(np.prod(ds.chunks)) * ds.dtype.itemsize
+
+
 def _exposed_datasets(h5: h5py.File, n_columns: int, missing_rows: int = 0) -> None:
     part = _dataset(h5, "exposed_particle", (n_columns,), "i4", "",
                     "per column the particle the fluid sees (topmost intact; -1: eroded "
-                    "through), columns ordered as static/surface", chunk_rows=4)
+                    "through), columns ordered as static/surface", chunk_rows=1)
     loads = _dataset(h5, "exposed_loads", (n_columns, 3), "f4", "N/m^3",
-                     "loads b on the exposed particle of each column", chunk_rows=4)
+                     "loads b on the exposed particle of each column", chunk_rows=1)
     if missing_rows:  # windows recorded before: unknown
         _append(part, np.full((missing_rows, n_columns), -2, np.int32))
         _append(loads, np.full((missing_rows, n_columns, 3), np.nan, np.float32))
@@ -153,10 +221,24 @@ class History:
         self.path = Path(path)
         fresh = not self.path.exists()
         self.h5 = h5py.File(self.path, "a")
-        if fresh:
-            self._create(static or {})
-        if truncate_to is not None:
-            self.truncate(truncate_to)
+        try:
+            if fresh:
+                reserve_space(self.path, _static_bytes(static or {}))
+                self._create(static or {})
+            else:
+                reserve_space(self.path, self._window_bytes(0, 0))
+                whole = self.whole_windows
+                if whole < self.windows or any(
+                        self.h5[name].shape[0] > whole for name in _PER_WINDOW
+                        if name in self.h5):
+                    self.truncate(whole)  # a writer killed inside a window
+            if truncate_to is not None:
+                self.truncate(truncate_to)
+        except BaseException:
+            self.h5.close()
+            if fresh:  # nothing of it is of use
+                self.path.unlink(missing_ok=True)
+            raise
 
     def _create(self, static: dict) -> None:
         g = self.h5.create_group("static")
@@ -173,11 +255,11 @@ class History:
         n_surface = int(static.get("n_surface", 0))
         n_particles = int(static.get("n_particles", 0))
         _dataset(self.h5, "surface_loads", (n_surface, 3), "f4", "N/m^3",
-                 "loads b of the top-layer particles (static/surface)", chunk_rows=4)
+                 "loads b of the top-layer particles (static/surface)", chunk_rows=1)
         _dataset(self.h5, "surface_displacement", (n_surface, 3), "f8", "m",
-                 "displacement of the top-layer particles (static/surface)", chunk_rows=4)
+                 "displacement of the top-layer particles (static/surface)", chunk_rows=1)
         _dataset(self.h5, "damage", (n_particles,), "f2", "", "damage phi (3.14) per particle",
-                 chunk_rows=4)
+                 chunk_rows=1)
         _exposed_datasets(self.h5, n_surface)
         bonds = _dataset(self.h5, "broken_bonds", (6,), "f8", "window, i, j, m, m, m",
                          "bonds broken in a window: window, particles i and j, deformed vector "
@@ -196,19 +278,45 @@ class History:
         """Windows recorded so far."""
         return int(self.h5["windows/index"].shape[0])
 
+    @property
+    def whole_windows(self) -> int:
+        """Windows every per-window dataset holds (``windows`` unless a write was cut short)."""
+        lengths = [self.h5["windows"][name].shape[0] for name in _WINDOW_FIELDS]
+        lengths += [self.h5[name].shape[0] for name in ("surface_loads", "surface_displacement",
+                                                        "damage")]
+        return int(min(lengths))
+
+    def _window_bytes(self, broken_rows: int, detachment_rows: int) -> int:
+        """A bound on what one window's rows add to the file: a chunk of every dataset (a
+        compressed chunk is rewritten, and may move, as rows join it), the row tables' new
+        rows, and HDF5's own records."""
+        names = [f"windows/{name}" for name in _WINDOW_FIELDS]
+        names += [name for name in _PER_WINDOW if name in self.h5]
+        total = sum(_chunk_bytes(self.h5[name]) + _METADATA_BYTES for name in names)
+        for name, rows in (("broken_bonds", broken_rows), ("detachments", detachment_rows)):
+            ds = self.h5[name]
+            total += (rows + ds.chunks[0]) * ds.dtype.itemsize * ds.shape[1] + _METADATA_BYTES
+        return 2 * total  # compressed data may exceed its raw size a little; a wide margin
+
     def append(self, window: dict, surface_loads: np.ndarray,
                surface_displacement: np.ndarray, damage: np.ndarray, broken: np.ndarray,
                detachments: np.ndarray, exposed: tuple[np.ndarray, np.ndarray] | None = None
                ) -> None:
-        """Add one window and flush; ``exposed`` = (particle per column, their loads)."""
+        """Add one window and flush; ``exposed`` = (particle per column, their loads).
+
+        Raises
+        ------
+        OSError
+            When the disk cannot take the window (full, read-only): raised before anything of
+            the window is written, the file keeping the windows before it.
+        """
+        reserve_space(self.path, self._window_bytes(len(broken), len(detachments)))
         w = self.h5["windows"]
         if exposed is not None:
             if "exposed_particle" not in self.h5:  # a history begun before these existed
                 _exposed_datasets(self.h5, len(exposed[0]), self.windows)
             _append(self.h5["exposed_particle"], exposed[0][None].astype(np.int32))
             _append(self.h5["exposed_loads"], exposed[1][None].astype(np.float32))
-        for name in _WINDOW_FIELDS:
-            _append(w[name], np.asarray([window[name]]))
         _append(self.h5["surface_loads"], surface_loads[None].astype(np.float32))
         _append(self.h5["surface_displacement"], surface_displacement[None])
         _append(self.h5["damage"], damage[None].astype(np.float16))
@@ -216,14 +324,15 @@ class History:
             _append(self.h5["broken_bonds"], broken)
         if len(detachments):
             _append(self.h5["detachments"], detachments)
+        for name in (*[f for f in _WINDOW_FIELDS if f != "index"], "index"):  # index last
+            _append(w[name], np.asarray([window[name]]))
         self.h5.flush()
 
     def truncate(self, windows: int) -> None:
         """Drop everything after the first ``windows`` windows (a restart from a checkpoint)."""
         for name in _WINDOW_FIELDS:
             self.h5["windows"][name].resize(windows, axis=0)
-        for name in ("surface_loads", "surface_displacement", "damage", "exposed_particle",
-                     "exposed_loads"):
+        for name in _PER_WINDOW:
             if name in self.h5:
                 self.h5[name].resize(min(windows, self.h5[name].shape[0]), axis=0)
         for name, window_column in (("broken_bonds", BROKEN_BOND.window),
@@ -238,6 +347,14 @@ class History:
 
     def close(self) -> None:
         self.h5.close()
+
+
+def _static_bytes(static: dict) -> int:
+    """A bound on what a new history's static part and empty datasets take."""
+    arrays = sum(np.asarray(value).nbytes for value, _, _ in static.get("arrays", {}).values())
+    attrs = sum(len(json.dumps(v)) if isinstance(v, dict) else 64
+                for v in static.get("attrs", {}).values())
+    return 2 * (arrays + attrs) + 24 * _METADATA_BYTES
 
 
 def coupling_start_time(h5: h5py.File, windows: int | None = None,

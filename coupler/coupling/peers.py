@@ -5,8 +5,10 @@ The coupler is the listening side of every channel. For each peer (the fluid, th
 1. opens the channel: a Unix socket it listens on, or a folder of frame files;
 2. launches the solver (or, attached, waits for a job script's solver to connect);
 3. receives the peer's HELLO and answers with its own;
-4. trades frames; a failed receive names the peer and, if the launched solver has exited,
-   appends the tail of its log;
+4. trades frames; a failed receive names the peer and, if the launched solver has exited
+   (it is given a few seconds to, once its connection closed), appends the tail of its log and
+   the likely cause the tail shows (a file it could not write, the operating system's words:
+   "No space left on device", "Read-only file system", ...);
 5. closes: asks the solver to end, closes the channel, and makes sure the solver has ended.
 
 :class:`Peer` holds this sequence; :class:`~coupler.coupling.fluid.FluidPeer` and
@@ -16,14 +18,35 @@ launched and how each is asked to end.
 
 from __future__ import annotations
 
+import re
 import subprocess
 from pathlib import Path
 from typing import IO, NoReturn, Self
 
-from coupler.exchange.protocol import Hello, Kind, ProtocolError
+from coupler.exchange.protocol import Hello, Kind, PeerError, ProtocolError
 from coupler.exchange.transport import Channel, FileChannel, SocketListener
 
-__all__ = ["Peer"]
+__all__ = ["Peer", "likely_cause"]
+
+#: What a solver's log says when it could not write: OpenFOAM's stream error names the file.
+_FOAM_WRITE_ERROR = re.compile(r'error in IOstream "([^"]+)"')
+#: The operating system's words for a disk that cannot be written, as logs quote them.
+_DISK_ERRORS = ("No space left on device", "Read-only file system", "Disk quota exceeded",
+                "Permission denied", "Operation not permitted")
+#: Seconds a launched solver whose connection closed is given to exit (for its log's tail).
+EXIT_GRACE = 5.0
+
+
+def likely_cause(log_lines: list[str]) -> str | None:
+    """The likely cause of a solver's end that its log's last lines show, or None.
+
+    A file OpenFOAM could not write (``FOAM FATAL IO ERROR: error in IOstream "FILE"``), and
+    the operating system's words for a disk that cannot be written.
+    """
+    text = "\n".join(log_lines)
+    causes = [f"it could not write {m.group(1)}" for m in _FOAM_WRITE_ERROR.finditer(text)][:1]
+    causes += [f'its log says "{words}"' for words in _DISK_ERRORS if words in text][:1]
+    return "; ".join(causes) or None
 
 
 class Peer:
@@ -130,14 +153,30 @@ class Peer:
         return payload
 
     def log_hint(self) -> str:
-        """The tail of the launched solver's log once it has exited; else ''."""
+        """The tail of the launched solver's log once it has exited, and the likely cause it
+        shows; else ''. A solver still running is given :data:`EXIT_GRACE` seconds to exit
+        (a closed connection comes a moment before the exit)."""
         log = self.case / self.log_name
-        if self.proc is None or self.proc.poll() is None or not log.exists():
+        if self.proc is None or not log.exists():
+            return ""
+        try:
+            self.proc.wait(EXIT_GRACE)
+        except subprocess.TimeoutExpired:
             return ""
         tail = log.read_text(errors="replace").splitlines()[-self.hint_lines:]
-        return f"\n{self._exited(self.proc.returncode, log)}:\n" + "\n".join(tail)
+        hint = f"\n{self._exited(self.proc.returncode, log)}:\n" + "\n".join(tail)
+        cause = likely_cause(tail)
+        return hint + (f"\nlikely cause: the {self.role} ended because {cause}" if cause else "")
 
     def _raise_with_log(self, exc: ProtocolError) -> NoReturn:
+        """Raise ``exc`` with the solver's log tail; an ERROR frame (the solver's own words)
+        gets only the likely cause they show."""
+        if isinstance(exc, PeerError):
+            cause = likely_cause(str(exc).splitlines())
+            if cause is None:
+                raise exc
+            raise type(exc)(f"{exc}\nlikely cause: the {self.role} gave up because {cause}") \
+                from None
         hint = self.log_hint()
         if not hint:
             raise exc

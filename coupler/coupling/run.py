@@ -13,8 +13,15 @@ A run, as a flat sequence:
    (:mod:`coupler.coupling.recorder`); a checkpoint of all three processes every
    ``checkpoint_every`` windows;
 3. a progress line per window; the run stops at the fluid's end time, when the plate is eroded
-   through (``[coupling] stop_when_eroded_through``), after ``max_windows``, on an instability or
-   on an interrupt; every process is closed and every file kept.
+   through (``[coupling] stop_when_eroded_through``), after ``max_windows``, on an instability,
+   on an interrupt, or when a file cannot be written; every process is closed and every file
+   kept.
+
+A write that fails (a full or read-only disk: the history, a checkpoint's files, the solid's
+checkpoint, the fluid's time folder) stops the run with one message: what could not be written
+and why, how many whole windows the history keeps, the latest complete checkpoint, and what to
+do (:class:`~coupler.coupling.checkpoint.WriteFailure`). A solver that ends while the disk is
+full or read-only gets the same advice after its own words.
 """
 
 from __future__ import annotations
@@ -29,11 +36,16 @@ import numpy as np
 
 from coupler.coupling.checkpoint import (
     CouplerState,
+    WriteFailure,
+    checkpoint_folder,
+    checkpoint_info,
+    disk_trouble,
     latest_checkpoint,
     restore_checkpoint,
     set_later_times_aside,
     solid_checkpoint,
     write_checkpoint,
+    write_failure_advice,
 )
 from coupler.coupling.checks import CoupledInstability, WindowChecks, window_problem
 from coupler.coupling.fluid import FluidFinished, FluidPeer
@@ -42,15 +54,15 @@ from coupler.coupling.plate import plate_from_scene
 from coupler.coupling.recorder import WindowRecorder
 from coupler.coupling.schemes import Coupling, WindowClock, plate_at_rest, scheme_named
 from coupler.coupling.solid import SolidPeer
-from coupler.exchange.protocol import Forces
+from coupler.exchange.protocol import Forces, ProtocolError
 from coupler.foam.case import case_scene
 from coupler.foam.run import finish_fluid
 from coupler.scene import Scene
 
 # CoupledInstability, latest_checkpoint, added_mass_correction and window_problem are
 # re-exported here for the code that imports them from this module.
-__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "added_mass_correction",
-           "latest_checkpoint", "window_problem"]
+__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "WriteFailure",
+           "added_mass_correction", "latest_checkpoint", "window_problem"]
 
 
 @dataclass
@@ -113,6 +125,10 @@ class CoupledRun:
         if w is not None:
             set_later_times_aside(self.case, w)
             memory = restore_checkpoint(self.case, w, n)
+            self._say(f"restarting from the checkpoint of window {w} (t = "
+                      f"{checkpoint_info(self.case, w)['fluid_time']:.6g} T0)")
+        if not self.launch:  # a job script prepares the fluid once this is said
+            self._say("waiting for the solid and the fluid to connect")
         solid = SolidPeer(self.case, self.scene["exchange"], self.launch,
                           restart=solid_checkpoint(self.case, w) if w is not None else None)
         fluid = FluidPeer(self.case, nranks=self.nranks, launch=self.launch)
@@ -120,7 +136,10 @@ class CoupledRun:
         solid.start()
         fluid.start()
         self.coupling.state = solid.advance(np.zeros((n, 3)), 0.0)
-        self.recorder = WindowRecorder(self.case, self.scene, self.plate, restart_window=w)
+        try:
+            self.recorder = WindowRecorder(self.case, self.scene, self.plate, restart_window=w)
+        except OSError as exc:
+            raise WriteFailure.from_os_error(exc, self.case / "history.h5") from None
 
     def step_window(self) -> Forces:
         """One coupling window of the scheme; returns the fluid's forces."""
@@ -132,8 +151,11 @@ class CoupledRun:
         self.checks(window, forces, c.state, previous, coupled)
         c.remember_motion(previous)
         timing = clock.total()
-        detached = self.recorder.append(window, forces, loads, c.state, previous, coupled,
-                                        timing)
+        try:
+            detached = self.recorder.append(window, forces, loads, c.state, previous, coupled,
+                                            timing)
+        except OSError as exc:  # raised before the window's rows are written
+            raise WriteFailure.from_os_error(exc, self.case / "history.h5") from None
         self._count(forces, coupled, timing, detached)
         c.memory.window += 1
         if c.memory.window % self.settings["checkpoint_every"] == 0:
@@ -153,7 +175,13 @@ class CoupledRun:
         s.timings += timing
 
     def checkpoint(self, fluid_time: float) -> None:
-        """Solid state, coupler state; the fluid writes the same window end by itself."""
+        """Solid state, coupler state; the fluid writes the same window end by itself.
+
+        Raises
+        ------
+        WriteFailure
+            If a file of the checkpoint cannot be written (none is then taken for complete).
+        """
         c = self.coupling
         assert c is not None and c.state is not None
         write_checkpoint(self.case, c.memory, fluid_time, int(c.state.eroded.sum()),
@@ -183,9 +211,42 @@ class CoupledRun:
             self.summary.ended_by = "interrupted"
             self._say("interrupted: everything written is kept; continue with --restart")
             raise
+        except WriteFailure as exc:
+            self.summary.ended_by = "write failed"
+            raise WriteFailure(exc.path, self._stopped_by_a_write(exc.reason, exc.path)) \
+                from None
+        except ProtocolError as exc:
+            trouble = self._disk_trouble()
+            if trouble is None:
+                raise
+            self.summary.ended_by = "write failed"
+            raise type(exc)(f"{exc}\n{self._stopped_by_a_write(trouble)}") from None
         finally:
             self.close()
         return self.summary
+
+    def _disk_trouble(self, first: Path | None = None) -> str | None:
+        """What keeps the run's folders (``first``, the case, its checkpoints) from being
+        written, ``FOLDER: reason``, or None."""
+        folders = [first] if first is not None else []
+        for folder in (*folders, self.case, checkpoint_folder(self.case)):
+            trouble = disk_trouble(folder)
+            if trouble is not None:
+                return f"{folder}: {trouble}"
+        return None
+
+    def _stopped_by_a_write(self, reason: str, path: Path | None = None) -> str:
+        """The rest of the one message of a run stopped by a failed write: the disk's state
+        (when the reason does not say it), what is kept, and what to do."""
+        if path is None:  # a solver ended: the disk's state is the likely cause
+            why = f"likely cause: {reason}"
+        else:
+            trouble = self._disk_trouble(path.parent)
+            said = trouble is None or \
+                trouble.split(": ", 1)[1].split(" (")[0].lower() in reason.lower()
+            why = reason if said else f"{reason} [{trouble}]"
+        windows = self.recorder.history.whole_windows if self.recorder is not None else 0
+        return f"{why}\nThe run stopped: {write_failure_advice(self.case, windows, why)}"
 
     def _windows(self, max_windows: int | None, end_time: float, wall0: float) -> str:
         """Windows until one of the ends; returns which ended the run."""

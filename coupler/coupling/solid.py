@@ -2,8 +2,9 @@
 
 :class:`SolidPeer` launches ``python -m coupler.coupling.solid_process CASE [--restart FILE]``
 (or attaches to the one a job script started), shakes hands, and then serves the windows: LOADS
-for a window's duration answered by the solid's STATE, SAVE of a checkpoint answered by SAVE.
-Everything it trades is SI. At the end it sends STOP and waits at most 10 s for the solid's BYE
+for a window's duration answered by the solid's STATE, SAVE of a checkpoint answered by SAVE
+(a solid that cannot write the file answers ERROR, or ends: either raises
+:class:`~coupler.coupling.checkpoint.WriteFailure` naming the file). Everything it trades is SI. At the end it sends STOP and waits at most 10 s for the solid's BYE
 and 10 s for it to exit; a solid that is still inside a window is killed then (its checkpoints
 are on disk).
 """
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coupler.coupling.checkpoint import WriteFailure
 from coupler.coupling.peers import Peer
 from coupler.exchange.protocol import Kind, Loads, ProtocolError, State
 from coupler.foam.run import foam_environment
@@ -82,10 +84,19 @@ class SolidPeer(Peer):
         return self.receive_state()
 
     def save(self, path: Path) -> None:
-        """The solid writes its checkpoint to ``path`` and says when it is written."""
+        """The solid writes its checkpoint to ``path`` and says when it is written.
+
+        Raises
+        ------
+        WriteFailure
+            If the solid answers ERROR (it could not write the file) or ends instead.
+        """
         assert self.channel is not None
-        self.channel.send(Kind.SAVE, str(path.resolve()).encode())
-        self.expect(Kind.SAVE)
+        try:
+            self.channel.send(Kind.SAVE, str(path.resolve()).encode())
+            self.expect(Kind.SAVE)
+        except ProtocolError as exc:
+            raise WriteFailure(path, f"the solid process did not write it: {exc}") from None
 
     # -- the end ------------------------------------------------------------------------------
     def request_end(self) -> None:
