@@ -6,6 +6,20 @@ coupler (socket ``exchange/solid.sock`` or frame files in ``exchange/solid/``), 
 LOADS -> advance the window under those loads, answer STATE; SAVE -> write a checkpoint, answer
 SAVE; STOP -> answer BYE and exit. An unstable solid answers ERROR with the reason and exits 1.
 Everything is SI.
+
+What the coupler sends is checked before the solid touches it; anything wrong is answered with
+ERROR naming the frame, and the process exits 1 with the same message:
+
+- a frame longer than the largest the solid takes (LOADS with the added density for its
+  particles; a SAVE path) is refused before it is read (``Channel.max_payload``);
+- a LOADS whose payload does not decode, whose particle count is not the solid's, whose loads,
+  added density or duration are NaN or Inf (or negative, for the density and the duration), or
+  whose duration exceeds :data:`LONGEST_WINDOWS` of the case's longest window;
+- a SAVE whose path is empty, not UTF-8 or cannot be written (``solid: cannot write the
+  checkpoint PATH: ...``; the solid's earlier checkpoints are other files and stay as they are);
+- a STOP with a payload, and any other kind.
+
+A closed connection or a coupler that stops answering for the exchange timeout ends it too.
 """
 
 from __future__ import annotations
@@ -25,7 +39,16 @@ from coupler.foam.case import case_scene
 from peridynamics.build import solid_from
 from peridynamics.solid import InstabilityError, Solid
 
-__all__ = ["build_solid", "connect", "main", "serve"]
+__all__ = ["LONGEST_WINDOWS", "build_solid", "connect", "loads_payload_bytes", "loads_problem", "main",
+           "serve"]
+
+LONGEST_WINDOWS = 100
+"""A LOADS may ask for at most this many of the case's longest windows (``window_steps`` fluid
+steps of ``max_dt``): the margin keeps restarts that lengthen the windows, while a duration no run
+needs (a corrupt frame) is refused instead of computed for hours."""
+
+SAVE_PATH_BYTES = 4096
+"""The longest SAVE payload (a checkpoint path; PATH_MAX on Linux) [bytes]."""
 
 
 def build_solid(plate: Plate, scene_solid: dict) -> Solid:
@@ -67,19 +90,83 @@ def _state(solid: Solid, substeps: int, intact_before: np.ndarray) -> State:
                  solid.kinetic_energy(), solid.strain_energy)
 
 
-def serve(solid: Solid, channel: Channel) -> int:
-    """Answer the coupler until STOP; returns the exit code."""
+def loads_payload_bytes(n_particles: int) -> int:
+    """The LOADS payload for ``n_particles`` with the added density: the longest a solid takes."""
+    return 16 + 32 * n_particles
+
+
+def _first_non_finite(values: np.ndarray) -> tuple[int, float] | None:
+    """(particle, value) of the first NaN or Inf of a per-particle array; None if all finite."""
+    bad = ~np.isfinite(values)
+    if not bad.any():
+        return None
+    flat = int(np.flatnonzero(bad.reshape(len(values), -1).any(axis=1))[0])
+    row = np.atleast_1d(values[flat])
+    return flat, float(row[~np.isfinite(row)][0])
+
+
+def loads_problem(loads: Loads, n_particles: int, longest_window: float | None) -> str | None:
+    """What makes a decoded LOADS unusable for a solid of ``n_particles``; None if nothing.
+
+    ``longest_window`` [s] is the case's longest window (None: not bounded). Only reads the
+    values: a LOADS that passes reaches the solid unchanged.
+    """
+    if loads.loads.shape != (n_particles, 3):
+        return f"LOADS for {len(loads.loads)} particles; the solid has {n_particles}"
+    if not np.isfinite(loads.duration) or loads.duration < 0:
+        return (f"LOADS from the coupler: the window duration is {loads.duration} s (expected a "
+                "finite duration >= 0)")
+    if longest_window is not None and loads.duration > LONGEST_WINDOWS * longest_window:
+        return (f"LOADS from the coupler: the window duration {loads.duration:g} s exceeds "
+                f"{LONGEST_WINDOWS} of the case's longest windows ({longest_window:g} s: "
+                "window_steps steps of max_dt)")
+    bad = _first_non_finite(loads.loads)
+    if bad is not None:
+        return (f"LOADS from the coupler: the load on particle {bad[0]} is {bad[1]} (expected "
+                "finite values in N/m^3)")
+    if loads.added_density is not None:
+        rho_a = loads.added_density
+        bad = _first_non_finite(rho_a)
+        if bad is None and (rho_a < 0).any():
+            i = int(np.flatnonzero(rho_a < 0)[0])
+            bad = i, float(rho_a[i])
+        if bad is not None:
+            return (f"LOADS from the coupler: the added density of particle {bad[0]} is "
+                    f"{bad[1]} (expected finite values >= 0 in kg/m^3)")
+    return None
+
+
+def _save_path(channel: Channel, payload: bytes) -> Path:
+    """The checkpoint path of a SAVE payload; refused when empty, not UTF-8 or with NUL."""
+    try:
+        text = payload.decode()
+    except UnicodeDecodeError:
+        channel.fail("SAVE from the coupler: the checkpoint path is not UTF-8")
+    if not text or "\0" in text:
+        channel.fail(f"SAVE from the coupler: {'a NUL byte in' if text else 'an empty'} "
+                     "checkpoint path")
+    return Path(text)
+
+
+def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -> int:
+    """Answer the coupler until STOP; returns the exit code.
+
+    ``longest_window`` [s]: the case's longest coupling window, which bounds a LOADS duration
+    (:data:`LONGEST_WINDOWS` of them); None: not bounded.
+    """
+    channel.max_payload = max(loads_payload_bytes(solid.n_particles), SAVE_PATH_BYTES)
     channel.send(Kind.HELLO, Hello(Hello.ROLE_SOLID, 1, solid.time, "peridynamics").encode())
-    kind, _ = channel.receive()
-    if kind != Kind.HELLO:
-        channel.fail(f"expected HELLO from the coupler, received {kind.name}")
+    channel.expect(Kind.HELLO, Hello.decode)
     while True:
         kind, payload = channel.receive()
         if kind == Kind.LOADS:
-            loads = Loads.decode(payload)
-            if loads.loads.shape != (solid.n_particles, 3):
-                channel.fail(f"LOADS for {len(loads.loads)} particles; the solid has "
-                             f"{solid.n_particles}")
+            try:
+                loads = Loads.decode(payload)
+            except ProtocolError as exc:
+                channel.fail(f"LOADS from the coupler: {exc}")
+            problem = loads_problem(loads, solid.n_particles, longest_window)
+            if problem is not None:
+                channel.fail(problem)
             intact = solid.bonds.intact.copy()
             try:
                 if loads.added_density is not None:
@@ -90,9 +177,16 @@ def serve(solid: Solid, channel: Channel) -> int:
                 channel.fail(f"solid: {exc}")
             channel.send(Kind.STATE, _state(solid, substeps, intact).parts())
         elif kind == Kind.SAVE:
-            solid.save(payload.decode())
+            path = _save_path(channel, payload)
+            try:
+                solid.save(path)
+            except OSError as exc:
+                channel.fail(f"cannot write the checkpoint {path}: {exc}")
             channel.send(Kind.SAVE)
         elif kind == Kind.STOP:
+            if payload:
+                channel.fail(f"STOP from the coupler carries {len(payload)} payload bytes; "
+                             "STOP is empty")
             channel.send(Kind.BYE)
             return 0
         else:
@@ -111,8 +205,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"[solid] {solid.n_particles} particles, {solid.bonds.n_bonds} bonds, dt = "
           f"{solid.time_step:.4g} s (critical {solid.critical_time_step:.4g} s)", flush=True)
     try:
+        longest_window = plate.scaling.time_to_solid(
+            scene["coupling"]["window_steps"] * scene["time"]["max_dt"])
         with connect(case, scene["exchange"]) as channel:
-            return serve(solid, channel)
+            return serve(solid, channel, longest_window)
     except ProtocolError as exc:
         print(f"[solid] {exc}", file=sys.stderr)
         return 1

@@ -254,6 +254,8 @@ class Loads:
     def decode(cls, payload: bytes) -> Loads:
         r = _Reader(payload, "LOADS")
         n, added = (int(v) for v in r.ints(2))
+        if added not in (0, 1):
+            raise ProtocolError(f"LOADS payload: has_added = {added}, expected 0 or 1")
         (duration,) = r.doubles()
         loads = r.doubles(3 * n).reshape(n, 3).copy()
         rho_a = r.doubles(n).copy() if added else None

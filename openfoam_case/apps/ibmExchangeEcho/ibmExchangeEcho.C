@@ -7,11 +7,18 @@ Description
     FORCES frame of the same size, until STOP. Used by benchmarks/bench_ibm.py to
     time the exchange round trip of the project's two real implementations
     (couplerChannel.C and couplerMessages.C here, coupler/exchange/transport.py
-    and protocol.py there) without a flow solve. The frames and payloads are
-    those of the option itself: the same couplerChannel and message classes.
+    and protocol.py there) without a flow solve, and by benchmarks/fuzz_exchange.py
+    to fuzz the option's receive: the frames, payloads and the receive of MARKERS
+    or STOP (markersReceiver, with its bound on the markers) are those of the
+    option itself. A refused frame ends it like the option: ERROR to the coupler,
+    then a FatalError naming the frame (exit code 1).
 
 Usage
-    ibmExchangeEcho <socket path> | -file <directory>
+    ibmExchangeEcho <socket path> | -file <directory> [-maxMarkers N] [-timeout S]
+
+    -maxMarkers N   the most markers the first window may bring (default: what
+                    the protocol's largest payload holds)
+    -timeout S      seconds to wait for the coupler (default 60)
 \*---------------------------------------------------------------------------*/
 
 #include "couplerChannel.H"
@@ -19,28 +26,63 @@ Usage
 #include "dictionary.H"
 #include "IOstreams.H"
 
+#include <cstdlib>
+#include <string>
+
 using namespace Foam;
 
 int main(int argc, char* argv[])
 {
-    if (argc < 2)
+    const char* usage =
+        "usage: ibmExchangeEcho <socket path> | -file <directory>"
+        " [-maxMarkers N] [-timeout S]";
+    dictionary dict;
+    label maxMarkers = ibm::markersMessage::maxCount();
+    scalar timeout = 60.0;
+    bool haveAddress = false;
+    for (int i = 1; i < argc; ++i)
     {
-        Info<< "usage: ibmExchangeEcho <socket path> | -file <directory>" << endl;
+        const std::string arg(argv[i]);
+        const bool hasValue = (i + 1 < argc);
+        if (arg == "-file" && hasValue)
+        {
+            dict.set("transport", word("file"));
+            dict.set("directory", fileName(argv[++i]));
+            haveAddress = true;
+        }
+        else if (arg == "-maxMarkers" && hasValue)
+        {
+            maxMarkers = label(std::atol(argv[++i]));
+        }
+        else if (arg == "-timeout" && hasValue)
+        {
+            timeout = std::atof(argv[++i]);
+        }
+        else if (arg[0] != '-' && !haveAddress)
+        {
+            dict.set("transport", word("socket"));
+            dict.set("address", fileName(arg));
+            haveAddress = true;
+        }
+        else
+        {
+            Info<< usage << endl;
+            return 1;
+        }
+    }
+    if (!haveAddress || maxMarkers < 0 || !(timeout > 0))
+    {
+        Info<< usage << endl;
         return 1;
     }
-    dictionary dict;
-    if (std::string(argv[1]) == "-file" && argc > 2)
-    {
-        dict.add("transport", word("file"));
-        dict.add("directory", fileName(argv[2]));
-    }
-    else
-    {
-        dict.add("transport", word("socket"));
-        dict.add("address", fileName(argv[1]));
-    }
-    dict.add("timeout", 60.0);
+    dict.set("timeout", timeout);
     autoPtr<ibm::couplerChannel> channel(ibm::couplerChannel::New(dict));
+    ibm::markersReceiver receiver
+    (
+        maxMarkers,
+        "the ibmExchangeEcho -maxMarkers bound"
+    );
+    receiver.bound(channel());
 
     ibm::helloMessage hello;
     hello.role = ibm::helloMessage::roleFluid;
@@ -49,18 +91,19 @@ int main(int argc, char* argv[])
     hello.name = "ibmExchangeEcho";
     channel->send(ibm::HELLO, hello.encode());
     std::vector<char> payload;
-    channel->receive(payload);
+    const uint32_t kind = channel->receive(payload);
+    if (kind != ibm::HELLO)
+    {
+        channel->fail
+        (
+            std::string("expected HELLO from the coupler, received ") + ibm::kindName(kind)
+        );
+    }
 
     label windows = 0;
-    while (true)
+    ibm::markersMessage markers;
+    while (receiver.receive(channel(), markers))
     {
-        const uint32_t kind = channel->receive(payload);
-        if (kind == ibm::STOP)
-        {
-            break;
-        }
-        ibm::markersMessage markers(ibm::markersMessage::decode(payload));
-
         // Echo the velocities as forces
         ibm::forcesMessage forces;
         forces.steps = markers.windowSteps;

@@ -7,13 +7,16 @@
 #include "OSspecific.H"
 #include "IFstream.H"
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <thread>
 #include <chrono>
 #include <csignal>
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/time.h>
@@ -26,7 +29,7 @@ namespace
 {
     constexpr char magic[4] = {'E', 'R', 'S', 'M'};
     constexpr size_t headerSize = 24;
-    constexpr uint64_t maxPayload = uint64_t(1) << 31;
+    constexpr uint64_t protocolMaxPayload = uint64_t(1) << 31;
 
     // The header is little-endian; so is every machine OpenFOAM v1912 targets here.
 
@@ -48,6 +51,9 @@ const char* Foam::ibm::kindName(uint32_t kind)
         case STOP: return "STOP";
         case ERROR: return "ERROR";
         case BYE: return "BYE";
+        case LOADS: return "LOADS";
+        case STATE: return "STATE";
+        case SAVE: return "SAVE";
         default: return "unknown";
     }
 }
@@ -60,7 +66,10 @@ Foam::ibm::couplerChannel::couplerChannel(scalar timeout)
     timeout_(timeout),
     nSent_(0),
     nReceived_(0),
-    usable_(true)
+    usable_(true),
+    maxPayload_(protocolMaxPayload),
+    maxPayloadReason_("the protocol's limit"),
+    deadline_(0)
 {}
 
 
@@ -71,6 +80,12 @@ Foam::autoPtr<Foam::ibm::couplerChannel> Foam::ibm::couplerChannel::New
 {
     const word transport(dict.getOrDefault<word>("transport", "socket"));
     const scalar timeout(dict.getOrDefault<scalar>("timeout", 600));
+    if (!(timeout > 0))
+    {
+        FatalIOErrorInFunction(dict)
+            << "coupling timeout " << timeout << ": expected seconds > 0"
+            << exit(FatalIOError);
+    }
     if (transport == "socket")
     {
         return autoPtr<couplerChannel>
@@ -89,6 +104,30 @@ Foam::autoPtr<Foam::ibm::couplerChannel> Foam::ibm::couplerChannel::New
         << "coupling transport '" << transport << "': expected socket or file"
         << exit(FatalIOError);
     return nullptr;
+}
+
+
+double Foam::ibm::couplerChannel::timeLeft() const
+{
+    const double left = deadline_ - now();
+    return left > 0 ? left : 0;
+}
+
+
+void Foam::ibm::couplerChannel::setMaxPayload
+(
+    uint64_t bytes,
+    const std::string& reason
+)
+{
+    maxPayload_ = std::min(bytes, protocolMaxPayload);
+    maxPayloadReason_ = reason;
+}
+
+
+std::string Foam::ibm::couplerChannel::lastFrame() const
+{
+    return "frame " + std::to_string(nReceived_) + " from the coupler";
 }
 
 
@@ -113,15 +152,19 @@ void Foam::ibm::couplerChannel::send
 
 uint32_t Foam::ibm::couplerChannel::receive(std::vector<char>& payload)
 {
+    // One deadline for the whole frame: a peer that trickles bytes, or announces more
+    // than it sends, times out like one that sends nothing
+    deadline_ = now() + timeout_;
+    const std::string frame("frame " + std::to_string(nReceived_ + 1));
     beginFrame();
     char header[headerSize];
-    readExact(header, headerSize, "frame header");
+    readExact(header, headerSize, ("header of " + frame).c_str());
     if (std::memcmp(header, magic, 4) != 0)
     {
         std::string got(header, 4);
         for (char& c : got) { if (c < 32 || c > 126) c = '?'; }
-        fail("received a frame without the magic 'ERSM' (got '" + got
-            + "'): the peer is not an erosim coupler or the stream is corrupt");
+        fail("received a frame without the magic 'ERSM' (got '" + got + "', " + frame
+            + " from the coupler): the peer is not an erosim coupler or the stream is corrupt");
     }
     uint32_t version, kind;
     uint64_t length;
@@ -134,27 +177,37 @@ uint32_t Foam::ibm::couplerChannel::receive(std::vector<char>& payload)
             + std::to_string(version) + ", this fvOption speaks version "
             + std::to_string(protocolVersion) + "; rebuild both from one erosim checkout");
     }
-    if (kind < HELLO || kind > BYE)
+    if (kind < HELLO || kind > SAVE)
     {
-        fail("unknown message kind " + std::to_string(kind));
+        fail(frame + " from the coupler has the unknown message kind " + std::to_string(kind));
     }
-    if (length > maxPayload)
+    if (length > maxPayload_)
     {
-        fail("frame payload length " + std::to_string(length) + " is implausible");
+        // Refused unread: nothing is allocated for what a peer merely announces
+        fail(std::string(kindName(kind)) + " " + frame + " from the coupler announces "
+            + std::to_string(length)
+            + " payload bytes, more than the " + std::to_string(maxPayload_)
+            + " this fluid expects (" + maxPayloadReason_ + ")");
     }
     payload.resize(length);
     if (length)
     {
-        readExact(payload.data(), length, kindName(kind));
+        readExact
+        (
+            payload.data(),
+            length,
+            (std::string(kindName(kind)) + " payload of " + frame).c_str()
+        );
     }
     endFrame();
     ++nReceived_;
     if (kind == ERROR)
     {
         usable_ = false;
+        std::string text(payload.begin(), payload.end());
+        for (char& c : text) { if (c == '\0') c = '?'; }
         FatalErrorInFunction
-            << "erosim exchange: the coupler reported an error: "
-            << std::string(payload.begin(), payload.end()).c_str()
+            << "erosim exchange: the coupler reported an error: " << text.c_str()
             << exit(FatalError);
     }
     return kind;
@@ -277,27 +330,42 @@ void Foam::ibm::socketChannel::readExact(char* buf, size_t n, const char* what)
     size_t done = 0;
     while (done < n)
     {
+        const double left = timeLeft();
+        pollfd ready;
+        ready.fd = fd_;
+        ready.events = POLLIN;
+        ready.revents = 0;
+        const int nReady =
+            left > 0 ? ::poll(&ready, 1, int(std::min(std::ceil(left*1e3), 2e9))) : 0;
+        if (nReady < 0)
+        {
+            if (errno == EINTR) continue;
+            usable_ = false;
+            fail(std::string("receiving failed (poll): ") + std::strerror(errno));
+        }
+        if (nReady == 0)
+        {
+            fail(std::string("no ") + what + " from the coupler within the timeout of "
+                + Foam::name(timeout_) + " s (" + std::to_string(done) + " of "
+                + std::to_string(n) + " bytes arrived)");
+        }
         const ssize_t got = ::recv(fd_, buf + done, n - done, 0);
         if (got == 0)
         {
             usable_ = false;
-            fail(std::string("the coupler closed the connection while the fluid waited for ")
-                + what + " (after " + std::to_string(nReceived_) + " frames)");
+            fail(std::string("the coupler closed the connection while the fluid waited for the ")
+                + what + " ("+ std::to_string(done) + " of " + std::to_string(n)
+                + " bytes arrived)");
         }
         if (got < 0)
         {
-            if (errno == EINTR) continue;
-            if (errno == EAGAIN || errno == EWOULDBLOCK)
-            {
-                fail(std::string("no ") + what + " from the coupler within the timeout of "
-                    + std::to_string(timeout_) + " s");
-            }
+            if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK) continue;
             usable_ = false;
             if (errno == ECONNRESET || errno == EPIPE)
             {
                 // the coupler died with our frames unread in its socket
                 fail(std::string("receiving failed: the coupler has gone (")
-                    + std::strerror(errno) + ")");
+                    + std::strerror(errno) + ") while the fluid waited for the " + what);
             }
             fail(std::string("receiving failed: ") + std::strerror(errno));
         }
@@ -373,7 +441,6 @@ void Foam::ibm::fileChannel::beginFrame()
     (
         dir_/("coupler_to_fluid." + std::to_string(nReceived_) + ".frame")
     );
-    const double deadline = now() + timeout_;
     while (!isFile(source))
     {
         if (!peerAlive())
@@ -381,12 +448,21 @@ void Foam::ibm::fileChannel::beginFrame()
             usable_ = false;
             fail("the coupler process (" + dir_/"coupler.pid" + ") has gone");
         }
-        if (now() > deadline)
+        if (timeLeft() <= 0)
         {
             fail("no frame " + source + " within the timeout of "
-                + std::to_string(timeout_) + " s");
+                + Foam::name(timeout_) + " s");
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    // A file longer than any frame this fluid accepts is refused unread
+    const off_t size = Foam::fileSize(source);
+    if (size < 0 || uint64_t(size) > headerSize + maxPayload_)
+    {
+        std::remove(source.c_str());
+        fail("frame file " + source + " has " + std::to_string(size) + " bytes, more than "
+            + "the header and the " + std::to_string(maxPayload_)
+            + " payload bytes this fluid expects (" + maxPayloadReason_ + ")");
     }
     std::ifstream in(source.c_str(), std::ios::binary);
     inbox_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -399,7 +475,9 @@ void Foam::ibm::fileChannel::readExact(char* buf, size_t n, const char* what)
 {
     if (inPos_ + n > inbox_.size())
     {
-        fail(std::string("frame file ended early while reading ") + what);
+        fail(std::string("frame file ended early while reading the ") + what + " ("
+            + std::to_string(inbox_.size() - inPos_) + " of " + std::to_string(n)
+            + " bytes there)");
     }
     std::memcpy(buf, inbox_.data() + inPos_, n);
     inPos_ += n;
@@ -410,8 +488,8 @@ void Foam::ibm::fileChannel::endFrame()
 {
     if (inPos_ != inbox_.size())
     {
-        fail("frame file has " + std::to_string(inbox_.size() - inPos_)
-            + " bytes after its payload");
+        fail("frame file " + std::to_string(nReceived_ + 1) + " from the coupler has "
+            + std::to_string(inbox_.size() - inPos_) + " bytes after its payload");
     }
 }
 

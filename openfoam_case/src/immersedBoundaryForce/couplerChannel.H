@@ -10,9 +10,17 @@ Description
     socket (default) or over file buffers for file systems shared between machines.
     A frame carries its payload as bytes; the payloads (HELLO, MARKERS, FORCES) are
     packed and unpacked in couplerMessages.H. Used on the master rank only. Every
-    fault (closed peer, timeout, wrong magic, wrong version, bad size) ends the run
-    with a FatalError that says what was received; an ERROR frame is sent first
-    while the connection still works.
+    fault (closed peer, timeout, wrong magic, wrong version, unknown kind, a payload
+    longer than the receiver expects) ends the run with a FatalError that names the
+    peer and the frame (its kind and its number among the frames received); an
+    ERROR frame is sent first while the connection still works.
+
+    Bounds on what a peer can make the fluid do:
+      - a frame whose header announces more than maxPayload() bytes is refused
+        before anything is allocated for it (setMaxPayload: the receiver knows
+        how many markers it expects);
+      - the timeout holds for a whole frame, header and payload together, so a
+        peer that trickles bytes or announces more than it sends times out too.
 
     Dictionary (sub-dictionary "coupling" of the immersedBoundaryForce option):
     \verbatim
@@ -56,7 +64,10 @@ enum messageKind : uint32_t
     FORCES = 3,
     STOP = 4,
     ERROR = 5,
-    BYE = 6
+    BYE = 6,
+    LOADS = 7,  // coupler <-> solid only: the fluid refuses them
+    STATE = 8,
+    SAVE = 9
 };
 
 //- Name of a message kind, for messages
@@ -80,6 +91,16 @@ protected:
         //- False once the peer is known to be gone
         bool usable_;
 
+        //- Largest payload accepted [bytes], and what it is derived from
+        uint64_t maxPayload_;
+        std::string maxPayloadReason_;
+
+        //- When the frame being received must be complete (steady clock, s)
+        double deadline_;
+
+        //- Seconds left before deadline_ (0 once it has passed)
+        double timeLeft() const;
+
         virtual void writeFrame(const char* header, const std::vector<char>& payload) = 0;
         virtual void readExact(char* buf, size_t n, const char* what) = 0;
         virtual void beginFrame() {}
@@ -99,6 +120,19 @@ public:
 
     //- Receive one frame; FatalError on any fault. ERROR frames end the run.
     uint32_t receive(std::vector<char>& payload);
+
+    //- Refuse, unread, frames announcing more than bytes of payload; reason
+    //  says where the bound comes from (in the message of a refusal)
+    void setMaxPayload(uint64_t bytes, const std::string& reason);
+
+    //- The largest payload accepted [bytes]
+    uint64_t maxPayload() const
+    {
+        return maxPayload_;
+    }
+
+    //- The frame last received, for messages: "frame N from the coupler"
+    std::string lastFrame() const;
 
     //- Send an ERROR frame if possible, then FatalError with the message
     [[noreturn]] void fail(const std::string& message);

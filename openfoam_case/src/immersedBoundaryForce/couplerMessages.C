@@ -5,6 +5,7 @@
 #include "couplerMessages.H"
 #include "error.H"
 
+#include <cmath>
 #include <cstring>
 
 // * * * * * * * * * * * * * * * * Helpers * * * * * * * * * * * * * * * * * //
@@ -13,6 +14,41 @@ namespace
 {
     // The protocol is little-endian; so is every machine OpenFOAM v1912 targets here.
     static_assert(sizeof(double) == 8, "float64 expected");
+
+    //- The protocol's largest payload [bytes] (PROTOCOL.md)
+    constexpr uint64_t protocolMaxPayload = uint64_t(1) << 31;
+
+    //- Bytes of the MARKERS fields before the arrays: n, window_steps, time
+    constexpr uint64_t markersHead = 4 + 4 + 8;
+
+    //- Bytes per marker: position, velocity (3 float64 each), volume, active
+    constexpr uint64_t markerBytes = 24 + 24 + 8 + 4;
+
+    //- "nan", "inf" or "-inf" of a non-finite number, for messages
+    std::string nonFinite(const double v)
+    {
+        return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+    }
+
+    //- payloadError at the first non-finite component of v
+    void checkFinite(const Foam::UList<Foam::vector>& v, const char* what)
+    {
+        forAll(v, l)
+        {
+            for (Foam::direction d = 0; d < 3; ++d)
+            {
+                if (!std::isfinite(v[l][d]))
+                {
+                    throw Foam::ibm::payloadError
+                    (
+                        std::string("MARKERS payload: the ") + what + " of marker "
+                      + std::to_string(l) + " has the component " + nonFinite(v[l][d])
+                      + " (expected finite numbers)"
+                    );
+                }
+            }
+        }
+    }
 }
 
 
@@ -67,12 +103,13 @@ Foam::ibm::payloadReader::payloadReader
 
 const char* Foam::ibm::payloadReader::take(size_t n)
 {
-    if (pos_ + n > bytes_.size())
+    if (n > bytes_.size() - pos_)
     {
-        FatalErrorInFunction
-            << "erosim exchange: " << what_ << " payload too short: needed "
-            << (pos_ + n) << " bytes, got " << bytes_.size()
-            << exit(FatalError);
+        throw payloadError
+        (
+            std::string(what_) + " payload too short: needed " + std::to_string(pos_ + n)
+          + " bytes, got " + std::to_string(bytes_.size())
+        );
     }
     const char* p = bytes_.data() + pos_;
     pos_ += n;
@@ -117,10 +154,11 @@ void Foam::ibm::payloadReader::checkEnd() const
 {
     if (pos_ != bytes_.size())
     {
-        FatalErrorInFunction
-            << "erosim exchange: " << what_ << " payload has "
-            << bytes_.size() << " bytes, expected " << pos_
-            << exit(FatalError);
+        throw payloadError
+        (
+            std::string(what_) + " payload has " + std::to_string(bytes_.size())
+          + " bytes, expected " + std::to_string(pos_)
+        );
     }
 }
 
@@ -138,9 +176,22 @@ std::vector<char> Foam::ibm::helloMessage::encode() const
 }
 
 
+uint64_t Foam::ibm::markersMessage::payloadSize(uint64_t n)
+{
+    return markersHead + markerBytes*n;
+}
+
+
+Foam::label Foam::ibm::markersMessage::maxCount()
+{
+    return label((protocolMaxPayload - markersHead)/markerBytes);
+}
+
+
 Foam::ibm::markersMessage Foam::ibm::markersMessage::decode
 (
-    const std::vector<char>& payload
+    const std::vector<char>& payload,
+    const label maxMarkers
 )
 {
     payloadReader in(payload, "MARKERS");
@@ -150,9 +201,32 @@ Foam::ibm::markersMessage Foam::ibm::markersMessage::decode
     m.time = in.getDouble();
     if (n < 0 || m.windowSteps < 1)
     {
-        FatalErrorInFunction
-            << "MARKERS with " << n << " markers and a window of " << m.windowSteps
-            << " steps: expected n >= 0 and at least 1 step" << exit(FatalError);
+        throw payloadError
+        (
+            "MARKERS payload announces " + std::to_string(n) + " markers and a window of "
+          + std::to_string(m.windowSteps) + " steps: expected n >= 0 and at least 1 step"
+        );
+    }
+    if (n > maxMarkers)
+    {
+        throw payloadError
+        (
+            "MARKERS payload announces " + std::to_string(n) + " markers, more than the "
+          + std::to_string(maxMarkers) + " this fluid accepts"
+        );
+    }
+    // The size the count implies, checked before the arrays are allocated
+    if (payload.size() != payloadSize(uint64_t(n)))
+    {
+        throw payloadError
+        (
+            "MARKERS payload has " + std::to_string(payload.size()) + " bytes; "
+          + std::to_string(n) + " markers take " + std::to_string(payloadSize(uint64_t(n)))
+        );
+    }
+    if (!std::isfinite(m.time))
+    {
+        throw payloadError("MARKERS payload: the time is " + nonFinite(m.time));
     }
     m.positions.setSize(n);
     m.velocities.setSize(n);
@@ -163,7 +237,153 @@ Foam::ibm::markersMessage Foam::ibm::markersMessage::decode
     in.get(m.volumes);
     in.get(m.active);
     in.checkEnd();
+    // A NaN position would send the stencil search outside its lattice: refuse any
+    // non-finite number (the checks read the values and change none)
+    checkFinite(m.positions, "position");
+    checkFinite(m.velocities, "velocity");
+    forAll(m.volumes, l)
+    {
+        if (!std::isfinite(m.volumes[l]))
+        {
+            throw payloadError
+            (
+                "MARKERS payload: the volume of marker " + std::to_string(l) + " is "
+              + nonFinite(m.volumes[l]) + " (expected finite numbers)"
+            );
+        }
+    }
     return m;
+}
+
+
+void Foam::ibm::markersMessage::checkBounds
+(
+    const boundBox& region,
+    const scalar maxVolume
+) const
+{
+    const char* axis = "xyz";
+    forAll(positions, l)
+    {
+        for (direction d = 0; d < 3; ++d)
+        {
+            const scalar x = positions[l][d];
+            if (x < region.min()[d] || x > region.max()[d])
+            {
+                throw payloadError
+                (
+                    "MARKERS payload: marker " + std::to_string(l) + " lies at "
+                  + axis[d] + " = " + std::string(Foam::name(x)) + ", outside "
+                  + std::string(Foam::name(region.min()[d])) + " to "
+                  + std::string(Foam::name(region.max()[d]))
+                  + " (the mesh's box grown by its size)"
+                );
+            }
+            const scalar u = velocities[l][d];
+            if (u > maxSpeed || u < -maxSpeed)
+            {
+                throw payloadError
+                (
+                    "MARKERS payload: marker " + std::to_string(l) + " moves at "
+                  + axis[d] + " velocity " + std::string(Foam::name(u))
+                  + " U0, faster than the " + std::string(Foam::name(maxSpeed))
+                  + " a plate can"
+                );
+            }
+        }
+        if (volumes[l] < 0 || volumes[l] > maxVolume)
+        {
+            throw payloadError
+            (
+                "MARKERS payload: marker " + std::to_string(l) + " has the volume "
+              + std::string(Foam::name(volumes[l])) + " (expected 0 to "
+              + std::string(Foam::name(maxVolume)) + ", the mesh's volume)"
+            );
+        }
+    }
+}
+
+
+// * * * * * * * * * * * * * * * markersReceiver  * * * * * * * * * * * * * //
+
+Foam::ibm::markersReceiver::markersReceiver
+(
+    const label maxMarkers,
+    const std::string& reason,
+    const boundBox& region,
+    const scalar maxVolume
+)
+:
+    maxMarkers_(min(maxMarkers, markersMessage::maxCount())),
+    reason_(reason),
+    region_(region),
+    maxVolume_(maxVolume),
+    first_(true)
+{}
+
+
+void Foam::ibm::markersReceiver::bound(couplerChannel& channel) const
+{
+    channel.setMaxPayload
+    (
+        markersMessage::payloadSize(uint64_t(maxMarkers_)),
+        std::to_string(maxMarkers_) + " markers, " + reason_
+    );
+}
+
+
+bool Foam::ibm::markersReceiver::receive
+(
+    couplerChannel& channel,
+    markersMessage& markers
+)
+{
+    std::vector<char> payload;
+    const uint32_t kind = channel.receive(payload);
+    if (kind == STOP)
+    {
+        if (!payload.empty())
+        {
+            channel.fail
+            (
+                "STOP " + channel.lastFrame() + " carries " + std::to_string(payload.size())
+              + " payload bytes; STOP is empty"
+            );
+        }
+        return false;
+    }
+    if (kind != MARKERS)
+    {
+        channel.fail
+        (
+            std::string("expected MARKERS or STOP from the coupler, received ")
+          + kindName(kind) + " (" + channel.lastFrame() + ")"
+        );
+    }
+    try
+    {
+        markersMessage decoded(markersMessage::decode(payload, maxMarkers_));
+        decoded.checkBounds(region_, maxVolume_);
+        markers.windowSteps = decoded.windowSteps;
+        markers.time = decoded.time;
+        markers.positions.transfer(decoded.positions);
+        markers.velocities.transfer(decoded.velocities);
+        markers.volumes.transfer(decoded.volumes);
+        markers.active.transfer(decoded.active);
+    }
+    catch (const payloadError& refused)
+    {
+        channel.fail(channel.lastFrame() + ": " + refused.what());
+    }
+    if (first_ && markers.positions.size())
+    {
+        // The coupler's marker set keeps its size: no later window may bring more
+        first_ = false;
+        maxMarkers_ = markers.positions.size();
+        reason_ = "as many as the first window's";
+        bound(channel);
+    }
+    return true;
 }
 
 

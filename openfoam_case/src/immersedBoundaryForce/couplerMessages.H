@@ -2,10 +2,12 @@
   erosim: payloads of the exchange protocol's frames (see PROTOCOL.md here)
 -------------------------------------------------------------------------------
 Class
+    Foam::ibm::payloadError
     Foam::ibm::payloadWriter
     Foam::ibm::payloadReader
     Foam::ibm::helloMessage
     Foam::ibm::markersMessage
+    Foam::ibm::markersReceiver
     Foam::ibm::forcesMessage
 
 Description
@@ -17,10 +19,14 @@ Description
       FORCES   fluid -> coupler   the window-mean marker forces  (forcesMessage)
 
     Each message is one small class for the one direction the fluid needs:
-    encode() for what it sends, decode() for what it receives. A payload of the
-    wrong size is a FatalError naming the message. couplerChannel carries the
-    encoded bytes in frames; the immersedBoundaryForce option and the
-    ibmExchangeEcho utility both use these classes, so there is one encoding.
+    encode() for what it sends, decode() for what it receives. A payload that
+    does not decode (the wrong size, a count that does not match it, more markers
+    than expected, a NaN or Inf) throws a payloadError naming the message; the
+    receiver turns it into its channel's refusal (ERROR to the peer, then a
+    FatalError). markersReceiver is that receiver for the markers: the one
+    receive of MARKERS or STOP, with the bound on the number of markers, shared
+    by the immersedBoundaryForce option and the ibmExchangeEcho utility, so both
+    receive exactly alike. couplerChannel carries the encoded bytes in frames.
 
 SourceFiles
     couplerMessages.C
@@ -33,8 +39,11 @@ SourceFiles
 #include "vectorField.H"
 #include "scalarField.H"
 #include "labelList.H"
+#include "boundBox.H"
+#include "couplerChannel.H"
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -45,6 +54,20 @@ namespace Foam
 {
 namespace ibm
 {
+
+//- A payload that does not decode: what is wrong with it, naming the message
+class payloadError
+:
+    public std::runtime_error
+{
+public:
+
+    explicit payloadError(const std::string& what)
+    :
+        std::runtime_error(what)
+    {}
+};
+
 
 /*---------------------------------------------------------------------------*\
                         Class payloadWriter Declaration
@@ -74,7 +97,7 @@ public:
                         Class payloadReader Declaration
 \*---------------------------------------------------------------------------*/
 
-//- Unpacking of a payload; a short payload is a FatalError naming the message
+//- Unpacking of a payload; a short payload throws a payloadError naming the message
 class payloadReader
 {
     const std::vector<char>& bytes_;
@@ -94,7 +117,7 @@ public:
     void get(UList<label>& v);
     size_t remaining() const { return bytes_.size() - pos_; }
 
-    //- FatalError unless every byte was read
+    //- payloadError unless every byte was read
     void checkEnd() const;
 };
 
@@ -156,8 +179,80 @@ public:
     //- Active flags (0: eroded or switched off)
     labelList active;
 
-    //- Unpack a payload; FatalError on a wrong size, n < 0 or no step
-    static markersMessage decode(const std::vector<char>& payload);
+    //- The fastest a marker may move along any axis [U0]: a plate a million
+    //  times faster than the flow is a corrupt frame (and its forcing would
+    //  overflow)
+    static constexpr scalar maxSpeed = 1e6;
+
+    //- Payload bytes of n markers: the counts and time, 3n + 3n + n float64, n int32
+    static uint64_t payloadSize(uint64_t n);
+
+    //- The most markers a payload of the protocol's largest size can hold
+    static label maxCount();
+
+    //- Unpack a payload. payloadError when its size is not that of the n it
+    //  announces (checked before anything is allocated), n < 0, n > maxMarkers,
+    //  no step, or a position, velocity, volume or time that is NaN or Inf
+    static markersMessage decode
+    (
+        const std::vector<char>& payload,
+        const label maxMarkers = labelMax
+    );
+
+    //- payloadError if a marker lies outside region, moves faster than
+    //  maxSpeed along an axis, or has a volume below 0 or above maxVolume.
+    //  Only compares (no arithmetic on the values: a huge one cannot overflow)
+    void checkBounds(const boundBox& region, const scalar maxVolume) const;
+};
+
+
+/*---------------------------------------------------------------------------*\
+                       Class markersReceiver Declaration
+\*---------------------------------------------------------------------------*/
+
+//- The fluid's receive of the next window's markers: MARKERS or STOP, nothing
+//  else. It bounds the markers it accepts (and with them the payload its channel
+//  reads): at first by what the receiver can hold (the option: 8 markers per
+//  mesh cell), from the first MARKERS with markers on by that window's count,
+//  since the coupler's marker set keeps its size. Markers must lie in region,
+//  be slower than markersMessage::maxSpeed along every axis and have volumes
+//  from 0 to maxVolume. Anything else is refused through the channel: ERROR to
+//  the coupler, then a FatalError naming the frame.
+class markersReceiver
+{
+    //- The most markers accepted
+    label maxMarkers_;
+
+    //- Where the bound comes from (for messages)
+    std::string reason_;
+
+    //- Where markers may lie (the option: the mesh's box grown by its size)
+    boundBox region_;
+
+    //- The largest volume of a marker (the option: the mesh's)
+    scalar maxVolume_;
+
+    //- A MARKERS frame has been received
+    bool first_;
+
+public:
+
+    //- Accept at most maxMarkers markers (reason says why, for messages),
+    //  inside region, of volumes up to maxVolume
+    markersReceiver
+    (
+        const label maxMarkers,
+        const std::string& reason,
+        const boundBox& region = boundBox(point::uniform(-GREAT), point::uniform(GREAT)),
+        const scalar maxVolume = GREAT
+    );
+
+    //- Bound the channel's payloads by the markers accepted (before HELLO)
+    void bound(couplerChannel& channel) const;
+
+    //- Receive the next frame: true with the markers for MARKERS, false for
+    //  STOP (an empty frame); any other frame is refused
+    bool receive(couplerChannel& channel, markersMessage& markers);
 };
 
 

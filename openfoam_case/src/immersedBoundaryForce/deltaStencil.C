@@ -8,6 +8,21 @@
 
 #include <cmath>
 
+// * * * * * * * * * * * * * * * * Helpers * * * * * * * * * * * * * * * * * //
+
+namespace
+{
+    //- Lattice coordinates beyond this are outside any mesh: such a marker (one
+    //  that a runaway velocity carried away, or NaN) gets no stencil, where the
+    //  cast of its index to a label would be undefined
+    constexpr Foam::scalar farLattice = 1e9;
+
+    bool finite(const Foam::vector& x)
+    {
+        return std::isfinite(x.x()) && std::isfinite(x.y()) && std::isfinite(x.z());
+    }
+}
+
 // * * * * * * * * * * * * * * * * Constructors  * * * * * * * * * * * * * * //
 
 Foam::ibm::deltaStencil::deltaStencil(const word& name, const fvMesh& mesh)
@@ -55,6 +70,10 @@ void Foam::ibm::deltaStencil::wrapPeriodic(vectorField& X) const
         const scalar L = nCells_[d]*dx_;
         forAll(X, l)
         {
+            if (!(std::abs(X[l][d]) < farLattice*L))
+            {
+                continue;  // far off (or NaN): no stencil in build() either
+            }
             scalar s = X[l][d] - origin_[d];
             s -= L*std::floor(s/L);
             X[l][d] = origin_[d] + s;
@@ -73,7 +92,7 @@ void Foam::ibm::deltaStencil::checkLattice
     boundBox markers;
     forAll(X, l)
     {
-        if (active[l]) markers.add(X[l]);
+        if (active[l] && finite(X[l])) markers.add(X[l]);
     }
     if (markers.empty())
     {
@@ -208,6 +227,15 @@ void Foam::ibm::deltaStencil::build
         stencilStart_[l] = cells.size();
         if (!active[l] || localIndex_.empty()) continue;
         const vector xi((X[l] - origin_)/dx_);
+        if
+        (
+            !(std::abs(xi.x()) < farLattice)
+         || !(std::abs(xi.y()) < farLattice)
+         || !(std::abs(xi.z()) < farLattice)
+        )
+        {
+            continue;
+        }
         for (direction d = 0; d < 3; ++d)
         {
             const label m = label(std::floor(xi[d] - 0.5));

@@ -4,7 +4,9 @@
 
 #include "markerWindow.H"
 #include "OSspecific.H"
+#include "volMesh.H"
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
@@ -50,23 +52,14 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
         {
             sendForces(false, t - dt);
         }
-        std::vector<char> payload;
-        const uint32_t kind = channel_->receive(payload);
-        if (kind == MARKERS)
+        markersMessage markers;
+        if (receiver_->receive(channel_(), markers))
         {
-            markersMessage markers(markersMessage::decode(payload));
             setMarkers(markers);
-        }
-        else if (kind == STOP)
-        {
-            stop = 1;
         }
         else
         {
-            channel_->fail
-            (
-                std::string("expected MARKERS or STOP, received ") + kindName(kind)
-            );
+            stop = 1;
         }
     }
     Pstream::scatter(stop);
@@ -163,8 +156,19 @@ void Foam::ibm::markerWindow::readMarkerFile(const fileName& markerFile)
         (
             (std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>()
         );
-        markersMessage markers(markersMessage::decode(payload));
-        setMarkers(markers);
+        try
+        {
+            markersMessage markers(markersMessage::decode(payload));
+            setMarkers(markers);
+        }
+        catch (const payloadError& refused)
+        {
+            FatalErrorInFunction
+                << "markerFile " << path << ": " << refused.what()
+                << " (write it with erosim case, or "
+                << "coupler.exchange.protocol.write_marker_file)"
+                << exit(FatalError);
+        }
     }
     scatterMarkers();
 }
@@ -173,9 +177,24 @@ void Foam::ibm::markerWindow::readMarkerFile(const fileName& markerFile)
 void Foam::ibm::markerWindow::connect(const dictionary& coupling)
 {
     coupled_ = true;
+    const label nCells = returnReduce(mesh_.nCells(), sumOp<label>());
+    const scalar meshVolume = gSum(mesh_.V().field());
+    const boundBox meshBox(mesh_.points(), true);
+    const boundBox region(meshBox.min() - meshBox.span(), meshBox.max() + meshBox.span());
     if (Pstream::master())
     {
         channel_ = couplerChannel::New(coupling);
+        receiver_.reset
+        (
+            new markersReceiver
+            (
+                label(std::min(int64_t(8)*nCells, int64_t(markersMessage::maxCount()))),
+                "8 per cell of the " + std::to_string(nCells) + "-cell mesh",
+                region,
+                meshVolume
+            )
+        );
+        receiver_->bound(channel_());
         helloMessage hello;
         hello.role = helloMessage::roleFluid;
         hello.ranks = Pstream::nProcs();

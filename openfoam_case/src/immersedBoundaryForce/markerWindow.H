@@ -17,7 +17,11 @@ Description
       - the exchange with the coupler (master rank, couplerChannel): HELLO at
         the start; at the end of every window FORCES (the window mean), then
         MARKERS for the next window or STOP (write and end after this step);
-        at the end of the run the last window (if complete) and BYE;
+        at the end of the run the last window (if complete) and BYE. A frame
+        that breaks the protocol (markersReceiver: too long, a count that does
+        not match its payload, NaN or Inf, another kind) ends the run with
+        ERROR to the coupler and a FatalError naming the frame; in a parallel
+        run the master's FatalError aborts every rank (MPI_Abort);
       - the force record postProcessing/<name>/forces.dat, one line per call
         of the option with active markers: time, total force on the body,
         no-slip residual, number of active markers. A continued run (start
@@ -110,6 +114,10 @@ class markerWindow
         //- Exchange with the coupler (master only)
         autoPtr<couplerChannel> channel_;
 
+        //- The receive of MARKERS or STOP, with its bound on the markers
+        //  (master only)
+        autoPtr<markersReceiver> receiver_;
+
         //- postProcessing/<name>/forces.dat (master only)
         autoPtr<OFstream> forceFile_;
 
@@ -157,7 +165,13 @@ public:
             void readMarkerFile(const fileName& markerFile);
 
             //- Connect to the coupler (coupling dictionary, see couplerChannel.H)
-            //  and exchange HELLO; the markers come with the first step
+            //  and exchange HELLO; the markers come with the first step. The
+            //  first window may bring at most 8 markers per mesh cell (a body
+            //  of particles half the cell size filling the whole domain), every
+            //  later one at most as many as the first: a frame announcing more
+            //  is refused before anything is allocated for it. Markers must lie
+            //  within the mesh's box grown by its size, move slower than 1e6 U0
+            //  along every axis and have volumes from 0 to the mesh's
             void connect(const dictionary& coupling);
 
             //- Start the force record postProcessing/<name>/forces*.dat
