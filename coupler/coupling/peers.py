@@ -79,6 +79,9 @@ class Peer:
         self.hello: Hello | None = None
         self._listener: SocketListener | None = None
         self._log: IO[str] | None = None
+        self.max_payload: int | None = None
+        """The largest payload expected from the solver [bytes]; larger frames are refused
+        unread (None: the protocol's limit)."""
 
     # -- what each peer says for itself -------------------------------------------------------
     def socket_path(self) -> Path:
@@ -122,6 +125,8 @@ class Peer:
             except ProtocolError as exc:
                 self._raise_with_log(exc)
         assert self.channel is not None
+        if self.max_payload is not None:
+            self.channel.max_payload = self.max_payload
         return self.channel
 
     def handshake(self) -> Hello:

@@ -54,10 +54,11 @@ from coupler.coupling.plate import plate_from_scene
 from coupler.coupling.recorder import WindowRecorder
 from coupler.coupling.schemes import Coupling, WindowClock, plate_at_rest, scheme_named
 from coupler.coupling.solid import SolidPeer
-from coupler.exchange.protocol import Forces, ProtocolError
+from coupler.exchange.protocol import Forces, ProtocolError, State
 from coupler.foam.case import case_scene
 from coupler.foam.run import finish_fluid
 from coupler.scene import Scene
+from peridynamics.material import lattice_offsets
 
 # CoupledInstability, latest_checkpoint, added_mass_correction and window_problem are
 # re-exported here for the code that imports them from this module.
@@ -132,6 +133,11 @@ class CoupledRun:
         solid = SolidPeer(self.case, self.scene["exchange"], self.launch,
                           restart=solid_checkpoint(self.case, w) if w is not None else None)
         fluid = FluidPeer(self.case, nranks=self.nranks, launch=self.launch)
+        # what each may send at most: a frame over it is refused unread (memory stays bounded)
+        fluid.max_payload = Forces.payload_bytes(len(self.plate.free))
+        family = len(lattice_offsets(self.plate.material.horizon_ratio,
+                                     self.plate.material.dimension))
+        solid.max_payload = State.payload_bytes(n, n * family)  # every bond at most
         self.coupling = Coupling(self.plate, self.settings, fluid, solid, memory)
         solid.start()
         fluid.start()

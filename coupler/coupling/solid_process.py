@@ -25,6 +25,8 @@ A closed connection or a coupler that stops answering for the exchange timeout e
 from __future__ import annotations
 
 import argparse
+import errno
+import os
 import socket
 import sys
 import time
@@ -37,7 +39,7 @@ from coupler.exchange.protocol import Hello, Kind, Loads, ProtocolError, State
 from coupler.exchange.transport import Channel, FileChannel, SocketChannel
 from coupler.foam.case import case_scene
 from peridynamics.build import solid_from
-from peridynamics.solid import InstabilityError, Solid
+from peridynamics.solid import RESTART_ARRAYS, InstabilityError, Solid
 
 __all__ = ["LONGEST_WINDOWS", "build_solid", "connect", "loads_payload_bytes", "loads_problem", "main",
            "serve"]
@@ -148,6 +150,30 @@ def _save_path(channel: Channel, payload: bytes) -> Path:
     return Path(text)
 
 
+def _save(solid: Solid, path: Path) -> str | None:
+    """Write the solid's checkpoint; what went wrong, or None.
+
+    HDF5 does not fail cleanly on a full disk (its errors surface as a RuntimeError from a
+    close, or it aborts the process), so the free space is checked first against twice the
+    state's raw size; the half-written temporary file of a failed write is removed.
+    """
+    need = 2 * (sum(np.asarray(getattr(solid, k)).nbytes for k in RESTART_ARRAYS)
+                + solid.bonds.n_bonds // 8) + (16 << 10)
+    try:
+        stat = os.statvfs(path.parent)
+        if stat.f_bavail * stat.f_frsize < need:
+            return (f"[Errno {errno.ENOSPC}] {os.strerror(errno.ENOSPC)} "
+                    f"({stat.f_bavail * stat.f_frsize} bytes free, about {need} needed)")
+        solid.save(path)
+    except (OSError, RuntimeError) as exc:
+        try:
+            path.with_suffix(path.suffix + ".tmp").unlink(missing_ok=True)
+        except OSError:
+            pass  # no folder to clean up
+        return str(exc)
+    return None
+
+
 def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -> int:
     """Answer the coupler until STOP; returns the exit code.
 
@@ -174,14 +200,13 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
                 solid.set_loads(loads.loads)
                 substeps = solid.advance(loads.duration)
             except (InstabilityError, ValueError) as exc:
-                channel.fail(f"solid: {exc}")
+                channel.fail(str(exc))  # the channel says "solid: " before it
             channel.send(Kind.STATE, _state(solid, substeps, intact).parts())
         elif kind == Kind.SAVE:
             path = _save_path(channel, payload)
-            try:
-                solid.save(path)
-            except OSError as exc:
-                channel.fail(f"cannot write the checkpoint {path}: {exc}")
+            problem = _save(solid, Path(path))
+            if problem is not None:
+                channel.fail(f"cannot write the checkpoint {path}: {problem}")
             channel.send(Kind.SAVE)
         elif kind == Kind.STOP:
             if payload:

@@ -211,6 +211,11 @@ class Forces:
                 + struct.pack("<d", self.residual)
                 + np.ascontiguousarray(self.forces, dtype="<f8").tobytes())
 
+    @staticmethod
+    def payload_bytes(n: int) -> int:
+        """The payload of a FORCES frame for ``n`` markers [bytes]."""
+        return 64 + 24 * n
+
     @classmethod
     def decode(cls, payload: bytes) -> Forces:
         r = _Reader(payload, "FORCES")
@@ -298,6 +303,11 @@ class State:
 
     def encode(self) -> bytes:
         return b"".join(self.parts())
+
+    @staticmethod
+    def payload_bytes(n: int, broken: int) -> int:
+        """The payload of a STATE frame for ``n`` particles and ``broken`` bonds [bytes]."""
+        return 36 + 60 * n + 32 * broken
 
     @classmethod
     def decode(cls, payload: bytes) -> State:
