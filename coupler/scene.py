@@ -169,6 +169,19 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                        "(the undetermined pressure level of a closed "
                                        "incompressible channel; needed for stable explicit "
                                        "coupling); false gives the solid the exact reaction"),
+        "growth_factor": Key(_NUM, 10.0, "the growth watch stops a run when, over the last "
+                             "growth_windows coupled windows (or any block up to 8 times as long), the "
+                             "kinetic energy of the undamaged particles rises above this factor "
+                             "times its largest value before them, or the median no-slip "
+                             "residual likewise while that energy grew by its square root (an "
+                             "oscillation that explicit coupling feeds "
+                             "but that grows too slowly to jump past the horizon in one window); "
+                             "a plate loaded from rest grows 4x at most, the stable runs of "
+                             "erosim bench below 3", lambda v: v > 1, "> 1"),
+        "growth_windows": Key(int, 20, "the shortest block of coupled windows the growth watch "
+                              "compares with all windows before it (longer than the plate's "
+                              "fundamental period in windows keeps a whole oscillation in a "
+                              "block); 0 switches the watch off", lambda v: v >= 0, ">= 0"),
     },
     "exchange": {
         "transport": Key(str, "socket", "fluid-coupler channel: 'socket' (Unix domain socket) or "

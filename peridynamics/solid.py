@@ -34,7 +34,7 @@ from .body import Body
 from .integrators import INTEGRATORS
 from .material import PMBMaterial
 from .neighbours import build_bonds
-from .stability import critical_time_step, lattice_max_frequency
+from .stability import critical_time_step, instability_message, lattice_max_frequency
 
 __all__ = ["RESTART_ARRAYS", "RESTART_OPTIONS", "RESTART_SCALARS", "InstabilityError", "Solid"]
 
@@ -337,7 +337,19 @@ class Solid:
         self.step_count += 1
 
     def check_stability(self) -> None:
-        """Stop with ``InstabilityError`` on NaN or when the energy balance blows up."""
+        """Stop with ``InstabilityError`` on NaN or when the energy balance blows up.
+
+        Two criteria, both against the energy scale (the larger of the initial energy and the
+        energy the loads and anchors supplied, the damping dissipated and fracture released):
+
+        - balance: |KE + U - expected| above ``energy_growth_limit`` x scale;
+        - damping must dissipate: net positive damping work above the same limit. Damping only
+          removes energy; its bookkept work (force at the half-step velocity times the next
+          displacement increment) can come out positive by at most about the energy of the
+          fastest modes. When the damped step is unstable (a step above the damped bound,
+          forced), the damping work and the kinetic energy grow together and the balance,
+          whose scale grew with them, stays small. Positive damping work never enlarges the scale.
+        """
         if self.step_count % self.check_interval:
             return
         if self.integrator != "verlet":
@@ -356,20 +368,26 @@ class Solid:
             self.initial_energy,
             abs(self.external_work)
             + abs(self.anchor_work)
-            + abs(self.damping_work)
+            + max(-self.damping_work, 0.0)
             + self.fracture_energy_released,
             self._energy_floor,
         )
+        limit = self.energy_growth_limit * scale
         error = abs(total - expected)
-        if not math.isfinite(total) or (scale > 0 and error > self.energy_growth_limit * scale):
-            raise InstabilityError(
-                f"unstable at step {self.step_count} (t = {self.time:.6g} s): energy "
-                f"{total:.6g} J against {expected:.6g} J from the energy balance. The time step "
-                f"{self.time_step:.6g} s is compared with the critical step "
-                f"{self.critical_time_step:.6g} s of {self.integrator} "
-                f"({'2' if self.integrator == 'verlet' else 'sqrt(3)'}/omega_max, "
-                f"omega_max = {self.omega_max:.6g} rad/s); reduce time_step"
-            )
+        if not math.isfinite(total) or (scale > 0 and error > limit):
+            raise InstabilityError(self._instability_message(
+                f"energy {total:.6g} J against {expected:.6g} J from the energy balance"))
+        if scale > 0 and self.damping_work > limit:
+            raise InstabilityError(self._instability_message(
+                f"the damping did {self.damping_work:.6g} J of positive work (energy "
+                f"{total:.6g} J, scale {scale:.6g} J); damping only dissipates"))
+
+    def _instability_message(self, what: str) -> str:
+        """What was seen, the step against its bound, and what to change."""
+        return instability_message(
+            f"unstable at step {self.step_count} (t = {self.time:.6g} s): {what}",
+            self.time_step, self.critical_time_step, self.integrator, self.omega_max,
+            (2.0 * self.damping + self.background_damping) / self.material.density)
 
     # -- driver API ------------------------------------------------------------------------------
     def set_loads(self, loads: np.ndarray, indices: np.ndarray | None = None) -> None:

@@ -33,6 +33,7 @@ __all__ = [
     "SCHEMES",
     "amplification_radius",
     "critical_time_step",
+    "instability_message",
     "lattice_max_frequency",
     "silling_askari_time_step",
     "stable_time_step",
@@ -179,3 +180,25 @@ def stable_time_step(
     omega = lattice_max_frequency(material)
     gamma = (2.0 * damping + background_damping) / material.density
     return safety_factor * critical_time_step(omega, scheme, gamma)
+
+
+def instability_message(seen: str, time_step: float, critical: float, integrator: str,
+                        omega_max: float, damping_rate: float) -> str:
+    """The message of an unstable solid: what was ``seen``, the time step against the
+    integrator's bound (undamped 2/omega_max for Verlet, sqrt(3)/omega_max for RK3, lowered by
+    the damping rate (2 c + c_b) / rho_s [1/s]), and what to change."""
+    undamped = (2.0 if integrator == "verlet" else math.sqrt(3.0)) / omega_max
+    text = (
+        f"{seen}. The time step {time_step:.6g} s is compared with the critical step "
+        f"{critical:.6g} s of {integrator} "
+        f"({'2' if integrator == 'verlet' else 'sqrt(3)'}/omega_max = {undamped:.6g} s, "
+        f"omega_max = {omega_max:.6g} rad/s"
+    )
+    if damping_rate == 0.0:
+        return text + "); reduce time_step (or safety_factor)"
+    return text + (
+        f" undamped; the damping rate (2 c + c_b) / rho_s = {damping_rate:.6g} 1/s lowers it, "
+        f"and rate x dt = {damping_rate * time_step:.3g}, where the damping alone needs below "
+        "2); reduce time_step (or safety_factor, which follows the damped bound when time_step "
+        "is not set), or lower damping / background_damping"
+    )

@@ -12,6 +12,7 @@ from coupler.bench.analysis import (
     STABLE,
     UNDETECTED,
     fit_power_law,
+    growth_over_run,
     pareto_front,
     recommend,
     run_outcome,
@@ -62,6 +63,51 @@ def test_an_unstable_solid_step_is_a_detected_failure_and_a_stable_one_is_stable
                          _energy_bounded)
     assert stable.status == STABLE
     assert stable.metrics["energy_growth"] < 2.0  # Verlet below its bound conserves energy
+
+
+def test_a_blown_up_body_that_lost_all_its_energy_is_not_stable():
+    # the damping map's c = 3e6 at 0.5 x the undamped bound read "stable" before: the energy
+    # grew 5e18x, every bond broke, and the detached body ended with no energy at all
+    from coupler.bench.solid import _energy_bounded
+
+    blown = {"energy_growth": 0.0, "peak_energy_growth": 5e18, "late_over_early": 0.0,
+             "bonds_broken": 1440}
+    assert "peak over the run" in _energy_bounded(blown)
+    torn = dict(blown, peak_energy_growth=3.0)
+    assert "bonds broke" in _energy_bounded(torn)
+    growing = dict(torn, bonds_broken=0, late_over_early=30.0)
+    assert "last quarter" in _energy_bounded(growing)
+    assert _energy_bounded(dict(growing, late_over_early=0.9)) is None
+
+
+def test_growth_over_a_run_compares_its_last_quarter_with_its_first():
+    t = np.arange(100)
+    assert growth_over_run(np.sin(t)) == pytest.approx(1.0, abs=0.01)  # bounded
+    assert growth_over_run(np.exp(-t / 10.0)) < 1e-2  # damped
+    assert growth_over_run(1.05**t * np.sin(t)) > 10.0  # growing 5 % per sample
+    assert growth_over_run([1.0, np.nan, 2.0]) == np.inf
+
+
+def test_a_coupled_run_whose_plate_motion_grows_is_not_stable():
+    from coupler.bench.coupling import _bounded, soft_plate, static_displacement, surface_motion
+
+    raw = soft_plate(20.0)
+    u_static = static_displacement(raw)
+    # top-layer displacements (window, particle, 3): an oscillation about the static state
+    t = np.arange(80)[:, None, None]
+    steady = u_static * (1 - np.cos(2 * np.pi * t / 17)) * np.ones((1, 4, 3))
+    motion = surface_motion(steady)  # from the first window the plate moved (t = 1)
+    assert motion.shape == (79,) and motion[0] == pytest.approx(np.abs(steady[1]).max())
+    check = _bounded(raw)
+    metrics = {"max_abs_displacement": 2 * u_static,
+               "oscillation_growth": growth_over_run(motion)}
+    assert check(metrics) is None
+    t = t[:40]  # an oscillation about the static state growing 5 % per window: 7.7x static
+    growing = u_static * (1 - np.cos(2 * np.pi * t / 17) * 1.05**t) * np.ones((1, 4, 3))
+    metrics = {"max_abs_displacement": float(np.abs(growing).max()),
+               "oscillation_growth": growth_over_run(surface_motion(growing))}
+    assert metrics["max_abs_displacement"] < 10 * u_static
+    assert "grew" in check(metrics)
 
 
 def test_unbounded_results_and_crashes_are_undetected_failures():

@@ -1,12 +1,13 @@
-"""The coupler's blow-up detection: each symptom of a failing window is caught, and the
-motion of an eroding plate is not mistaken for one."""
+"""The coupler's blow-up detection: each symptom of a failing window is caught, an oscillation
+that grows over windows is stopped (the growth watch), and neither the motion of an eroding plate
+nor the release of a plate loaded from rest is mistaken for one."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from coupler.coupling.checks import window_problem
+from coupler.coupling.checks import GrowthWatch, undamaged_kinetic_energy, window_problem
 from coupler.exchange.protocol import Forces, State
 
 N = 6
@@ -36,10 +37,15 @@ def test_a_quiet_window_passes():
     assert window_problem(forces(), state(moved), state(REST), DX, M, 0.005) is None
 
 
-def test_non_finite_forces_are_caught():
+def test_non_finite_values_are_caught_and_named_with_their_frame_and_peer():
     f = np.zeros((N, 3))
     f[2, 1] = np.nan
-    assert "non-finite" in window_problem(forces(f=f), state(REST), state(REST), DX, M, None)
+    assert window_problem(forces(f=f), state(REST), state(REST), DX, M, None) == \
+        "non-finite forces in FORCES from the fluid"
+    moved = REST.copy()
+    moved[4, 0] = np.inf
+    assert window_problem(forces(), state(moved), state(REST), DX, M, None) == \
+        "non-finite positions in STATE from the solid"
 
 
 def test_markers_outrunning_the_flow_are_caught():
@@ -96,3 +102,133 @@ def test_a_column_eroded_down_to_the_anchors_is_found(scene):
     assert exposed[columns // 3] == -1
     np.testing.assert_array_equal(np.delete(exposed, columns // 3),
                                   np.delete(top, columns // 3))
+
+
+# -- the growth watch ----------------------------------------------------------------------------
+def _watch(energy, residual=None, factor=10.0, windows=20):
+    """Feed a series to a GrowthWatch; (window index, message) of its stop, or (None, None)."""
+    watch = GrowthWatch(factor, windows)
+    residual = np.full(len(energy), 1e-3) if residual is None else residual
+    for k, (e, r) in enumerate(zip(energy, residual, strict=True)):
+        message = watch(e, r)
+        if message:
+            return k, message
+    return None, None
+
+
+def test_an_energy_growing_12_percent_per_window_is_stopped_within_two_blocks():
+    # the soft undamped plate with 20-step parallel windows grew so (erosim bench): 1.12^21 =
+    # 10.8, so a block of 21 windows with 21 before it stops it; also with its oscillation
+    # (period 17 windows)
+    k = np.arange(400)
+    smooth, message = _watch(1e-12 * 1.12**k)
+    assert smooth == 41 and "in 21 windows" in message
+    assert "kinetic energy grew" in message and "growth_factor = 10" in message
+    stop, _ = _watch(1e-12 * 1.12**k * (1.5 + np.sin(2 * np.pi * k / 17)))
+    assert stop is not None and stop < 60
+
+
+def test_a_slow_growth_is_found_by_the_longer_blocks():
+    energy = 1e-12 * 1.02**np.arange(2000)  # 2 % per window: 1.5x per block of 20
+    stop, message = _watch(energy)
+    assert stop == 233 and "in 117 windows" in message  # 1.02^117 = 10.1
+    assert _watch(1e-12 * 1.01**np.arange(2000)) == (None, None)  # 1.01^160 = 4.9: too slow
+
+
+def test_the_release_of_a_plate_loaded_from_rest_is_not_growth():
+    # bounded loads from rest: E ~ t^2 (4x from one block to the next at most), then an
+    # undamped oscillation whose energy returns to zero once a period (160 windows, as the
+    # reduced erosion scene's plate), and a random component
+    rng = np.random.default_rng(3)
+    t = np.arange(1, 1200, dtype=float)
+    energy = (1.0 - np.cos(2 * np.pi * t / 160)) * (1 + 0.3 * rng.random(len(t)))
+    assert _watch(energy) == (None, None)
+    assert _watch(np.minimum(t, 50.0) ** 2) == (None, None)  # t^2 until it levels off
+
+
+def test_a_rising_residual_stops_a_run_only_with_the_energy_rising_too():
+    # the reduced erosion scene: a residual that jumps for one window at the first detachment
+    # (0.008 to 0.11 U0), then rises as the surface tears, while the undamaged particles'
+    # kinetic energy stays flat
+    residual = np.full(400, 8e-3)
+    residual[210] = 0.112
+    residual[250:] = 8e-3 * 1.1 ** np.arange(150)
+    assert _watch(np.ones(400), residual) == (None, None)
+    energy = np.ones(400)
+    energy[250:] = 1.03 ** np.arange(150)  # 1.8x per 20 windows: below 10, above sqrt(10) by 40
+    stop, message = _watch(energy, residual)
+    assert stop is not None and "no-slip residual grew" in message
+    assert "kinetic energy" in message and stop < 300
+
+
+def test_growth_windows_zero_switches_the_watch_off_and_bad_factors_are_refused():
+    assert _watch(1.5 ** np.arange(200.0), windows=0) == (None, None)
+    with pytest.raises(ValueError, match="growth factor"):
+        GrowthWatch(1.0, 20)
+
+
+def test_the_watched_energy_leaves_out_damaged_eroded_and_anchored_particles():
+    from types import SimpleNamespace
+
+    from peridynamics.body import Body
+    from peridynamics.material import PMBMaterial
+
+    material = PMBMaterial(youngs_modulus=50.0, density=5000.0, fracture_energy=1.0,
+                           spacing=DX, horizon_ratio=M)
+    body = Body.box((N, 1, 1), DX, periodic=(False, False, False))
+    body.anchored[0] = True
+    plate = SimpleNamespace(body=body, material=material,
+                            particle_volume=np.full(N, material.particle_volume))
+    velocities = np.zeros((N, 3))
+    velocities[:, 0] = 2.0  # m/s
+    damage = np.zeros(N)
+    damage[2] = 0.1
+    eroded = np.zeros(N, bool)
+    eroded[3] = True
+    s = State(0.0, 1, np.zeros((N, 3)), velocities, damage, eroded, np.zeros((0, 2), int),
+              np.zeros((0, 3)))
+    # particles 1, 4, 5 watched: 3 x rho V v^2 / 2
+    expected = 3 * 0.5 * 5000.0 * material.particle_volume * 4.0
+    assert undamaged_kinetic_energy(s, plate) == pytest.approx(expected, rel=1e-12)
+
+
+# -- the growth watch on real coupled runs (pimpleFoam, the solid process, the coupler) ----------
+def _coupled(raw: dict, case):
+    from coupler.coupling import CoupledRun
+    from coupler.foam.case import write_case
+    from coupler.scene import scene_from_dict
+
+    write_case(scene_from_dict(raw), case)
+    return CoupledRun(case, stream=None)
+
+
+@pytest.mark.openfoam
+def test_a_slowly_growing_light_plate_is_stopped_by_the_growth_watch_before_it_jumps(tmp_path):
+    # the density map's soft undamped plate at rho_f/rho_s = 1 with C_a = 8: its oscillation grows
+    # about 10 % per window in energy and, unwatched, an intact particle jumps past the horizon
+    # at window 85 (erosim bench, stability_density)
+    from coupler.bench.coupling import soft_plate
+    from coupler.coupling import CoupledInstability
+
+    run = _coupled(soft_plate(20.0, density_ratio=1.0, added_mass=8.0), tmp_path)
+    with pytest.raises(CoupledInstability, match="grew") as err:
+        run.run()
+    window = int(str(err.value).split()[1].rstrip(":"))
+    assert window < 80, str(err.value)
+    assert "window_steps" in str(err.value) and "added_mass" in str(err.value)
+
+
+@pytest.mark.openfoam
+def test_the_window_maps_undetected_failure_is_now_stopped_and_a_stable_plate_is_not(tmp_path):
+    # soft undamped plate, parallel-explicit, 20-step windows: it grew to 20x its static
+    # displacement in 53 windows with no check noticing (erosim bench, window map); with
+    # 50-step windows the same plate is stable
+    from coupler.bench.coupling import soft_plate
+    from coupler.coupling import CoupledInstability
+
+    raw = soft_plate(20.0)
+    raw["coupling"].update(window_steps=20, scheme="parallel-explicit")
+    with pytest.raises(CoupledInstability, match="grew"):
+        _coupled(raw, tmp_path / "growing").run()
+    raw["coupling"].update(window_steps=50, scheme="serial-explicit")
+    assert _coupled(raw, tmp_path / "stable").run().ended_by == "end time"

@@ -18,6 +18,7 @@ __all__ = [
     "UNDETECTED",
     "Outcome",
     "fit_power_law",
+    "growth_over_run",
     "pareto_front",
     "recommend",
     "run_outcome",
@@ -69,6 +70,25 @@ def run_outcome(
     if reason:
         return Outcome(UNDETECTED, reason=reason, metrics=metrics)
     return Outcome(STABLE, metrics=metrics)
+
+
+def growth_over_run(series: Sequence[float], part: float = 0.25) -> float:
+    """Largest |x| over the last ``part`` of a run over the largest |x| over its first ``part``.
+
+    The independent measure of a stability map: an oscillation that stays bounded gives about 1
+    or less (a damped one decays), one that grows gives more. Non-finite values give inf; a
+    first part that is all zero gives inf when the last part is not (0 when both are).
+    """
+    x = np.abs(np.asarray(series, float))
+    if len(x) == 0:
+        return 0.0
+    if not np.isfinite(x).all():
+        return math.inf
+    q = max(1, round(part * len(x)))
+    early, late = x[:q].max(), x[-q:].max()
+    if early == 0.0:
+        return 0.0 if late == 0.0 else math.inf
+    return float(late / early)
 
 
 def _first_line(exc: BaseException) -> str:

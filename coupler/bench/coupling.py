@@ -23,9 +23,9 @@ from coupler.foam.run import FoamError, project_root
 from ..scaling import Scaling
 from ..scene import scene_from_dict
 from . import charts
-from .analysis import STABLE, run_outcome
+from .analysis import STABLE, growth_over_run, run_outcome
 
-__all__ = ["density_ratio", "soft_plate", "stiff_plate", "window_length"]
+__all__ = ["density_ratio", "soft_plate", "stiff_plate", "surface_motion", "window_length"]
 
 Say = Callable[[str], None]
 SCENE = Path("workflows") / "scenes" / "coupled_laminar_shear.toml"
@@ -91,11 +91,27 @@ def coupled_run(raw: dict[str, Any], case: Path) -> dict[str, Any]:
         durations = h["windows/duration"][:]
         force = h["windows/force"][:, 0]
         surface = h["surface_displacement"][:]
+        coupled = h["windows/coupled"][:].astype(bool)
     return {"wall_s": wall, "windows": summary.windows, "ended_by": summary.ended_by,
             "cost": wall * 2 / float(raw["time"]["end_time"]),
             "time": times, "duration": durations, "force_x": force,
             "top_x": surface[:, :, 0].mean(axis=1), "max_abs_displacement":
-            float(np.abs(surface).max()) if surface.size else 0.0}
+            float(np.abs(surface).max()) if surface.size else 0.0,
+            "oscillation_growth": growth_over_run(surface_motion(surface[coupled]))}
+
+
+def surface_motion(surface: np.ndarray) -> np.ndarray:
+    """The largest displacement change of a top-layer particle in each window [m], from the
+    windows' (window, particle, 3) displacements (the first from rest): the amplitude of the
+    plate's motion window by window, of the slow shear mode and of any lattice-scale one. It
+    starts at the first window in which the plate moved (the parallel-explicit scheme's first
+    coupled window gives the solid no load yet)."""
+    if not len(surface):
+        return np.zeros(0)
+    step = np.diff(surface, axis=0, prepend=np.zeros_like(surface[:1]))
+    motion = np.abs(step).max(axis=(1, 2))
+    moved = np.flatnonzero(motion > 0.0)
+    return motion[moved[0]:] if len(moved) else motion
 
 
 def _compare(run: dict[str, Any], ref: dict[str, Any]) -> dict[str, float]:
@@ -112,13 +128,27 @@ def _compare(run: dict[str, Any], ref: dict[str, Any]) -> dict[str, float]:
     return {"error_displacement": e_disp, "error_load": e_load}
 
 
+#: the independent verdict of the coupled maps (the coupler's checks are not asked): stable
+#: when the top layer's displacement stays below DISPLACEMENT_LIMIT x the static one (an
+#: undamped plate overshoots to 2x) and its motion per window over the last quarter of the
+#: coupled windows is at most MOTION_GROWTH x that over the first quarter (which holds the
+#: release). Measured: 0.57 to 1.15 on the window map's stable soft plates, below 1e-7 on the
+#: stiff ones; 12 on the one soft plate that failed without a stop before the growth watch
+DISPLACEMENT_LIMIT = 10.0
+MOTION_GROWTH = 3.0
+
+
 def _bounded(raw: dict[str, Any]) -> Callable[[dict[str, Any]], str | None]:
-    limit = 10.0 * static_displacement(raw)  # an undamped plate overshoots to 2x static
+    limit = DISPLACEMENT_LIMIT * static_displacement(raw)
 
     def check(m: dict[str, Any]) -> str | None:
-        d = m["max_abs_displacement"]
+        d, growth = m["max_abs_displacement"], m["oscillation_growth"]
         if not math.isfinite(d) or d > limit:
-            return f"displacement {d:.3g} m > 10 x the static {limit / 10:.3g} m, no stop"
+            return (f"displacement {d:.3g} m > {DISPLACEMENT_LIMIT:g} x the static "
+                    f"{limit / DISPLACEMENT_LIMIT:.3g} m, no stop")
+        if not math.isfinite(growth) or growth > MOTION_GROWTH:
+            return (f"the plate's motion per window grew {growth:.3g}x from the first to the "
+                    "last quarter of the run, no stop")
         return None
     return check
 

@@ -13,7 +13,7 @@ import numpy as np
 from . import charts
 from .analysis import DETECTED, STABLE, UNDETECTED, recommend
 
-__all__ = ["recommendations", "write_outputs"]
+__all__ = ["STABILITY_PARTS", "outcome_counts", "recommendations", "write_outputs"]
 
 #: the scene defaults the recommendations are compared with (coupler/scene.py)
 DEFAULTS = {"cells per channel height": "scene-specific", "multidirect iterations": 3,
@@ -116,6 +116,9 @@ def summary_markdown(results: dict[str, Any], meta: dict[str, Any]) -> str:
     lines = [f"# erosim bench ({'quick' if meta['quick'] else 'full'}), {meta['date']}", "",
              (f"Total {meta['total_wall_s']:.0f} s on {meta['cores']} cores (load average at the "
              f"end {meta['load_average_at_end'][0]:.2f}). Cost: {meta['cost_unit']}."), ""]
+    for rerun in meta.get("reruns", []):
+        lines += [(f"Parts {', '.join(rerun['parts'])} re-run on {rerun['date']} "
+                  f"({rerun['total_wall_s']:.0f} s, {rerun['command']})."), ""]
     speed = {"resolution": ("cells_per_height", "error"),
              "multidirect": ("iterations", "residual"),
              "solid_step": ("safety_factor", "error"), "horizon": ("m", "error")}
@@ -126,6 +129,17 @@ def summary_markdown(results: dict[str, Any], meta: dict[str, Any]) -> str:
                 series = p.get("series", p.get("integrator", "laminar IBM plate, 32 cells"))
                 lines.append(f"| {series} | {p[knob]} | {_fmt(p['cost'])} | {_fmt(p[err])} |")
             lines.append("")
+    counts = outcome_counts(results)
+    if counts:
+        lines += ["## stability verdicts", "",
+                  ("Stable: bounded by the bench's own measure (the solid's energy, the plate's "
+                  "displacement and its motion per window over the last quarter of the run "
+                  "against the first); detected: stopped by the code's own check; undetected: "
+                  "unbounded by that measure with no check stopping it."), "",
+                  f"| part | {STABLE} | {DETECTED} | {UNDETECTED} |", "|---|---|---|---|"]
+        lines += [f"| {name} | {c[STABLE]} | {c[DETECTED]} | {c[UNDETECTED]} |"
+                  for name, c in counts.items()]
+        lines.append("")
     if r := results.get("window"):
         lines += ["## window", "", ("| plate | scheme | window steps | status | cost | "
                   "displacement error | load error |"), "|---|---|---|---|---|---|---|"]
@@ -169,11 +183,23 @@ def summary_markdown(results: dict[str, Any], meta: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+STABILITY_PARTS = ("window", "stability_solid_step", "stability_damping", "stability_courant",
+                   "stability_density")
+
+
+def outcome_counts(results: dict[str, Any]) -> dict[str, dict[str, int]]:
+    """Per stability part in ``results``: how many runs were stable, detected, undetected."""
+    return {name: {status: sum(p["status"] == status for p in results[name]["points"])
+                   for status in (STABLE, DETECTED, UNDETECTED)}
+            for name in STABILITY_PARTS if name in results}
+
+
 def write_outputs(output: Path, results: dict[str, Any], meta: dict[str, Any]) -> list[Path]:
     """bench.json, scaling.png, summary.md; returns every file of ``output``."""
     scaling_figure(results, output / "scaling.png")
     data = {"meta": meta, "results": results, "recommendations": recommendations(results),
-            "outcome_classes": [STABLE, DETECTED, UNDETECTED]}
+            "outcome_classes": [STABLE, DETECTED, UNDETECTED],
+            "outcome_counts": outcome_counts(results)}
     (output / "bench.json").write_text(json.dumps(_plain(data), indent=1) + "\n")
     (output / "summary.md").write_text(summary_markdown(results, meta) + "\n")
     return sorted(p for p in output.iterdir() if p.is_file())

@@ -18,7 +18,7 @@ from peridynamics.solid import InstabilityError, Solid
 from peridynamics.stability import critical_time_step
 
 from . import charts
-from .analysis import fit_power_law, run_outcome
+from .analysis import fit_power_law, growth_over_run, run_outcome
 
 __all__ = ["horizon_ratio", "particle_scaling", "solid_damping_map", "solid_step",
            "solid_step_map"]
@@ -159,9 +159,21 @@ def horizon_ratio(out: Path, quick: bool, say: Say) -> dict[str, Any]:
             "Verlet at 0.9 of the bound, damping 1000, one thread", "points": points}
 
 
+#: the independent verdict of the step and damping maps (the solid's own check is not asked):
+#: a run is stable when its energy E = KE + U stays below PEAK_ENERGY_GROWTH x its initial
+#: value at every step, its largest E over the last quarter of the run is at most
+#: LATE_ENERGY_GROWTH x that of the first quarter, and no bond broke (the seeded velocities,
+#: 1e-9 of the wave speed, strain the bonds by about 1e-9, far below s0 ~ 1e-2). Measured on
+#: the stable points: the energy at the steps swings up to 4x its initial value just below the
+#: bound (Verlet at 0.98: peak 3.97, last quarter / first 1.03); a damped run decays (below 1)
+PEAK_ENERGY_GROWTH = 100.0
+LATE_ENERGY_GROWTH = 10.0
+
+
 def _unstable_block(integrator: str, ratio: float, damping: float = 0.0,
                     steps: int = 1000) -> Callable[[], dict[str, Any]]:
-    """A periodic 2D block from seeded random velocities at ``ratio`` x the undamped bound."""
+    """A periodic 2D block from seeded random velocities at ``ratio`` x the undamped bound;
+    its energy is recorded every step (the independent measure of the maps)."""
     mat = thesis_material(2.0, "plane_strain", "lattice")
     body = Body.box((12, 12), mat.spacing, periodic=(True, True, False))
 
@@ -175,18 +187,31 @@ def _unstable_block(integrator: str, ratio: float, damping: float = 0.0,
         v0[:, 2] = 0.0
         solid.set_state(velocity=v0)
         e0 = solid.initial_energy
-        for _ in range(steps):
+        energy = np.zeros(steps)
+        for k in range(steps):
             solid.step()
-        e = solid.kinetic_energy() + solid.strain_energy
+            energy[k] = solid.kinetic_energy() + solid.strain_energy
+        e = energy[-1]
         return {"energy_growth": float(e / e0) if math.isfinite(e) else math.inf,
+                "peak_energy_growth": float(np.max(energy) / e0)
+                if np.isfinite(energy).all() else math.inf,
+                "late_over_early": growth_over_run(energy),
+                "bonds_broken": int(solid.bonds_broken),
                 "damped_bound_over_undamped": solid.critical_time_step / crit}
     return run
 
 
 def _energy_bounded(metrics: dict[str, Any]) -> str | None:
-    growth = metrics["energy_growth"]
-    if not math.isfinite(growth) or growth > 100.0:
-        return f"energy grew {growth:.3g}x without an InstabilityError"
+    """Why a run that ended normally is unstable by the independent measure, or None."""
+    peak, late = metrics["peak_energy_growth"], metrics["late_over_early"]
+    if not math.isfinite(peak) or peak > PEAK_ENERGY_GROWTH:
+        return f"energy grew {peak:.3g}x (peak over the run) without an InstabilityError"
+    if late > LATE_ENERGY_GROWTH:
+        return (f"energy over the last quarter {late:.3g}x that of the first, without an "
+                "InstabilityError")
+    if metrics["bonds_broken"]:
+        return (f"{metrics['bonds_broken']} bonds broke under a 1e-9 perturbation without an "
+                "InstabilityError")
     return None
 
 

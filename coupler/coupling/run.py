@@ -111,7 +111,8 @@ class CoupledRun:
             raise FileNotFoundError(f"{self.case}: no complete checkpoint to restart from")
         self.coupling: Coupling | None = None
         self.recorder: WindowRecorder | None = None
-        self.checks = WindowChecks(self.plate, self.scene["solid"], self._say)
+        self.checks = WindowChecks(self.plate, self.scene["solid"], self._say,
+                                   coupling=self.settings)
         self.summary = RunSummary()
 
     @property
