@@ -94,6 +94,14 @@ def _cmd_similar(args: argparse.Namespace) -> int:
         print("  " + "  ".join(f"{k} = {v:.6g}" for k, v in g.items()))
 
     show(f"scene {scene.name}", u, s)
+    if scene["plate"]["enabled"] and scene["coupling"]["enabled"]:
+        from coupler.coupling.lattice import plate_lattice
+
+        lattice = plate_lattice(scene["domain"], scene["plate"], s)
+        # the critical stretch s0 ~ sqrt(G0 / (E delta)): the groups fix the solution only
+        # on the same lattice in L0, which a similar scene keeps
+        print(f"  solid lattice: {lattice.describe()}, horizon "
+              f"{s['horizon_ratio'] * lattice.spacing:.4g} L0")
     if args.velocity is None:
         return 0
     new = similar_material(s["youngs_modulus"], s["density"], s["fracture_energy"],

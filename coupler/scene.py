@@ -102,9 +102,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "plate": {
         "enabled": Key(bool, False, "an immersed-boundary plate on the bottom wall (rigid unless "
-                       "coupled): markers fill 0 <= z <= height on the solid's particle lattice"),
+                       "coupled): markers fill 0 <= z <= height, one per fluid cell"),
         "height": Key(_NUM, 0.125, "plate thickness h_p in channel heights, a whole number of "
                       "cells (thesis: 0.125 = 12 cells of 0.0104)", _positive, "> 0"),
+        "solid_layers": Key(int, None, "particles through the plate's thickness (coupled): the "
+                            "solid spacing is height / solid_layers; unset: one per fluid cell "
+                            "(the fluid's lattice); more gives a finer lattice than the fluid "
+                            "grid (thesis: 12 under 0.125)", _positive_int,
+                            "an integer >= height / dx"),
         "velocity": Key(list, [0.0, 0.0, 0.0], "velocity of the rigid plate's markers [u, v, w] "
                         "(a translating plate gives Couette-Poiseuille flow)", items=_NUM,
                         length=(3,)),
@@ -308,6 +313,9 @@ def _check_consistency(scene: Scene, check_files: bool = True) -> None:
         if scene["solid"]["dimension"] == "plane_strain" and d["ny"] != 1:
             raise SceneError(f"[solid] dimension = 'plane_strain' needs one cell in y: "
                              f"[domain] ny = 1 (found {d['ny']})")
+        from coupler.coupling.lattice import plate_lattice  # the solid lattice's own checks
+
+        plate_lattice(d, p, s)
     f = scene["flow"]
     if f["initial"] == "state":
         if not f["initial_state"]:

@@ -294,9 +294,10 @@ def validate_sections(
     values: dict[str, dict[str, Any]] = {}
     for section, keys in schema.items():
         given = raw.get(section, {})
-        values[section] = {
+        values[section] = {  # None for a key that may be unset (a case's JSON of a scene) is unset
             key: check_value(section, key, spec, given[key], origin(section, key))
-            if key in given else spec.default
+            if key in given and not (given[key] is None and spec.default is None)
+            else spec.default
             for key, spec in keys.items()
         }
     return values

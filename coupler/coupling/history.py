@@ -3,7 +3,11 @@
 Layout of ``history.h5`` (every dataset has ``units`` and ``description`` attributes):
 
 - ``/static``: particle reference positions [m], anchored flags, the surface particles (the top
-  layer, whose loads are kept every window), the scene (JSON attribute), the scales.
+  layer, whose loads are kept every window), the scene (JSON attribute), the scales, the
+  fluid's cell ``dx`` (L0) and the solid lattice: ``solid_spacing`` (L0) and ``solid_shape``
+  (particles per axis, the thickness last with the anchored layers; plane strain: two axes).
+  Histories written before the solid lattice could differ from the fluid's have neither: their
+  solid spacing is ``dx`` (:func:`solid_lattice`).
 - ``/windows``: ``index``, ``time`` (fluid, T0), ``time_s`` [s], ``duration`` (T0), ``steps``,
   ``coupled`` (1 once the solid moves), ``force`` and ``force_n`` (total force of the fluid on
   the plate, non-dimensional and [N]), ``solid_load_n`` (the total load the solid received
@@ -15,6 +19,10 @@ Layout of ``history.h5`` (every dataset has ``units`` and ``description`` attrib
   plate (its topmost intact particle; -1 where eroded through), columns in the order of
   ``static/surface``; ``/exposed_loads``: (window, column, 3) the loads b [N/m^3] on it. As the
   plate erodes these follow the surface down, where ``surface_loads`` keeps the original layer.
+  On a plate whose solid lattice is finer than the fluid's cells, the loads of both are the
+  column's, summed through the thickness (a surface cell's force is shared out over the
+  particles it overlaps, about dx / ds layers deep): b ds is the column's traction, as it is
+  the top particle's on a matching plate.
 - ``/damage``: (window, particle) damage phi (float16).
 - ``/broken_bonds``: rows (window, i, j, x, y, z): bonds that broke and their deformed bond
   vector [m] (:data:`BROKEN_BOND` names the columns).
@@ -55,8 +63,9 @@ import ctypes
 import errno
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import h5py
 import numpy as np
@@ -64,7 +73,8 @@ import numpy as np
 from coupler.scaling import Scaling
 
 __all__ = ["BROKEN_BOND", "DETACHMENT", "TIMING", "BrokenBondColumns", "DetachmentColumns",
-           "History", "TimingColumns", "coupling_start_time", "time_since_coupling"]
+           "History", "TimingColumns", "coupling_start_time", "solid_lattice",
+           "time_since_coupling"]
 
 
 class DetachmentColumns(NamedTuple):
@@ -396,3 +406,14 @@ def time_since_coupling(h5: h5py.File, windows: int | None = None,
     during the spin-up); see :func:`coupling_start_time` for the parameters."""
     n = h5["windows/time_s"].shape[0] if windows is None else int(windows)
     return h5["windows/time_s"][:n] - coupling_start_time(h5, n, scaling)
+
+
+def solid_lattice(attrs: Mapping[str, Any], scene: Mapping[str, Any]
+                  ) -> tuple[float, tuple[int, ...] | None]:
+    """(spacing in L0, shape or None) of the solid lattice a history's ``static`` attributes
+    record; a history from before the non-matching plates: the fluid's cell and no shape."""
+    d = scene["domain"]
+    dx = float(attrs.get("dx", d["lx"] / d["nx"]))
+    shape = attrs.get("solid_shape")
+    return (float(attrs.get("solid_spacing", dx)),
+            tuple(int(n) for n in shape) if shape is not None else None)

@@ -1,18 +1,24 @@
 """The erodible plate of a scene: the peridynamic body, its material, and its markers.
 
-The solid lattice has the fluid's spacing: the plate's particles sit at the centres of the cells
-it fills (0 <= z <= h_p), and ``[solid] anchored_layers`` more layers lie below the fluid's
-bottom wall (z < 0), fixed (4.17). The markers are the free particles. A 3D scene maps fluid and
-solid axes one to one; a plane-strain scene (one cell in y) is the solid's x-y plane, so the
-solid's y is the fluid's z.
+The plate fills 0 <= z <= h_p on the fluid's bottom wall. Its particles lie on the solid's own
+lattice (:mod:`coupler.coupling.lattice`: ``[plate] solid_layers`` through the thickness,
+spacing ds = h_p / solid_layers; unset, the fluid's cells, one particle at each cell's centre),
+and ``[solid] anchored_layers`` more layers of that lattice lie below the fluid's bottom wall
+(z < 0), fixed (4.17). The markers are the fluid cells of the plate; the weights between them
+and the particles are :class:`~coupler.coupling.mapping.MarkerMapping`'s (on the matching
+lattice the markers are the free particles themselves). A 3D scene maps fluid and solid axes
+one to one; a plane-strain scene (one cell in y) is the solid's x-y plane, so the solid's y is
+the fluid's z, and its particles are one fluid cell thick out of plane.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from coupler.coupling.lattice import PlateLattice, plate_lattice
+from coupler.coupling.mapping import MarkerMapping
 from coupler.exchange.protocol import Markers
 from coupler.scaling import Scaling
 from coupler.scene import Scene
@@ -32,17 +38,36 @@ class Plate:
     scaling: Scaling
     plane_strain: bool
     fluid_y: float  # fluid y of the markers of a plane-strain plate (mid-cell)
-    dx: float  # non-dimensional spacing
+    dx: float  # the fluid's cell size, non-dimensional
+    lattice: PlateLattice | None = None
+    mapping: MarkerMapping | None = field(default=None, repr=False)
+    _eroded: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def spacing(self) -> float:
+        """The solid lattice's spacing, non-dimensional (the fluid's dx when matching)."""
+        return self.lattice.spacing if self.lattice is not None else self.dx
+
+    @property
+    def matching(self) -> bool:
+        """One particle per fluid cell: the markers are the free particles."""
+        return self.lattice is None or self.lattice.matching
 
     @property
     def particle_volume(self) -> np.ndarray:
-        """Volume of every particle [m^3] (plane strain: dx^2 times the thickness dx)."""
+        """Volume of every particle [m^3] (plane strain: ds^2 times the thickness dx)."""
         return np.full(self.body.n_particles, self.material.particle_volume)
 
     @property
     def free(self) -> np.ndarray:
-        """Indices of the free particles: the markers, in marker order."""
+        """Indices of the free particles (on the matching lattice: the markers, in marker
+        order)."""
         return np.flatnonzero(~self.body.anchored)
+
+    @property
+    def n_markers(self) -> int:
+        """Markers: one per fluid cell of the plate."""
+        return self.mapping.n_markers if self.mapping is not None else len(self.free)
 
     def to_fluid_axes(self, v: np.ndarray) -> np.ndarray:
         """Solid vectors (n, 3) in the fluid's axes."""
@@ -66,7 +91,8 @@ class Plate:
         The thesis forces the flow at the interface's Lagrangian points only (section 3.3 and
         5.2: "lagrangian points at the interface ... on the upper surface"): the particles whose
         column above them holds fewer than ``layers`` intact particles. As particles erode, the
-        ones beneath become the surface.
+        ones beneath become the surface. (Counted on the solid lattice; the markers of a
+        non-matching plate count fluid cells, :meth:`MarkerMapping.active`.)
         """
         shape = self.body.shape if not self.plane_strain else self.body.shape[:2]
         intact = (~eroded).reshape(shape)  # lattice order: the thickness axis varies fastest
@@ -74,43 +100,63 @@ class Plate:
         return (intact & (above < layers)).ravel() & ~self.body.anchored
 
     def exposed_particles(self, eroded: np.ndarray) -> np.ndarray:
-        """Per column (lattice order), the index of its topmost intact free particle (the one
-        ``exposed`` with one layer marks); -1 where the column is eroded through."""
+        """Per column of the solid lattice, the index of its topmost intact free particle (the
+        one ``exposed`` with one layer marks); -1 where the column is eroded through."""
         thickness = (self.body.shape if not self.plane_strain else self.body.shape[:2])[-1]
         mask = self.exposed(eroded, 1).reshape(-1, thickness)
         index = np.arange(len(mask)) * thickness + np.argmax(mask, axis=1)
         return np.where(mask.any(axis=1), index, -1)
 
     def eroded_through(self, eroded: np.ndarray) -> np.ndarray:
-        """Columns (lattice order) with no intact free particle left: the erosion depth has
-        reached the plate's thickness there (the thesis stops its run there)."""
+        """Columns of the solid lattice (lattice order) with no intact free particle left: the
+        erosion depth has reached the plate's thickness there (the thesis stops its run there)."""
         return np.flatnonzero(self.exposed_particles(eroded) < 0)
+
+    def active_markers(self, eroded: np.ndarray, layers: int | None) -> np.ndarray:
+        """The markers that force the flow (``layers``: within that many of the surface the
+        fluid sees; None: all those at intact particles)."""
+        if self.mapping is None:
+            active = ~eroded if layers is None else self.exposed(eroded, layers)
+            return active[self.free]
+        return self.mapping.active(eroded, layers)
 
     def markers(self, positions: np.ndarray, velocities: np.ndarray, eroded: np.ndarray,
                 window_steps: int, time: float, layers: int | None = None) -> Markers:
         """Markers (fluid units) from the solid's particle state (SI).
 
-        Every free particle is a marker; those not ``exposed`` (``layers``; None: all intact
-        ones) are switched off.
+        One marker per fluid cell of the plate, at the weighted mean of the intact particles
+        around it and moving with their weighted mean velocity (matching lattice: every free
+        particle is a marker); those not at the surface (``layers``; None: all at intact
+        particles) are switched off.
         """
-        free = self.free
-        x = self.scaling.position_to_fluid(self.to_fluid_axes(positions[free]))
+        self._eroded = np.array(eroded, bool)
+        if self.mapping is None:
+            free = self.free
+            positions, velocities = positions[free], velocities[free]
+        else:
+            positions = self.mapping.to_markers(positions, eroded)
+            velocities = self.mapping.to_markers(velocities, eroded)
+        x = self.scaling.position_to_fluid(self.to_fluid_axes(positions))
         if self.plane_strain:
             x[:, 1] = self.fluid_y
-        v = self.scaling.velocity_to_fluid(self.to_fluid_axes(velocities[free]))
+        v = self.scaling.velocity_to_fluid(self.to_fluid_axes(velocities))
         volume = self.scaling.volume_to_fluid(self.material.particle_volume)
-        if self.plane_strain:  # a particle of a plane-strain plate fills one cell in y
+        if self.plane_strain or not self.matching:  # a marker fills its fluid cell
             volume = self.dx**3
-        active = ~eroded if layers is None else self.exposed(eroded, layers)
-        return Markers(x, v, volume, active[free].astype(np.int32),
+        active = self.active_markers(eroded, layers)
+        return Markers(x, v, volume, active.astype(np.int32),
                        window_steps=window_steps, time=time)
 
     def loads(self, marker_force: np.ndarray, markers: Markers,
               remove_mean_normal: bool = False) -> np.ndarray:
         """Loads b [N/m^3] on every particle (anchored: 0) from the fluid's marker forces.
 
+        Each active marker's load f* F / dV goes to the particles by the mapping's weights,
+        b_p = (V_m / V_p) sum_m W_mp b_m, so that sum_p b_p V_p = sum_m b_m V_m (matching
+        lattice: each marker's load is its particle's).
+
         ``remove_mean_normal`` subtracts the mean wall-normal load of the active markers (the
-        only particles the fluid loads): in a closed periodic
+        only ones the fluid loads): in a closed periodic
         channel of incompressible fluid the pressure level is undetermined, and the net normal
         force on the plate only measures how hard the fluid resists a change of its volume (an
         infinite added mass for the plate's mean normal motion, which explicit coupling cannot
@@ -120,27 +166,48 @@ class Plate:
         active = markers.active.astype(bool)
         if remove_mean_normal and active.any():
             f[active, 2] -= np.mean(f[active, 2])  # equal volumes: mean load = mean force
-        b = np.zeros((self.body.n_particles, 3))
-        b[self.free] = self.to_solid_axes(f)
-        return b
+        if self.mapping is None:
+            b = np.zeros((self.body.n_particles, 3))
+            b[self.free] = self.to_solid_axes(f)
+            return b
+        return self.mapping.volume_ratio * self.mapping.to_particles(
+            self.to_solid_axes(f), self._eroded_now(), active)
+
+    def loaded_particles(self, active: np.ndarray) -> np.ndarray:
+        """Indices of the particles that the ``active`` markers load (the added-mass
+        correction's particles)."""
+        if self.mapping is None:
+            return np.asarray(self.free)[np.asarray(active, bool)]
+        return self.mapping.loaded(active, self._eroded_now())
+
+    def _eroded_now(self) -> np.ndarray:
+        """The eroded flags of the last markers made (their weights carry the loads back)."""
+        if self._eroded is None:
+            return np.zeros(self.body.n_particles, bool)
+        return self._eroded
 
 
 def plate_from_scene(scene: Scene) -> Plate:
     """Build the plate of a coupled scene."""
-    d, p, s = scene["domain"], scene["plate"], scene["solid"]
+    d, s = scene["domain"], scene["solid"]
     scaling = Scaling.from_units(scene["units"])
     dx = scene.cell_size
-    layers = round(p["height"] / dx)
-    anchored = s["anchored_layers"]
-    spacing = dx * scaling.length
-    plane_strain = s["dimension"] == "plane_strain"
-    material = material_from(s, spacing)  # a plane-strain plate one spacing thick
+    lattice = plate_lattice(d, scene["plate"], s)
+    anchored = lattice.anchored
+    spacing = lattice.spacing * scaling.length
+    plane_strain = lattice.plane_strain
+    if lattice.matching:
+        material = material_from(s, spacing)  # a plane-strain plate one spacing thick
+    else:  # a plane-strain plate is one fluid cell thick, as its markers
+        material = material_from(s, spacing, dx * scaling.length if plane_strain else None)
     origin_z = (0.5 - anchored) * spacing
     if plane_strain:
-        body = Body.box((d["nx"], layers + anchored), spacing, periodic=(True, False, False),
+        body = Body.box(lattice.shape, spacing, periodic=(True, False, False),
                         anchored_layers=anchored, origin=(0.5 * spacing, origin_z, 0.0))
     else:
-        body = Body.box((d["nx"], d["ny"], layers + anchored), spacing,
-                        periodic=(True, True, False), anchored_layers=anchored,
+        body = Body.box(lattice.shape, spacing, periodic=(True, True, False),
+                        anchored_layers=anchored,
                         origin=(0.5 * spacing, 0.5 * spacing, origin_z))
-    return Plate(body, material, scaling, plane_strain, fluid_y=0.5 * d["ly"], dx=dx)
+    mapping = None if lattice.matching else MarkerMapping(lattice)
+    return Plate(body, material, scaling, plane_strain, fluid_y=0.5 * d["ly"], dx=dx,
+                 lattice=lattice, mapping=mapping)

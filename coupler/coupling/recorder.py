@@ -4,8 +4,11 @@ Each window's row: times, the fluid's total force (non-dimensional and [N]) and 
 the solid received, eroded particles and broken bonds so far, the no-slip residual, the wall
 times; the loads and displacements of the plate's top layer; the damage of every particle; the
 bonds that broke in the window; the particles that detached (reached damage 1), where, and the
-load on them; per column the particle the fluid sees and its load. The layout is
-:mod:`coupler.coupling.history`'s.
+load on them; per column the particle the fluid sees and its load (a non-matching plate: the top
+layer's and the exposed particle's loads are their column's, summed through the thickness, so
+that b ds is the traction there as on a matching plate). The static part records the
+solid lattice (its spacing and shape, which a non-matching plate sets apart from the fluid's
+cell). The layout is :mod:`coupler.coupling.history`'s.
 """
 
 from __future__ import annotations
@@ -55,7 +58,10 @@ class WindowRecorder:
                 "surface": (self.surface, "", "indices of the top-layer particles"),
             },
             "attrs": {"scene": scene.values, "L0": scaling.length, "U0": scaling.velocity,
-                      "rho_f": scaling.fluid_density, "T0": scaling.time, "dx": plate.dx},
+                      "rho_f": scaling.fluid_density, "T0": scaling.time, "dx": plate.dx,
+                      "solid_spacing": plate.spacing,
+                      "solid_shape": np.asarray(body.shape[:2] if plate.plane_strain
+                                                else body.shape, dtype=np.int64)},
             "n_surface": len(self.surface), "n_particles": body.n_particles,
         }
         self.history = History(case / "history.h5", static, truncate_to=restart_window)
@@ -84,15 +90,29 @@ class WindowRecorder:
              "solid_load_n": solid_load,
              "eroded": int(state.eroded.sum()), "bonds_broken": self.bonds_broken,
              "residual": forces.residual, "timing": timing},
-            loads[top], state.positions[top] - plate.body.reference_positions[top],
+            self._column_loads(loads) if not plate.matching else loads[top],
+            state.positions[top] - plate.body.reference_positions[top],
             state.damage, broken, detach, exposed=self._exposed_loads(loads, state.eroded))
         return new
 
+    def _column_loads(self, loads: np.ndarray) -> np.ndarray:
+        """Per column of the solid lattice, its particles' loads summed through the thickness.
+
+        A non-matching plate's surface cell shares its marker's force out over the particles
+        it overlaps, about dx / ds layers deep; the column's sum is the load that one particle
+        carries on a matching plate, so b ds stays the column's traction (5.7) for the readers.
+        """
+        body = self.plate.body
+        thickness = (body.shape if not self.plate.plane_strain else body.shape[:2])[-1]
+        return loads.reshape(-1, thickness, 3).sum(axis=1)
+
     def _exposed_loads(self, loads: np.ndarray, eroded: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray]:
-        """Per column the particle the fluid sees and its load (zero where eroded through)."""
+        """Per column the particle the fluid sees and its load (zero where eroded through; a
+        non-matching plate: the column's load, :meth:`_column_loads`)."""
         index = self.plate.exposed_particles(eroded)
-        return index, np.where((index >= 0)[:, None], loads[np.maximum(index, 0)], 0.0)
+        seen = loads[np.maximum(index, 0)] if self.plate.matching else self._column_loads(loads)
+        return index, np.where((index >= 0)[:, None], seen, 0.0)
 
     def close(self) -> None:
         self.history.close()

@@ -135,7 +135,7 @@ class CoupledRun:
                           restart=solid_checkpoint(self.case, w) if w is not None else None)
         fluid = FluidPeer(self.case, nranks=self.nranks, launch=self.launch)
         # what each may send at most: a frame over it is refused unread (memory stays bounded)
-        fluid.max_payload = Forces.payload_bytes(len(self.plate.free))
+        fluid.max_payload = Forces.payload_bytes(self.plate.n_markers)
         family = len(lattice_offsets(self.plate.material.horizon_ratio,
                                      self.plate.material.dimension))
         solid.max_payload = State.payload_bytes(n, n * family)  # every bond at most

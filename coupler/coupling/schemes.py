@@ -127,7 +127,7 @@ class Coupling:
         coefficient = float(self.settings["added_mass"])
         if coefficient == 0.0:
             return loads, duration_s, None
-        exposed = self.plate.free[markers.active.astype(bool)]
+        exposed = self.plate.loaded_particles(markers.active)
         loads, rho_a = added_mass_correction(loads, exposed, coefficient * scaling.fluid_density,
                                              self.memory.seen, self.memory.seen_before,
                                              duration_s)

@@ -41,7 +41,7 @@ __all__ = ["DamageResult", "analyse_damage", "bond_kinematics", "material_of",
 def material_of(run: RunData) -> PMBMaterial:
     """The run's PMB material (SI), as the coupler builds it."""
     s = run.scene["solid"]
-    extra = {"thickness": run.spacing} if run.plane_strain else {}
+    extra = {"thickness": run.cell} if run.plane_strain else {}  # one fluid cell thick
     return PMBMaterial(youngs_modulus=s["youngs_modulus"], density=s["density"],
                        fracture_energy=s["fracture_energy"], spacing=run.spacing,
                        horizon_ratio=s["horizon_ratio"], dimension=s["dimension"],
@@ -282,7 +282,7 @@ def plot_damage_maps(run: RunData, result: DamageResult, out: Path) -> Path:
         image = ax.imshow(top.T, origin="lower", extent=(0, lx, 0, ly if not run.plane_strain
                                                          else run.dx),
                           vmin=0, vmax=1, cmap="viridis", aspect="equal")
-        ax.axhline((result.section_iy + 0.5) * run.dx, color="w", lw=0.6, ls=":")
+        ax.axhline((result.section_iy + 0.5) * run.spacing_l0, color="w", lw=0.6, ls=":")
         ax.set_title(f"t = {run.t_solid[row]:.3f} s, {int(eroded.sum())} eroded", fontsize=9)
         ax.set_xlabel("x [L0]")
         ax.set_ylabel("y [L0]")
@@ -293,13 +293,13 @@ def plot_damage_maps(run: RunData, result: DamageResult, out: Path) -> Path:
         ax = axes[1, c]
         ax.set_facecolor("0.75")
         z = run.scaling.position_to_fluid(run.reference[:, 2])
-        ax.imshow(section.T, origin="lower", extent=(0, lx, z.min() - 0.5 * run.dx,
-                                                     z.max() + 0.5 * run.dx),
+        ax.imshow(section.T, origin="lower", extent=(0, lx, z.min() - 0.5 * run.spacing_l0,
+                                                     z.max() + 0.5 * run.spacing_l0),
                   vmin=0, vmax=1, cmap="viridis", aspect="auto")
         ax.set_xlabel("x [L0]")
         ax.set_ylabel("z [L0]")
         ax.axhline(0.0, color="w", lw=0.8, ls="--")  # anchored layers below
-        ax.set_title(f"x-z section at y = {(result.section_iy + 0.5) * run.dx:.3f} L0 "
+        ax.set_title(f"x-z section at y = {(result.section_iy + 0.5) * run.spacing_l0:.3f} L0 "
                      "(anchored below the dashed line)", fontsize=7)
     if image is not None:
         fig.colorbar(image, ax=axes.ravel().tolist(), label="damage phi [-] (grey: eroded)",

@@ -26,7 +26,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from coupler.coupling.history import BROKEN_BOND, DETACHMENT, coupling_start_time
+from coupler.coupling.history import BROKEN_BOND, DETACHMENT, coupling_start_time, solid_lattice
 from coupler.scaling import Scaling
 
 __all__ = ["RunData", "open_run"]
@@ -54,9 +54,10 @@ class RunData:
     scaling : Scaling
         The run's scales L0, U0, T0, rho_f (the history's, else the scene's).
     dx : float
-        Lattice spacing in L0 (the fluid's cell size).
+        The fluid's cell size in L0.
     spacing : float
-        Lattice spacing [m].
+        The solid lattice's spacing [m] (the fluid's cell on a matching plate; a history from
+        before non-matching plates records none, and has the fluid's).
     plane_strain : bool
         A 2D plate (solid x-y is fluid x-z).
     reference : numpy.ndarray
@@ -102,6 +103,16 @@ class RunData:
     notes: list[str] = field(default_factory=list)
     _lattice: tuple | None = field(default=None, repr=False)
 
+    @property
+    def spacing_l0(self) -> float:
+        """The solid lattice's spacing in L0."""
+        return float(self.scaling.position_to_fluid(self.spacing))
+
+    @property
+    def cell(self) -> float:
+        """The fluid's cell size [m] (a plane-strain plate's out-of-plane thickness)."""
+        return float(self.scaling.position_to_solid(self.dx))
+
     # -- axes ------------------------------------------------------------------------------
     def to_fluid(self, v: np.ndarray) -> np.ndarray:
         """Solid-axes vectors ``(..., 3)`` in the fluid's axes."""
@@ -137,9 +148,9 @@ class RunData:
 
     @property
     def area(self) -> float:
-        """Plate area lx ly [m^2] (plane strain: lx times one cell)."""
+        """Plate area lx ly [m^2] (plane strain: lx times one fluid cell)."""
         lx, ly, _ = self.lengths
-        return lx * (self.spacing if self.plane_strain else ly)
+        return lx * (self.cell if self.plane_strain else ly)
 
     @property
     def detachment_window(self) -> np.ndarray:
@@ -291,9 +302,10 @@ def open_run(run_dir: str | Path) -> RunData:
     scaling = Scaling.from_history_attrs(static.attrs, scene["units"])
     d = scene["domain"]
     dx = float(static.attrs.get("dx", d["lx"] / d["nx"]))
+    solid_spacing, _ = solid_lattice(static.attrs, scene)
     data = RunData(
         run_dir=run_dir, h5=h5, scene=scene, scaling=scaling, dx=dx,
-        spacing=float(scaling.position_to_solid(dx)),
+        spacing=float(scaling.position_to_solid(solid_spacing)),
         plane_strain=plane_strain, reference=np.zeros((0, 3)),
         anchored=static["anchored"][:].astype(bool), surface=static["surface"][:],
         n_windows=n, window_index=w["index"][:n], time_s=w["time_s"][:n],

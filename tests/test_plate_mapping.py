@@ -1,0 +1,226 @@
+"""The exchange between the fluid's markers and a plate's particles on non-matching lattices
+(coupler.coupling.mapping): consistent, conservative, erosion-aware; and the lattice's key."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coupler.coupling.plate import plate_from_scene
+from coupler.exchange.protocol import Markers
+from coupler.scene import SceneError, scene_from_dict
+
+SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
+    "coupled_laminar_shear.toml"
+# 10 cells along x, a plate 5 cells thick: 5, 10 and 12 layers are ratios 1, 2 and 2.4
+RATIOS = {1: 5, 2: 10, 2.4: 12}
+# round-off of sums over ~1e3 terms of O(1) values, with a margin
+ROUND_OFF = 1e-12
+
+
+def raw_scene(layers: int | None, dimension: str = "plane_strain") -> dict:
+    raw = tomllib.loads(SCENE.read_text())
+    raw["domain"].update(lx=0.3125, nx=10, nz=40)
+    raw["plate"]["height"] = 0.15625
+    if layers is not None:
+        raw["plate"]["solid_layers"] = layers
+    if dimension == "3d":
+        raw["domain"].update(ly=0.3125, ny=10)
+        raw["solid"]["dimension"] = "3d"
+    return raw
+
+
+def plate_of(layers: int | None, dimension: str = "plane_strain"):
+    return plate_from_scene(scene_from_dict(raw_scene(layers, dimension)))
+
+
+def all_active(markers: Markers) -> Markers:
+    return Markers(markers.positions, markers.velocities, markers.volumes,
+                   np.ones(len(markers.positions)))
+
+
+CASES = [(r, d) for d in ("plane_strain", "3d") for r in RATIOS]
+
+
+@pytest.mark.parametrize(("ratio", "dimension"), CASES)
+def test_marker_forces_reach_the_particles_with_their_total_force_and_torque(ratio, dimension):
+    plate = plate_of(RATIOS[ratio], dimension)
+    ref = plate.body.reference_positions
+    rng = np.random.default_rng(7)
+    eroded = np.zeros(plate.body.n_particles, bool)
+    # the particles displaced at random: the markers' positions are where the torque is taken
+    positions = ref + 0.1 * plate.material.spacing * rng.normal(size=ref.shape)
+    if plate.plane_strain:
+        positions[:, 2] = 0.0
+    markers = all_active(plate.markers(positions, np.zeros_like(ref), eroded, 1, 0.0))
+    force = rng.normal(size=(plate.n_markers, 3))
+    if plate.plane_strain:
+        force[:, 1] = 0.0  # a plane-strain plate takes no spanwise force
+    loads = plate.loads(force, markers)
+    scaling = plate.scaling
+    marker_force = scaling.load_to_solid(force, markers.volumes) * \
+        (markers.volumes * scaling.length**3)[:, None]  # [N], fluid axes
+    particle_force = plate.to_fluid_axes(loads * plate.particle_volume[:, None])
+    total = marker_force.sum(axis=0)
+    np.testing.assert_allclose(particle_force.sum(axis=0), total, rtol=0,
+                               atol=ROUND_OFF * np.abs(marker_force).sum())
+    centre = scaling.position_to_solid(np.array([0.5 * 0.3125, 0.5 * 0.3125, 0.078125]))
+    x_markers = scaling.position_to_solid(markers.positions)
+    x_particles = plate.to_fluid_axes(positions)
+    if plate.plane_strain:  # the markers' y is the cell's middle, the particles' in-plane
+        x_particles[:, 1] = x_markers[0, 1]
+    torque_markers = np.cross(x_markers - centre, marker_force).sum(axis=0)
+    torque_particles = np.cross(x_particles - centre, particle_force).sum(axis=0)
+    arm = float(np.abs(x_markers - centre).max())
+    np.testing.assert_allclose(torque_particles, torque_markers, rtol=0,
+                               atol=ROUND_OFF * arm * np.abs(marker_force).sum())
+
+
+@pytest.mark.parametrize(("ratio", "dimension"), CASES)
+def test_a_rigid_motion_of_the_particles_is_the_markers_motion(ratio, dimension):
+    plate = plate_of(RATIOS[ratio], dimension)
+    ref = plate.body.reference_positions
+    rng = np.random.default_rng(11)
+    translation, spin = rng.normal(size=3), rng.normal(size=3)
+    if plate.plane_strain:  # in the solid's x-y plane: a spin about its z
+        translation[2], spin[:2] = 0.0, 0.0
+    centre = ref.mean(axis=0)
+    velocity = translation + np.cross(spin, ref - centre)
+    eroded = np.zeros(plate.body.n_particles, bool)
+    markers = plate.markers(ref, velocity, eroded, 1, 0.0)
+    # a velocity linear in x is reproduced at the markers' own positions, exactly
+    at_markers = plate.to_solid_axes(plate.scaling.position_to_solid(markers.positions))
+    if plate.plane_strain:
+        at_markers[:, 2] = 0.0
+    expected = plate.to_fluid_axes(translation + np.cross(spin, at_markers - centre))
+    got = markers.velocities / plate.scaling.velocity_to_fluid(1.0)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=ROUND_OFF * np.abs(expected).max())
+    # a uniform velocity to round-off: a sum of up to 4^3 weighted terms, a few ulps (1e-15)
+    markers = plate.markers(ref, np.broadcast_to(translation, ref.shape), eroded, 1, 0.0)
+    np.testing.assert_allclose(markers.velocities / plate.scaling.velocity_to_fluid(1.0),
+                               np.broadcast_to(plate.to_fluid_axes(translation[None])[0],
+                                               markers.velocities.shape), rtol=1e-14)
+
+
+@pytest.mark.parametrize("ratio", RATIOS)
+def test_markers_at_rest_sit_within_second_order_of_their_cell_centres(ratio):
+    plate = plate_of(RATIOS[ratio], "3d")
+    ref = plate.body.reference_positions
+    markers = plate.markers(ref, np.zeros_like(ref), np.zeros(len(ref), bool), 1, 0.0)
+    dx, ds = plate.dx, plate.spacing
+    n = np.arange(plate.n_markers)
+    cells = plate.lattice.cells
+    k, column = n % cells, n // cells
+    i, j = column // 10, column % 10
+    centres = (np.column_stack([i, j, k]) + 0.5) * dx
+    # the overlap weights' centroid misses the centre by at most ds^2 / (4 dx) per axis
+    # (the two cut particle cells at a cell's ends); none for a whole ratio
+    bound = ds**2 / (4 * dx) if ratio != int(ratio) else 1e-14
+    assert np.abs(markers.positions - centres).max() <= bound
+    # a linear displacement field moves each marker by the field at its rest position
+    gradient = np.array([[0.01, 0.02, -0.01], [0.0, 0.005, 0.01], [0.03, -0.02, 0.0]])
+    displaced = ref + ref @ gradient.T
+    moved = plate.markers(displaced, np.zeros_like(ref), np.zeros(len(ref), bool), 1, 0.0)
+    np.testing.assert_allclose(moved.positions, markers.positions + markers.positions @
+                               gradient.T, rtol=0, atol=1e-15)
+
+
+def test_the_matching_lattice_gives_the_particles_themselves():
+    default, stated = plate_of(None), plate_of(5)
+    for plate in (default, stated):
+        assert plate.matching and plate.mapping is None
+        assert plate.n_markers == len(plate.free) == 50
+    ref = default.body.reference_positions
+    markers = default.markers(ref, ref, np.zeros(len(ref), bool), 1, 0.0)
+    np.testing.assert_array_equal(markers.positions[:, [0, 2]],
+                                  default.scaling.position_to_fluid(ref[default.free, :2]))
+
+
+@pytest.mark.parametrize("dimension", ["plane_strain", "3d"])
+def test_a_pocket_of_eroded_particles_moves_the_markers_to_the_new_surface(dimension):
+    plate = plate_of(12, dimension)  # 2.4 particles per cell
+    body, lattice = plate.body, plate.lattice
+    shape = body.shape if not plate.plane_strain else body.shape[:2]
+    index = np.arange(body.n_particles).reshape(shape)
+    eroded = np.zeros(body.n_particles, bool)
+    anchored = lattice.anchored
+    # a pocket: the top 4 particle layers of solid columns 5..9 (x), (and 5..9 in y); the
+    # top fluid cell (particles 9.6..12 of the thickness) loses all the particles it holds
+    # there, the one below (7.2..9.6) keeps the particles at 7.5 and 8.5
+    top = slice(anchored + 12 - 4, anchored + 12)
+    pocket = index[5:10, top] if plate.plane_strain else index[5:10, 5:10, top]
+    eroded[pocket.ravel()] = True
+    ref = body.reference_positions
+    markers = plate.markers(ref, np.zeros_like(ref), eroded, 1, 0.0, layers=1)
+    active = markers.active.astype(bool)
+    cells = lattice.cells
+    columns = active.reshape(-1, cells)
+    assert (columns.sum(axis=1) == 1).all()  # one marker per column forces the flow
+    # fluid columns 2 and 3 (x 4.8..9.6 particle spacings) lie over the pocket: their
+    # surface is the fourth cell
+    xcol = np.arange(plate.n_markers // cells) // (1 if plate.plane_strain else 10)
+    ycol = np.arange(plate.n_markers // cells) % (1 if plate.plane_strain else 10)
+    over = np.isin(xcol, [2, 3]) & (plate.plane_strain or np.isin(ycol, [2, 3]))
+    surface = np.argmax(columns, axis=1)
+    assert (surface[over] == cells - 2).all() and (surface[~over] == cells - 1).all()
+    # the pocket's surface marker sits at its intact particles' centroid, below the others
+    z = markers.positions[:, 2].reshape(-1, cells)
+    assert z[over, cells - 2].max() < z[~over, cells - 2].min()
+    # no eroded particle is loaded, and action = reaction
+    force = np.random.default_rng(3).normal(size=(plate.n_markers, 3))
+    if plate.plane_strain:
+        force[:, 1] = 0.0
+    force[~active] = 0.0  # the fluid does not force inactive markers
+    loads = plate.loads(force, markers)
+    assert not loads[eroded].any()
+    scaling = plate.scaling
+    marker_force = scaling.load_to_solid(force, markers.volumes) * \
+        (markers.volumes * scaling.length**3)[:, None]
+    particle_force = plate.to_fluid_axes(loads * plate.particle_volume[:, None])
+    np.testing.assert_allclose(particle_force.sum(axis=0), marker_force.sum(axis=0), rtol=0,
+                               atol=ROUND_OFF * np.abs(marker_force).sum())
+    # a fluid column eroded through switches its markers off: fluid column 0 (x 0..2.4
+    # spacings) holds the particles of solid columns 0 and 1
+    through = index[0:2, anchored:] if plate.plane_strain else index[0:2, 0:2, anchored:]
+    eroded[through.ravel()] = True
+    markers = plate.markers(ref, np.zeros_like(ref), eroded, 1, 0.0, layers=1)
+    assert not markers.active.reshape(-1, cells)[0].any()
+    assert markers.active.reshape(-1, cells)[1:].any(axis=1).all()
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"plate": {"solid_layers": 4}},
+     (r"\[plate\] solid_layers = 4: a solid spacing .* larger than the fluid cell .* "
+     r"expected solid_layers >= 5")),
+    ({"plate": {"solid_layers": 12}, "domain": {"lx": 0.25, "nx": 8}},
+     (r"\[domain\] lx = 0.25 is 19.2 solid spacings of 0.0130208 L0 .*expected a whole "
+     r"number; nearest lx whole in both fluid cells and solid spacings: 0.15625 or 0.3125 "
+     r"\(nx = 5 or 10\), or \[plate\] solid_layers = 10 or 15")),
+    ({"plate": {"solid_layers": 5}, "solid": {"horizon_ratio": 6.0}},
+     r"\[solid\] horizon_ratio = 6: the horizon .* is wider than the plate"),
+])
+def test_bad_solid_lattices_are_refused_with_one_line(change, message):
+    raw = raw_scene(None)
+    for section, values in change.items():
+        raw[section].update(values)
+    with pytest.raises(SceneError, match=message) as info:
+        scene_from_dict(raw)
+    assert "\n" not in str(info.value)
+
+
+def test_erosim_similar_names_the_solid_lattice(tmp_path, capsys):
+    import tomli_w
+
+    from coupler.cli import main
+
+    scene = tmp_path / "nonmatching.toml"
+    scene.write_text(tomli_w.dumps(raw_scene(12)))
+    assert main(["similar", str(scene), "--velocity", "0.03", "-o",
+                 str(tmp_path / "similar.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "solid lattice: 12 + 2 layers of 0.01302 L0, 2.4 per fluid cell (24 x 14)" in out
+    similar = tomllib.loads((tmp_path / "similar.toml").read_text())
+    assert similar["plate"]["solid_layers"] == 12  # the similar scene keeps the lattice
