@@ -356,12 +356,7 @@ def fuzz_solid(count: int, rng: np.random.Generator, budget: float, scratch: Pat
             while data[8:12] == struct.pack("<I", Kind.SAVE) and _save_escapes(data):
                 mutation, data = mutate(rng, template)
             then = then_for(rng, mutation)
-            try:
-                channel.sock.sendall(data)
-                if then == "close":
-                    channel.sock.shutdown(socket.SHUT_WR)
-            except OSError:
-                pass
+            _send(channel, data, then)
             answer, what = _answer(channel, TIMEOUT["solid"] + MARGIN)
             if answer == "frame" and then == "hold":
                 kind = what[0]  # type: ignore[index]
@@ -418,6 +413,17 @@ def fluid_templates(rng: np.random.Generator) -> list[Template]:
         [Template(Kind.STOP, b"", counted=False)]
 
 
+def _send(channel: SocketChannel, data: bytes, then: str) -> None:
+    """Put a mutated frame on the wire; ``then == "close"`` ends our side after it (a peer
+    that has gone already is part of the game)."""
+    try:
+        channel.sock.sendall(data)
+        if then == "close":
+            channel.sock.shutdown(socket.SHUT_WR)
+    except OSError:
+        pass
+
+
 def _serve_fluid_frame(tally: Tally, end: str, rng: np.random.Generator,
                        templates: list[Template], channel: SocketChannel,
                        proc: subprocess.Popen, log_path: Path) -> None:
@@ -425,12 +431,7 @@ def _serve_fluid_frame(tally: Tally, end: str, rng: np.random.Generator,
     template = templates[int(rng.integers(0, len(templates)))]
     mutation, data = mutate(rng, template)
     then = then_for(rng, mutation)
-    try:
-        channel.sock.sendall(data)
-        if then == "close":
-            channel.sock.shutdown(socket.SHUT_WR)
-    except OSError:
-        pass
+    _send(channel, data, then)
     answer, what = _answer(channel, TIMEOUT[end] + MARGIN)
     if answer == "silent":
         proc.kill()
