@@ -18,12 +18,17 @@ def tracked(*patterns: str) -> list[Path]:
     return [ROOT / p for p in out]
 
 
+# Names of files that live beside a developer's checkout but not in the repository (a physics
+# summary and the developers' shared folder); a clone has none of them. Spelled as patterns so
+# that this file does not cite them itself.
+OUTSIDE = (r"SPE[C]\.md", r"shared/doc[s]", r"\.\./share[d]")
+
+
 def test_nothing_cites_files_outside_the_repository():
-    for needle in ("SPEC.md", "shared/docs"):
-        found = subprocess.run(["git", "grep", "-n", "--cached", needle, "--", ".",
-                                ":!tests/test_repository.py"], cwd=ROOT,
+    for pattern in OUTSIDE:
+        found = subprocess.run(["git", "grep", "-n", "-E", "--cached", pattern], cwd=ROOT,
                                capture_output=True, text=True, check=False).stdout
-        assert found == "", f"{needle} is cited:\n{found}"
+        assert found == "", f"{pattern} is cited:\n{found}"
 
 
 def test_no_source_file_is_over_600_lines():
