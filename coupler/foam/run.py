@@ -309,7 +309,6 @@ def run_case(case_dir: Path, nranks: int = 1, stream: TextIO | None = sys.stdout
     from the latest one (``startFrom latestTime``).
     """
     case_dir = Path(case_dir)
-    prepare_mesh(case_dir)
     control = ParsedParameterFile(str(case_dir / "system" / "controlDict"))
     end_time = float(control["endTime"])
     if latest_time(case_dir) >= end_time - time_slack(end_time):
