@@ -43,6 +43,11 @@ def _raw() -> dict[str, Any]:
     return tomllib.loads((project_root() / SCENE).read_text())
 
 
+STABILITY_END = 20.0
+"""T0 of a stability-map run: long enough for every verdict (the slowest detected failure of the
+full maps stops at window 73, t ~ 7 T0); the quick bench only has fewer points."""
+
+
 def stiff_plate(end_time: float) -> dict[str, Any]:
     """coupled_laminar_shear.toml as it is (stiff, background-damped: quasi-static)."""
     raw = _raw()
@@ -162,8 +167,12 @@ def window_length(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
     window stability map."""
     windows = (1, 5, 20, 50) if quick else (1, 2, 5, 10, 20, 50, 100)
     end = 4.0 if quick else 20.0
+    # The soft plate is a stability map: its verdict needs the whole run (a growing plate cut
+    # at 4 T0 is neither failed nor stable; the growth watch stops these by window 45), so it
+    # runs STABILITY_END even in the quick bench. The stiff plate measures accuracy only.
     plates = (("stiff, damped (scene)", stiff_plate(end)),
-              ("soft, undamped (rho_f/rho_s = 1, C_a = 4)", soft_plate(end)))
+              ("soft, undamped (rho_f/rho_s = 1, C_a = 4)", soft_plate(STABILITY_END)))
+    ends = {name: float(raw["time"]["end_time"]) for name, raw in plates}
     points, speed = [], []
     for plate, base in plates:
         ref = None
@@ -212,15 +221,17 @@ def window_length(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
             charts.pareto_chart(ax, [dict(p, error=p[key], series=p["scheme"]) for p in pts],
                                 "series", "label",
                                 "cost [core-s per T0] (2 cores: fluid rank + solid)", name,
-                                f"{plate} plate, t = {end:g} T0\nwindow (labels: "
+                                f"{plate} plate, t = {ends[plate]:g} T0\nwindow (labels: "
                                 "fluid steps) against a window of 1 step, serial-explicit")
     charts.save(fig, out / "speed_window.png")
     fig, (ax,) = charts.figure(height=3.4, width=9.0)
     charts.stability_chart(ax, points, "window_steps", "row", "coupling window [fluid steps]",
-                           "", f"coupling window length and scheme, t = {end:g} T0")
+                           "", "coupling window length and scheme, t = "
+                           f"{end:g} T0 (stiff), {STABILITY_END:g} T0 (soft)")
     charts.save(fig, out / "stability_window.png")
     return {"case": f"coupled_laminar_shear.toml (stiff) and its soft, undamped plate "
-            f"(Phi2 = {SOFT_PHI2}, Re {SOFT_RE:g}), t = {end:g} T0", "points": points,
+            f"(Phi2 = {SOFT_PHI2}, Re {SOFT_RE:g}), t = {end:g} T0 (stiff), {STABILITY_END:g} T0 "
+            "(soft)", "points": points,
             "speed": speed}
 
 
@@ -229,7 +240,7 @@ def density_ratio(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any
     ratios = (0.1, 0.3, 1.0, 2.0, 5.0, 20.0) if quick else \
         (0.1, 0.2, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0)
     coefficients = (0.0, 4.0, 8.0) if quick else (0.0, 1.0, 2.0, 4.0, 8.0)
-    end = 6.0 if quick else 20.0
+    end = STABILITY_END  # a verdict needs the whole run, also in the quick bench
     points = []
     stiff = "C_a = 0, stiff damped\nplate (scene)"
     rows = [(f"C_a = {ca:g}", ca) for ca in coefficients] + [(stiff, 0.0)]
