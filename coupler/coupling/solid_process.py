@@ -79,16 +79,37 @@ def connect(case: Path, exchange: dict) -> Channel:
             time.sleep(0.05)
 
 
-def _state(solid: Solid, substeps: int, intact_before: np.ndarray) -> State:
+class BrokenBonds:
+    """The bonds that broke in a window, found without a pass over all bonds when none broke.
+
+    Keeps the intact flags of the last window that broke bonds; ``since_last`` compares with
+    them only when the solid's count of broken bonds moved (3.75 M bonds: ~10 ms a pass).
+    """
+
+    def __init__(self, solid: Solid) -> None:
+        self.solid = solid
+        self.intact = solid.bonds.intact.copy()
+        self.count = solid.bonds_broken
+
+    def since_last(self) -> np.ndarray:
+        """Indices of the bonds broken since the last call (ascending)."""
+        if self.solid.bonds_broken == self.count:
+            return np.zeros(0, dtype=np.int64)
+        now = self.solid.bonds.intact
+        broke = np.flatnonzero(self.intact & ~now)
+        self.intact, self.count = now, self.solid.bonds_broken
+        return broke
+
+
+def _state(solid: Solid, substeps: int, broke: np.ndarray) -> State:
     bonds = solid.bonds
-    broke = np.flatnonzero(intact_before & ~bonds.intact)
-    owner = bonds.owner()[broke]
+    owner = np.searchsorted(bonds.indptr, broke, side="right") - 1
     partner = bonds.partner[broke].astype(np.int64)
     # deformed bond vector: lattice offset (minimum image) plus the relative displacement
     vector = (bonds.bond[broke, :3].astype(float) * solid.material.spacing
               + solid.displacement[partner] - solid.displacement[owner])
     return State(solid.time, substeps, solid.positions, solid.velocity, solid.damage,
-                 solid.eroded, np.column_stack([owner, partner]), vector,
+                 solid.eroded, np.column_stack([owner.astype(np.int64), partner]), vector,
                  solid.kinetic_energy(), solid.strain_energy)
 
 
@@ -183,6 +204,7 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
     channel.max_payload = max(loads_payload_bytes(solid.n_particles), SAVE_PATH_BYTES)
     channel.send(Kind.HELLO, Hello(Hello.ROLE_SOLID, 1, solid.time, "peridynamics").encode())
     channel.expect(Kind.HELLO, Hello.decode)
+    broken = BrokenBonds(solid)
     while True:
         kind, payload = channel.receive()
         if kind == Kind.LOADS:
@@ -193,7 +215,6 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
             problem = loads_problem(loads, solid.n_particles, longest_window)
             if problem is not None:
                 channel.fail(problem)
-            intact = solid.bonds.intact.copy()
             try:
                 if loads.added_density is not None:
                     solid.set_added_density(loads.added_density)
@@ -201,7 +222,7 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
                 substeps = solid.advance(loads.duration)
             except (InstabilityError, ValueError) as exc:
                 channel.fail(str(exc))  # the channel says "solid: " before it
-            channel.send(Kind.STATE, _state(solid, substeps, intact).parts())
+            channel.send(Kind.STATE, _state(solid, substeps, broken.since_last()).parts())
         elif kind == Kind.SAVE:
             path = _save_path(channel, payload)
             problem = _save(solid, Path(path))
