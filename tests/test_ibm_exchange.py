@@ -18,6 +18,7 @@ from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 from coupler.coupling.fluid import FluidFinished, FluidPeer
 from coupler.exchange.protocol import Hello, Kind, Markers, PeerError, ProtocolError, encode_frame
 from coupler.foam.case import plate_markers, write_case
+from coupler.foam.records import IBM_TIMING_COLUMNS, read_ibm_timings
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam
@@ -92,6 +93,38 @@ def test_window_forces_average_the_steps_and_stop_writes(tmp_path):
     # STOP: the fluid writes the time it reached and ends with exit code 0.
     written = [p.name for p in tmp_path.iterdir() if p.name[0].isdigit() and p.name != "0"]
     assert written
+
+
+def test_the_force_record_times_the_fluid_waiting_for_the_coupler(tmp_path):
+    # The coupler holds back the markers of windows 1 and 3 for HOLD seconds: the option's
+    # master must have waited at least that long at those windows' first steps, and its wall
+    # clock must cover the wait; it exchanges only at window starts, and the parts it times
+    # lie within the step they are written with.
+    hold = 0.5
+    scene = coupled_scene(end_time=1.0)
+    write_case(scene, tmp_path)
+    with FluidPeer(tmp_path) as fluid:
+        fluid.start()
+        for window in range(4):
+            if window % 2:
+                time.sleep(hold)
+            fluid.send_markers(markers_for(scene))
+            fluid.receive_forces()
+        assert fluid.stop() == 0
+    rows = read_ibm_timings(tmp_path)
+    col = {name: k + 1 for k, name in enumerate(IBM_TIMING_COLUMNS)}
+    assert len(rows) > 4 * WINDOW  # STOP arrives at the 5th window's first step
+    wait, exchange = rows[:, col["wait_s"]], rows[:, col["exchange_s"]]
+    step = np.arange(len(rows))
+    starts = (step % WINDOW == 0) & (step <= 4 * WINDOW)
+    assert np.all(exchange[~starts] == 0) and np.all(rows[~starts, col["scatter_s"]] == 0)
+    assert np.all(exchange[starts] > 0) and np.all(wait <= exchange)
+    held, prompt = [WINDOW, 3 * WINDOW], [2 * WINDOW, 4 * WINDOW]
+    assert np.all(wait[held] >= hold) and np.all(wait[prompt] < hold)
+    step_wall = np.diff(rows[:, col["clock_s"]])
+    assert np.all(step_wall[held] >= hold)
+    parts = rows[:-1, col["predictor_s"]:].sum(axis=1) - wait[:-1]  # wait is within exchange
+    assert np.all(parts <= step_wall + 1e-6) and np.all(rows[:, col["predictor_s"]] > 0)
 
 
 def test_fluid_reaching_end_time_says_bye(tmp_path):

@@ -13,7 +13,7 @@ import pytest
 from coupler.channel import mean_pressure_gradient
 from coupler.foam.case import cell_centres, write_case
 from coupler.foam.fields import read_internal_field, read_scalar_entry
-from coupler.foam.records import read_ibm_forces
+from coupler.foam.records import read_ibm_forces, read_ibm_timings
 from coupler.foam.run import FoamError, run_case
 from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict
@@ -215,6 +215,10 @@ def test_a_continued_run_keeps_the_earlier_force_record(tmp_path):
     assert a.shape == b.shape
     np.testing.assert_allclose(b[:, 0], a[:, 0], rtol=1e-9)
     np.testing.assert_allclose(b[:, 1], a[:, 1], rtol=1e-5, atol=1e-7 * np.abs(a[:, 1]).max())
+    # the timing columns join alike; markers from a file: nothing exchanged or scattered
+    timing = read_ibm_timings(split)
+    np.testing.assert_array_equal(timing[:, 0], b[:, 0])
+    assert np.all(timing[:, 6:] == 0) and np.all(timing[:, 2] > 0)
     # the first run's log is kept and joined: the same dt-weighted mean pressure gradient
     assert (split / "log.pimpleFoam.until_0.5").exists()
     g_whole, _ = mean_pressure_gradient(whole, [0.0, 1.0])
@@ -238,3 +242,6 @@ def test_force_records_join_with_a_restart_from_an_earlier_time(tmp_path):
     np.testing.assert_array_equal(joined[:, 1], [1.0, 2.0, -2.5, -3.0, -3.5])
     with pytest.raises(FoamError, match="forces"):
         read_ibm_forces(tmp_path / "nothing")
+    # files without the timing columns (an option built before them) have no timings
+    with pytest.raises(FoamError, match="clock_s"):
+        read_ibm_timings(tmp_path)

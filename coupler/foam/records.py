@@ -7,6 +7,11 @@ earlier run wrote. Instead, each run leaves its record under its own name:
 - the immersed-boundary option writes ``postProcessing/<name>/forces_<t>.dat`` for a run that
   starts at t (``forces.dat`` from t = 0).
 
+The option's record has one row per call with active markers: the columns
+:data:`IBM_FORCE_COLUMNS`, then (files written since the option timed its parts) the master
+rank's wall clock, :data:`IBM_TIMING_COLUMNS`. :func:`read_ibm_forces` reads the first,
+:func:`read_ibm_timings` the second; files without the timing columns stay readable.
+
 :func:`join_continued` is the one rule that puts such pieces together: each piece holds from
 its start on, and replaces what earlier pieces hold after that start (a restart from an earlier
 checkpoint repeats those steps). Readers built on it: :func:`read_ibm_forces`,
@@ -25,11 +30,25 @@ import numpy as np
 from coupler.foam.errors import FoamError
 from coupler.foam.times import latest_time, time_slack
 
-__all__ = ["KEPT_LOG", "join_continued", "keep_earlier_log", "kept_log_path",
-           "pressure_gradient_per_step", "pressure_gradient_series", "read_ibm_forces",
-           "solver_logs"]
+__all__ = ["IBM_FORCE_COLUMNS", "IBM_TIMING_COLUMNS", "KEPT_LOG", "join_continued",
+           "keep_earlier_log", "kept_log_path", "pressure_gradient_per_step",
+           "pressure_gradient_series", "read_ibm_forces", "read_ibm_timings", "solver_logs"]
 
 KEPT_LOG = "log.{app}.until_{time}"  # an earlier run's log, its steps valid up to time
+
+#: the force record's columns: time [T0], the fluid's force on the body per unit density
+#: (non-dimensional), the largest no-slip residual |U_l - U_target| [U0], active markers
+IBM_FORCE_COLUMNS = ("time", "Fx", "Fy", "Fz", "residual", "active_markers")
+#: the timing columns that follow (master rank, wall clock, seconds): ``clock_s``, the start
+#: of the call that wrote the row since the option was built (one origin per run: it restarts
+#: in a continued run's file); then the seconds spent since the previous row in the
+#: predictor (u* without the IBM force), the stencil (positions, lattice check, delta
+#: stencils), the multidirect iterations (interpolate/spread, residual), the source (matrix
+#: products, reaction), the exchange with the coupler (FORCES out, MARKERS in, at window
+#: ends; includes ``wait_s``), waiting for the coupler's frame to begin, and the scatter of
+#: the markers to the other ranks (stepTimers.H of the option)
+IBM_TIMING_COLUMNS = ("clock_s", "predictor_s", "stencil_s", "iterations_s", "source_s",
+                      "exchange_s", "wait_s", "scatter_s")
 
 
 def join_continued(pieces: Sequence[tuple[float, np.ndarray]]) -> np.ndarray | None:
@@ -92,14 +111,8 @@ def solver_logs(case_dir: str | Path, app: str = "pimpleFoam") -> list[tuple[flo
     return logs
 
 
-def read_ibm_forces(case_dir: Path, name: str = "ibm") -> np.ndarray:
-    """The immersed-boundary option's per-step record, joined across continued runs.
-
-    Rows of ``postProcessing/<name>/forces.dat`` (a run from t = 0) and of every
-    ``forces_<startTime>.dat`` (a run continued from a written time): time, Fx, Fy, Fz (the
-    fluid's force on the body per unit density), the marker residual and the active markers.
-    FoamError if there is no record.
-    """
+def _ibm_records(case_dir: Path, name: str) -> tuple[Path, list[tuple[float, np.ndarray]]]:
+    """The option's record files: (start time, rows) each; FoamError if there is none."""
     folder = Path(case_dir) / "postProcessing" / name
     pieces = []
     for path in folder.glob("forces*.dat"):
@@ -110,9 +123,40 @@ def read_ibm_forces(case_dir: Path, name: str = "ibm") -> np.ndarray:
     if not pieces:
         raise FoamError(f"no forces*.dat in {folder}: was the immersed-boundary option "
                               "loaded?")
-    rows = join_continued(pieces)
+    return folder, pieces
+
+
+def read_ibm_forces(case_dir: Path, name: str = "ibm") -> np.ndarray:
+    """The immersed-boundary option's per-step record, joined across continued runs.
+
+    Rows of ``postProcessing/<name>/forces.dat`` (a run from t = 0) and of every
+    ``forces_<startTime>.dat`` (a run continued from a written time): the columns
+    :data:`IBM_FORCE_COLUMNS` (time, Fx, Fy, Fz: the fluid's force on the body per unit
+    density, the marker residual and the active markers). FoamError if there is no record.
+    """
+    folder, pieces = _ibm_records(case_dir, name)
+    width = len(IBM_FORCE_COLUMNS)
+    rows = join_continued([(start, block[:, :width]) for start, block in pieces])
     if rows is None:
         raise FoamError(f"{folder}: the forces files hold no rows yet")
+    return rows
+
+
+def read_ibm_timings(case_dir: Path, name: str = "ibm") -> np.ndarray:
+    """The option's wall-clock record, joined across continued runs like the forces.
+
+    Rows of time followed by :data:`IBM_TIMING_COLUMNS` (the master rank's wall clock, s),
+    from the files that have them (those of an option built before it timed its parts are
+    left out). FoamError if no file has them.
+    """
+    folder, pieces = _ibm_records(case_dir, name)
+    width = len(IBM_FORCE_COLUMNS) + len(IBM_TIMING_COLUMNS)
+    timed = [(start, np.hstack([block[:, :1], block[:, len(IBM_FORCE_COLUMNS):width]]))
+             for start, block in pieces if block.shape[1] >= width]
+    rows = join_continued(timed)
+    if rows is None:
+        raise FoamError(f"{folder}: no forces file with the timing columns "
+                        f"{', '.join(IBM_TIMING_COLUMNS)} (an option built before them?)")
     return rows
 
 

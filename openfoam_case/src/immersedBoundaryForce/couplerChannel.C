@@ -69,7 +69,8 @@ Foam::ibm::couplerChannel::couplerChannel(scalar timeout)
     usable_(true),
     maxPayload_(protocolMaxPayload),
     maxPayloadReason_("the protocol's limit"),
-    deadline_(0)
+    deadline_(0),
+    waited_(0)
 {}
 
 
@@ -156,9 +157,11 @@ uint32_t Foam::ibm::couplerChannel::receive(std::vector<char>& payload)
     // than it sends, times out like one that sends nothing
     deadline_ = now() + timeout_;
     const std::string frame("frame " + std::to_string(nReceived_ + 1));
+    const double waitStart = now();
     beginFrame();
     char header[headerSize];
     readExact(header, headerSize, ("header of " + frame).c_str());
+    waited_ += now() - waitStart;
     if (std::memcmp(header, magic, 4) != 0)
     {
         std::string got(header, 4);

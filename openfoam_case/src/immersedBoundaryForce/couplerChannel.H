@@ -101,6 +101,10 @@ protected:
         //- Seconds left before deadline_ (0 once it has passed)
         double timeLeft() const;
 
+        //- Seconds spent waiting for the first bytes of received frames
+        //  (their headers), since the last takeWaited()
+        double waited_;
+
         virtual void writeFrame(const char* header, const std::vector<char>& payload) = 0;
         virtual void readExact(char* buf, size_t n, const char* what) = 0;
         virtual void beginFrame() {}
@@ -129,6 +133,15 @@ public:
     uint64_t maxPayload() const
     {
         return maxPayload_;
+    }
+
+    //- Seconds this end waited for the headers of the frames received since
+    //  the last call (the peer busy or silent), and start counting again
+    double takeWaited()
+    {
+        const double seconds = waited_;
+        waited_ = 0;
+        return seconds;
     }
 
     //- The frame last received, for messages: "frame N from the coupler"

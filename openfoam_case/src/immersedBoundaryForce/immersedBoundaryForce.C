@@ -75,6 +75,8 @@ void Foam::fv::immersedBoundaryForce::constrain
     const label fieldi
 )
 {
+    ibm::stepTimers& timers = markers_.timers();
+    timers.startCall();
     markers_.beginStep();
 
     const label nM = markers_.size();
@@ -92,6 +94,7 @@ void Foam::fv::immersedBoundaryForce::constrain
     const scalar dt = mesh_.time().deltaTValue();
 
     // 1. predicted velocity without the IBM force (u* of 3.32)
+    double lap = ibm::stepTimers::now();
     vectorField Ustar;
     const volScalarField& p = mesh_.lookupObject<volScalarField>("p");
     if (exactPredictor_)
@@ -106,10 +109,13 @@ void Foam::fv::immersedBoundaryForce::constrain
         Ustar = (eqn.H()().primitiveField() - fvc::grad(p)().primitiveField())*rA;
     }
 
+    lap = timers.lap(ibm::stepTimers::predictor, lap);
+
     vectorField X(markers_.positions());
     stencil_.wrapPeriodic(X);
     stencil_.checkLattice(X, active);
     stencil_.build(X, active);
+    lap = timers.lap(ibm::stepTimers::stencil, lap);
 
     // 2. multidirect iterations (3.37-3.40): F_l = (U_l - U_l*)/dt, u* += dt f
     vectorField du(mesh_.nCells(), Zero);
@@ -141,6 +147,8 @@ void Foam::fv::immersedBoundaryForce::constrain
         }
     }
 
+    lap = timers.lap(ibm::stepTimers::iterations, lap);
+
     // 3. the source that makes the implicit predictor give u* + du exactly: A du / V
     //    (with the matrix's own coupling across cyclic and processor patches), and
     //    the row sums A 1 / V that weigh each marker's share of it
@@ -166,6 +174,7 @@ void Foam::fv::immersedBoundaryForce::constrain
     {
         force[l] = -dt*dVm[l]*cmptMultiply(Fm[l], rowSumAtMarker[l]);
     }
+    timers.lap(ibm::stepTimers::source, lap);
     const vector total(markers_.recordStep(force, residual, nActive));
     Info<< name_ << ": " << nActive << " markers, force on body " << total
         << ", no-slip residual " << residual << endl;

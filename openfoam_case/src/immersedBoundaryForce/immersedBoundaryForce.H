@@ -39,7 +39,9 @@ Description
     file buffers, see couplerChannel.H and PROTOCOL.md). Markers move with their
     velocity during a window. Window-averaged marker forces go back to the coupler;
     every step the total force and the no-slip residual are written to
-    postProcessing/<name>/forces.dat (ibm::markerWindow).
+    postProcessing/<name>/forces.dat (ibm::markerWindow), with the master's wall
+    seconds in each part of the option (ibm::stepTimers: predictor, stencil,
+    iterations, source, exchange, wait, scatter).
 
     MPI: every rank holds all markers; each interpolation is one combine-reduce of
     the marker array, each spreading is local, so a multidirect iteration costs one
@@ -82,6 +84,7 @@ Usage
 SourceFiles
     immersedBoundaryForce.C
     markerWindow.C      (markers, window sums, exchange, force record)
+    stepTimers.H        (wall-clock seconds of the option's parts)
     deltaStencil.C      (uniform lattice, stencils, interpolation, spreading)
     couplerChannel.C    (frames over a socket or file buffers)
     couplerMessages.C   (HELLO, MARKERS, FORCES payloads)

@@ -48,6 +48,7 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
     label stop = 0;
     if (Pstream::master())
     {
+        const double exchangeStart = stepTimers::now();
         if (withForces)
         {
             sendForces(false, t - dt);
@@ -61,7 +62,10 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
         {
             stop = 1;
         }
+        timers_.lap(stepTimers::exchange, exchangeStart);
+        timers_.add(stepTimers::wait, channel_->takeWaited());
     }
+    const double scatterStart = stepTimers::now();
     Pstream::scatter(stop);
     if (stop)
     {
@@ -74,6 +78,7 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
     {
         scatterMarkers();
     }
+    timers_.lap(stepTimers::scatter, scatterStart);
     windowStart_ = t - dt;
     stepInWindow_ = 0;
     windowForce_.setSize(X0_.size());
@@ -210,6 +215,7 @@ void Foam::ibm::markerWindow::connect(const dictionary& coupling)
                 std::string("expected HELLO from the coupler, received ") + kindName(kind)
             );
         }
+        channel_->takeWaited();  // the steps' record times the exchanges of windows only
     }
 }
 
@@ -232,7 +238,10 @@ void Foam::ibm::markerWindow::openForceFile()
         forceFile_.reset(new OFstream(dir/file));
         forceFile_()
             << "# time  Fx Fy Fz (force of the fluid on the body, per unit density)"
-            << "  residual max|U_l - U_target|  active_markers" << endl;
+            << "  residual max|U_l - U_target|  active_markers"
+            << "  clock_s (master's wall clock at this call)  predictor_s stencil_s"
+            << " iterations_s source_s exchange_s wait_s scatter_s (master's wall"
+            << " seconds since the previous line)" << endl;
     }
 }
 
@@ -282,10 +291,20 @@ Foam::vector Foam::ibm::markerWindow::recordStep
     const vector total(sum(stepForce_));
     if (Pstream::master())
     {
-        forceFile_()
-            << mesh_.time().value() << tab << total.x() << tab << total.y() << tab
-            << total.z() << tab << stepResidual_ << tab << nActive << endl;
+        OFstream& os = forceFile_();
+        os  << mesh_.time().value() << tab << total.x() << tab << total.y() << tab
+            << total.z() << tab << stepResidual_ << tab << nActive;
+        // the clock to the microsecond over a long run; the parts to 6 digits
+        const int digits = os.precision(15);
+        os  << tab << timers_.callClock();
+        os.precision(digits);
+        for (label p = 0; p < stepTimers::nParts; ++p)
+        {
+            os  << tab << timers_[stepTimers::part(p)];
+        }
+        os  << endl;
     }
+    timers_.clear();
     return total;
 }
 

@@ -24,9 +24,13 @@ Description
         run the master's FatalError aborts every rank (MPI_Abort);
       - the force record postProcessing/<name>/forces.dat, one line per call
         of the option with active markers: time, total force on the body,
-        no-slip residual, number of active markers. A continued run (start
-        time > 0) writes forces_<startTime>.dat instead, so that the earlier
-        run's record is kept.
+        no-slip residual, number of active markers, then the master's wall
+        clock: clock_s (the start of this call, seconds since the option was
+        built) and the seconds spent in each part of the option since the
+        previous line (stepTimers.H: predictor, stencil, iterations, source,
+        exchange, wait, scatter). A continued run (start time > 0) writes
+        forces_<startTime>.dat instead, so that the earlier run's record is
+        kept.
 
     A step is opened by beginStep() (the first call of a time step closes the
     previous one into the window sums and exchanges at window ends) and closed
@@ -44,6 +48,7 @@ SourceFiles
 #include "OFstream.H"
 #include "couplerChannel.H"
 #include "couplerMessages.H"
+#include "stepTimers.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -120,6 +125,9 @@ class markerWindow
 
         //- postProcessing/<name>/forces.dat (master only)
         autoPtr<OFstream> forceFile_;
+
+        //- Wall-clock seconds of the option's parts since the last record line
+        stepTimers timers_;
 
 
     // Private Member Functions
@@ -200,6 +208,12 @@ public:
 
 
         // Access
+
+            //- The timers of the option's parts, written with each record line
+            stepTimers& timers()
+            {
+                return timers_;
+            }
 
             //- Number of markers
             label size() const
