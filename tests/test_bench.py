@@ -153,3 +153,32 @@ def test_bench_subcommand_is_registered():
 
     args = build_parser().parse_args(["bench", "--quick", "-o", "x"])
     assert args.quick and args.output == "x"
+
+
+def test_cost_split_reads_the_option_timing_columns_of_a_known_record():
+    # A record of 2-step windows, 0.1 s per step: each part a different known time, the
+    # exchange (30 ms, 25 of them waiting) and the scatter (1 ms) at each window's first step.
+    from coupler.bench.cost import _option_split
+    from coupler.foam.records import IBM_TIMING_COLUMNS
+
+    n = 9
+    parts = {"predictor_s": 0.02, "stencil_s": 0.001, "iterations_s": 0.004, "source_s": 0.005}
+    rows = np.zeros((n, 1 + len(IBM_TIMING_COLUMNS)))
+    col = {name: k + 1 for k, name in enumerate(IBM_TIMING_COLUMNS)}
+    rows[:, 0] = 0.01 * np.arange(1, n + 1)
+    rows[:, col["clock_s"]] = 5.0 + 0.1 * np.arange(n)
+    for name, seconds in parts.items():
+        rows[:, col[name]] = seconds
+    starts = np.arange(n) % 2 == 0
+    rows[starts, col["exchange_s"]] = 0.03
+    rows[starts, col["wait_s"]] = 0.025
+    rows[starts, col["scatter_s"]] = 0.001
+    split = _option_split(rows, 2, 6)
+    assert split["step"] == pytest.approx(0.1)
+    assert split["predictor"] == pytest.approx(0.02)
+    assert split["forcing"] == pytest.approx(0.01)
+    assert split["iterations"] == pytest.approx(0.004)
+    assert split["waiting"] == pytest.approx(0.0125)
+    assert split["exchange"] == pytest.approx(0.0025)
+    assert split["scatter"] == pytest.approx(0.0005)
+    assert split["solver"] == pytest.approx(0.1 - 0.02 - 0.01 - 0.015 - 0.0005)

@@ -2,7 +2,8 @@
 
 One module per chart family: :mod:`.fluid` (resolution, multidirect iterations, Courant map,
 cells, MPI), :mod:`.coupling` (window length and scheme, density ratio), :mod:`.solid`
-(integrator and step fraction, horizon ratio, step and damping maps, particles);
+(integrator and step fraction, horizon ratio, step and damping maps, particles), :mod:`.cost`
+(a coupled fluid step against a bare one, and the split of a coupled window);
 :mod:`.analysis` holds the Pareto front, the power-law fit and the outcome classes,
 :mod:`.charts` the figures, :mod:`.report` the JSON, the scaling chart and the summary.
 """
@@ -25,7 +26,7 @@ __all__ = ["PARTS", "fit_power_law", "pareto_front", "recommend", "run_bench", "
 
 def _parts() -> list[tuple[str, Callable[..., dict[str, Any]], bool]]:
     """(name, function, needs a work folder) in the order they run."""
-    from . import coupling, fluid, solid
+    from . import cost, coupling, fluid, solid
 
     return [
         ("resolution", fluid.resolution, True),
@@ -40,12 +41,13 @@ def _parts() -> list[tuple[str, Callable[..., dict[str, Any]], bool]]:
         ("scaling_cells", fluid.cell_scaling, True),
         ("scaling_particles", solid.particle_scaling, False),
         ("scaling_mpi", fluid.mpi_ranks, True),
+        ("cost", cost.cost, True),
     ]
 
 
 PARTS = ("resolution", "multidirect", "window", "solid_step", "horizon", "stability_solid_step",
          "stability_damping", "stability_courant", "stability_density", "scaling_cells",
-         "scaling_particles", "scaling_mpi")
+         "scaling_particles", "scaling_mpi", "cost")
 
 
 def run_bench(output: Path, quick: bool = False, parts: list[str] | None = None,

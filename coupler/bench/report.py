@@ -171,6 +171,17 @@ def summary_markdown(results: dict[str, Any], meta: dict[str, Any]) -> str:
         lines += [f"| {row['ranks']} | {row['wall_s_per_step']:.3g} | "
                   f"{row['core_us_per_cell_step']:.3g} |" for row in r["rows"]]
         lines.append("")
+    if r := results.get("cost"):
+        lines += [(f"## cost: {r['mesh']} mesh, {r['cells']} cells, {r['ranks']} ranks, "
+                   f"{r['steps_timed']} steps timed after {r['steps_discarded']}"), "",
+                  "| configuration | core-us per cell-step | x bare | waiting [s per window] |",
+                  "|---|---|---|---|"]
+        for name, c in r["configurations"].items():
+            waiting = c.get("window_split_s", {}).get("waiting")
+            lines.append(f"| {name} | {c['core_us_per_cell_step']:.3g} | "
+                         f"{c['ratio_to_bare']:.3g} | "
+                         f"{'-' if waiting is None else f'{waiting:.3g}'} |")
+        lines.append("")
     rec = recommendations(results)
     if rec:
         lines += ["## recommended settings (cheapest measured setting reaching the target)", "",
