@@ -21,7 +21,7 @@ the solver's output for ``bare`` (both for ``option_file``, as a cross-check). T
 ``ExecutionTime`` (the master's CPU time, which leaves out the time it sleeps waiting for
 the coupler) is kept beside it. Cost: core-microseconds per cell and step, fluid ranks x wall
 seconds / (cells x steps); the ratio to ``bare`` is taken within a round, then the median
-over the rounds.
+over the rounds (every other round runs the configurations in reverse order).
 
 The coupled configurations split a window (mean over the timed windows, seconds per window):
 ``fluid_master`` from the option's timers (the parts add up to the fluid's window: the
@@ -245,16 +245,20 @@ def measure(mesh: str, work: Path, say: Say, ranks: int = 2, discard: int = 20,
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name in configurations}
     load = [os.getloadavg()[0]]
     for r in range(rounds):
-        for name in configurations:
+        # every other round in reverse order: a load that drifts over the run hits both ends
+        for name in configurations if r % 2 == 0 else configurations[::-1]:
             run = _run(base, name, work / f"{mesh}_{name}", ranks, discard, timed, work)
             shutil.rmtree(work / f"{mesh}_{name}", ignore_errors=True)
             runs[name].append(run)
-            bare = runs["bare"][r]["core_us_per_cell_step"]
-            run["ratio_to_bare"] = run["core_us_per_cell_step"] / bare
             say(f"cost {mesh}, round {r + 1}/{rounds}: {name}: "
                 f"{run['wall_s_per_step'] * 1e3:.1f} ms per step, "
-                f"{run['core_us_per_cell_step']:.2f} core-us per cell-step, "
-                f"{run['ratio_to_bare']:.2f} x bare (load average {run['load_average_after']:.2f})")
+                f"{run['core_us_per_cell_step']:.2f} core-us per cell-step "
+                f"(load average {run['load_average_after']:.2f})")
+        bare = runs["bare"][r]["core_us_per_cell_step"]
+        for name in configurations:
+            runs[name][r]["ratio_to_bare"] = runs[name][r]["core_us_per_cell_step"] / bare
+        say(f"cost {mesh}, round {r + 1}/{rounds}: x bare: " + ", ".join(
+            f"{name} {runs[name][r]['ratio_to_bare']:.2f}" for name in configurations))
         load.append(os.getloadavg()[0])
     configs = {}
     for name, rs in runs.items():
