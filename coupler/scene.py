@@ -123,6 +123,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "markers": Key(str, "file", "where the markers come from: 'file' (a rigid or translating "
                        "plate written with the case) or 'coupler' (each coupling window)",
                        choices=("file", "coupler")),
+        "interface_offset": Key(_NUM, 0.0, "shift of the surface markers (those the fluid sees) "
+                                "into the plate (-z), in fluid cell widths: 0 leaves them at the "
+                                "centres of the plate's top cells (half a cell below its top face "
+                                "h_p), > 0 moves them deeper (the thesis's retraction, 3.3.2), "
+                                "< 0 towards the fluid (docs/physics.md, 'The effective wall'); "
+                                "rigid and coupled plates",
+                                lambda v: -1 < v < 1, "in (-1, 1) (less than one cell)"),
     },
     "units": {
         "length": Key(_NUM, 0.1, "L0 [m]: the length scale (channel height; thesis 0.1)",

@@ -42,6 +42,10 @@ def test_non_uniform_grid_is_refused_with_a_fix():
         ({"flow": {"initial": "turbulent"}}, r"\[flow\] initial = 'turbulent'"),
         ({"solver": {"pressure_solver": True}}, r"\[solver\] pressure_solver = True"),
         ({"flow": {"initial": "state"}}, r"initial_state"),
+        ({"plate": {"interface_offset": 1.0}},
+         r"\[plate\] interface_offset = 1.0: expected in \(-1, 1\)"),
+        ({"plate": {"interface_offset": -1.5}}, r"\[plate\] interface_offset = -1.5"),
+        ({"plate": {"interface_offset": "dx/3"}}, r"\[plate\] interface_offset = 'dx/3'"),
     ],
 )
 def test_bad_scene_keys_are_named(raw, pattern):

@@ -8,7 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupler.foam.fields import FoamFileError, read_internal_field, read_scalar_entry
+from coupler.foam.fields import (
+    FoamFileError,
+    read_internal_field,
+    read_patch_field,
+    read_scalar_entry,
+)
 from coupler.foam.times import time_directories
 
 HEADER = """/*--------------------------------*- C++ -*----------------------------------*\\
@@ -114,3 +119,43 @@ def test_scalar_entry_and_time_directories(tmp_path: Path) -> None:
     for name in ("0", "0.5", "10", "1e-05", "constant", "system", "processor0"):
         (tmp_path / name).mkdir()
     assert [t for t, _ in time_directories(tmp_path)] == [0.0, 1e-05, 0.5, 10.0]
+
+
+def test_a_patch_value_is_read_from_the_boundary_field(tmp_path):
+    # as the wallShearStress function object writes it: internal field zero, values on walls
+    text = HEADER.format(fmt="ascii", cls="volVectorField", obj="wallShearStress") + """
+internalField   uniform (0 0 0);
+
+boundaryField
+{
+    bottomWall
+    {
+        type            calculated;
+        value           nonuniform List<vector>
+3
+(
+(-1e-4 0 0)
+(-2e-4 0 0)
+(-3e-4 1e-12 0)
+)
+;
+    }
+    topWall
+    {
+        type            calculated;
+        value           uniform (-0.29 0 0);
+    }
+    sides { type cyclic; }
+}
+"""
+    path = tmp_path / "wallShearStress"
+    path.write_text(text)
+    bottom = read_patch_field(path, "bottomWall", 3)
+    np.testing.assert_array_equal(bottom[:, 0], [-1e-4, -2e-4, -3e-4])
+    np.testing.assert_array_equal(read_patch_field(path, "topWall", 2), [[-0.29, 0, 0]] * 2)
+    with pytest.raises(FoamFileError, match="no patch 'wall'"):
+        read_patch_field(path, "wall")
+    with pytest.raises(FoamFileError, match="patch 'sides' has no 'value'"):
+        read_patch_field(path, "sides")
+    with pytest.raises(FoamFileError, match="3 values but the mesh has 4 faces"):
+        read_patch_field(path, "bottomWall", 4)

@@ -40,6 +40,7 @@ class Plate:
     fluid_y: float  # fluid y of the markers of a plane-strain plate (mid-cell)
     dx: float  # the fluid's cell size, non-dimensional
     lattice: PlateLattice | None = None
+    interface_offset: float = 0.0  # surface markers moved down (into the plate), in dx
     mapping: MarkerMapping | None = field(default=None, repr=False)
     _eroded: np.ndarray | None = field(default=None, repr=False)
 
@@ -125,8 +126,9 @@ class Plate:
         """Markers (fluid units) from the solid's particle state (SI).
 
         One marker per fluid cell of the plate, at the weighted mean of the intact particles
-        around it and moving with their weighted mean velocity (matching lattice: every free
-        particle is a marker); those not at the surface (``layers``; None: all at intact
+        around it (those of the surface the fluid sees moved down by ``[plate]
+        interface_offset`` fluid cells, as the rigid plate's top layer) and moving with their weighted mean velocity (matching lattice: every
+        free particle is a marker); those not at the surface (``layers``; None: all at intact
         particles) are switched off.
         """
         self._eroded = np.array(eroded, bool)
@@ -139,6 +141,8 @@ class Plate:
         x = self.scaling.position_to_fluid(self.to_fluid_axes(positions))
         if self.plane_strain:
             x[:, 1] = self.fluid_y
+        if self.interface_offset:  # [plate] interface_offset: the surface's markers, down
+            x[self.active_markers(eroded, 1), 2] -= self.interface_offset * self.dx
         v = self.scaling.velocity_to_fluid(self.to_fluid_axes(velocities))
         volume = self.scaling.volume_to_fluid(self.material.particle_volume)
         if self.plane_strain or not self.matching:  # a marker fills its fluid cell
@@ -210,4 +214,5 @@ def plate_from_scene(scene: Scene) -> Plate:
                         origin=(0.5 * spacing, 0.5 * spacing, origin_z))
     mapping = None if lattice.matching else MarkerMapping(lattice)
     return Plate(body, material, scaling, plane_strain, fluid_y=0.5 * d["ly"], dx=dx,
-                 lattice=lattice, mapping=mapping)
+                 lattice=lattice, mapping=mapping,
+                 interface_offset=float(scene["plate"]["interface_offset"]))

@@ -59,7 +59,7 @@ CASE_INFO = "erosim_case.json"
 #: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
 OWNED_ENTRIES: dict[str, list[str]] = {
     "system/controlDict": ["endTime", "deltaT", "writeControl", "writeInterval", "purgeWrite",
-                           "maxCo", "maxDeltaT", "libs"],
+                           "maxCo", "maxDeltaT", "libs", "functions.wallShearStress"],
     "system/blockMeshDict": ["vertices", "blocks"],
     "system/fvSolution": ["solvers.p", "solvers.pFinal.tolerance", "solvers.U.tolerance",
                           "PIMPLE.nOuterCorrectors", "PIMPLE.nCorrectors"],
@@ -71,6 +71,11 @@ OWNED_ENTRIES: dict[str, list[str]] = {
 }
 _TEMPLATE_FILES = [*OWNED_ENTRIES, "system/fvSchemes", "constant/turbulenceProperties"]
 MARKER_FILE = "constant/ibmMarkers"
+#: OpenFOAM's wall shear stress on both walls, computed and written at the written times only
+#: (no cost between them): ``<time>/wallShearStress``, read by :mod:`coupler.channel.budget`.
+WALL_SHEAR_STRESS = {"type": "wallShearStress", "libs": ['"libfieldFunctionObjects.so"'],
+                     "patches": ["bottomWall", "topWall"], "executeControl": "writeTime",
+                     "writeControl": "writeTime", "log": "false"}
 IBM_LIBRARY = "libimmersedBoundaryForce.so"
 _DELETE = object()  # an owned entry that must not be there
 
@@ -120,20 +125,26 @@ def plate_top(scene: Scene) -> float:
     return p["height"] if p["enabled"] else 0.0
 
 
-def plate_markers(scene: Scene) -> Markers:
+def plate_markers(scene: Scene, layers: int | None = None) -> Markers:
     """Markers of a rigid plate: one per particle of the solid lattice in 0 <= z <= h_p.
 
     The particles sit at the centres of the cells that the plate fills (as in the thesis: the
-    solid lattice has the fluid's spacing), each with the volume dx^3.
+    solid lattice has the fluid's spacing), each with the volume dx^3; the top layer's (the
+    surface the fluid sees) moved down by ``[plate] interface_offset`` cell widths, as a
+    coupled plate's surface markers. ``layers``: only the top ``layers`` marker layers
+    force the flow (the others are written inactive), as a coupled plate at rest forces its
+    ``[coupling] marker_layers``; None (the rigid plate of a scene): every layer.
     """
     d, p = scene["domain"], scene["plate"]
     dx = scene.cell_size
-    layers = round(p["height"] / dx)
-    k, j, i = np.meshgrid(np.arange(layers), np.arange(d["ny"]), np.arange(d["nx"]),
+    n_layers = round(p["height"] / dx)
+    k, j, i = np.meshgrid(np.arange(n_layers), np.arange(d["ny"]), np.arange(d["nx"]),
                           indexing="ij")
+    surface = k.ravel() == n_layers - 1
     positions = np.column_stack([(i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx,
-                                 (k.ravel() + 0.5) * dx])
-    return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3)
+                                 (k.ravel() + 0.5 - p["interface_offset"] * surface) * dx])
+    active = np.ones(k.size) if not layers else (k.ravel() >= n_layers - layers)
+    return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3, active)
 
 
 def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
@@ -245,6 +256,8 @@ def _get(d: Any, dotted: str) -> Any:
 def _set(d: Any, dotted: str, value: Any) -> None:
     *head, last = dotted.split(".")
     for part in head:
+        if part not in d:
+            d[part] = {}
         d = d[part]
     d[last] = value
 
@@ -292,7 +305,7 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
         "system/controlDict": {
             "endTime": t["end_time"], "deltaT": t["initial_dt"], **write,
             "purgeWrite": t["purge_write"], "maxCo": t["max_courant"], "maxDeltaT": t["max_dt"],
-            "libs": libs,
+            "libs": libs, "functions.wallShearStress": WALL_SHEAR_STRESS,
         },
         "system/topoSetDict": {"actions": _topo_actions(fluid_box)},
         "system/blockMeshDict": {

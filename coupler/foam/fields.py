@@ -35,6 +35,7 @@ import numpy as np
 __all__ = [
     "FoamFileError",
     "read_internal_field",
+    "read_patch_field",
     "read_scalar_entry",
 ]
 
@@ -117,25 +118,31 @@ def read_internal_field(path: str | Path, n_cells: int | None = None) -> np.ndar
     entry = _INTERNAL_FIELD.search(data)
     if entry is None:
         raise FoamFileError(f"{path}: no 'internalField' entry")
+    return _entry_values(data, entry, path, "internalField", n_cells)
+
+
+def _entry_values(data: bytes, entry: re.Match, path: Path, what: str,
+                  n_values: int | None) -> np.ndarray:
+    """The values of an entry whose ``uniform``/``nonuniform`` keyword ``entry`` matched."""
     end = data.find(b";", entry.end())
     if end < 0:
-        raise FoamFileError(f"{path}: 'internalField' is not terminated by ';'")
+        raise FoamFileError(f"{path}: '{what}' is not terminated by ';'")
 
     if entry.group(1) == b"uniform":
-        value = _parse_numbers(data[entry.end() : end], path, "uniform internalField")
+        value = _parse_numbers(data[entry.end() : end], path, f"uniform {what}")
         if value.size not in _COMPONENTS.values():
             raise FoamFileError(
-                f"{path}: uniform internalField has {value.size} components, "
+                f"{path}: uniform {what} has {value.size} components, "
                 f"expected one of {sorted(_COMPONENTS.values())}"
             )
         row = value if value.size > 1 else value.reshape(())
-        count = 1 if n_cells is None else n_cells
+        count = 1 if n_values is None else n_values
         return np.broadcast_to(row, (count, *row.shape)).copy()
 
     header = _LIST_HEADER.match(data, entry.end())
     if header is None:
         raise FoamFileError(
-            f"{path}: expected 'nonuniform List<type> N (' after internalField "
+            f"{path}: expected 'nonuniform List<type> N (' after {what} "
             f"(got {data[entry.end() : entry.end() + 40]!r})"
         )
     type_name = header.group(1).decode()
@@ -143,25 +150,57 @@ def read_internal_field(path: str | Path, n_cells: int | None = None) -> np.ndar
         raise FoamFileError(f"{path}: unsupported list type List<{type_name}>")
     components = _COMPONENTS[type_name]
     count = int(header.group(2))
-    if n_cells is not None and count != n_cells:
+    if n_values is not None and count != n_values:
         raise FoamFileError(
-            f"{path}: internalField has {count} values but the mesh has {n_cells} cells"
+            f"{path}: {what} has {count} values but the mesh has {n_values} "
+            f"{'cells' if what == 'internalField' else 'faces there'}"
         )
 
     body = data[header.end() : end]
     if not body.rstrip().endswith(b")"):
         raise FoamFileError(
-            f"{path}: internalField list of {count} values is not closed by ')' and ';'"
+            f"{path}: {what} list of {count} values is not closed by ')' and ';'"
         )
-    values = _parse_numbers(body, path, "internalField list")
+    values = _parse_numbers(body, path, f"{what} list")
     if values.size != count * components:
         raise FoamFileError(
-            f"{path}: internalField declares {count} {type_name} values "
+            f"{path}: {what} declares {count} {type_name} values "
             f"({count * components} numbers) but holds {values.size} numbers"
         )
     if components == 1:
         return values
     return values.reshape(count, components)
+
+
+def read_patch_field(path: str | Path, patch: str, n_faces: int | None = None) -> np.ndarray:
+    """Read the ``value`` of one patch in the ``boundaryField`` of an ASCII field file.
+
+    For fields that live on the walls, such as the ``wallShearStress`` that OpenFOAM's function
+    object of that name writes (its internal field is zero). ``n_faces``: the expected number
+    of faces (a ``uniform`` value is broadcast to it). Shapes as :func:`read_internal_field`.
+
+    Raises
+    ------
+    FoamFileError
+        If the file is missing or binary, or has no such patch or no ``value`` in it.
+    """
+    path = _resolve(Path(path))
+    data = _read_bytes(path)
+    file_format = _FORMAT.search(data, 0, 4096)
+    if file_format is not None and file_format.group(1) != b"ascii":
+        raise FoamFileError(f"{path}: format {file_format.group(1).decode()} is not supported")
+    boundary = re.search(rb"^\s*boundaryField\b", data, re.MULTILINE)
+    block = None if boundary is None else re.compile(
+        rb"^\s*" + re.escape(patch.encode()) + rb"\s*\{", re.MULTILINE).search(
+        data, boundary.end())
+    if block is None:
+        raise FoamFileError(f"{path}: no patch '{patch}' in boundaryField")
+    close = data.find(b"}", block.end())
+    entry = re.compile(rb"^\s*value\s+(nonuniform|uniform)\b", re.MULTILINE).search(
+        data, block.end(), close if close > 0 else len(data))
+    if entry is None:
+        raise FoamFileError(f"{path}: patch '{patch}' has no 'value' entry")
+    return _entry_values(data, entry, path, f"value of patch {patch}", n_faces)
 
 
 def read_scalar_entry(path: str | Path, key: str) -> float:

@@ -1,0 +1,185 @@
+"""The x-momentum budget of a channel over an immersed-boundary plate, and where it goes.
+
+The box of a plate case is the plate's cells (0 <= z <= h_p) and the fluid above them. Three
+things act on the fluid's streamwise momentum:
+
+- the driving pressure gradient G, a body force on the **fluid outside the plate only**: the
+  case selects ``meanVelocityForce`` on the cell zone ``fluid``, the cells above the plate's
+  top face h_p (``coupler.foam.case``), and holds the bulk velocity there;
+- the immersed-boundary force, a body force the option spreads inside the box within 1.5 cells
+  of every active marker (the Roma kernel's support), so partly into the fluid above h_p and
+  into the cells below the markers; its total is minus the force on the plate F_plate that the
+  option records (``postProcessing/ibm/forces.dat``);
+- the two no-slip walls of the box, the top wall and the bottom wall under the plate.
+
+So in a steady state (or averaged over a statistically steady run) the box's momentum balance
+is
+
+    G V_fluid = F_plate + tau_top A + tau_bottom A,     V_fluid = A (lz - h_p),  A = lx ly,
+
+with V_fluid the volume on which G acts, not the whole box: the fluid inside the plate is not
+driven; what it carries comes from above and leaves through the markers or through the bottom
+wall under the plate (tau_bottom, the leak of a plate that does not force all of its cells).
+The wall stresses are OpenFOAM's own (the ``wallShearStress`` function object the case writer
+adds, written at every written time), as the solver applies them: nu times the wall-normal
+gradient through the first cell. :func:`momentum_balance` closes this at one written time;
+the storage term d/dt of the box's momentum is left out, so it applies to steady runs.
+
+Inside the plate, :func:`plate_layers` gives per cell layer the plane-mean velocity, its rms
+about that mean, and (for a steady flow without mean wall-normal velocity, as the laminar
+plate) the x-force per unit volume the immersed boundary gives the layer, from the layer's
+plane-mean balance f_k = -(G_k + nu d2<u>/dz2) discretised as the solver does (central
+differences, a wall half a cell below the first centre). The split of F_plate by *marker*
+layer needs the force of every marker: the option sends those to the coupler in coupled runs
+and records only their total for a rigid plate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from coupler.channel.errors import StatsError
+from coupler.channel.geometry import load_channel_geometry
+from coupler.foam.fields import read_internal_field, read_patch_field, read_scalar_entry
+from coupler.foam.records import read_ibm_forces
+from coupler.foam.times import same_time, time_directories, time_directory
+
+__all__ = ["MomentumBalance", "PlateLayers", "momentum_balance", "plate_layers",
+           "wall_shear_stresses"]
+
+#: OpenFOAM's patch names of the box's walls.
+WALL_PATCHES = ("bottomWall", "topWall")
+
+
+@dataclass(frozen=True)
+class MomentumBalance:
+    """The terms of G V_fluid = F_plate + (tau_top + tau_bottom) A at one time (non-dimensional,
+    per unit fluid density; stresses positive when the fluid drags the wall downstream)."""
+
+    time: float
+    gradient: float  # G, the driving pressure gradient on the fluid outside the plate
+    fluid_volume: float  # V_fluid = A (lz - h_p)
+    area: float  # A = lx ly
+    plate_force: float  # F_plate, the x-force of the fluid on the markers
+    top_stress: float  # tau_top, OpenFOAM's wall shear stress, area mean
+    bottom_stress: float  # tau_bottom, under the plate
+
+    @property
+    def driving(self) -> float:
+        """G V_fluid."""
+        return self.gradient * self.fluid_volume
+
+    @property
+    def imbalance(self) -> float:
+        """(F_plate + tau_top A + tau_bottom A - G V_fluid) / (G V_fluid)."""
+        held = self.plate_force + (self.top_stress + self.bottom_stress) * self.area
+        return (held - self.driving) / self.driving
+
+    @property
+    def plate_stress(self) -> float:
+        """F_plate / A: the markers' share of the lower boundary's stress."""
+        return self.plate_force / self.area
+
+    @property
+    def lower_stress(self) -> float:
+        """(F_plate + tau_bottom A) / A: all that holds the fluid back below it, the stress to
+        compare with a rigid wall's (the bottom wall's share is the leak through the plate)."""
+        return self.plate_stress + self.bottom_stress
+
+    @property
+    def bottom_share(self) -> float:
+        """tau_bottom A / (F_plate + tau_bottom A): the part of the lower boundary's stress
+        that goes through the plate to the bottom wall."""
+        return self.bottom_stress / self.lower_stress
+
+
+def _time_folder(case: Path, time: float | None) -> tuple[float, Path]:
+    times = time_directories(case)
+    if not times:
+        raise StatsError(f"{case}: no written time")
+    if time is None:
+        return times[-1]
+    folder = time_directory(case, time)
+    if folder is None:
+        raise StatsError(f"{case}: no written time {time:g} (latest {times[-1][0]:g})")
+    return float(folder.name), folder
+
+
+def wall_shear_stresses(case: str | Path, time: float | None = None) -> dict[str, float]:
+    """Area-mean streamwise wall shear stress of each wall at a written time (default: the
+    latest), from OpenFOAM's ``wallShearStress`` field: the drag of the fluid on the wall,
+    positive downstream (OpenFOAM writes the stress of the wall on the fluid, -tau here).
+
+    Raises
+    ------
+    StatsError
+        If the case has no such time; FoamFileError if the field was not written there (a
+        case written before the writer added the function object: rewrite it).
+    """
+    case = Path(case)
+    _, folder = _time_folder(case, time)
+    stresses = {}
+    for patch in WALL_PATCHES:
+        values = read_patch_field(folder / "wallShearStress", patch)
+        stresses[patch] = -float(np.mean(np.atleast_2d(values)[:, 0]))  # uniform faces
+    return stresses
+
+
+def momentum_balance(case: str | Path, time: float | None = None) -> MomentumBalance:
+    """The box's x-momentum balance of a plate case at a written time (default: the latest).
+
+    G from ``<time>/uniform/momentumSourceProperties``, F_plate from the option's record at
+    that time, the wall stresses from :func:`wall_shear_stresses`.
+    """
+    case = Path(case)
+    t, folder = _time_folder(case, time)
+    g = load_channel_geometry(case)
+    gradient = read_scalar_entry(folder / "uniform" / "momentumSourceProperties", "gradient")
+    forces = read_ibm_forces(case)
+    row = [i for i, ft in enumerate(forces[:, 0]) if same_time(ft, t)]
+    if not row:
+        raise StatsError(f"{case}: the option's force record has no step at t = {t:g}")
+    stress = wall_shear_stresses(case, t)
+    area = g.lx * g.ly
+    return MomentumBalance(t, gradient, area * (g.top_z - g.bottom_z), area,
+                           float(forces[row[-1], 1]), stress["topWall"], stress["bottomWall"])
+
+
+@dataclass(frozen=True)
+class PlateLayers:
+    """Per cell layer of the box (k = 0 at the bottom wall), at one written time.
+
+    ``mean`` and ``rms`` are (nz, 3): the plane mean of each velocity component and the rms
+    about it; ``force`` (nz,) the steady layer budget's immersed-boundary x-force per unit
+    volume on the fluid (negative where it holds the fluid back); ``plate_layers`` the cell
+    layers inside the plate (k < plate_layers).
+    """
+
+    time: float
+    z: np.ndarray
+    mean: np.ndarray
+    rms: np.ndarray
+    force: np.ndarray
+    plate_layers: int
+
+
+def plate_layers(case: str | Path, time: float | None = None) -> PlateLayers:
+    """The velocity and the immersed-boundary force per cell layer at a written time (default:
+    the latest), inside the plate and above it."""
+    case = Path(case)
+    t, folder = _time_folder(case, time)
+    g = load_channel_geometry(case)
+    u = read_internal_field(folder / "U", g.n_cells).reshape(g.nz, g.ny * g.nx, 3)
+    mean = u.mean(axis=1)
+    rms = np.sqrt(((u - mean[:, None, :]) ** 2).mean(axis=1))
+    inside = round(g.bottom_z / g.dx)
+    gradient = read_scalar_entry(folder / "uniform" / "momentumSourceProperties", "gradient")
+    ux = mean[:, 0]
+    # face gradients: the walls half a cell beyond the first and last centres (u = 0 there)
+    faces = np.concatenate([[ux[0] / (0.5 * g.dx)], np.diff(ux) / g.dx, [-ux[-1] / (0.5 * g.dx)]])
+    viscous = g.nu * np.diff(faces) / g.dx
+    driving = np.where(np.arange(g.nz) >= inside, gradient, 0.0)
+    return PlateLayers(t, g.z, mean, rms, -(driving + viscous), inside)
