@@ -252,6 +252,8 @@ def test_mkm_comparison_measures_relative_deviation(tmp_path: Path) -> None:
     assert top["u_plus_max_rel_dev"] == pytest.approx(0.03, rel=1e-9)
     assert bottom["n_points"] == int(np.sum(stats.walls["bottom"].z_plus <= 30))
     assert result["u_plus_max_rel_dev_mean"] == pytest.approx(0.015, rel=1e-9)
+    # The log-law channel's G is not recorded: no momentum balance's wall units.
+    assert math.isnan(bottom["u_plus_max_rel_dev_balance"])
     # MKM's u_rms+ peak (about 2.6 near z+ = 15) sampled at dx+ = 5.6 and refined by a
     # parabola: the sampling costs at most about 2% (curvature of the peak times dx+^2).
     assert 2.5 < result["reference_u_rms_plus_peak"] < 2.7
@@ -363,3 +365,27 @@ def test_wall_profile_in_the_units_of_another_wall_stress(tmp_path: Path) -> Non
     np.testing.assert_allclose(rescaled.u_plus, 0.5 * wall.u_plus, rtol=ROUND_OFF)
     np.testing.assert_allclose(rescaled.z_plus, 2.0 * wall.z_plus, rtol=ROUND_OFF)
     assert rescaled.tau_w_first_cell == pytest.approx(wall.tau_w_first_cell, rel=ROUND_OFF)
+
+
+def test_mkm_comparison_in_the_momentum_balances_wall_units(tmp_path: Path) -> None:
+    # A wall whose profile is MKM's in the balance's wall units (u_tau_G = sqrt(G h)) while the
+    # wall fit gives a u_tau 11 % higher (the rigid benchmark's ratio): the balance's deviation
+    # is zero, the fit's is what u+ scaled by 1/1.11 and z+ by 1.11 makes of MKM.
+    case, _ = log_law_channel(tmp_path)
+    stats = compute_statistics(case.root)
+    mkm = load_mkm_chan180()
+    wall = stats.walls["bottom"]
+    u_tau_g = wall.u_tau / 1.11
+    z_plus_g = wall.z_plus / 1.11
+    u_plus_g = np.interp(z_plus_g, mkm.z_plus, mkm.u_plus)
+    stats.walls = {name: dataclasses.replace(
+        stats.walls[name], u_plus=u_plus_g / 1.11, u_tau_pressure_gradient=u_tau_g)
+        for name in ("bottom", "top")}
+    stats.both_walls = dataclasses.replace(stats.walls["bottom"], name=stats.both_walls.name)
+    result = compare_with_mkm(stats)["walls"]["bottom"]
+    assert result["u_plus_max_rel_dev_balance"] == pytest.approx(0.0, abs=1e-9)
+    mask = wall.z_plus <= 30
+    fit = np.abs(u_plus_g[mask] / 1.11 / np.interp(wall.z_plus[mask], mkm.z_plus, mkm.u_plus)
+                 - 1).max()
+    assert result["u_plus_max_rel_dev"] == pytest.approx(fit, rel=1e-9)
+    assert result["u_plus_max_rel_dev"] > 0.05

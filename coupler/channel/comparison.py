@@ -4,10 +4,17 @@ Per wall (bottom, top and the two folded), in wall units: the largest relative d
 u+ from MKM's U+ over the cells with z+ up to a limit (MKM interpolated linearly at the
 case's z+), and the peak of u_rms+ (refined by a parabola through the largest cell value and
 its neighbours) with its relative deviation from MKM's peak.
+
+Wall units need a u_tau, and a channel has two: the wall fit's (``u_tau``, the second-order
+wall gradient of the mean profile, what the README quotes) and the momentum balance's
+(``u_tau_pressure_gradient`` = sqrt(G h), free of any fit, and what OpenFOAM's first-cell
+stress agrees with; 11 % lower than the fit's on the rigid benchmark). The u+ deviation is
+given with each: ``u_plus_max_rel_dev`` (fit) and ``u_plus_max_rel_dev_balance``.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -30,19 +37,32 @@ def _peak(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     return float(x[i]), float(y[i])
 
 
+def _u_plus_deviation(z_plus: np.ndarray, u_plus: np.ndarray, reference: MKMReference,
+                      z_plus_max: float) -> tuple[int, float, float]:
+    """(points, largest |u+ - U+_MKM| / U+_MKM, its z+) over z+ <= z_plus_max."""
+    mask = (z_plus <= z_plus_max) & (z_plus <= reference.z_plus[-1])
+    if not mask.any():
+        return 0, float("nan"), float("nan")
+    expected = np.interp(z_plus[mask], reference.z_plus, reference.u_plus)
+    deviation = np.abs(u_plus[mask] - expected) / expected
+    worst = int(np.argmax(deviation))
+    return int(mask.sum()), float(deviation[worst]), float(z_plus[mask][worst])
+
+
 def _compare_wall(wall: WallStatistics, reference: MKMReference, z_plus_max: float) -> dict:
-    """Deviation of one wall's profile from the reference."""
-    mask = (wall.z_plus <= z_plus_max) & (wall.z_plus <= reference.z_plus[-1])
-    result: dict[str, Any] = {"n_points": int(mask.sum())}
-    if mask.any():
-        expected = np.interp(wall.z_plus[mask], reference.z_plus, reference.u_plus)
-        deviation = np.abs(wall.u_plus[mask] - expected) / expected
-        worst = int(np.argmax(deviation))
-        result["u_plus_max_rel_dev"] = float(deviation[worst])
-        result["z_plus_at_max_dev"] = float(wall.z_plus[mask][worst])
+    """Deviation of one wall's profile from the reference, in the wall fit's units and in the
+    momentum balance's (NaN where G was not recorded)."""
+    n, dev, z_at = _u_plus_deviation(wall.z_plus, wall.u_plus, reference, z_plus_max)
+    result: dict[str, Any] = {"n_points": n, "u_plus_max_rel_dev": dev, "z_plus_at_max_dev": z_at}
+    balance = wall.u_tau_pressure_gradient
+    if balance is not None and math.isfinite(balance) and balance > 0:
+        ratio = balance / wall.u_tau  # the same profile in the balance's wall units
+        _, dev, z_at = _u_plus_deviation(wall.z_plus * ratio, wall.u_plus / ratio, reference,
+                                         z_plus_max)
     else:
-        result["u_plus_max_rel_dev"] = float("nan")
-        result["z_plus_at_max_dev"] = float("nan")
+        dev = z_at = float("nan")
+    result["u_plus_max_rel_dev_balance"] = dev
+    result["z_plus_at_max_dev_balance"] = z_at
     _, ref_peak = _peak(reference.z_plus, reference.rms_plus[:, 0])
     z_peak, peak = _peak(wall.z_plus, wall.rms_plus[:, 0])
     result["u_rms_plus_peak"] = peak
@@ -71,7 +91,8 @@ def compare_with_mkm(
     dict
         ``walls``: for ``bottom``, ``top`` and ``both`` (folded profile), the largest
         ``|u+ - U+_MKM(z+)|/U+_MKM`` for z+ <= z_plus_max (MKM interpolated linearly at the
-        case's z+), where it occurs, and the u_rms+ peak (parabola through the largest cell
+        case's z+), where it occurs, the same in the momentum balance's wall units
+        (``..._balance``), and the u_rms+ peak (parabola through the largest cell
         value and its neighbours), its z+ and its signed relative deviation from MKM's peak;
         ``u_plus_max_rel_dev_mean`` and ``u_rms_peak_rel_dev_mean``: the bottom/top mean;
         the reference peak and citation.
@@ -90,6 +111,9 @@ def compare_with_mkm(
         "walls": walls,
         "u_plus_max_rel_dev_mean": 0.5
         * (walls["bottom"]["u_plus_max_rel_dev"] + walls["top"]["u_plus_max_rel_dev"]),
+        "u_plus_max_rel_dev_balance_mean": 0.5
+        * (walls["bottom"]["u_plus_max_rel_dev_balance"]
+           + walls["top"]["u_plus_max_rel_dev_balance"]),
         "u_rms_peak_rel_dev_mean": 0.5
         * (walls["bottom"]["u_rms_peak_rel_dev"] + walls["top"]["u_rms_peak_rel_dev"]),
     }

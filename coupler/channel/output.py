@@ -265,7 +265,7 @@ def format_summary(summary: dict[str, Any]) -> str:
         (
             f"  {'wall':<7}{'tau_w':>11}{'tau_w 1st':>11}{'tau_w(G)':>11}{'u_tau':>8}"
             f"{'Re_tau':>8}{'Re_tau(G)':>10}{'z+ cell1':>9}{'max dU+/U+':>11}"
-            f"{'u_rms+ pk':>10}{'pk dev':>8}"
+            f"{'(G)':>7}{'u_rms+ pk':>10}{'pk dev':>8}"
         ),
     ]
     comparison = summary.get("mkm_comparison") or {"walls": {}}
@@ -278,13 +278,15 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"{number(wall['re_tau'], '8.1f')}{number(wall['re_tau_pressure_gradient'], '10.1f')}"
             f"{number(wall['z_plus_first_cell'], '9.2f')}"
             f"{number(cmp.get('u_plus_max_rel_dev'), '11.1%')}"
+            f"{number(cmp.get('u_plus_max_rel_dev_balance'), '7.1%')}"
             f"{number(cmp.get('u_rms_plus_peak'), '10.3f')}"
             f"{number(cmp.get('u_rms_peak_rel_dev'), '+8.1%')}"
         )
     if summary.get("mkm_comparison"):
         lines.append(
             f"  tau_w: 2nd-order wall fit; 1st: nu U1/d1 as OpenFOAM applies it; (G): G h.\n"
-            f"  MKM Re_tau = 178.12: u+ deviation for z+ <= {comparison['z_plus_max']:g}; "
+            f"  MKM Re_tau = 178.12: u+ deviation for z+ <= {comparison['z_plus_max']:g} with "
+            f"the wall fit's u_tau and, (G), the momentum balance's; "
             f"reference u_rms+ peak {comparison['reference_u_rms_plus_peak']:.3f} at z+ = "
             f"{comparison['reference_z_plus_at_u_rms_peak']:.1f}"
         )
