@@ -1,0 +1,152 @@
+"""Where the momentum of a laminar immersed-boundary plate goes, with the real pimpleFoam.
+
+A rigid plate of 6 cell layers (h_p = 0.1875, 32 cells per channel height) under laminar
+channel flow at Re 20, steady. The box's x-momentum balance G V_fluid = F_plate + (tau_top +
+tau_bottom) A with OpenFOAM's own wall shear stresses (coupler.channel.budget), the velocity in
+the plate's cell layers, and the interface offset that puts the effective wall on the plate's
+top face. Three runs of about 15 s each: the plate forcing its top layer only (as a coupled
+plate at rest, ``[coupling] marker_layers = 1``), forcing every layer (the rigid plate of a
+scene), and the top layer with ``[plate] interface_offset = -0.5``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coupler.channel.budget import momentum_balance, plate_layers, wall_shear_stresses
+from coupler.exchange.protocol import write_marker_file
+from coupler.foam.case import MARKER_FILE, plate_markers, write_case
+from coupler.foam.fields import read_internal_field
+from coupler.foam.run import run_case
+from coupler.foam.times import time_directories
+from coupler.scene import scene_from_dict
+
+pytestmark = pytest.mark.openfoam
+
+RE = 20.0
+CELLS = 32  # per channel height above the plate
+LAYERS = 6
+DX = 1.0 / CELLS
+H_P = LAYERS * DX
+LZ = 1.0 + H_P
+#: the Roma kernel's alternation below a forced layer: the root of 1/6 + 2/3 r + 1/6 r^2 = 0
+#: (interpolated velocity zero at every marker layer, cells one dx apart) that decays downward
+KERNEL_RATIO = np.sqrt(3.0) - 2.0
+
+
+def plate_scene(offset: float = 0.0):
+    return scene_from_dict({
+        "scene": {"name": "ibm-budget-laminar"},
+        "domain": {"lx": 0.25, "ly": 0.125, "lz": LZ, "nx": 8, "ny": 4, "nz": CELLS + LAYERS},
+        "flow": {"reynolds_bulk": RE, "initial": "laminar"},
+        # viscous decay time 1 / (pi^2 nu) = 2: t = 20 leaves e^-10 of the start's error
+        "time": {"end_time": 20.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
+        "plate": {"enabled": True, "height": H_P, "iterations": 16, "interface_offset": offset},
+    })
+
+
+def run(tmp_path_factory, name: str, layers: int | None, offset: float = 0.0):
+    scene = plate_scene(offset)
+    case = tmp_path_factory.mktemp(name)
+    write_case(scene, case)
+    write_marker_file(case / MARKER_FILE, plate_markers(scene, layers))
+    run_case(case, stream=None)
+    return scene, case
+
+
+@pytest.fixture(scope="module")
+def top_layer(tmp_path_factory):
+    return run(tmp_path_factory, "ibm_top_layer", 1)
+
+
+@pytest.fixture(scope="module")
+def every_layer(tmp_path_factory):
+    return run(tmp_path_factory, "ibm_every_layer", None)
+
+
+@pytest.fixture(scope="module")
+def offset_top_layer(tmp_path_factory):
+    return run(tmp_path_factory, "ibm_offset", 1, -0.5)
+
+
+@pytest.mark.parametrize("runs", ["top_layer", "every_layer", "offset_top_layer"])
+def test_momentum_balance_closes_with_openfoams_wall_stresses(runs, request):
+    scene, case = request.getfixturevalue(runs)
+    b = momentum_balance(case)
+    print(f"{runs}: G V {b.driving:.6g} = plate {b.plate_force:.6g} + top "
+          f"{b.top_stress * b.area:.6g} + bottom {b.bottom_stress * b.area:.4g}: "
+          f"{b.imbalance:+.2e}; bottom wall's share {b.bottom_share:+.2%}")
+    # Issue requirement: within 0.5 % in a steady laminar run (measured: 1e-10).
+    assert abs(b.imbalance) < 5e-3
+    # OpenFOAM's stress is the solver's: nu u_1 / (dx/2) at the first cell of each wall
+    d = scene["domain"]
+    ux = read_internal_field(time_directories(case)[-1][1] / "U", scene.ncells)[:, 0]
+    ux = ux.reshape(d["nz"], -1)
+    stress = wall_shear_stresses(case)
+    assert stress["topWall"] == pytest.approx(scene.nu * ux[-1].mean() / (DX / 2), rel=1e-6)
+    assert stress["bottomWall"] == pytest.approx(scene.nu * ux[0].mean() / (DX / 2), rel=1e-6)
+    # the per-layer budget gives the plate's force back, layer by layer summed
+    layers = plate_layers(case)
+    assert -layers.force.sum() * DX * b.area == pytest.approx(b.plate_force, rel=1e-6)
+
+
+def test_a_plate_forced_at_its_top_layer_leaks_momentum_to_the_bottom_wall(top_layer):
+    _, case = top_layer
+    b = momentum_balance(case)
+    # the coupled default's forcing: the fluid inside the plate is dragged along and passes
+    # 0.85 % of the plate's stress through to the bottom wall (measured); without tau_bottom
+    # the balance would miss 0.42 % of G V, on the order of the requirement and far above the
+    # balance's own error (1e-10)
+    assert 5e-3 < b.bottom_share < 2e-2
+    assert abs(b.imbalance - b.bottom_stress * b.area / b.driving) > 2e-3
+    assert abs(b.imbalance) < 1e-6
+
+
+def test_a_plate_forced_at_every_layer_holds_its_interior(every_layer, top_layer):
+    _, case = every_layer
+    p = plate_layers(case)
+    top = p.plate_layers - 1  # the top marker layer's cells
+    u = p.mean[: top + 1, 0][::-1]  # from the top marker layer down
+    print("u / U_b from the top marker layer down:", " ".join(f"{v:+.2e}" for v in u))
+    # The kernel's interpolation is zero at every marker layer, which forces the plane means
+    # to alternate below the surface, each layer (2 - sqrt 3) times the one above: the top
+    # marker's cell runs backwards (-0.042 U_b here), the next forwards (measured ratio
+    # -0.246), the next backwards; deeper, the multidirect iterations' residual (4.5e-4 U_b
+    # after 16) sets the level, not the kernel.
+    assert u[0] < -0.02 and u[1] > 0 and u[2] < 0
+    assert u[1] / u[0] == pytest.approx(KERNEL_RATIO, rel=0.15)
+    # Issue requirement, met from 3 cells below the top marker layer: interior at rest within
+    # 1e-3 U_b (2 cells below, just outside the kernel's 1.5 cells, it is 1.9e-3 U_b).
+    assert np.abs(u[3:]).max() < 1e-3
+    assert abs(u[2]) < 3e-3
+    # ... and the bottom wall takes almost none of the plate's stress, 6 times less than
+    # with the top layer forced alone
+    every, alone = momentum_balance(case), momentum_balance(top_layer[1])
+    assert abs(every.bottom_share) < abs(alone.bottom_share) / 4
+
+
+def test_offset_half_a_cell_out_puts_the_wall_on_the_plate_top(offset_top_layer, top_layer):
+    # Issue requirement: the profile above the plate within 2 % of the analytic one, plane
+    # Poiseuille flow between the plate's top face h_p and the top wall at the bulk velocity 1
+    # (no fitted wall), with the recommended offset; at offset 0 the effective wall lies about
+    # half a cell below h_p and the same comparison is off by more.
+    def error(case, scene):
+        last = time_directories(case)[-1][1]
+        d = scene["domain"]
+        ux = read_internal_field(last / "U", scene.ncells)[:, 0].reshape(d["nz"], -1).mean(1)
+        z = (np.arange(d["nz"]) + 0.5) * DX
+        above = z > H_P + DX  # beyond the kernel's reach above the top marker layer
+        exact = 6.0 * (z - H_P) * (LZ - z)  # bulk 1 over the height 1
+        return np.max(np.abs(ux[above] - exact[above])) / 1.5, momentum_balance(case)
+
+    (e_offset, b_offset), (e_zero, b_zero) = (error(c, s) for s, c in
+                                               (offset_top_layer, top_layer))
+    exact_stress = 6.0 / RE  # 6 nu U_b / H
+    print(f"profile error {e_offset:.2e} of u_c at offset -0.5, {e_zero:.2e} at 0; lower "
+          f"stress / analytic {b_offset.lower_stress / exact_stress:.4f} and "
+          f"{b_zero.lower_stress / exact_stress:.4f}")
+    assert e_offset < 0.02
+    assert e_zero > 0.02
+    assert b_offset.lower_stress == pytest.approx(exact_stress, rel=0.02)
+    assert b_offset.gradient == pytest.approx(12.0 / RE, rel=0.01)
