@@ -75,7 +75,7 @@ MARKER_FILE = "constant/ibmMarkers"
 #: (no cost between them): ``<time>/wallShearStress``, read by :mod:`coupler.channel.budget`.
 WALL_SHEAR_STRESS = {"type": "wallShearStress", "libs": ['"libfieldFunctionObjects.so"'],
                      "patches": ["bottomWall", "topWall"], "executeControl": "writeTime",
-                     "writeControl": "writeTime", "log": "false"}
+                     "writeControl": "writeTime", "log": "no"}
 IBM_LIBRARY = "libimmersedBoundaryForce.so"
 _DELETE = object()  # an owned entry that must not be there
 
