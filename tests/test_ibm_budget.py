@@ -124,6 +124,9 @@ def test_a_plate_forced_at_every_layer_holds_its_interior(every_layer, top_layer
     # with the top layer forced alone
     every, alone = momentum_balance(case), momentum_balance(top_layer[1])
     assert abs(every.bottom_share) < abs(alone.bottom_share) / 4
+    u_alone = plate_layers(top_layer[1]).mean[: top + 1, 0][::-1]
+    print("the top layer forced alone:", " ".join(f"{v:+.2e}" for v in u_alone))
+    assert np.abs(u_alone[3:]).max() > 1e-3  # its interior flows
 
 
 def test_offset_half_a_cell_out_puts_the_wall_on_the_plate_top(offset_top_layer, top_layer):
