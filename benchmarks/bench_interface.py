@@ -14,6 +14,7 @@ largest plane-mean velocity two or more cells below the top marker layer.
 Usage::
 
     python benchmarks/bench_interface.py [--cells 32,48] [--marker-layers 1,0] [--max-courant 0.9]
+    python benchmarks/bench_interface.py --fit-only   # the optima against D = nu dt / dx^2
 
 JSON: ``benchmarks/results/interface_laminar.json`` (kept across calls): per
 ``"<cells>_<layers>_co<max_courant>"`` the command, the runs
@@ -92,6 +93,21 @@ def optimum(cells: int, marker_layers: int, folder: Path, courant: float,
             "optimum_lower_over_analytic": best["lower_over_analytic"]}
 
 
+def viscous_fit(out: dict) -> dict:
+    """The optima against the viscous number of the step, D = nu dt / dx^2 = nu Co / (1.5 dx)
+    (the centreline's 1.5 U_b sets the step at the Courant number Co): a least-squares line."""
+    points = []
+    for key, value in out.items():
+        if isinstance(value, dict) and "optimum" in value:
+            cells, _, courant = key.split("_")
+            points.append((float(courant[2:]) * int(cells) / (1.5 * RE), value["optimum"]))
+    d, o = (np.array(v) for v in zip(*points, strict=True))
+    (intercept, slope), *_ = np.linalg.lstsq(np.column_stack([np.ones_like(d), d]), o,
+                                             rcond=None)
+    return {"intercept": float(intercept), "slope": float(slope), "points": len(points),
+            "max_residual": float(np.abs(intercept + slope * d - o).max())}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cells", default="32,48", help="cells per channel height")
@@ -99,6 +115,8 @@ def main() -> int:
                         help="forced layers: 1 = top layer, 0 = every layer")
     parser.add_argument("--max-courant", type=float, default=0.9,
                         help="[time] max_courant of the runs (the tests' 0.9)")
+    parser.add_argument("--fit-only", action="store_true",
+                        help="only refit the optima of the JSON against the viscous number")
     args = parser.parse_args()
     path = RESULTS / "interface_laminar.json"
     out = json.loads(path.read_text()) if path.is_file() else {}  # other grids' results kept
@@ -107,13 +125,16 @@ def main() -> int:
                f"{args.cells} --marker-layers {args.marker_layers} --max-courant "
                f"{args.max_courant:g}")
     with tempfile.TemporaryDirectory(prefix="erosim_interface_") as tmp:
-        for cells in (int(c) for c in args.cells.split(",")):
+        for cells in ([] if args.fit_only else (int(c) for c in args.cells.split(","))):
             for layers in (int(m) for m in args.marker_layers.split(",")):
                 result = optimum(cells, layers, Path(tmp), args.max_courant)
                 out[f"{cells}_{layers}_co{args.max_courant:g}"] = {**result, "command": command}
                 print(f"{cells} cells per height, marker layers {layers}: optimum offset "
                       f"{result['optimum']:+.3f} (stress / analytic "
                       f"{result['optimum_lower_over_analytic']:.4f})", flush=True)
+    out["optimum_vs_viscous_number"] = fit = viscous_fit(out)
+    print(f"optimum offset = {fit['intercept']:+.3f} {fit['slope']:+.3f} D over "
+          f"{fit['points']} optima (largest residual {fit['max_residual']:.3f})")
     RESULTS.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")
     print(f"wrote {path}")
