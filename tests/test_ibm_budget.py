@@ -14,7 +14,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.channel.budget import momentum_balance, plate_layers, wall_shear_stresses
+from coupler.channel.budget import (
+    marker_layer_forces,
+    momentum_balance,
+    plate_layers,
+    wall_shear_stresses,
+)
 from coupler.exchange.protocol import write_marker_file
 from coupler.foam.case import MARKER_FILE, plate_markers, write_case
 from coupler.foam.fields import read_internal_field
@@ -153,3 +158,21 @@ def test_offset_half_a_cell_out_puts_the_wall_on_the_plate_top(offset_top_layer,
     assert e_zero > 0.02
     assert b_offset.lower_stress == pytest.approx(exact_stress, rel=0.02)
     assert b_offset.gradient == pytest.approx(12.0 / RE, rel=0.01)
+
+
+def test_marker_layer_forces_add_up_to_the_plate_force(every_layer, top_layer):
+    # The option writes every marker's force at the written times; by layer they add up to the
+    # force it records. Forced at every layer, the top marker layer carries more than the
+    # plate's whole force, the one below it pushes back (the alternation of the interior);
+    # forced at its top layer, the inactive layers carry nothing.
+    for name, (_, case) in (("every layer", every_layer), ("top layer", top_layer)):
+        z, fx, active = marker_layer_forces(case)
+        b = momentum_balance(case)
+        print(f"{name}: force per marker layer / F_plate, lowest first:",
+              " ".join(f"{f / b.plate_force:+.4f}" for f in fx), "active", active)
+        assert fx.sum() == pytest.approx(b.plate_force, rel=1e-6)
+    z, fx, active = marker_layer_forces(every_layer[1])
+    assert len(z) == LAYERS and np.all(active == active[0])
+    assert fx[-1] > b.plate_force and fx[-2] < 0
+    z, fx, active = marker_layer_forces(top_layer[1])
+    assert np.all(fx[:-1] == 0) and np.all(active[:-1] == 0) and active[-1] > 0

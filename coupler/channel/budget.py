@@ -29,9 +29,9 @@ Inside the plate, :func:`plate_layers` gives per cell layer the plane-mean veloc
 about that mean, and (for a steady flow without mean wall-normal velocity, as the laminar
 plate) the x-force per unit volume the immersed boundary gives the layer, from the layer's
 plane-mean balance f_k = -(G_k + nu d2<u>/dz2) discretised as the solver does (central
-differences, a wall half a cell below the first centre). The split of F_plate by *marker*
-layer needs the force of every marker: the option sends those to the coupler in coupled runs
-and records only their total for a rigid plate.
+differences, a wall half a cell below the first centre). :func:`marker_layer_forces` splits
+F_plate by *marker* layer, from the force of every marker that the option writes at every
+written time (``postProcessing/ibm/markerForces_<time>.dat``).
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ from coupler.foam.fields import read_internal_field, read_patch_field, read_scal
 from coupler.foam.records import read_ibm_forces
 from coupler.foam.times import same_time, time_directories, time_directory
 
-__all__ = ["MomentumBalance", "PlateLayers", "momentum_balance", "plate_layers",
-           "wall_shear_stresses"]
+__all__ = ["MomentumBalance", "PlateLayers", "marker_layer_forces", "momentum_balance",
+           "plate_layers", "wall_shear_stresses"]
 
 #: OpenFOAM's patch names of the box's walls.
 WALL_PATCHES = ("bottomWall", "topWall")
@@ -183,3 +183,28 @@ def plate_layers(case: str | Path, time: float | None = None) -> PlateLayers:
     viscous = g.nu * np.diff(faces) / g.dx
     driving = np.where(np.arange(g.nz) >= inside, gradient, 0.0)
     return PlateLayers(t, g.z, mean, rms, -(driving + viscous), inside)
+
+
+def marker_layer_forces(case: str | Path, time: float | None = None,
+                        option: str = "ibm") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The force of the fluid on the markers per marker layer at a written time (default: the
+    latest): (heights of the layers, x-force of each layer's markers, active markers in each),
+    from the option's ``postProcessing/<option>/markerForces_<time>.dat``; layers are the
+    markers' distinct heights (1e-9 apart), lowest first.
+
+    Raises
+    ------
+    StatsError
+        If the option wrote no marker forces at that time (an option built before it wrote
+        them, or no active marker).
+    """
+    case = Path(case)
+    _, folder = _time_folder(case, time)
+    path = case / "postProcessing" / option / f"markerForces_{folder.name}.dat"
+    if not path.is_file():
+        raise StatsError(f"{path}: no marker forces at t = {folder.name} (rebuild the option: "
+                         "bash workflows/build_fvoptions.sh)")
+    data = np.atleast_2d(np.loadtxt(path, comments="#"))
+    levels, layer = np.unique(np.round(data[:, 2], 9), return_inverse=True)
+    return (levels, np.bincount(layer, weights=data[:, 3]),
+            np.bincount(layer, weights=data[:, 6]).astype(int))

@@ -286,6 +286,26 @@ Foam::vector Foam::ibm::markerWindow::recordStep
             << mesh_.time().value() << tab << total.x() << tab << total.y() << tab
             << total.z() << tab << stepResidual_ << tab << nActive << endl;
     }
+    if (Pstream::master() && mesh_.time().writeTime())
+    {
+        // every marker's force of this step (every rank holds them all)
+        const Time& runTime = mesh_.time();
+        OFstream file
+        (
+            runTime.globalPath()/"postProcessing"/name_
+           /word("markerForces_" + runTime.timeName() + ".dat")
+        );
+        file.precision(12);
+        file<< "# x y z  Fx Fy Fz (force of the fluid on the marker, per unit density)"
+            << "  active" << nl;
+        const vectorField X(positions());
+        forAll(X, l)
+        {
+            file<< X[l].x() << tab << X[l].y() << tab << X[l].z() << tab
+                << force[l].x() << tab << force[l].y() << tab << force[l].z() << tab
+                << active_[l] << nl;
+        }
+    }
     return total;
 }
 

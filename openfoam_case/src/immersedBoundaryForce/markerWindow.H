@@ -27,6 +27,9 @@ Description
         no-slip residual, number of active markers. A continued run (start
         time > 0) writes forces_<startTime>.dat instead, so that the earlier
         run's record is kept.
+      - at every written time, every marker's force of that step with its
+        position and active flag, postProcessing/<name>/markerForces_<time>.dat
+        (the total split by marker, e.g. by layer of a plate).
 
     A step is opened by beginStep() (the first call of a time step closes the
     previous one into the window sums and exchanges at window ends) and closed
@@ -189,8 +192,8 @@ public:
             tmp<vectorField> positions() const;
 
             //- Record the step: the force of the fluid on the body per marker,
-            //  the no-slip residual; writes the forces.dat line and returns the
-            //  total force
+            //  the no-slip residual; writes the forces.dat line (and at written
+            //  times the markers' forces) and returns the total force
             vector recordStep
             (
                 const vectorField& force,
