@@ -286,9 +286,10 @@ Foam::vector Foam::ibm::markerWindow::recordStep
             << mesh_.time().value() << tab << total.x() << tab << total.y() << tab
             << total.z() << tab << stepResidual_ << tab << nActive << endl;
     }
-    if (Pstream::master() && mesh_.time().writeTime())
+    if (Pstream::master() && !channel_.valid() && mesh_.time().writeTime())
     {
-        // every marker's force of this step (every rank holds them all)
+        // every marker's force of this step (every rank holds them all), for markers from
+        // a file: a coupled fluid sends them to the coupler every window instead
         const Time& runTime = mesh_.time();
         OFstream file
         (

@@ -27,9 +27,11 @@ Description
         no-slip residual, number of active markers. A continued run (start
         time > 0) writes forces_<startTime>.dat instead, so that the earlier
         run's record is kept.
-      - at every written time, every marker's force of that step with its
-        position and active flag, postProcessing/<name>/markerForces_<time>.dat
-        (the total split by marker, e.g. by layer of a plate).
+      - markers from a file: at every written time, every marker's force of
+        that step with its position and active flag,
+        postProcessing/<name>/markerForces_<time>.dat (the total split by
+        marker, e.g. by layer of a plate; a coupled fluid sends them to the
+        coupler instead).
 
     A step is opened by beginStep() (the first call of a time step closes the
     previous one into the window sums and exchanges at window ends) and closed
