@@ -6,9 +6,9 @@ case's z+), and the peak of u_rms+ (refined by a parabola through the largest ce
 its neighbours) with its relative deviation from MKM's peak.
 
 Wall units need a u_tau, and a channel has two: the wall fit's (``u_tau``, the second-order
-wall gradient of the mean profile, what the README quotes) and the momentum balance's
-(``u_tau_pressure_gradient`` = sqrt(G h), free of any fit, and what OpenFOAM's first-cell
-stress agrees with; 11 % lower than the fit's on the rigid benchmark). The u+ deviation is
+wall gradient of the mean profile) and the momentum balance's (``u_tau_pressure_gradient`` =
+sqrt(G h), free of any fit, what OpenFOAM's first-cell stress agrees with and what the README's
+u+ deviation uses; 11 % lower than the fit's on the rigid benchmark). The u+ deviation is
 given with each: ``u_plus_max_rel_dev`` (fit) and ``u_plus_max_rel_dev_balance``.
 """
 
