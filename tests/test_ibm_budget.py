@@ -106,6 +106,14 @@ def test_a_plate_forced_at_its_top_layer_leaks_momentum_to_the_bottom_wall(top_l
     assert 5e-3 < b.bottom_share < 2e-2
     assert abs(b.imbalance - b.bottom_stress * b.area / b.driving) > 2e-3
     assert abs(b.imbalance) < 1e-6
+    # The force the fluid receives (the steady layer budget) reaches two cells from the one
+    # active marker layer, not the kernel's 1.5: the source A du / V couples du to its
+    # neighbours through the momentum operator; three cells away it is round-off.
+    layers = plate_layers(case)
+    top = layers.plate_layers - 1
+    f = np.abs(layers.force)
+    assert min(f[top - 2], f[top + 2]) > 1e-2 * f[top]
+    assert max(f[top - 3], f[top + 3]) < 1e-6 * f[top]
 
 
 def test_a_plate_forced_at_every_layer_holds_its_interior(every_layer, top_layer):
