@@ -31,6 +31,11 @@ Description
         exchange, wait, scatter). A continued run (start time > 0) writes
         forces_<startTime>.dat instead, so that the earlier run's record is
         kept.
+      - markers from a file: at every written time, every marker's force of
+        that step with its position and active flag,
+        postProcessing/<name>/markerForces_<time>.dat (the total split by
+        marker, e.g. by layer of a plate; a coupled fluid sends them to the
+        coupler instead).
 
     A step is opened by beginStep() (the first call of a time step closes the
     previous one into the window sums and exchanges at window ends) and closed
@@ -197,8 +202,8 @@ public:
             tmp<vectorField> positions() const;
 
             //- Record the step: the force of the fluid on the body per marker,
-            //  the no-slip residual; writes the forces.dat line and returns the
-            //  total force
+            //  the no-slip residual; writes the forces.dat line (and at written
+            //  times the markers' forces) and returns the total force
             vector recordStep
             (
                 const vectorField& force,
