@@ -16,6 +16,9 @@ Keys of ``cost.json``:
 - ``meshes.<reduced|thesis>``: ``cells``, ``ranks``, ``time_step`` [T0],
   ``steps_discarded``, ``steps_timed``, ``rounds``, ``load_average_1min`` (before the first
   round and after each), ``configurations``;
+- ``mpi_speedup`` (with ``--mpi``): ``cells``, ``one_rank`` and ``two_ranks`` (each as a mesh
+  above, bare and serial only) and ``speedup.<bare|serial>``: wall s per step on 1 rank over
+  that on 2 (the serial one is the coupled fluid's, its window included);
 - ``configurations.<bare|option_file|at_rest|serial|parallel>``:
   ``core_us_per_cell_step`` (fluid ranks x wall s / (cells x steps), median over the rounds),
   ``ratio_to_bare`` (within each round, then the median), ``wall_s_per_step``,
@@ -33,7 +36,7 @@ Keys of ``cost.json``:
 Usage::
 
     python benchmarks/bench_cost.py [--np 2] [--discard 20] [--timed 30] [--rounds 2]
-        [--thesis] [--work runs/bench_cost] [--output benchmarks/results/cost.json]
+        [--thesis] [--mpi] [--work runs/bench_cost] [--output benchmarks/results/cost.json]
 """
 
 from __future__ import annotations
@@ -75,6 +78,9 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=2, help="rounds of every configuration")
     parser.add_argument("--thesis", action="store_true",
                         help="also the thesis's resolution (777 600 cells; about 20 min)")
+    parser.add_argument("--mpi", action="store_true",
+                        help="also the 2-rank speed-up: bare and serial on the 'fine' mesh "
+                        "(154 350 cells) with 1 and with 2 ranks (about 6 min)")
     parser.add_argument("--configurations", default=",".join(CONFIGURATIONS),
                         help="some of " + ", ".join(CONFIGURATIONS) + " (bare among them)")
     parser.add_argument("--work", type=Path, default=ROOT / "runs" / "bench_cost")
@@ -99,6 +105,16 @@ def main() -> int:
     for mesh in ("reduced", "thesis") if args.thesis else ("reduced",):
         result["meshes"][mesh] = measure(mesh, args.work, say, args.np, args.discard,
                                          args.timed, args.rounds, configurations)
+    if args.mpi:
+        one, two = (measure("fine", args.work, say, ranks, args.discard, args.timed,
+                            args.rounds, ("bare", "serial")) for ranks in (1, 2))
+        result["mpi_speedup"] = {
+            "mesh": "fine", "cells": one["cells"], "one_rank": one, "two_ranks": two,
+            "speedup": {name: one["configurations"][name]["wall_s_per_step"]
+                        / two["configurations"][name]["wall_s_per_step"]
+                        for name in ("bare", "serial")}}
+        say("2-rank speed-up on the fine mesh: " + ", ".join(
+            f"{k} {v:.2f}" for k, v in result["mpi_speedup"]["speedup"].items()))
     result["machine"]["load_average_1min_end"] = os.getloadavg()[0]
     result["wall_s"] = time.perf_counter() - wall0
     args.output.parent.mkdir(parents=True, exist_ok=True)

@@ -13,9 +13,12 @@ of that scale changes the solution by less than its own time discretisation does
 accuracy". Also the mean continuity error per step and the linear solvers' iterations.
 
 Cost: CPU seconds per step of the master rank (``ExecutionTime`` over the steps after the first
-``--discard``, mean; CPU time rather than wall time because the cores are
-shared), as core-microseconds per cell-step (times the ranks), and the speed-up over the
-earlier template's settings (``before``; ``template`` is the template as it is now).
+``--discard``, mean; CPU time rather than wall time because the cores are shared), as
+core-microseconds per cell-step (times the ranks), and the speed-up over the earlier template's
+settings (``before``; ``template`` is the template as it is now): with ``--repeat N`` every
+setting runs in N turns, each turn all settings one after the other, and the speed-up is the
+median over the turns of the ratio within a turn (the machine's speed drifts between turns by
+up to 1.5x on shared cores; within a turn much less).
 
 The turbulent check (``--turbulent T``): ``before`` and ``--candidate`` (default the template)
 each run T time units from the same state, writing U every 0.5; per run the friction Reynolds number from the
@@ -282,9 +285,12 @@ def main() -> int:
         if name == "before_co0.25":
             scale = diff
         rows[name] = r
-    before_cost = rows["before"]["cpu_s_per_step"]
+    before_turns = rows["before"]["cpu_s_per_step_turns"]
     for name, r in rows.items():
-        r["speedup_over_before"] = before_cost / r["cpu_s_per_step"]
+        # per turn against the same turn's "before" (the machine's speed drifts between turns)
+        turns = r["cpu_s_per_step_turns"]
+        r["speedup_over_before_turns"] = [b / c for b, c in zip(before_turns, turns)]
+        r["speedup_over_before"] = float(np.median(r["speedup_over_before_turns"]))
         r["difference_over_time_step_error"] = r["rms_difference_to_reference"] / scale
         r["equal_accuracy"] = bool(r["difference_over_time_step_error"] < 0.1)
     result = {

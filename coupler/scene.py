@@ -98,7 +98,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                choices=("GAMG", "PCG")),
         "pressure_tolerance": Key(_NUM, 1e-6, "absolute tolerance of the final p solve",
                                   _positive, "> 0"),
-        "velocity_tolerance": Key(_NUM, 1e-9, "absolute tolerance of the U solve", _positive, "> 0"),
+        "velocity_tolerance": Key(_NUM, 1e-6, "absolute tolerance of the U solve", _positive, "> 0"),
     },
     "plate": {
         "enabled": Key(bool, False, "an immersed-boundary plate on the bottom wall (rigid unless "

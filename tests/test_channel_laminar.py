@@ -50,8 +50,8 @@ def test_laminar_channel_reaches_poiseuille_parabola(laminar_scene, serial_run):
     # Issue requirement: max error below 0.5% of the centreline velocity (1.5) at 32 cells.
     error = np.max(np.abs(u[:, 0] - exact)) / 1.5
     assert error < 5e-3, f"max |u - u_exact| / u_c = {error:.3e}"
-    # The flow is one-dimensional: the cross-stream components vanish to solver tolerance
-    # (1e-9 absolute for U, so 1e-6 leaves three orders of margin).
+    # The flow is one-dimensional: the cross-stream components vanish. They start at zero and
+    # no term creates them on this mesh, so they stay at round-off whatever the U tolerance.
     assert np.max(np.abs(u[:, 1:])) < 1e-6
 
 
@@ -72,7 +72,7 @@ def test_two_rank_mpi_run_matches_serial(laminar_scene, serial_run, tmp_path):
     u_par, g_par = _final(case, laminar_scene.ncells)
     u_ser, g_ser = _final(serial_run, laminar_scene.ncells)
     # Both runs converge to the same discrete steady state; they differ only by the linear
-    # solvers' tolerances (U 1e-9, p 1e-6 absolute): 1e-5 of the centreline velocity bounds that.
+    # solvers' tolerances (U, p 1e-6 absolute): 1e-5 of the centreline velocity bounds that.
     assert np.max(np.abs(u_par - u_ser)) / 1.5 < 1e-5
     assert g_par == pytest.approx(g_ser, rel=1e-5)
 

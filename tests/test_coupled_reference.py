@@ -6,10 +6,16 @@ run to t = 3 T0 with 2 spin-up windows, once with each scheme (stored under the 
 names, serial and parallel). Restructuring the code must not change what a run computes: every
 recorded quantity (times, forces, loads, displacements, damage, the exposed surface) must come
 back the same.
+
+The reference was computed with the fluid solver settings of its time (U to 1e-9 with one sweep
+per residual check, the last pressure corrector to relTol 0, "corrected" Laplacians); the test
+sets them in the case's dictionaries by hand, as a user may, so that it checks the code and not
+the template's settings (which benchmarks/bench_solver_settings.py checks).
 """
 
 from __future__ import annotations
 
+import subprocess
 import tomllib
 from pathlib import Path
 
@@ -19,6 +25,7 @@ import pytest
 
 from coupler.coupling import CoupledRun
 from coupler.foam.case import write_case
+from coupler.foam.run import foam_environment
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam
@@ -29,6 +36,19 @@ REFERENCE = Path(__file__).resolve().parent / "data" / "coupled_laminar_referenc
 WINDOW_FIELDS = ["index", "time", "time_s", "duration", "steps", "coupled", "force", "force_n",
                  "solid_load_n", "eroded", "bonds_broken", "residual"]
 ARRAYS = ["surface_loads", "surface_displacement", "damage", "exposed_particle", "exposed_loads"]
+EARLIER_SETTINGS = [("fvSolution", 'solvers/"(U|UFinal)"/tolerance', "1e-09"),
+                    ("fvSolution", 'solvers/"(U|UFinal)"/nSweeps', "1"),
+                    ("fvSolution", "solvers/pFinal/relTol", "0"),
+                    ("fvSchemes", "laplacianSchemes/default", "Gauss linear corrected"),
+                    ("fvSchemes", "snGradSchemes/default", "corrected")]
+
+
+def pin_earlier_settings(case: Path) -> None:
+    """The fluid solver settings the reference was computed with, set by foamDictionary."""
+    env = foam_environment()
+    for name, entry, value in EARLIER_SETTINGS:
+        subprocess.run(["foamDictionary", str(case / "system" / name), "-entry", entry, "-set",
+                        value], check=True, capture_output=True, env=env)
 
 
 @pytest.mark.parametrize("scheme", ["serial-explicit", "parallel-explicit"])
@@ -37,6 +57,7 @@ def test_coupled_laminar_history_equals_the_reference(tmp_path, scheme):
     raw["time"]["end_time"] = 3.0
     raw["coupling"].update(scheme=scheme, spinup_windows=2, checkpoint_every=100)
     write_case(scene_from_dict(raw), tmp_path)
+    pin_earlier_settings(tmp_path)
     summary = CoupledRun(tmp_path, stream=None).run()
     assert summary.ended_by == "end time"
     with np.load(REFERENCE) as ref, h5py.File(tmp_path / "history.h5") as h:

@@ -149,7 +149,8 @@ def test_file_buffer_transport_round_trip(tmp_path):
 
 
 def _fault_case(tmp_path):
-    scene = coupled_scene()
+    # an end time the fluid cannot reach while a test kills or confuses its peers (1e5 steps)
+    scene = coupled_scene(end_time=1000.0)
     write_case(scene, tmp_path)
     fluid = FluidPeer(tmp_path)
     fluid.connect()

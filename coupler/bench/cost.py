@@ -71,7 +71,9 @@ def _state_path() -> Path:
 def mesh_raw(mesh: str, work: Path) -> dict[str, Any]:
     """The scene of a mesh, its initial state resampled when the mesh is not the shipped one.
 
-    ``reduced``: ``channel_erosion_reduced.toml`` as it is (48 x 24 x 45). ``thesis``: the
+    ``reduced``: ``channel_erosion_reduced.toml`` as it is (48 x 24 x 45). ``fine``: 56 cells per
+    channel height in the box 1.25 x 0.625 x 1.125 (70 x 35 x 63 = 154 350 cells, the plate 7
+    cells on the matching lattice), the mesh of the 2-rank speed-up. ``thesis``: the
     thesis's resolution and lattice (dx = 1/96, 12 particle layers under 0.125, its fracture
     energy 1.32e-3 J/m^2) in the box 1.25 x 0.625 x 1.125 (120 x 60 x 108 = 777 600 cells,
     whole numbers of cells along x and y).
@@ -83,8 +85,11 @@ def mesh_raw(mesh: str, work: Path) -> dict[str, Any]:
         raw["domain"].update(lx=1.25, ly=0.625, nx=120, ny=60, nz=108)
         raw["plate"]["solid_layers"] = 12
         raw["solid"]["fracture_energy"] = 1.32e-3
+    elif mesh == "fine":
+        raw["scene"]["name"] = "channel-erosion-56-cells"
+        raw["domain"].update(lx=1.25, ly=0.625, nx=70, ny=35, nz=63)
     elif mesh != "reduced":
-        raise ValueError(f"mesh {mesh!r}: expected reduced or thesis")
+        raise ValueError(f"mesh {mesh!r}: expected reduced, fine or thesis")
     if mesh != "reduced":
         from coupler.foam.case import resample_state
 
