@@ -318,7 +318,8 @@ def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int 
 
 
 def part_turbulent(run_dir: Path, end_time: float, nranks: int,
-                   cells_per_height: int = 40, average_from: float | None = None) -> dict:
+                   cells_per_height: int = 40, average_from: float | None = None,
+                   interface_offset: float = 0.0) -> dict:
     """Turbulent channel over a rigid IBM plate, against the rigid top wall of the same run.
 
     40 cells per channel height: the reduced box of the rigid benchmark (1.2 x 0.6 x 1.125,
@@ -329,7 +330,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     from coupler.foam.case import resample_state
 
     n = cells_per_height
-    raw = _box({"iterations": 3, "predictor": "solve"})
+    raw = _box({"iterations": 3, "predictor": "solve", "interface_offset": interface_offset})
     state = STATE
     lx, ly = 1.2, 0.6
     if n != 40:
@@ -362,7 +363,8 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     # the same run's rigid top wall, from the momentum balance of the fluid above the plate:
     # G x (fluid height 1) = tau_plate + tau_top
     g = summary["pressure_gradient"]
-    out = {"run_dir": str(run_dir), "cells_per_height": n, "averaged_from": t_from,
+    out = {"run_dir": str(run_dir), "cells_per_height": n, "interface_offset": interface_offset,
+           "averaged_from": t_from,
            "statistics": summary, "tau_w_ibm_from_force": tau_ibm,
            "tau_w_top_from_balance": g - tau_ibm,
            "ibm_over_top_wall": tau_ibm / (g - tau_ibm),
@@ -491,6 +493,9 @@ def main() -> int:
     parser.add_argument("--cells-per-height", type=int, default=40,
                         help="turbulent run's resolution (40: the reduced box; 48, 56, 64: "
                         "the box 1.25 x 0.625 x 1.125 from the resampled shipped state)")
+    parser.add_argument("--interface-offset", type=float, default=None,
+                        help="[plate] interface_offset of the turbulent run's plate, in cells "
+                        "(given, the result key gains _offset_<value>; default 0)")
     parser.add_argument("--average-from", type=float, default=None,
                         help="turbulent statistics from this time on (default: the written "
                         "times after the first third)")
@@ -506,8 +511,11 @@ def main() -> int:
     if args.turbulent:
         key = "turbulent" if args.cells_per_height == 40 else \
             f"turbulent_{args.cells_per_height}"
+        if args.interface_offset is not None:
+            key += f"_offset_{args.interface_offset:g}"
         result[key] = part_turbulent(Path(args.run_dir), args.end_time, args.np,
-                                     args.cells_per_height, args.average_from)
+                                     args.cells_per_height, args.average_from,
+                                     args.interface_offset or 0.0)
     figure = plot_turbulent(result, RESULTS / "ibm_turbulent.png")
     if figure is not None:
         print(f"[bench] wrote {figure}")
