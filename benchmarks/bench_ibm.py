@@ -451,8 +451,10 @@ def plot_turbulent(result: dict, path: Path) -> Path | None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    runs = sorted((v["cells_per_height"], v) for k, v in result.items()
-                  if k.startswith("turbulent") and isinstance(v, dict) and "profiles" in v)
+    # the plates at their default interface (the offset runs are compared in the JSON)
+    runs = sorted(((v["cells_per_height"], v) for k, v in result.items()
+                   if k.startswith("turbulent") and isinstance(v, dict) and "profiles" in v
+                   and "_offset_" not in k), key=lambda run: run[0])
     if not runs:
         return None
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
