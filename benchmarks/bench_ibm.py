@@ -319,7 +319,7 @@ def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int 
 
 def part_turbulent(run_dir: Path, end_time: float, nranks: int,
                    cells_per_height: int = 40, average_from: float | None = None,
-                   interface_offset: float = 0.0) -> dict:
+                   interface_offset: float = 0.0, max_courant: float = 0.5) -> dict:
     """Turbulent channel over a rigid IBM plate, against the rigid top wall of the same run.
 
     40 cells per channel height: the reduced box of the rigid benchmark (1.2 x 0.6 x 1.125,
@@ -346,7 +346,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
         resample_state(STATE, state, dims[0], dims[1], dims[2] - dims[3], lx, ly, 1.0)
     raw["flow"] = {"reynolds_bulk": 4500.0, "initial": "state",
                    "initial_state": str(state)}
-    raw["time"] = {"end_time": end_time, "max_courant": 0.5, "initial_dt": 0.005,
+    raw["time"] = {"end_time": end_time, "max_courant": max_courant, "initial_dt": 0.005,
                    "max_dt": 0.02, "write_interval": 1.0}
     scene = scene_from_dict(raw)
     if not (run_dir / "erosim_case.json").exists():
@@ -364,6 +364,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     # G x (fluid height 1) = tau_plate + tau_top
     g = summary["pressure_gradient"]
     out = {"run_dir": str(run_dir), "cells_per_height": n, "interface_offset": interface_offset,
+           "max_courant": max_courant,
            "averaged_from": t_from,
            "statistics": summary, "tau_w_ibm_from_force": tau_ibm,
            "tau_w_top_from_balance": g - tau_ibm,
@@ -454,7 +455,7 @@ def plot_turbulent(result: dict, path: Path) -> Path | None:
     # the plates at their default interface (the offset runs are compared in the JSON)
     runs = sorted(((v["cells_per_height"], v) for k, v in result.items()
                    if k.startswith("turbulent") and isinstance(v, dict) and "profiles" in v
-                   and "_offset_" not in k), key=lambda run: run[0])
+                   and "_offset_" not in k and "_co_" not in k), key=lambda run: run[0])
     if not runs:
         return None
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -498,6 +499,9 @@ def main() -> int:
     parser.add_argument("--interface-offset", type=float, default=None,
                         help="[plate] interface_offset of the turbulent run's plate, in cells "
                         "(given, the result key gains _offset_<value>; default 0)")
+    parser.add_argument("--max-courant", type=float, default=None,
+                        help="the turbulent run's Courant number (given, the result key gains "
+                        "_co_<value>; default 0.5)")
     parser.add_argument("--average-from", type=float, default=None,
                         help="turbulent statistics from this time on (default: the written "
                         "times after the first third)")
@@ -515,9 +519,11 @@ def main() -> int:
             f"turbulent_{args.cells_per_height}"
         if args.interface_offset is not None:
             key += f"_offset_{args.interface_offset:g}"
+        if args.max_courant is not None:
+            key += f"_co_{args.max_courant:g}"
         result[key] = part_turbulent(Path(args.run_dir), args.end_time, args.np,
                                      args.cells_per_height, args.average_from,
-                                     args.interface_offset or 0.0)
+                                     args.interface_offset or 0.0, args.max_courant or 0.5)
     figure = plot_turbulent(result, RESULTS / "ibm_turbulent.png")
     if figure is not None:
         print(f"[bench] wrote {figure}")
