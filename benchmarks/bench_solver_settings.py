@@ -48,6 +48,8 @@ from typing import Any
 
 import numpy as np
 
+from coupler.channel.geometry import load_channel_geometry
+from coupler.channel.moments import plane_moments
 from coupler.foam.case import write_case
 from coupler.foam.fields import read_internal_field
 from coupler.foam.records import pressure_gradient_series
@@ -174,12 +176,13 @@ def turbulent_statistics(run: dict[str, Any], skip: float) -> dict[str, Any]:
     u_tau = np.sqrt(g_stat["mean"] * half)
     re_tau = u_tau * half / nu
     re_tau_se = re_tau * 0.5 * g_stat["standard_error"] / g_stat["mean"]
+    geometry = load_channel_geometry(case)
     profiles, stamps = [], []
     for time_value, folder in time_directories(case):
         if time_value <= skip:
             continue
-        u = read_internal_field(folder / "U", run["cells"])[:, 0]
-        planes = u.reshape(d["nz"], d["nx"] * d["ny"]).mean(axis=1)
+        mean, _ = plane_moments(read_internal_field(folder / "U", run["cells"]), geometry)
+        planes = mean[:, 0]
         profiles.append(0.5 * (planes + planes[::-1]))  # the two walls folded
         stamps.append(time_value)
     profiles = np.array(profiles)[:, : d["nz"] // 2]
