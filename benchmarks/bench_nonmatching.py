@@ -11,8 +11,13 @@ length; per window the wall time of the fluid, the solid, the exchange and the c
 history's ``timing``), and the mapping's own cost measured apart. Writes ``benchmarks/results/nonmatching.json``; the run folder
 stays under ``runs/``.
 
+With ``--bond-kernels stencil,csr`` each window length runs once per bond pass of the solid
+(``[solid] bond_kernel``); ``solid_speedup_of_stencil`` is the CSR run's solid seconds per
+coupled window over the stencil run's.
+
     nohup python benchmarks/bench_nonmatching.py [--coupled 300] [--spinup 50]
-        [--window-steps 2,1] [--np 2] [--work runs/bench_nonmatching] > log 2>&1 &
+        [--window-steps 2,1] [--np 2] [--bond-kernels stencil] [--work runs/bench_nonmatching]
+        > log 2>&1 &
 """
 
 from __future__ import annotations
@@ -42,9 +47,11 @@ BOX = {"lx": 1.25, "nx": 50, "ly": 0.625, "ny": 25}  # whole in cells and in sol
 THESIS = {"solid_layers": 12, "fracture_energy": 1.32e-3}
 
 
-def scene_raw(work: Path, spinup: int, window_steps: int, ranks: int) -> dict:
+def scene_raw(work: Path, spinup: int, window_steps: int, ranks: int,
+              bond_kernel: str = "stencil") -> dict:
     """The reduced scene with the thesis's lattice, its box and its resampled initial state."""
     raw = tomllib.loads(SCENE.read_text())
+    raw["solid"]["bond_kernel"] = bond_kernel
     raw["scene"]["name"] = "channel-erosion-reduced-thesis-lattice"
     raw["domain"].update(BOX)
     raw["plate"]["solid_layers"] = THESIS["solid_layers"]
@@ -120,12 +127,12 @@ def summarise(case: Path, spinup: int) -> dict:
     }
 
 
-def run_once(args: argparse.Namespace, window_steps: int) -> dict:
+def run_once(args: argparse.Namespace, window_steps: int, bond_kernel: str) -> dict:
     """One coupled run at ``window_steps``; its costs and course (an instability is a result)."""
-    work = args.work / f"window_steps_{window_steps}"
+    work = args.work / f"window_steps_{window_steps}_{bond_kernel}"
     work.mkdir(parents=True, exist_ok=True)
     case = work / "case"
-    raw = scene_raw(work, args.spinup, window_steps, args.np)
+    raw = scene_raw(work, args.spinup, window_steps, args.np, bond_kernel)
     write_case(scene_from_dict(raw), case, nranks=args.np)
     t0 = time.perf_counter()
     ended, error = None, None
@@ -134,9 +141,22 @@ def run_once(args: argparse.Namespace, window_steps: int) -> dict:
             max_windows=args.spinup + args.coupled).ended_by
     except (RuntimeError, OSError, ValueError) as exc:  # an instability is a result here
         error = f"{type(exc).__name__}: {exc}"
-    return {"window_steps": window_steps, "wall_s": time.perf_counter() - t0,
+    return {"window_steps": window_steps, "bond_kernel": bond_kernel,
+            "wall_s": time.perf_counter() - t0,
             "ended_by": ended, "error": error,
             **(summarise(case, args.spinup) if (case / "history.h5").exists() else {})}
+
+
+def speedups(runs: list[dict]) -> dict:
+    """Per window length: the CSR pass's solid seconds per coupled window over the stencil's
+    (both runs follow the same course to round-off)."""
+    out = {}
+    for w in sorted({r["window_steps"] for r in runs}):
+        solid = {r["bond_kernel"]: r.get("timing_s_per_window", {}).get("coupled", {}).get("solid")
+                 for r in runs if r["window_steps"] == w}
+        if solid.get("csr") and solid.get("stencil"):
+            out[f"window_steps_{w}"] = solid["csr"] / solid["stencil"]
+    return out
 
 
 def main() -> int:
@@ -146,10 +166,14 @@ def main() -> int:
     parser.add_argument("--window-steps", default="2,1",
                         help="fluid steps per window, one run each (comma-separated)")
     parser.add_argument("--np", type=int, default=2, help="fluid ranks")
+    parser.add_argument("--bond-kernels", default="stencil",
+                        help="the solid's bond passes, one run each per window length "
+                             "(comma-separated: stencil, csr)")
     parser.add_argument("--work", type=Path, default=ROOT / "runs" / "bench_nonmatching")
     parser.add_argument("--output", type=Path, default=OUT)
     args = parser.parse_args()
     steps = [int(w) for w in args.window_steps.split(",")]
+    kernels = [k.strip() for k in args.bond_kernels.split(",")]
     args.work.mkdir(parents=True, exist_ok=True)
     cost = mapping_cost(scene_raw(args.work, args.spinup, steps[0], args.np))
     print(f"[bench] {cost['lattice']}: {cost['particles']} particles, {cost['bonds']} bonds, "
@@ -158,15 +182,19 @@ def main() -> int:
     result = {
         "what": "reduced erosion box with the thesis's solid lattice under the 45-cell fluid",
         "command": f"python benchmarks/bench_nonmatching.py --coupled {args.coupled} "
-                   f"--spinup {args.spinup} --window-steps {args.window_steps} --np {args.np}",
+                   f"--spinup {args.spinup} --window-steps {args.window_steps} --np {args.np} "
+                   f"--bond-kernels {args.bond_kernels}",
         "scene": str(SCENE.relative_to(ROOT)),
         "changes": {"domain": BOX, "plate": {"solid_layers": THESIS["solid_layers"]},
                     "solid": {"fracture_energy": THESIS["fracture_energy"]},
                     "coupling": {"spinup_windows": args.spinup},
                     "flow": {"initial_state": "the shipped state resampled onto the box"}},
-        "machine": {"cores": os.cpu_count(), "note": "2 cores shared with other jobs"},
-        **cost, "runs": [run_once(args, w) for w in steps],
+        "machine": {"cores": os.cpu_count(), "note": "2 cores shared with other jobs",
+                    "load_average_1min_start": os.getloadavg()[0]},
+        **cost, "runs": [run_once(args, w, k) for w in steps for k in kernels],
     }
+    result["machine"]["load_average_1min_end"] = os.getloadavg()[0]
+    result["solid_speedup_of_stencil"] = speedups(result["runs"])
     args.output.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))
     return 0 if all(r["error"] is None for r in result["runs"]) else 1

@@ -2,9 +2,14 @@
 
 Measures: neighbour build time, bytes per bond, bond updates per second of the bond-force
 kernel (each intact bond counted once per evaluation) and of a full velocity-Verlet step with
-the thesis damping, against a straightforward numpy implementation measured in the same run.
+the thesis damping, against a straightforward numpy implementation measured in the same run;
+and the two bond passes side by side (``bond_kernels``: the CSR pass and the stencil pass,
+``Solid(bond_kernel=...)``), in alternating rounds on 1 and 2 threads: seconds per pass
+(median over the rounds), ns per bond, the stencil's speed-up within each round (median), and
+a damped Verlet step with each.
 
     .venv/bin/python benchmarks/bench_peridynamics.py [--shape 288 144 14] [--repeats 10]
+        [--rounds 5]
     .venv/bin/python benchmarks/bench_peridynamics.py --stability
 
 Writes benchmarks/results/peridynamics.json; with --stability, the measured stability limits
@@ -27,7 +32,7 @@ from peridynamics import kernels as K
 from peridynamics.body import Body
 from peridynamics.cases import THESIS, measure_stability_limit, thesis_material
 from peridynamics.neighbours import build_bonds
-from peridynamics.solid import Solid
+from peridynamics.solid import BOND_KERNELS, Solid
 from peridynamics.stability import lattice_max_frequency, silling_askari_time_step
 
 
@@ -85,6 +90,42 @@ def best_of(fn, repeats):
     return min(times), float(np.median(times))
 
 
+def kernel_comparison(body, mat, repeats: int, rounds: int) -> dict:
+    """The CSR and the stencil bond pass, and a Verlet step with each, in alternating rounds."""
+    solids = {k: Solid(body, mat, damping=THESIS["damping"], bond_kernel=k) for k in BOND_KERNELS}
+    rng = np.random.default_rng(1)
+    u = 1e-3 * mat.critical_stretch * mat.spacing * rng.standard_normal((body.n_particles, 3))
+    loads = np.zeros((body.n_particles, 3))
+    loads[body.layer(-1), 0] = 0.5 / mat.spacing
+    for s in solids.values():
+        s.displacement[:] = u
+        s.set_loads(loads)
+        s.step()
+    out: dict = {"bonds": solids["csr"].bonds.n_bonds, "rounds": rounds, "repeats": repeats}
+    before = numba.get_num_threads()
+    for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+        numba.set_num_threads(threads)
+        times: dict = {f"{k}_{what}": [] for k in BOND_KERNELS for what in ("pass", "step")}
+        for r in range(rounds):
+            order = BOND_KERNELS if r % 2 == 0 else BOND_KERNELS[::-1]
+            for k in order:
+                s = solids[k]
+                s.threads = threads
+                times[f"{k}_pass"].append(best_of(s.compute_bond_forces, repeats)[0])
+                times[f"{k}_step"].append(best_of(s.step, repeats)[0])
+        row = {key: float(np.median(v)) for key, v in times.items()}
+        row["csr_ns_per_bond"] = row["csr_pass"] / out["bonds"] * 1e9
+        row["stencil_ns_per_bond"] = row["stencil_pass"] / out["bonds"] * 1e9
+        for what in ("pass", "step"):
+            row[f"stencil_speedup_{what}"] = float(np.median(
+                np.array(times[f"csr_{what}"]) / np.array(times[f"stencil_{what}"])))
+        out[f"threads_{threads}"] = row
+        print(f"threads {threads}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()),
+              flush=True)
+    numba.set_num_threads(before)
+    return out
+
+
 def stability(output: Path) -> None:
     """Measured stability limits against the computed bound and the thesis's dt_max."""
     rows = []
@@ -125,6 +166,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--shape", type=int, nargs=3, default=[288, 144, 14])
     parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--rounds", type=int, default=5,
+                        help="alternating rounds of the CSR/stencil comparison")
     parser.add_argument(
         "--stability", action="store_true", help="measure the stability limits instead"
     )
@@ -180,6 +223,8 @@ def main() -> None:
 
     t_numpy, agreement = numpy_reference(bonds, u, vol, cb, mat, force)
 
+    comparison = kernel_comparison(body, mat, max(2, args.repeats // 2), args.rounds)
+
     t0 = time.perf_counter()
     solid = Solid(body, mat, damping=THESIS["damping"])
     t_setup = time.perf_counter() - t0
@@ -195,7 +240,10 @@ def main() -> None:
     result = {
         "case": f"thesis plate {args.shape[0]} x {args.shape[1]} x {args.shape[2]}, m = 2, "
         "periodic x y, 2 anchored layers, lattice calibration",
-        "command": "python benchmarks/bench_peridynamics.py",
+        "command": "python benchmarks/bench_peridynamics.py " + " ".join(
+            f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}"
+            for k, v in (("shape", args.shape), ("repeats", args.repeats),
+                         ("rounds", args.rounds))),
         "machine": {
             "cpu": platform.processor() or platform.machine(),
             "cores": os.cpu_count(),
@@ -220,6 +268,7 @@ def main() -> None:
         "verlet_step_no_damping_s": t_step_nd,
         "critical_time_step_s": solid.critical_time_step,
         "thesis_time_step_s": mat.thesis_time_step(),
+        "bond_kernels": comparison,
     }
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)

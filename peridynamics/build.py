@@ -35,7 +35,8 @@ def material_from(solid: Mapping[str, Any], spacing: float,
 
 def solid_from(body: Body, material: PMBMaterial, solid: Mapping[str, Any],
                time_step: float | None = None, force_time_step: bool = False) -> Solid:
-    """The solver of a ``[solid]`` section (integrator, safety factor, damping) for a body."""
+    """The solver of a ``[solid]`` section (integrator, safety factor, damping, bond pass) for a
+    body."""
     return Solid(
         body,
         material,
@@ -45,4 +46,5 @@ def solid_from(body: Body, material: PMBMaterial, solid: Mapping[str, Any],
         force_time_step=force_time_step,
         damping=solid["damping"],
         background_damping=solid["background_damping"],
+        bond_kernel=solid["bond_kernel"],
     )

@@ -144,6 +144,9 @@ SOLID_KEYS: dict[str, Key] = {
                       "low-storage Runge-Kutta of CaNS)", choices=("verlet", "rk3")),
     "safety_factor": Key(NUMBER, 0.9, "the solid's step as a fraction of its computed stability "
                          "bound", lambda v: 0 < v <= 1, "in (0, 1]"),
+    "bond_kernel": Key(str, "stencil", "the bond pass: 'stencil' (the lattice's bonds as fixed "
+                       "index offsets, vectorised) or 'csr' (the bond list); the same forces to "
+                       "round-off and the same breaks", choices=("stencil", "csr")),
 }
 
 #: The sections of a standalone solid scene (``erosim-solid``).

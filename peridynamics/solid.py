@@ -18,14 +18,11 @@ default), b_i the external load per unit volume [N/m^3]. A particle whose bonds 
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import zlib
 from collections.abc import Iterator, Sequence
-from pathlib import Path
 
-import h5py
 import numba
 import numpy as np
 
@@ -34,23 +31,15 @@ from .body import Body
 from .integrators import INTEGRATORS
 from .material import PMBMaterial
 from .neighbours import build_bonds
+from .restart import RESTART_ARRAYS, RESTART_OPTIONS, RESTART_SCALARS, read_state, write_state
 from .stability import critical_time_step, instability_message, lattice_max_frequency
+from .stencil import StencilBonds
 
-__all__ = ["RESTART_ARRAYS", "RESTART_OPTIONS", "RESTART_SCALARS", "InstabilityError", "Solid"]
+__all__ = ["BOND_KERNELS", "RESTART_ARRAYS", "RESTART_OPTIONS", "RESTART_SCALARS",
+           "InstabilityError", "Solid"]
 
-#: restart files (``Solid.save``): their format name and version
-RESTART_FORMAT, RESTART_VERSION = "erosim-peridynamics-state", 1
-#: the per-particle arrays a restart file holds
-RESTART_ARRAYS = ("displacement", "velocity", "acceleration", "force", "damping_force", "load",
-                  "prescribed_velocity", "intact_volume", "damage", "eroded", "free", "inertia")
-#: the scalars it holds (clock, energy bookkeeping)
-RESTART_SCALARS = ("step_count", "time", "time_step", "external_work", "damping_work",
-                   "anchor_work", "initial_energy", "fracture_energy_released", "bonds_broken",
-                   "strain_energy", "_energy_floor")
-#: the constructor options it holds
-RESTART_OPTIONS = ("integrator", "damping", "background_damping", "safety_factor",
-                   "energy_growth_limit", "check_interval", "threads")
-
+#: the bond passes a solid can run (``Solid(bond_kernel=...)``)
+BOND_KERNELS = ("stencil", "csr")
 
 class InstabilityError(RuntimeError):
     """The explicit integration blew up (NaN or energy growth)."""
@@ -84,6 +73,10 @@ class Solid:
     threads : int or None
         numba threads for this solid's kernels; ``None``: 1 below ``SERIAL_BONDS`` bonds
         (thread start-up costs more than it saves there), else numba's default.
+    bond_kernel : str
+        'stencil' (default): the bond pass in stencil form, vectorised (``stencil``); 'csr':
+        the pass over the CSR bond list (``kernels.bond_forces``). Same forces to round-off,
+        same breaks; the CSR bonds record the bond states either way.
     """
 
     #: below this many bonds a step runs on one thread by default
@@ -103,6 +96,7 @@ class Solid:
         energy_growth_limit: float = 10.0,
         check_interval: int = 1,
         threads: int | None = None,
+        bond_kernel: str = "stencil",
     ) -> None:
         if not math.isclose(body.spacing, material.spacing, rel_tol=1e-12):
             raise ValueError(
@@ -115,6 +109,8 @@ class Solid:
                 raise ValueError(f"{name} = {value!r}: expected >= 0 in kg/(m^3 s)")
         if not 0.0 < safety_factor <= 1.0:
             raise ValueError(f"safety_factor = {safety_factor!r}: expected 0 < value <= 1")
+        if bond_kernel not in BOND_KERNELS:
+            raise ValueError(f"bond_kernel = {bond_kernel!r}: expected one of {BOND_KERNELS}")
         if int(check_interval) < 1:
             raise ValueError(f"check_interval = {check_interval!r}: expected >= 1")
         self.body = body
@@ -170,6 +166,16 @@ class Solid:
             raise ValueError(f"particle {p} at lattice site {body.lattice_index[p]} has no bond")
         self.intact_volume = self.family_volume.copy()
         self.damage = np.zeros(n)
+        self.bond_kernel = bond_kernel
+        self._stencil = None
+        if bond_kernel == "stencil":
+            self._stencil = StencilBonds(body, self.bonds, material.horizon_ratio,
+                                         material.spacing, self._cbeta, self.volume)
+        self._touched = np.zeros(0, dtype=np.int64)
+        self._new_breaks = 0
+        #: with the stencil pass, a list that collects the CSR indices of the bonds each pass
+        #: breaks once a driver sets it to ``[]`` (``None``: not kept)
+        self.break_log: list[np.ndarray] | None = None
 
         self.omega_max = lattice_max_frequency(material)
         gamma = (2.0 * self.damping + self.background_damping) / material.density
@@ -265,6 +271,18 @@ class Solid:
 
     def compute_bond_forces(self) -> None:
         """Bond force density (3.4-3.6) at the current displacements; breaks bonds."""
+        if self._stencil is not None:
+            st = self._stencil
+            energy, released, n_new = st.bond_forces(
+                self.displacement, self.velocity, self.material.critical_stretch, self.force,
+                self._vsum, self.damping != 0.0)
+            if n_new:
+                self.bonds.bond[st.broken_csr, 3] = 0
+                self._touched = np.concatenate([self._touched, st.touched])
+                if self.break_log is not None:
+                    self.break_log.append(st.broken_csr.astype(np.int64))
+            self._account_pass(energy, released, n_new)
+            return
         b = self.bonds
         K.bond_forces(
             self.displacement,
@@ -287,10 +305,14 @@ class Solid:
             self._vsum,
             self.damping != 0.0,
         )
-        self.fracture_energy_released += float(self._chunk_released.sum())
-        self.strain_energy = float(self._chunk_energy.sum())
-        self._new_breaks = int(self._chunk_broken.sum())
-        self.bonds_broken += self._new_breaks
+        self._account_pass(float(self._chunk_energy.sum()), float(self._chunk_released.sum()),
+                           int(self._chunk_broken.sum()))
+
+    def _account_pass(self, energy: float, released: float, n_new: int) -> None:
+        self.fracture_energy_released += released
+        self.strain_energy = energy
+        self._new_breaks += n_new
+        self.bonds_broken += n_new
         if self._pending_anchor:
             self._anchor_half(self._pending_anchor)
             self._pending_anchor = 0.0
@@ -300,10 +322,15 @@ class Solid:
         if not self._new_breaks:
             return
         b = self.bonds
-        K.intact_family_volume(
-            self.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta, self.intact_volume
-        )
-        np.subtract(1.0, self.intact_volume / self.family_volume, out=self.damage)
+        if self._stencil is not None:  # only the particles the new breaks touched
+            touched = np.unique(self._touched)
+            self._stencil.intact_volume(touched, self.intact_volume)
+            self.damage[touched] = 1.0 - self.intact_volume[touched] / self.family_volume[touched]
+            self._touched = self._touched[:0]
+        else:
+            K.intact_family_volume(self.volume, b.indptr, b.partner, b.bond, b.chunk_start,
+                                   b.beta, self.intact_volume)
+            np.subtract(1.0, self.intact_volume / self.family_volume, out=self.damage)
         detached = (self.intact_volume == 0.0) & ~self.eroded
         if detached.any():
             self.eroded |= detached
@@ -433,6 +460,15 @@ class Solid:
         self.inertia[:] = new
         self.initial_energy += self.kinetic_energy() - before
 
+    def set_bond_states(self, intact: np.ndarray) -> None:
+        """Bond states (1 intact, 0 broken) in CSR order, as a restart file holds them.
+
+        Only the states: damage and detachment are the caller's (a restart file holds them).
+        """
+        self.bonds.bond[:, 3] = intact
+        if self._stencil is not None:
+            self._stencil.read_states(self.bonds)
+
     def set_prescribed_velocity(
         self, velocity: Sequence[float] | np.ndarray, where: np.ndarray | None = None
     ) -> None:
@@ -503,75 +539,17 @@ class Solid:
 
     # -- restart files -------------------------------------------------------------------------
     def save(self, path: str | os.PathLike) -> None:
-        """Write the full state to the HDF5 file ``path`` (atomically, via a temporary file).
-
-        Layout, everything needed to continue bit-for-bit: ``/body`` (lattice_index, anchored,
-        volume; attrs spacing, shape, periodic, origin), ``/state`` (the arrays of
-        ``RESTART_ARRAYS`` and ``bond_state``, the bonds' states as packed bits), and attrs
-        material (JSON), options (JSON, ``RESTART_OPTIONS``), the scalars of
-        ``RESTART_SCALARS`` and a bond checksum (CRC32 of the bond list, checked on load). The
-        bonds themselves are rebuilt from the body on load; only their states are stored.
-        """
-        path = Path(path)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = RESTART_FORMAT
-            f.attrs["format_version"] = RESTART_VERSION
-            f.attrs["material"] = json.dumps(self.material.to_dict())
-            f.attrs["options"] = json.dumps({k: getattr(self, k) for k in RESTART_OPTIONS})
-            for k in RESTART_SCALARS:
-                f.attrs[k] = getattr(self, k)
-            f.attrs["bond_checksum"] = self._bond_checksum()
-            b = f.create_group("body")
-            b["lattice_index"] = self.body.lattice_index
-            b["anchored"] = self.anchored
-            b["volume"] = self.volume
-            b.attrs["spacing"] = self.body.spacing
-            b.attrs["shape"] = np.array(self.body.shape)
-            b.attrs["periodic"] = np.array(self.body.periodic)
-            b.attrs["origin"] = self.body.origin
-            s = f.create_group("state")
-            for k in RESTART_ARRAYS:
-                s.create_dataset(k, data=getattr(self, k), compression="gzip", compression_opts=1)
-            s.create_dataset("bond_state", data=np.packbits(self.bonds.bond[:, 3] != 0),
-                             compression="gzip", compression_opts=1)
-            s["bond_state"].attrs["n_bonds"] = self.bonds.n_bonds
-        os.replace(tmp, path)
+        """Write the full state to the HDF5 file ``path`` (layout: ``restart.write_state``)."""
+        write_state(self, path)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Solid:
         """Rebuild the ``Solid`` that ``save`` wrote; continuing it reproduces the original run."""
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("format") != RESTART_FORMAT:
-                raise ValueError(f"{path}: not a peridynamics state file")
-            if int(f.attrs["format_version"]) != RESTART_VERSION:
-                raise ValueError(f"{path}: format_version {f.attrs['format_version']}, "
-                                 f"expected {RESTART_VERSION}")
-            material = PMBMaterial(**json.loads(f.attrs["material"]))
-            b = f["body"]
-            body = Body(b["lattice_index"][...], float(b.attrs["spacing"]),
-                        tuple(int(n) for n in b.attrs["shape"]),
-                        tuple(bool(p) for p in b.attrs["periodic"]), b["anchored"][...],
-                        b.attrs["origin"][...], b["volume"][...])
-            solid = cls(body, material, time_step=float(f.attrs["time_step"]),
-                        force_time_step=True, **json.loads(f.attrs["options"]))
-            if solid._bond_checksum() != int(f.attrs["bond_checksum"]):
-                raise ValueError(f"{path}: the rebuilt bond list differs from the saved one")
-            s = f["state"]
-            nb = int(s["bond_state"].attrs["n_bonds"])
-            solid.bonds.bond[:, 3] = np.unpackbits(s["bond_state"][...], count=nb)
-            for k in RESTART_ARRAYS:
-                if k in s:  # files written before a field existed keep its default
-                    getattr(solid, k)[...] = s[k][...]
-            for k in RESTART_SCALARS:
-                v = f.attrs[k]
-                setattr(solid, k, v.item() if hasattr(v, "item") else v)
-            solid._new_breaks = 0
-            solid._anchors_move = bool(np.any(solid.prescribed_velocity != 0.0))
-        return solid
+        return read_state(cls, path)
 
     # -- internals -------------------------------------------------------------------------------
-    def _bond_checksum(self) -> int:
+    def bond_checksum(self) -> int:
+        """CRC32 of the bond list (partners and offsets), the check of a restart file."""
         b = self.bonds
         return zlib.crc32(b.partner.tobytes()) ^ zlib.crc32(b.bond[:, :3].tobytes())
 

@@ -80,21 +80,30 @@ def connect(case: Path, exchange: dict) -> Channel:
 
 
 class BrokenBonds:
-    """The bonds that broke in a window, found without a pass over all bonds when none broke.
+    """The bonds that broke in a window, found without a pass over all bonds.
 
-    Keeps the intact flags of the last window that broke bonds; ``since_last`` compares with
-    them only when the solid's count of broken bonds moved (3.75 M bonds: ~10 ms a pass).
+    With the stencil bond pass the solid lists what each pass broke (``Solid.break_log``).
+    With the CSR pass: the intact flags of the last window that broke bonds, compared only when
+    the solid's count of broken bonds moved (3.75 M bonds: ~10 ms a pass).
     """
 
     def __init__(self, solid: Solid) -> None:
         self.solid = solid
-        self.intact = solid.bonds.intact.copy()
         self.count = solid.bonds_broken
+        if solid.bond_kernel == "stencil":
+            solid.break_log = []
+        else:
+            self.intact = solid.bonds.intact.copy()
 
     def since_last(self) -> np.ndarray:
         """Indices of the bonds broken since the last call (ascending)."""
         if self.solid.bonds_broken == self.count:
             return np.zeros(0, dtype=np.int64)
+        if self.solid.break_log is not None:
+            broke = np.sort(np.concatenate(self.solid.break_log))
+            self.solid.break_log.clear()
+            self.count = self.solid.bonds_broken
+            return broke
         now = self.solid.bonds.intact
         broke = np.flatnonzero(self.intact & ~now)
         self.intact, self.count = now, self.solid.bonds_broken
