@@ -339,21 +339,63 @@ def _row_partner(tj, j0, nx, force):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
-def _row_velocity(v, vol, state, i0, j0, f0, nx, beta, out):
-    """Velocity sums of the intact bonds: out_i += beta V_j v_j, out_j += beta V_i v_i."""
+def _row_bonds_velocity(u, v, vol, state, i0, j0, f0, nx, ox, oy, oz, cb, il, ln, beta, s0,
+                        force, vsum, tj, tv, energy):
+    """``_row_bonds`` and, in the same loop, the velocity sums of the intact bonds (4.7):
+    vsum_i += beta V_j v_j here, beta V_i v_i for j kept in ``tv``."""
+    nbk = 0
     for xs in range(nx):
         x = np.uint64(xs)
         i = np.uint64(i0) + x
         j = np.uint64(j0) + x
-        w = beta if state[np.uint64(f0) + x] == 1 else 0.0
-        wj = w * vol[j]
-        wi = w * vol[i]
-        out[0, i] += wj * v[0, j]
-        out[1, i] += wj * v[1, j]
-        out[2, i] += wj * v[2, j]
-        out[0, j] += wi * v[0, i]
-        out[1, j] += wi * v[1, i]
-        out[2, j] += wi * v[2, i]
+        f = np.uint64(f0) + x
+        yx = ox + (u[0, j] - u[0, i])
+        yy = oy + (u[1, j] - u[1, i])
+        yz = oz + (u[2, j] - u[2, i])
+        ly = np.sqrt(yx * yx + yy * yy + yz * yz)
+        s = ly * il - 1.0  # stretch (3.5)
+        intact = state[f] == 1
+        brk = intact & (s > s0)
+        if brk:
+            state[f] = 2
+        nbk += np.int64(brk)
+        keep = intact & ~brk
+        g = cb * s / ly if keep else 0.0
+        w = beta if keep else 0.0
+        vi = vol[i]
+        vj = vol[j]
+        gi = g * vj
+        gj = g * vi
+        force[0, i] += gi * yx
+        force[1, i] += gi * yy
+        force[2, i] += gi * yz
+        tj[0, x] = gj * yx
+        tj[1, x] = gj * yy
+        tj[2, x] = gj * yz
+        wj = w * vj
+        wi = w * vi
+        vsum[0, i] += wj * v[0, j]
+        vsum[1, i] += wj * v[1, j]
+        vsum[2, i] += wj * v[2, j]
+        tv[0, x] = wi * v[0, i]
+        tv[1, x] = wi * v[1, i]
+        tv[2, x] = wi * v[2, i]
+        energy[i] += 0.5 * gi * s * ly * ln * vi
+    return nbk
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+def _row_partner_velocity(tj, tv, j0, nx, force, vsum):
+    """``_row_partner`` and vsum[:, j0 + x] += tv[:, x]."""
+    for xs in range(nx):
+        x = np.uint64(xs)
+        j = np.uint64(j0) + x
+        force[0, j] -= tj[0, x]
+        force[1, j] -= tj[1, x]
+        force[2, j] -= tj[2, x]
+        vsum[0, j] += tv[0, x]
+        vsum[1, j] += tv[1, x]
+        vsum[2, j] += tv[2, x]
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
@@ -378,6 +420,7 @@ def _stencil_pass(u, v, vol, state, index_offset, lattice_vector, cbeta, inv_len
         for h in nb.prange((nslab - phase + 1) // 2):
             slab = phase + 2 * h
             tj = np.empty((3, nx))
+            tv = np.empty((3, nx))
             # rows (y, z) of the slab
             if slab_axis == 2:
                 r_lo, r_hi = slab_start[slab] * ny, slab_start[slab + 1] * ny
@@ -390,13 +433,17 @@ def _stencil_pass(u, v, vol, state, index_offset, lattice_vector, cbeta, inv_len
                 for d in range(ndir):
                     j0 = i0 + index_offset[d]
                     f0 = d * n_sites + nx * r
-                    breaks[r, d] = _row_bonds(
-                        u, vol, state, i0, j0, f0, nx, lattice_vector[d, 0], lattice_vector[d, 1],
-                        lattice_vector[d, 2], cbeta[d], inv_len[d], bond_len[d], s0, force, tj,
-                        energy)
-                    _row_partner(tj, j0, nx, force)
+                    ox, oy, oz = lattice_vector[d, 0], lattice_vector[d, 1], lattice_vector[d, 2]
                     if with_velocity_sum:
-                        _row_velocity(v, vol, state, i0, j0, f0, nx, beta[d], vsum)
+                        breaks[r, d] = _row_bonds_velocity(
+                            u, v, vol, state, i0, j0, f0, nx, ox, oy, oz, cbeta[d], inv_len[d],
+                            bond_len[d], beta[d], s0, force, vsum, tj, tv, energy)
+                        _row_partner_velocity(tj, tv, j0, nx, force, vsum)
+                    else:
+                        breaks[r, d] = _row_bonds(
+                            u, vol, state, i0, j0, f0, nx, ox, oy, oz, cbeta[d], inv_len[d],
+                            bond_len[d], s0, force, tj, energy)
+                        _row_partner(tj, j0, nx, force)
 
 
 @nb.njit(cache=True, error_model="numpy")
