@@ -87,6 +87,7 @@ def main() -> int:
     parser.add_argument("--output", type=Path, default=ROOT / "benchmarks" / "results" /
                         "cost.json")
     args = parser.parse_args()
+    args.work = args.work.resolve()  # the scenes name their initial states by absolute paths
     configurations = tuple(filter(None, args.configurations.split(",")))
     unknown = set(configurations) - set(CONFIGURATIONS)
     if unknown:
