@@ -218,13 +218,23 @@ void Foam::ibm::deltaStencil::build
 {
     const label n = X.size();
     stencilStart_.setSize(n + 1);
-    DynamicList<label> cells(27*n/Pstream::nProcs() + 64);
+    if (slotOf_.size() != mesh_.nCells())
+    {
+        slotOf_.setSize(mesh_.nCells());
+        slotOf_ = -1;
+    }
+    for (const label celli : cells_)
+    {
+        slotOf_[celli] = -1;
+    }
+    DynamicList<label> stencilCells(8*n/Pstream::nProcs() + 64);
+    DynamicList<label> slots(27*n/Pstream::nProcs() + 64);
     DynamicList<scalar> weights(27*n/Pstream::nProcs() + 64);
     scalar w[3][4];
     label idx[3][4];
     forAll(X, l)
     {
-        stencilStart_[l] = cells.size();
+        stencilStart_[l] = slots.size();
         if (!active[l] || localIndex_.empty()) continue;
         const vector xi((X[l] - origin_)/dx_);
         if
@@ -266,16 +276,22 @@ void Foam::ibm::deltaStencil::build
                     ];
                     if (celli >= 0)
                     {
-                        cells.append(celli);
+                        if (slotOf_[celli] < 0)
+                        {
+                            slotOf_[celli] = stencilCells.size();
+                            stencilCells.append(celli);
+                        }
+                        slots.append(slotOf_[celli]);
                         weights.append(w[0][a]*w[1][b]*w[2][c]);
                     }
                 }
             }
         }
     }
-    stencilStart_[n] = cells.size();
-    stencilCell_.transfer(cells);
+    stencilStart_[n] = slots.size();
+    stencilSlot_.transfer(slots);
     stencilWeight_.transfer(weights);
+    cells_.transfer(stencilCells);
 }
 
 
@@ -283,7 +299,7 @@ void Foam::ibm::deltaStencil::spread
 (
     const vectorField& markerForce,
     const scalarField& markerVolume,
-    vectorField& cellForce
+    vectorField& stencilCellForce
 ) const
 {
     // (3.39): f_ijk = sum_l F_l delta(x_ijk - X_l) dV_l, delta = weight/dx^3
@@ -293,7 +309,7 @@ void Foam::ibm::deltaStencil::spread
         const vector Fl(markerForce[l]*markerVolume[l]*rdV);
         for (label s = stencilStart_[l]; s < stencilStart_[l + 1]; ++s)
         {
-            cellForce[stencilCell_[s]] += stencilWeight_[s]*Fl;
+            stencilCellForce[stencilSlot_[s]] += stencilWeight_[s]*Fl;
         }
     }
 }

@@ -28,6 +28,10 @@ Description
     (FatalError naming the cell). The check covers a box around the markers with
     a margin and is redone only when the markers leave the box checked last.
 
+    The stencils cover a few cells of the mesh: cells() lists the local ones (in the
+    order the stencils first reach them) and the spreading writes to a field on
+    them only, so that the forcing never sweeps the whole mesh.
+
     MPI: each rank keeps the stencils of its own cells; interpolate() sums over
     the ranks (one combine-reduce of the marker array), spread() is local.
 
@@ -91,10 +95,16 @@ class deltaStencil
         boundBox checkedBox_;
 
 
-    // Stencils of the current step (CSR: offsets, local cells, weights)
+    // Stencils of the current step (CSR: offsets, slots in cells_, weights)
 
-        labelList stencilStart_, stencilCell_;
+        labelList stencilStart_, stencilSlot_;
         scalarField stencilWeight_;
+
+        //- The local cells of the stencils, each once
+        labelList cells_;
+
+        //- Slot of each local cell in cells_ (-1: in no stencil)
+        labelList slotOf_;
 
 
     // Private Member Functions
@@ -143,17 +153,31 @@ public:
         //- Stencils of the active markers on the local cells
         void build(const vectorField& X, const labelList& active);
 
+        //- The local cells of the stencils, each once (those of the last build)
+        const labelList& cells() const
+        {
+            return cells_;
+        }
+
         //- Interpolate a cell field to the markers (summed over ranks), (3.37)
         template<class Type>
         tmp<Field<Type>> interpolate(const Field<Type>& cellValues) const;
 
-        //- Spread marker forces per unit volume to the local cells, (3.39):
-        //  cellForce += sum_l F_l delta dV_l
+        //- Interpolate a field given on cells() to the markers (summed over
+        //  ranks), (3.37)
+        template<class Type>
+        tmp<Field<Type>> interpolateFromStencilCells
+        (
+            const Field<Type>& stencilCellValues
+        ) const;
+
+        //- Spread marker forces per unit volume to the stencil cells, (3.39):
+        //  stencilCellForce += sum_l F_l delta dV_l, on cells() (sized as it)
         void spread
         (
             const vectorField& markerForce,
             const scalarField& markerVolume,
-            vectorField& cellForce
+            vectorField& stencilCellForce
         ) const;
 };
 

@@ -35,8 +35,11 @@ Foam::fv::immersedBoundaryForce::immersedBoundaryForce
     markerFile_(),
     computeResidual_(true),
     exactPredictor_(true),
+    predictedGuess_(true),
+    log_(false),
     markers_(sourceName, mesh),
-    stencil_(sourceName, mesh)
+    stencil_(sourceName, mesh),
+    operator_(mesh)
 {
     read(dict);
     if (fieldNames_.size() != 1)
@@ -63,7 +66,8 @@ Foam::fv::immersedBoundaryForce::immersedBoundaryForce
     markers_.openForceFile();
 
     Info<< name_ << ": " << nIterations_ << " multidirect iterations, markers from "
-        << markerSource_ << endl;
+        << markerSource_ << ", initial guess " << (predictedGuess_ ? "predicted" : "previous")
+        << endl;
 }
 
 
@@ -90,24 +94,28 @@ void Foam::fv::immersedBoundaryForce::constrain
     const labelList& active = markers_.active();
 
     volVectorField& U = const_cast<volVectorField&>(eqn.psi());
-    const vectorField Usave(U.primitiveField());
     const scalar dt = mesh_.time().deltaTValue();
 
-    // 1. predicted velocity without the IBM force (u* of 3.32)
+    // 1. predicted velocity without the IBM force (u* of 3.32): in U itself after the
+    //    predictor's solve (which starts from the previous U), else a field of its own
     double lap = ibm::stepTimers::now();
-    vectorField Ustar;
+    vectorField Uprevious, Ujacobi;
     const volScalarField& p = mesh_.lookupObject<volScalarField>("p");
     if (exactPredictor_)
     {
+        if (!predictedGuess_)
+        {
+            Uprevious = U.primitiveField();
+        }
         fvVectorMatrix predictor(eqn);
         solve(predictor == -fvc::grad(p));
-        Ustar = U.primitiveField();
     }
     else
     {
         const scalarField rA(1.0/eqn.A()().primitiveField());
-        Ustar = (eqn.H()().primitiveField() - fvc::grad(p)().primitiveField())*rA;
+        Ujacobi = (eqn.H()().primitiveField() - fvc::grad(p)().primitiveField())*rA;
     }
+    vectorField& Ustar = exactPredictor_ ? U.primitiveFieldRef() : Ujacobi;
 
     lap = timers.lap(ibm::stepTimers::predictor, lap);
 
@@ -115,10 +123,12 @@ void Foam::fv::immersedBoundaryForce::constrain
     stencil_.wrapPeriodic(X);
     stencil_.checkLattice(X, active);
     stencil_.build(X, active);
+    const labelList& cells = stencil_.cells();
     lap = timers.lap(ibm::stepTimers::stencil, lap);
 
-    // 2. multidirect iterations (3.37-3.40): F_l = (U_l - U_l*)/dt, u* += dt f
-    vectorField du(mesh_.nCells(), Zero);
+    // 2. multidirect iterations (3.37-3.40): F_l = (U_l - U_l*)/dt, u* += dt f, on
+    //    the stencil cells (f is zero elsewhere)
+    vectorField du(cells.size(), Zero);
     vectorField Fm(nM, Zero);
     vectorField dF(nM, Zero);
     for (label s = 0; s < nIterations_; ++s)
@@ -129,10 +139,13 @@ void Foam::fv::immersedBoundaryForce::constrain
             dF[l] = active[l] ? (Um[l] - Ul[l])/dt : Zero;
         }
         Fm += dF;
-        vectorField df(mesh_.nCells(), Zero);
+        vectorField df(cells.size(), Zero);
         stencil_.spread(dF, dVm, df);
-        du += dt*df;
-        Ustar += dt*df;
+        forAll(cells, i)
+        {
+            du[i] += dt*df[i];
+            Ustar[cells[i]] += dt*df[i];
+        }
     }
     scalar residual = 0;
     if (computeResidual_)
@@ -152,23 +165,35 @@ void Foam::fv::immersedBoundaryForce::constrain
     // 3. the source that makes the implicit predictor give u* + du exactly: A du / V
     //    (with the matrix's own coupling across cyclic and processor patches), and
     //    the row sums A 1 / V that weigh each marker's share of it
-    auto product = [&](const vectorField& x)
+    const vectorField source(operator_.apply(eqn, cells, du));
+    const labelList& rows = operator_.rows();
+    const scalarField& V = mesh_.V().field();
+    forAll(rows, r)
     {
-        U.primitiveFieldRef() = x;
+        eqn.source()[rows[r]] += V[rows[r]]*source[r];
+    }
+    const vectorField rowSum(operator_.rowSums(eqn, cells));
+
+    // The initial guess of the solver's own momentum predictor: u* + du, its answer
+    // up to the solver's tolerance (predicted), or the previous U
+    if (predictedGuess_)
+    {
+        if (!exactPredictor_)
+        {
+            U.primitiveFieldRef() = Ujacobi;
+        }
         U.correctBoundaryConditions();
-        return vectorField((eqn & U)().primitiveField());
-    };
-    const vectorField b0(product(vectorField(mesh_.nCells(), Zero)));
-    const vectorField source(product(du) - b0);
-    const vectorField rowSum(product(vectorField(mesh_.nCells(), vector::one)) - b0);
-    U.primitiveFieldRef() = Usave;
-    U.correctBoundaryConditions();
-    eqn.source() += mesh_.V().field()*source;
+    }
+    else if (exactPredictor_)
+    {
+        U.primitiveFieldRef() = Uprevious;
+        U.correctBoundaryConditions();
+    }
 
     // Reaction: the force of the fluid on the body, per marker. Marker l adds
     // dt F_l dV_l w_lc / dx^3 to du_c, whose share of sum(A du) is that times the
     // row sum (A 1)_c V_c, with V_c = dx^3 (for backward time stepping about 1.5/dt).
-    const vectorField rowSumAtMarker(stencil_.interpolate(rowSum));
+    const vectorField rowSumAtMarker(stencil_.interpolateFromStencilCells(rowSum));
     vectorField force(nM);
     forAll(force, l)
     {
@@ -176,8 +201,11 @@ void Foam::fv::immersedBoundaryForce::constrain
     }
     timers.lap(ibm::stepTimers::source, lap);
     const vector total(markers_.recordStep(force, residual, nActive));
-    Info<< name_ << ": " << nActive << " markers, force on body " << total
-        << ", no-slip residual " << residual << endl;
+    if (log_)
+    {
+        Info<< name_ << ": " << nActive << " markers, force on body " << total
+            << ", no-slip residual " << residual << endl;
+    }
 }
 
 
@@ -214,6 +242,16 @@ bool Foam::fv::immersedBoundaryForce::read(const dictionary& dict)
             << exit(FatalIOError);
     }
     exactPredictor_ = (predictor == "solve");
+    const word guess(coeffs_.getOrDefault<word>("initialGuess", "predicted"));
+    if (guess != "predicted" && guess != "previous")
+    {
+        FatalIOErrorInFunction(coeffs_)
+            << "initialGuess '" << guess << "': expected predicted (the solver's momentum "
+            << "predictor starts from u* + du, its answer to the solver's tolerance) or "
+            << "previous (from the previous U)" << exit(FatalIOError);
+    }
+    predictedGuess_ = (guess == "predicted");
+    log_ = coeffs_.getOrDefault<bool>("log", false);
     return true;
 }
 

@@ -25,6 +25,13 @@ Description
          predictor gives exactly u* + du (3.33) and the pressure equation, through
          H, projects that velocity (3.34-3.35). A plain source f would be amplified
          by the implicit viscous operator (by about 2 at Re 20) and go unstable.
+      4. U is left at u* + du (initialGuess predicted): the solver's own momentum
+         predictor starts from its answer and is converged as it starts (no sweep,
+         or one where u* stopped just under the tolerance); initialGuess previous
+         restores the previous U, from which that solve iterates again.
+    Steps 2 and 3 touch only the stencil cells and their neighbours (the spreading
+    writes to the stencil cells, ibm::stencilOperator applies A there), never the
+    whole mesh.
     The force the fluid exerts on the body is the reaction of the source actually
     added: marker l's share -dt F_l dV_l (A 1)_l, which for backward time stepping
     is about -1.5 F_l dV_l.
@@ -59,6 +66,7 @@ Usage
         markerSource    file;                   // file | coupler
         markerFile      "constant/ibmMarkers";  // for markerSource file
         periodic        (1 1 0);                // periodic directions (cyclic)
+        initialGuess    predicted;              // predicted | previous
         coupling                                // for markerSource coupler
         {
             transport   socket;                 // socket | file
@@ -78,6 +86,8 @@ Usage
         periodic     | 1 for periodic x, y, z               | no       | (1 1 0)
         residual     | compute max no-slip residual         | no       | yes
         predictor    | solve or jacobi (u* of step 1)       | no       | solve
+        initialGuess | predicted or previous (step 4)       | no       | predicted
+        log          | a line per step in the solver's log  | no       | no
         coupling     | channel dictionary                   | coupler  |
     \endtable
 
@@ -86,6 +96,7 @@ SourceFiles
     markerWindow.C      (markers, window sums, exchange, force record)
     stepTimers.H        (wall-clock seconds of the option's parts)
     deltaStencil.C      (uniform lattice, stencils, interpolation, spreading)
+    stencilOperator.C   (the momentum operator on the stencil cells)
     couplerChannel.C    (frames over a socket or file buffers)
     couplerMessages.C   (HELLO, MARKERS, FORCES payloads)
 
@@ -98,6 +109,7 @@ SourceFiles
 #include "volFields.H"
 #include "markerWindow.H"
 #include "deltaStencil.H"
+#include "stencilOperator.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -131,12 +143,23 @@ class immersedBoundaryForce
         //- u* from a momentum solve without the IBM force (else one Jacobi sweep)
         bool exactPredictor_;
 
+        //- Leave U = u* + du for the solver's momentum predictor (else the
+        //  previous U)
+        bool predictedGuess_;
+
+        //- A line in the solver's log each step
+        bool log_;
+
         //- The markers, the window sums, the exchange with the coupler and
         //  the force record
         ibm::markerWindow markers_;
 
         //- The uniform lattice and the markers' delta stencils on it
         ibm::deltaStencil stencil_;
+
+        //- The momentum operator on the stencil cells (the source A du/V and
+        //  the row sums A 1/V)
+        ibm::stencilOperator operator_;
 
 
     // Private Member Functions
