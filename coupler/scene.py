@@ -120,6 +120,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "predictor": Key(str, "solve", "u* for the forcing: 'solve' (momentum predictor without "
                          "the IBM force) or 'jacobi' (one Jacobi sweep, cheaper)",
                          choices=("solve", "jacobi")),
+        "initial_guess": Key(str, "predicted", "where the solver's momentum predictor starts: "
+                             "'predicted' (u* + du, the option's own answer, so that the solve "
+                             "takes no sweep) or 'previous' (the previous step's velocity)",
+                             choices=("predicted", "previous")),
         "markers": Key(str, "file", "where the markers come from: 'file' (a rigid or translating "
                        "plate written with the case) or 'coupler' (each coupling window)",
                        choices=("file", "coupler")),

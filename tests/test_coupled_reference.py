@@ -8,9 +8,11 @@ recorded quantity (times, forces, loads, displacements, damage, the exposed surf
 back the same.
 
 The reference was computed with the fluid solver settings of its time (U to 1e-9 with one sweep
-per residual check, the last pressure corrector to relTol 0, "corrected" Laplacians); the test
-sets them in the case's dictionaries by hand, as a user may, so that it checks the code and not
-the template's settings (which benchmarks/bench_solver_settings.py checks).
+per residual check, the last pressure corrector to relTol 0, "corrected" Laplacians, the
+solver's momentum predictor started from the previous U: the option's ``initialGuess
+previous``); the test sets them in the case's dictionaries by hand, as a user may, so that it
+checks the code and not the template's settings (which benchmarks/bench_solver_settings.py and
+tests/test_ibm_initial_guess.py check).
 """
 
 from __future__ import annotations
@@ -36,18 +38,19 @@ REFERENCE = Path(__file__).resolve().parent / "data" / "coupled_laminar_referenc
 WINDOW_FIELDS = ["index", "time", "time_s", "duration", "steps", "coupled", "force", "force_n",
                  "solid_load_n", "eroded", "bonds_broken", "residual"]
 ARRAYS = ["surface_loads", "surface_displacement", "damage", "exposed_particle", "exposed_loads"]
-EARLIER_SETTINGS = [("fvSolution", 'solvers/"(U|UFinal)"/tolerance', "1e-09"),
-                    ("fvSolution", 'solvers/"(U|UFinal)"/nSweeps', "1"),
-                    ("fvSolution", "solvers/pFinal/relTol", "0"),
-                    ("fvSchemes", "laplacianSchemes/default", "Gauss linear corrected"),
-                    ("fvSchemes", "snGradSchemes/default", "corrected")]
+EARLIER_SETTINGS = [("system/fvSolution", 'solvers/"(U|UFinal)"/tolerance', "1e-09"),
+                    ("system/fvSolution", 'solvers/"(U|UFinal)"/nSweeps', "1"),
+                    ("system/fvSolution", "solvers/pFinal/relTol", "0"),
+                    ("system/fvSchemes", "laplacianSchemes/default", "Gauss linear corrected"),
+                    ("system/fvSchemes", "snGradSchemes/default", "corrected"),
+                    ("constant/fvOptions", "ibm/initialGuess", "previous")]
 
 
 def pin_earlier_settings(case: Path) -> None:
     """The fluid solver settings the reference was computed with, set by foamDictionary."""
     env = foam_environment()
     for name, entry, value in EARLIER_SETTINGS:
-        subprocess.run(["foamDictionary", str(case / "system" / name), "-entry", entry, "-set",
+        subprocess.run(["foamDictionary", str(case / name), "-entry", entry, "-set",
                         value], check=True, capture_output=True, env=env)
 
 

@@ -278,6 +278,7 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
         ibm = {
             "type": "immersedBoundaryForce", "active": "yes", "fields": ["U"],
             "nIterations": plate["iterations"], "predictor": plate["predictor"],
+            "initialGuess": plate["initial_guess"],
             "markerSource": plate["markers"], "periodic": Vector(1, 1, 0),
         }
         if plate["markers"] == "file":
