@@ -4,7 +4,8 @@ A rigid plate of 6 cell layers (h_p = 0.1875, 32 cells per channel height) under
 channel flow at Re 20, steady. The box's x-momentum balance G V_fluid = F_plate + (tau_top +
 tau_bottom) A with OpenFOAM's own wall shear stresses (coupler.channel.budget), the velocity in
 the plate's cell layers, and the interface offset that puts the effective wall on the plate's
-top face. Three runs of about 15 s each: the plate forcing its top layer only (as a coupled
+top face, with the solver's momentum solve started from the previous U (``[plate]
+initial_guess = "previous"``). Three runs of about 15 s each: the plate forcing its top layer only (as a coupled
 plate at rest, ``[coupling] marker_layers = 1``), forcing every layer (the rigid plate of a
 scene), and the top layer with ``[plate] interface_offset = -0.5``.
 """
@@ -47,7 +48,13 @@ def plate_scene(offset: float = 0.0):
         "flow": {"reynolds_bulk": RE, "initial": "laminar"},
         # viscous decay time 1 / (pi^2 nu) = 2: t = 20 leaves e^-10 of the start's error
         "time": {"end_time": 20.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
-        "plate": {"enabled": True, "height": H_P, "iterations": 16, "interface_offset": offset},
+        # The budget is checked to 1e-6 (measured 1e-10): in a steady run that takes the
+        # solver's own momentum solve from the previous U, which converges each step afresh.
+        # Started from u* + du ("predicted", the default) the step keeps the option's predictor
+        # solve's residual (below the U tolerance) and the budget closes to 2.6e-5 only
+        # (tests/test_ibm_initial_guess.py: the same step to the solver's tolerance).
+        "plate": {"enabled": True, "height": H_P, "iterations": 16, "interface_offset": offset,
+                  "initial_guess": "previous"},
     })
 
 
