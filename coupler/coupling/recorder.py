@@ -22,12 +22,7 @@ from coupler.coupling.plate import Plate
 from coupler.exchange.protocol import Forces, State
 from coupler.scene import Scene
 
-__all__ = ["WindowRecorder", "detached_particles", "surface_particles"]
-
-
-def detached_particles(state: State, previous: State) -> np.ndarray:
-    """The particles that detached (were eroded) in the window from ``previous`` to ``state``."""
-    return np.flatnonzero(state.eroded & ~previous.eroded)
+__all__ = ["WindowRecorder", "surface_particles"]
 
 
 def surface_particles(plate: Plate) -> np.ndarray:
@@ -78,7 +73,7 @@ class WindowRecorder:
                previous: State, coupled: bool, timing: np.ndarray) -> np.ndarray:
         """Write the row of ``window``; returns the particles that detached in it."""
         plate, scaling, top = self.plate, self.plate.scaling, self.surface
-        new = detached_particles(state, previous)
+        new = np.flatnonzero(state.eroded & ~previous.eroded)
         detach = np.column_stack([np.full(len(new), window), np.full(len(new), state.time),
                                   new, state.positions[new], loads[new]]) if len(new) else \
             np.zeros((0, 9))

@@ -10,8 +10,7 @@ A run, as a flat sequence:
    parallel explicit); the instability checks (:mod:`coupler.coupling.checks`); the particles'
    window-mean velocity; the history row, in which particles that reached damage 1 are
    detached: recorded, and switched off as markers from the next window
-   (:mod:`coupler.coupling.recorder`; written while the fluid runs the next window, so that
-   the fluid does not wait for it, and before a checkpoint and at the end); a checkpoint of all three processes every
+   (:mod:`coupler.coupling.recorder`); a checkpoint of all three processes every
    ``checkpoint_every`` windows;
 3. a progress line per window; the run stops at the fluid's end time, when the plate is eroded
    through (``[coupling] stop_when_eroded_through``), after ``max_windows``, on an instability,
@@ -52,7 +51,7 @@ from coupler.coupling.checks import CoupledInstability, WindowChecks, window_pro
 from coupler.coupling.fluid import FluidFinished, FluidPeer
 from coupler.coupling.loads import added_mass_correction
 from coupler.coupling.plate import plate_from_scene
-from coupler.coupling.recorder import WindowRecorder, detached_particles
+from coupler.coupling.recorder import WindowRecorder
 from coupler.coupling.schemes import Coupling, WindowClock, plate_at_rest, scheme_named
 from coupler.coupling.solid import SolidPeer
 from coupler.exchange.protocol import Forces, ProtocolError, State
@@ -159,25 +158,16 @@ class CoupledRun:
         self.checks(window, forces, c.state, previous, coupled)
         c.remember_motion(previous)
         timing = clock.total()
-        state = c.state
-        # the window's history row is written while the fluid runs the next window
-        c.deferred.append(lambda: self._record(window, forces, loads, state, previous, coupled,
-                                               timing))
-        self._count(forces, coupled, timing, detached_particles(state, previous))
-        c.memory.window += 1
-        if c.memory.window % self.settings["checkpoint_every"] == 0:
-            c.while_fluid_runs()  # the history holds every window of the checkpoint
-            self.checkpoint(forces.time)
-        return forces
-
-    def _record(self, window: int, forces: Forces, loads: np.ndarray, state: State,
-                previous: State, coupled: bool, timing: np.ndarray) -> None:
-        """The history row of a window."""
-        assert self.recorder is not None
         try:
-            self.recorder.append(window, forces, loads, state, previous, coupled, timing)
+            detached = self.recorder.append(window, forces, loads, c.state, previous, coupled,
+                                            timing)
         except OSError as exc:  # raised before the window's rows are written
             raise WriteFailure.from_os_error(exc, self.case / "history.h5") from None
+        self._count(forces, coupled, timing, detached)
+        c.memory.window += 1
+        if c.memory.window % self.settings["checkpoint_every"] == 0:
+            self.checkpoint(forces.time)
+        return forces
 
     def _count(self, forces: Forces, coupled: bool, timing: np.ndarray,
                detached: np.ndarray) -> None:
@@ -205,13 +195,7 @@ class CoupledRun:
                          c.solid.save)
 
     def close(self) -> None:
-        """Write a history row still waiting (a run stopped by an error, best effort); stop
-        whatever still runs (the solid first); keep every file."""
-        if self.coupling is not None and self.recorder is not None:
-            try:
-                self.coupling.while_fluid_runs()
-            except WriteFailure:
-                pass  # the run already stops; the history keeps the windows before
+        """Stop whatever still runs (the solid first); keep every file."""
         if self.coupling is not None:
             self.coupling.solid.close()
             self.coupling.fluid.close()
@@ -226,8 +210,6 @@ class CoupledRun:
         try:
             self.start()
             self.summary.ended_by = self._windows(max_windows, end_time, wall0)
-            if self.coupling is not None:
-                self.coupling.while_fluid_runs()  # the last window's history row
         except CoupledInstability as exc:
             self.summary.ended_by = "instability"
             self._say(f"stopped: {exc}")

@@ -17,16 +17,14 @@ rest; its loads are recorded, not given to the solid.
 
 Each scheme is a function of a :class:`Coupling` (the peers, the plate, the solid's last state
 and the coupler's state) and a :class:`WindowClock`; it returns the fluid's forces and the loads
-the history records for the window. Once the fluid has its markers, each scheme lets the
-coupler do what waited for that (:meth:`Coupling.while_fluid_runs`: the last window's history
-row), so that the fluid does not wait for it; that time is the fluid's part of the clock.
+the history records for the window.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -76,13 +74,6 @@ class Coupling:
     solid: SolidPeer
     memory: CouplerState
     state: State | None = None
-    deferred: list[Callable[[], None]] = field(default_factory=list)
-
-    def while_fluid_runs(self) -> None:
-        """Do the work deferred to the fluid's window (the history row of the last window), in
-        the order it was deferred; called by the schemes once the fluid has its markers."""
-        while self.deferred:
-            self.deferred.pop(0)()
 
     def markers(self) -> Markers:
         """Markers at the solid's particles, moving as the particles did over the last window
@@ -152,7 +143,6 @@ def plate_at_rest(c: Coupling, clock: WindowClock) -> tuple[Forces, np.ndarray]:
     markers = c.markers_at_rest()
     c.fluid.send_markers(markers)
     clock.lap("exchange")
-    c.while_fluid_runs()
     forces = c.fluid.receive_forces()
     clock.lap("fluid")
     clock.lap("solid")  # the solid rests
@@ -164,7 +154,6 @@ def serial_explicit(c: Coupling, clock: WindowClock) -> tuple[Forces, np.ndarray
     markers = c.markers()
     c.fluid.send_markers(markers)
     clock.lap("exchange")
-    c.while_fluid_runs()
     forces = c.fluid.receive_forces()
     clock.lap("fluid")
     loads = c.relaxed_loads(forces, markers)
@@ -181,7 +170,6 @@ def parallel_explicit(c: Coupling, clock: WindowClock) -> tuple[Forces, np.ndarr
     if behind is not None:
         c.solid.send_loads(*behind)
     clock.lap("exchange")
-    c.while_fluid_runs()
     forces = c.fluid.receive_forces()
     clock.lap("fluid")
     if behind is not None:
