@@ -18,7 +18,8 @@ Keys of ``cost.json``:
   round and after each), ``configurations``;
 - ``mpi_speedup`` (with ``--mpi``): ``cells``, ``one_rank`` and ``two_ranks`` (each as a mesh
   above, bare and serial only) and ``speedup.<bare|serial>``: wall s per step on 1 rank over
-  that on 2 (the serial one is the coupled fluid's, its window included);
+  that on 2 (the serial one is the coupled fluid's, its window included); a record carried
+  over from an earlier ``--mpi`` run names it in ``measured_by``;
 - ``configurations.<bare|option_file|at_rest|serial|parallel>``:
   ``core_us_per_cell_step`` (fluid ranks x wall s / (cells x steps), median over the rounds),
   ``ratio_to_bare`` (within each round, then the median), ``wall_s_per_step``,
