@@ -339,60 +339,31 @@ def _row_partner(tj, j0, nx, force):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
-def _row_bonds_velocity(u, v, vol, state, i0, j0, f0, nx, ox, oy, oz, cb, il, ln, beta, s0,
-                        force, vsum, tj, tv, energy):
-    """``_row_bonds`` and, in the same loop, the velocity sums of the intact bonds (4.7):
-    vsum_i += beta V_j v_j here, beta V_i v_i for j kept in ``tv``."""
-    nbk = 0
+def _row_velocity(v, vol, state, i0, j0, f0, nx, beta, vsum, tv):
+    """Velocity sums of the bonds intact after the pass (4.7): vsum_i += beta V_j v_j, and
+    beta V_i v_i for j kept in ``tv`` (a loop of its own: with the force's arrays too, the
+    compiler would no longer vectorise it)."""
     for xs in range(nx):
         x = np.uint64(xs)
         i = np.uint64(i0) + x
         j = np.uint64(j0) + x
-        f = np.uint64(f0) + x
-        yx = ox + (u[0, j] - u[0, i])
-        yy = oy + (u[1, j] - u[1, i])
-        yz = oz + (u[2, j] - u[2, i])
-        ly = np.sqrt(yx * yx + yy * yy + yz * yz)
-        s = ly * il - 1.0  # stretch (3.5)
-        intact = state[f] == 1
-        brk = intact & (s > s0)
-        if brk:
-            state[f] = 2
-        nbk += np.int64(brk)
-        keep = intact & ~brk
-        g = cb * s / ly if keep else 0.0
-        w = beta if keep else 0.0
-        vi = vol[i]
-        vj = vol[j]
-        gi = g * vj
-        gj = g * vi
-        force[0, i] += gi * yx
-        force[1, i] += gi * yy
-        force[2, i] += gi * yz
-        tj[0, x] = gj * yx
-        tj[1, x] = gj * yy
-        tj[2, x] = gj * yz
-        wj = w * vj
-        wi = w * vi
+        w = beta if state[np.uint64(f0) + x] == 1 else 0.0
+        wj = w * vol[j]
+        wi = w * vol[i]
         vsum[0, i] += wj * v[0, j]
         vsum[1, i] += wj * v[1, j]
         vsum[2, i] += wj * v[2, j]
         tv[0, x] = wi * v[0, i]
         tv[1, x] = wi * v[1, i]
         tv[2, x] = wi * v[2, i]
-        energy[i] += 0.5 * gi * s * ly * ln * vi
-    return nbk
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
-def _row_partner_velocity(tj, tv, j0, nx, force, vsum):
-    """``_row_partner`` and vsum[:, j0 + x] += tv[:, x]."""
+def _row_partner_velocity(tv, j0, nx, vsum):
+    """vsum[:, j0 + x] += tv[:, x]."""
     for xs in range(nx):
         x = np.uint64(xs)
         j = np.uint64(j0) + x
-        force[0, j] -= tj[0, x]
-        force[1, j] -= tj[1, x]
-        force[2, j] -= tj[2, x]
         vsum[0, j] += tv[0, x]
         vsum[1, j] += tv[1, x]
         vsum[2, j] += tv[2, x]
@@ -434,16 +405,13 @@ def _stencil_pass(u, v, vol, state, index_offset, lattice_vector, cbeta, inv_len
                     j0 = i0 + index_offset[d]
                     f0 = d * n_sites + nx * r
                     ox, oy, oz = lattice_vector[d, 0], lattice_vector[d, 1], lattice_vector[d, 2]
+                    breaks[r, d] = _row_bonds(
+                        u, vol, state, i0, j0, f0, nx, ox, oy, oz, cbeta[d], inv_len[d],
+                        bond_len[d], s0, force, tj, energy)
+                    _row_partner(tj, j0, nx, force)
                     if with_velocity_sum:
-                        breaks[r, d] = _row_bonds_velocity(
-                            u, v, vol, state, i0, j0, f0, nx, ox, oy, oz, cbeta[d], inv_len[d],
-                            bond_len[d], beta[d], s0, force, vsum, tj, tv, energy)
-                        _row_partner_velocity(tj, tv, j0, nx, force, vsum)
-                    else:
-                        breaks[r, d] = _row_bonds(
-                            u, vol, state, i0, j0, f0, nx, ox, oy, oz, cbeta[d], inv_len[d],
-                            bond_len[d], s0, force, tj, energy)
-                        _row_partner(tj, j0, nx, force)
+                        _row_velocity(v, vol, state, i0, j0, f0, nx, beta[d], vsum, tv)
+                        _row_partner_velocity(tv, j0, nx, vsum)
 
 
 @nb.njit(cache=True, error_model="numpy")
