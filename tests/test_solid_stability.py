@@ -31,7 +31,7 @@ def _block(ratio: float, damping: float) -> Solid:
 
 @pytest.mark.parametrize("ratio, damping", [(0.5, 1e6), (0.9, 3e5), (0.5, 3e6)])
 def test_a_damped_step_above_its_bound_is_stopped_before_the_body_disintegrates(ratio, damping):
-    # the damping map's undetected failures: 0.5 x the undamped bound with c = 1e6 (energy grew
+    # the damping map's failures the checks missed: 0.5 x the undamped bound with c = 1e6 (energy grew
     # 2e15x) and 0.9 x with 3e5 (1.5e12x), and 0.5 x with 3e6, read "stable" because every
     # bond had broken and the detached body had no energy left
     solid = _block(ratio, damping)

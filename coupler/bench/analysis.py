@@ -27,7 +27,7 @@ __all__ = [
 #: the three points of a stability map
 STABLE = "stable"
 DETECTED = "detected failure"
-UNDETECTED = "undetected failure"
+UNDETECTED = "failure the checks missed"
 
 
 @dataclass
@@ -56,9 +56,9 @@ def run_outcome(
     """Run ``run()`` and classify it.
 
     An exception of a ``detected`` type is a detected failure; any other exception (a crash,
-    not a message of the code's own checks) is an undetected failure. A normal return is then
+    not a message of the code's own checks) is an failure the checks missed. A normal return is then
     checked by ``bounded(metrics)``, which returns a reason when the result is non-finite or
-    unbounded (an undetected failure), else None (stable).
+    unbounded (an failure the checks missed), else None (stable).
     """
     try:
         metrics = run()

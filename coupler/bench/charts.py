@@ -22,7 +22,7 @@ DPI = 90
 _STATUS_STYLE = {
     STABLE: {"marker": "o", "color": "tab:green", "label": "stable"},
     DETECTED: {"marker": "X", "color": "tab:orange", "label": "failure detected by the code"},
-    UNDETECTED: {"marker": "^", "color": "tab:red", "label": "undetected failure"},
+    UNDETECTED: {"marker": "^", "color": "tab:red", "label": "failure the checks missed"},
 }
 
 

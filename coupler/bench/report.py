@@ -134,7 +134,7 @@ def summary_markdown(results: dict[str, Any], meta: dict[str, Any]) -> str:
         lines += ["## stability verdicts", "",
                   ("Stable: bounded by the bench's own measure (the solid's energy, the plate's "
                   "displacement and its motion per window over the last quarter of the run "
-                  "against the first); detected: stopped by the code's own check; undetected: "
+                  "against the first); detected: stopped by the code's own check; missed by the checks: "
                   "unbounded by that measure with no check stopping it."), "",
                   f"| part | {STABLE} | {DETECTED} | {UNDETECTED} |", "|---|---|---|---|"]
         lines += [f"| {name} | {c[STABLE]} | {c[DETECTED]} | {c[UNDETECTED]} |"
