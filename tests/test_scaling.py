@@ -140,3 +140,14 @@ def test_history_tables_name_their_columns(tmp_path):
     with h5py.File(tmp_path / "h.h5", "r") as h:
         np.testing.assert_array_equal(h["broken_bonds"][:, BROKEN_BOND.window], [0, 1])
         assert h["detachments"].shape[0] == 0
+
+
+def test_the_coupler_time_of_writing_a_row_lands_in_that_row(tmp_path):
+    # the coupler's part of a window includes writing the window's own row, known only after
+    _history(tmp_path / "h.h5", [0, 1, 1], [0.1, 0.2, 0.3])
+    history = History(tmp_path / "h.h5")
+    history.add_to_last_timing(TIMING.coupler, 0.25)
+    history.close()
+    with h5py.File(tmp_path / "h.h5", "r") as h:
+        np.testing.assert_array_equal(h["windows/timing"][:, TIMING.coupler], [4.0, 4.0, 4.25])
+        np.testing.assert_array_equal(h["windows/timing"][:, TIMING.fluid], [1.0, 1.0, 1.0])

@@ -68,8 +68,9 @@ def undamaged_kinetic_energy(state: State, plate: Plate) -> float:
     ones stays flat.
     """
     watched = ~plate.body.anchored & ~state.eroded & (state.damage == 0.0)
-    v2 = np.einsum("ij,ij->i", state.velocities[watched], state.velocities[watched])
-    return 0.5 * plate.material.density * float((plate.particle_volume[watched] * v2).sum())
+    v2 = np.einsum("ij,ij->i", state.velocities, state.velocities)
+    return 0.5 * plate.material.density * float(
+        np.dot(np.where(watched, plate.particle_volume, 0.0), v2))
 
 
 class CoupledInstability(RuntimeError):
@@ -93,7 +94,8 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
         return (f"the fluid cannot follow the markers (no-slip residual {forces.residual:.3g} "
                 "U0, the plate moves faster than the flow)")
     intact = (state.damage < 0.5) & ~state.eroded
-    jump = np.abs(state.positions - previous.positions)[intact].max(initial=0.0)
+    moved = state.positions - previous.positions
+    jump = np.max(np.abs(moved, out=moved), where=intact[:, None], initial=0.0)
     if jump > horizon_ratio * spacing:
         return (f"an intact particle (damage < 0.5) moved {jump / spacing:.3g} dx in one "
                 "window (more than the horizon)")

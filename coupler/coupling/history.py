@@ -12,7 +12,8 @@ Layout of ``history.h5`` (every dataset has ``units`` and ``description`` attrib
   ``coupled`` (1 once the solid moves), ``force`` and ``force_n`` (total force of the fluid on
   the plate, non-dimensional and [N]), ``solid_load_n`` (the total load the solid received
   [N]), ``eroded``, ``bonds_broken``, ``residual``, ``timing`` (fluid, solid, exchange,
-  coupler) [s].
+  coupler) [s]; the coupler's part is the rest of the window, the writing of the window's own
+  row included (histories written before 2026-12-18 leave that out).
 - ``/surface_loads``: (window, surface particle, 3) loads b [N/m^3] of the top layer.
 - ``/surface_displacement``: (window, surface particle, 3) displacement [m] of the top layer.
 - ``/exposed_particle``: (window, column) the particle the fluid sees in each column of the
@@ -232,6 +233,7 @@ class History:
                  truncate_to: int | None = None) -> None:
         self.path = Path(path)
         self._fixed_window_bytes: int | None = None
+        self._datasets: dict[str, h5py.Dataset] = {}
         fresh = not self.path.exists()
         self.h5 = h5py.File(self.path, "a")
         try:
@@ -286,10 +288,18 @@ class History:
             DETACHMENT, {"position": ("x", "y", "z"), "load": ("bx", "by", "bz")})
         self.h5.flush()
 
+    def _ds(self, name: str) -> h5py.Dataset:
+        """The dataset ``name``, its handle kept (a lookup in the file costs more than a small
+        row's write)."""
+        ds = self._datasets.get(name)
+        if ds is None:
+            ds = self._datasets[name] = self.h5[name]
+        return ds
+
     @property
     def windows(self) -> int:
         """Windows recorded so far."""
-        return int(self.h5["windows/index"].shape[0])
+        return int(self._ds("windows/index").shape[0])
 
     @property
     def whole_windows(self) -> int:
@@ -310,7 +320,7 @@ class History:
                                            for name in names)
         total = self._fixed_window_bytes
         for name, rows in (("broken_bonds", broken_rows), ("detachments", detachment_rows)):
-            ds = self.h5[name]
+            ds = self._ds(name)
             total += (rows + ds.chunks[0]) * ds.dtype.itemsize * ds.shape[1] + _METADATA_BYTES
         return 2 * total  # compressed data may exceed its raw size a little; a wide margin
 
@@ -327,23 +337,29 @@ class History:
             the window is written, the file keeping the windows before it.
         """
         reserve_space(self.path, self._window_bytes(len(broken), len(detachments)))
-        w = self.h5["windows"]
         if exposed is not None:
             if "exposed_particle" not in self.h5:  # a history begun before these existed
                 _exposed_datasets(self.h5, len(exposed[0]), self.windows)
                 self._fixed_window_bytes = None
-            _append(self.h5["exposed_particle"], exposed[0][None].astype(np.int32))
-            _append(self.h5["exposed_loads"], exposed[1][None].astype(np.float32))
-        _append(self.h5["surface_loads"], surface_loads[None].astype(np.float32))
-        _append(self.h5["surface_displacement"], surface_displacement[None])
-        _append(self.h5["damage"], damage[None].astype(np.float16))
+            _append(self._ds("exposed_particle"), exposed[0][None].astype(np.int32))
+            _append(self._ds("exposed_loads"), exposed[1][None].astype(np.float32))
+        _append(self._ds("surface_loads"), surface_loads[None].astype(np.float32))
+        _append(self._ds("surface_displacement"), surface_displacement[None])
+        _append(self._ds("damage"), damage[None].astype(np.float16))
         if len(broken):
-            _append(self.h5["broken_bonds"], broken)
+            _append(self._ds("broken_bonds"), broken)
         if len(detachments):
-            _append(self.h5["detachments"], detachments)
+            _append(self._ds("detachments"), detachments)
         for name in (*[f for f in _WINDOW_FIELDS if f != "index"], "index"):  # index last
-            _append(w[name], np.asarray([window[name]]))
+            _append(self._ds(f"windows/{name}"), np.asarray([window[name]]))
         self.h5.flush()
+
+    def add_to_last_timing(self, part: int, seconds: float) -> None:
+        """Add ``seconds`` to column ``part`` of the last window's ``timing`` (the time the
+        coupler spent writing that row, known only once it is written; flushed with the next
+        window, or at close)."""
+        ds = self._ds("windows/timing")
+        ds[ds.shape[0] - 1, part] += seconds
 
     def truncate(self, windows: int) -> None:
         """Drop everything after the first ``windows`` windows (a restart from a checkpoint)."""

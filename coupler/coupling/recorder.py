@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.coupling.history import History
+from coupler.coupling.history import TIMING, History
 from coupler.coupling.plate import Plate
 from coupler.exchange.protocol import Forces, State
 from coupler.scene import Scene
@@ -50,6 +50,7 @@ class WindowRecorder:
         self.plate = plate
         self.surface = surface_particles(plate)
         body, scaling = plate.body, plate.scaling
+        self._surface_reference = body.reference_positions[self.surface]
         static = {
             "arrays": {
                 "reference_positions": (body.reference_positions, "m",
@@ -80,8 +81,10 @@ class WindowRecorder:
         broken = np.column_stack([np.full(len(state.broken), window), state.broken,
                                   state.broken_vector]) if len(state.broken) else np.zeros((0, 6))
         self.bonds_broken += len(state.broken)
-        solid_load = plate.to_fluid_axes(
-            (loads * plate.particle_volume[:, None]).sum(axis=0, keepdims=True))[0]
+        # sum b_i V_i (every particle of a plate has the same volume)
+        solid_load = plate.to_fluid_axes(loads.sum(axis=0, keepdims=True)
+                                         * plate.material.particle_volume)[0]
+        column = self._column_loads(loads) if not plate.matching else None
         self.history.append(
             {"index": window, "time": forces.time,
              "time_s": scaling.time_to_solid(forces.time),
@@ -90,9 +93,9 @@ class WindowRecorder:
              "solid_load_n": solid_load,
              "eroded": int(state.eroded.sum()), "bonds_broken": self.bonds_broken,
              "residual": forces.residual, "timing": timing},
-            self._column_loads(loads) if not plate.matching else loads[top],
-            state.positions[top] - plate.body.reference_positions[top],
-            state.damage, broken, detach, exposed=self._exposed_loads(loads, state.eroded))
+            column if column is not None else loads[top],
+            state.positions[top] - self._surface_reference,
+            state.damage, broken, detach, exposed=self._exposed_loads(loads, state.eroded, column))
         return new
 
     def _column_loads(self, loads: np.ndarray) -> np.ndarray:
@@ -104,15 +107,20 @@ class WindowRecorder:
         """
         body = self.plate.body
         thickness = (body.shape if not self.plate.plane_strain else body.shape[:2])[-1]
-        return loads.reshape(-1, thickness, 3).sum(axis=1)
+        # einsum: numpy's sum over the short middle axis is 5x slower here
+        return np.einsum("ckj->cj", loads.reshape(-1, thickness, 3))
 
-    def _exposed_loads(self, loads: np.ndarray, eroded: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray]:
+    def _exposed_loads(self, loads: np.ndarray, eroded: np.ndarray,
+                       column: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Per column the particle the fluid sees and its load (zero where eroded through; a
-        non-matching plate: the column's load, :meth:`_column_loads`)."""
+        non-matching plate: the column's load ``column``, :meth:`_column_loads`)."""
         index = self.plate.exposed_particles(eroded)
-        seen = loads[np.maximum(index, 0)] if self.plate.matching else self._column_loads(loads)
+        seen = loads[np.maximum(index, 0)] if column is None else column
         return index, np.where((index >= 0)[:, None], seen, 0.0)
+
+    def add_coupler_time(self, seconds: float) -> None:
+        """Add ``seconds`` to the last row's coupler time (the row's own writing)."""
+        self.history.add_to_last_timing(TIMING.coupler, seconds)
 
     def close(self) -> None:
         self.history.close()

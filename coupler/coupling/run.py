@@ -49,6 +49,7 @@ from coupler.coupling.checkpoint import (
 )
 from coupler.coupling.checks import CoupledInstability, WindowChecks, window_problem
 from coupler.coupling.fluid import FluidFinished, FluidPeer
+from coupler.coupling.history import TIMING
 from coupler.coupling.loads import added_mass_correction
 from coupler.coupling.plate import plate_from_scene
 from coupler.coupling.recorder import WindowRecorder
@@ -57,6 +58,7 @@ from coupler.coupling.solid import SolidPeer
 from coupler.exchange.protocol import Forces, ProtocolError, State
 from coupler.foam.case import case_scene
 from coupler.foam.run import finish_fluid
+from coupler.memory import keep_freed_memory
 from coupler.scene import Scene
 from peridynamics.material import lattice_offsets
 
@@ -161,8 +163,11 @@ class CoupledRun:
         try:
             detached = self.recorder.append(window, forces, loads, c.state, previous, coupled,
                                             timing)
+            written = time.perf_counter() - clock.start - timing.sum()
+            self.recorder.add_coupler_time(written)  # the row's own writing is the coupler's
         except OSError as exc:  # raised before the window's rows are written
             raise WriteFailure.from_os_error(exc, self.case / "history.h5") from None
+        timing[TIMING.coupler] += written
         self._count(forces, coupled, timing, detached)
         c.memory.window += 1
         if c.memory.window % self.settings["checkpoint_every"] == 0:
@@ -206,6 +211,7 @@ class CoupledRun:
     def run(self, max_windows: int | None = None) -> RunSummary:
         """Windows until the fluid's end time (or ``max_windows``); always closes."""
         wall0 = time.perf_counter()
+        keep_freed_memory()  # the window's whole-plate arrays without fresh pages (coupler.memory)
         end_time = float(self.scene["time"]["end_time"])
         try:
             self.start()

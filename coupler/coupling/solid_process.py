@@ -38,6 +38,7 @@ from coupler.coupling.plate import Plate, plate_from_scene
 from coupler.exchange.protocol import Hello, Kind, Loads, ProtocolError, State
 from coupler.exchange.transport import Channel, FileChannel, SocketChannel
 from coupler.foam.case import case_scene
+from coupler.memory import keep_freed_memory
 from peridynamics.build import solid_from
 from peridynamics.solid import RESTART_ARRAYS, InstabilityError, Solid
 
@@ -253,6 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("case", help="the coupled case folder (erosim case)")
     parser.add_argument("--restart", default=None, help="solid checkpoint (.h5) to continue")
     args = parser.parse_args(argv)
+    keep_freed_memory()  # the window's whole-plate arrays without fresh pages (coupler.memory)
     case = Path(args.case)
     scene = case_scene(case)
     plate = plate_from_scene(scene)
