@@ -19,7 +19,8 @@ Keys of ``cost.json``:
 - ``mpi_speedup`` (with ``--mpi``): ``cells``, ``one_rank`` and ``two_ranks`` (each as a mesh
   above, bare and serial only) and ``speedup.<bare|serial>``: wall s per step on 1 rank over
   that on 2 (the serial one is the coupled fluid's, its window included); a record carried
-  over from an earlier ``--mpi`` run names it in ``measured_by``;
+  over from an earlier run (a mesh, or the speed-up, that this run did not measure: see
+  ``--thesis-only``) names that run in ``measured_by``;
 - ``configurations.<bare|option_file|at_rest|serial|parallel>``:
   ``core_us_per_cell_step`` (fluid ranks x wall s / (cells x steps), median over the rounds),
   ``ratio_to_bare`` (within each round, then the median), ``wall_s_per_step``,
@@ -37,7 +38,7 @@ Keys of ``cost.json``:
 Usage::
 
     python benchmarks/bench_cost.py [--np 2] [--discard 20] [--timed 30] [--rounds 2]
-        [--thesis] [--mpi] [--work runs/bench_cost] [--output benchmarks/results/cost.json]
+        [--thesis [--thesis-rounds 1] | --thesis-only] [--mpi] [--work runs/bench_cost] [--output benchmarks/results/cost.json]
 """
 
 from __future__ import annotations
@@ -71,6 +72,21 @@ def table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def carry_over(result: dict, earlier: Path) -> None:
+    """Records this run did not measure, taken from the earlier output ``earlier``: the other
+    mesh and the 2-rank speed-up, each naming the run that measured it in ``measured_by``."""
+    if not earlier.exists():
+        return
+    old = json.loads(earlier.read_text())
+    by = {"command": old.get("command"), "date": old.get("date")}
+    for mesh, record in old.get("meshes", {}).items():
+        if mesh not in result["meshes"]:
+            result["meshes"][mesh] = {"measured_by": record.get("measured_by", by), **record}
+    if "mpi_speedup" not in result and "mpi_speedup" in old:
+        result["mpi_speedup"] = {"measured_by": old["mpi_speedup"].get("measured_by", by),
+                                 **old["mpi_speedup"]}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--np", type=int, default=2, help="fluid ranks")
@@ -78,7 +94,13 @@ def main() -> int:
     parser.add_argument("--timed", type=int, default=30, help="steps timed after them")
     parser.add_argument("--rounds", type=int, default=2, help="rounds of every configuration")
     parser.add_argument("--thesis", action="store_true",
-                        help="also the thesis's resolution (777 600 cells; about 20 min)")
+                        help="also the thesis's resolution (777 600 cells; about 35 min a "
+                             "round)")
+    parser.add_argument("--thesis-rounds", type=int, default=None,
+                        help="rounds on the thesis's mesh (default: --rounds)")
+    parser.add_argument("--thesis-only", action="store_true",
+                        help="only the thesis's mesh; the reduced box's record (and the "
+                             "2-rank speed-up's without --mpi) is kept from --output")
     parser.add_argument("--mpi", action="store_true",
                         help="also the 2-rank speed-up: bare and serial on the 'fine' mesh "
                         "(154 350 cells) with 1 and with 2 ranks (about 6 min)")
@@ -104,9 +126,12 @@ def main() -> int:
               "machine": {"cores": os.cpu_count(),
                           "load_average_1min_start": os.getloadavg()[0]},
               "meshes": {}}
-    for mesh in ("reduced", "thesis") if args.thesis else ("reduced",):
+    meshes = ("thesis",) if args.thesis_only else \
+        ("reduced", "thesis") if args.thesis else ("reduced",)
+    for mesh in meshes:
+        rounds = args.thesis_rounds if mesh == "thesis" and args.thesis_rounds else args.rounds
         result["meshes"][mesh] = measure(mesh, args.work, say, args.np, args.discard,
-                                         args.timed, args.rounds, configurations)
+                                         args.timed, rounds, configurations)
     if args.mpi:
         one, two = (measure("fine", args.work, say, ranks, args.discard, args.timed,
                             args.rounds, ("bare", "serial")) for ranks in (1, 2))
@@ -117,6 +142,7 @@ def main() -> int:
                         for name in ("bare", "serial")}}
         say("2-rank speed-up on the fine mesh: " + ", ".join(
             f"{k} {v:.2f}" for k, v in result["mpi_speedup"]["speedup"].items()))
+    carry_over(result, args.output)
     result["machine"]["load_average_1min_end"] = os.getloadavg()[0]
     result["wall_s"] = time.perf_counter() - wall0
     args.output.parent.mkdir(parents=True, exist_ok=True)

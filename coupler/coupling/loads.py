@@ -45,4 +45,6 @@ def added_mass_correction(loads: np.ndarray, exposed: np.ndarray, added_density:
     """
     rho_a = np.zeros(len(loads))
     rho_a[exposed] = added_density
-    return loads + rho_a[:, None] * ((seen - seen_before) / duration), rho_a
+    corrected = loads.copy()  # only the exposed rows change (whole-plate temporaries cost)
+    corrected[exposed] += added_density * ((seen[exposed] - seen_before[exposed]) / duration)
+    return corrected, rho_a
