@@ -68,9 +68,9 @@ def undamaged_kinetic_energy(state: State, plate: Plate) -> float:
     ones stays flat.
     """
     watched = ~plate.body.anchored & ~state.eroded & (state.damage == 0.0)
-    v2 = np.einsum("ij,ij->i", state.velocities, state.velocities)
+    v2 = np.einsum("ij,ij->i", state.velocities, state.velocities)  # no masked copies
     return 0.5 * plate.material.density * float(
-        np.dot(np.where(watched, plate.particle_volume, 0.0), v2))
+        np.dot(plate.particle_volume, np.where(watched, v2, 0.0)))
 
 
 class CoupledInstability(RuntimeError):

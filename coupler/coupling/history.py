@@ -143,21 +143,24 @@ _WINDOW_COLUMNS = {"timing": TimingColumns._fields, "force": ("x", "y", "z"),
 
 
 def _dataset(group: h5py.Group, name: str, shape: tuple, dtype: str, units: str,
-             description: str, chunk_rows: int = 64) -> h5py.Dataset:
+             description: str, chunk_rows: int = 64, compress: bool = True) -> h5py.Dataset:
     """An appendable dataset of rows of ``shape``.
 
     Rows of more than 16 values are compressed with LZF (h5py's own filter: 6x faster to write
-    than gzip at about the same size, 3 ms a window for the thesis lattice's rows; files written
-    with gzip before read the same), one window a chunk (``chunk_rows`` = 1 for
-    them): a compressed chunk that later rows join is rewritten, and may move, at every flush,
-    so a writer killed inside a flush can leave the chunk of earlier windows unreadable ("filter
-    returned failure during read", seen); a chunk written once is never touched again. Small
-    rows stay uncompressed, their chunks rewritten in place with the earlier rows' bytes
-    unchanged.
+    than gzip at about the same size; files written with gzip before read the same), one window
+    a chunk (``chunk_rows`` = 1 for them): a compressed chunk that later rows join is
+    rewritten, and may move, at every flush, so a writer killed inside a flush can leave the
+    chunk of earlier windows unreadable ("filter returned failure during read", seen); a chunk
+    written once is never touched again. ``compress`` False leaves out rows LZF cannot shrink
+    (on the thesis lattice: the surface displacements 1.09x, the exposed particles' indices
+    1.01x, against 4.7x for the damage and 1.6x for the loads): compressing them cost time in
+    every window's flush for no space. Small rows stay uncompressed, their chunks rewritten in
+    place with the earlier rows' bytes unchanged.
     """
     ds = group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
                               chunks=(chunk_rows, *shape) if shape else (chunk_rows,),
-                              compression="lzf" if np.prod(shape or (1,)) > 16 else None)
+                              compression="lzf" if compress and np.prod(shape or (1,)) > 16
+                              else None)
     ds.attrs["units"] = units
     ds.attrs["description"] = description
     return ds
@@ -218,7 +221,7 @@ def _chunk_bytes(ds: h5py.Dataset) -> int:
 def _exposed_datasets(h5: h5py.File, n_columns: int, missing_rows: int = 0) -> None:
     part = _dataset(h5, "exposed_particle", (n_columns,), "i4", "",
                     "per column the particle the fluid sees (topmost intact; -1: eroded "
-                    "through), columns ordered as static/surface", chunk_rows=1)
+                    "through), columns ordered as static/surface", chunk_rows=1, compress=False)
     loads = _dataset(h5, "exposed_loads", (n_columns, 3), "f4", "N/m^3",
                      "loads b on the exposed particle of each column", chunk_rows=1)
     if missing_rows:  # windows recorded before: unknown
@@ -272,7 +275,8 @@ class History:
         _dataset(self.h5, "surface_loads", (n_surface, 3), "f4", "N/m^3",
                  "loads b of the top-layer particles (static/surface)", chunk_rows=1)
         _dataset(self.h5, "surface_displacement", (n_surface, 3), "f8", "m",
-                 "displacement of the top-layer particles (static/surface)", chunk_rows=1)
+                 "displacement of the top-layer particles (static/surface)", chunk_rows=1,
+                 compress=False)
         _dataset(self.h5, "damage", (n_particles,), "f2", "", "damage phi (3.14) per particle",
                  chunk_rows=1)
         _exposed_datasets(self.h5, n_surface)
