@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import time
 import tomllib
 from pathlib import Path
@@ -132,6 +133,8 @@ def run_once(args: argparse.Namespace, window_steps: int, bond_kernel: str) -> d
     work = args.work / f"window_steps_{window_steps}_{bond_kernel}"
     work.mkdir(parents=True, exist_ok=True)
     case = work / "case"
+    if case.exists():  # an earlier run's times and history would be continued, not redone
+        shutil.rmtree(case)
     raw = scene_raw(work, args.spinup, window_steps, args.np, bond_kernel)
     write_case(scene_from_dict(raw), case, nranks=args.np)
     t0 = time.perf_counter()
