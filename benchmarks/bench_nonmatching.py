@@ -15,9 +15,17 @@ With ``--bond-kernels stencil,csr`` each window length runs once per bond pass o
 (``[solid] bond_kernel``); ``solid_speedup_of_stencil`` is the CSR run's solid seconds per
 coupled window over the stencil run's.
 
-    nohup python benchmarks/bench_nonmatching.py [--coupled 300] [--spinup 50]
-        [--window-steps 2,1] [--np 2] [--bond-kernels stencil] [--work runs/bench_nonmatching]
-        > log 2>&1 &
+Window lengths compared at equal fluid time: ``--spinup-steps`` and ``--coupled-steps`` give the
+spin-up and the coupled part in fluid steps (each length gets steps / window steps windows), and
+each run's ``course`` holds the fluid times [T0] of its first broken bond, first detachment and
+1000th eroded particle and, every 0.5 T0, the eroded particles and broken bonds so far.
+``--fracture-energy`` sets the plate's G0 (the thesis's 1.32e-3 J/m^2 fails in bulk by about
+3.7 T0 under this fluid; a stronger plate runs longer).
+
+    nohup python benchmarks/bench_nonmatching.py [--coupled 300 | --coupled-steps 1800]
+        [--spinup 50 | --spinup-steps 100] [--window-steps 2,1] [--np 2]
+        [--bond-kernels stencil] [--fracture-energy 1.32e-3] [--work runs/bench_nonmatching]
+        [--output benchmarks/results/nonmatching.json] > log 2>&1 &
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ import argparse
 import json
 import os
 import shutil
+import sys
 import time
 import tomllib
 from pathlib import Path
@@ -49,14 +58,16 @@ THESIS = {"solid_layers": 12, "fracture_energy": 1.32e-3}
 
 
 def scene_raw(work: Path, spinup: int, window_steps: int, ranks: int,
-              bond_kernel: str = "stencil") -> dict:
-    """The reduced scene with the thesis's lattice, its box and its resampled initial state."""
+              bond_kernel: str = "stencil", fracture_energy: float | None = None) -> dict:
+    """The reduced scene with the thesis's lattice, its box and its resampled initial state
+    (``fracture_energy`` [J/m^2]: None for the thesis's)."""
     raw = tomllib.loads(SCENE.read_text())
     raw["solid"]["bond_kernel"] = bond_kernel
     raw["scene"]["name"] = "channel-erosion-reduced-thesis-lattice"
     raw["domain"].update(BOX)
     raw["plate"]["solid_layers"] = THESIS["solid_layers"]
-    raw["solid"]["fracture_energy"] = THESIS["fracture_energy"]
+    raw["solid"]["fracture_energy"] = THESIS["fracture_energy"] if fracture_energy is None \
+        else fracture_energy
     raw["coupling"].update(spinup_windows=spinup, window_steps=window_steps,
                            checkpoint_every=100)
     raw["parallel"]["ranks"] = ranks
@@ -116,6 +127,18 @@ def summarise(case: Path, spinup: int) -> dict:
         return m
 
     scale = float(np.abs(force).max())
+
+    def first(reached: np.ndarray) -> float | None:
+        k = np.flatnonzero(reached)
+        return float(time_t0[k[0]]) if k.size else None
+
+    course = {  # the run's course in fluid time [T0], to compare window lengths
+        "first_broken_bond_T0": first(bonds > 0), "first_detachment_T0": first(eroded > 0),
+        "eroded_1000_T0": first(eroded >= 1000),
+        "at_T0": [{"time": float(time_t0[k]), "eroded": int(eroded[k]),
+                   "bonds_broken": int(bonds[k])}
+                  for k in np.unique(np.searchsorted(time_t0, np.arange(0.5, time_t0[-1], 0.5)))
+                  if k < len(time_t0)]}
     return {
         "windows": len(timing), "coupled_windows": int(coupled.sum()),
         "fluid_time_T0": [float(time_t0[0]), float(time_t0[-1])],
@@ -125,6 +148,7 @@ def summarise(case: Path, spinup: int) -> dict:
         else None,
         "action_reaction_max_relative": float(
             np.abs(solid_load[:, :2] - force[:, :2]).max() / scale),
+        "course": course,
     }
 
 
@@ -135,19 +159,23 @@ def run_once(args: argparse.Namespace, window_steps: int, bond_kernel: str) -> d
     case = work / "case"
     if case.exists():  # an earlier run's times and history would be continued, not redone
         shutil.rmtree(case)
-    raw = scene_raw(work, args.spinup, window_steps, args.np, bond_kernel)
+    spinup = args.spinup if args.spinup_steps is None else \
+        max(1, round(args.spinup_steps / window_steps))
+    coupled = args.coupled if args.coupled_steps is None else \
+        max(1, round(args.coupled_steps / window_steps))
+    raw = scene_raw(work, spinup, window_steps, args.np, bond_kernel, args.fracture_energy)
     write_case(scene_from_dict(raw), case, nranks=args.np)
     t0 = time.perf_counter()
     ended, error = None, None
     try:
         ended = CoupledRun(case, nranks=args.np).run(
-            max_windows=args.spinup + args.coupled).ended_by
+            max_windows=spinup + coupled).ended_by
     except (RuntimeError, OSError, ValueError) as exc:  # an instability is a result here
         error = f"{type(exc).__name__}: {exc}"
     return {"window_steps": window_steps, "bond_kernel": bond_kernel,
             "wall_s": time.perf_counter() - t0,
             "ended_by": ended, "error": error,
-            **(summarise(case, args.spinup) if (case / "history.h5").exists() else {})}
+            **(summarise(case, spinup) if (case / "history.h5").exists() else {})}
 
 
 def speedups(runs: list[dict]) -> dict:
@@ -166,6 +194,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--coupled", type=int, default=300, help="coupled windows")
     parser.add_argument("--spinup", type=int, default=50, help="spin-up windows")
+    parser.add_argument("--coupled-steps", type=int, default=None,
+                        help="coupled fluid steps instead of windows (as --spinup-steps)")
+    parser.add_argument("--spinup-steps", type=int, default=None,
+                        help="spin-up in fluid steps instead, the same fluid time for every "
+                             "window length (windows: steps / window steps, rounded)")
+    parser.add_argument("--fracture-energy", type=float, default=None,
+                        help="G0 [J/m^2] of the plate (default: the thesis's 1.32e-3)")
     parser.add_argument("--window-steps", default="2,1",
                         help="fluid steps per window, one run each (comma-separated)")
     parser.add_argument("--np", type=int, default=2, help="fluid ranks")
@@ -184,13 +219,13 @@ def main() -> int:
           f"window", flush=True)
     result = {
         "what": "reduced erosion box with the thesis's solid lattice under the 45-cell fluid",
-        "command": f"python benchmarks/bench_nonmatching.py --coupled {args.coupled} "
-                   f"--spinup {args.spinup} --window-steps {args.window_steps} --np {args.np} "
-                   f"--bond-kernels {args.bond_kernels}",
+        "command": "python benchmarks/bench_nonmatching.py " + " ".join(sys.argv[1:]),
         "scene": str(SCENE.relative_to(ROOT)),
         "changes": {"domain": BOX, "plate": {"solid_layers": THESIS["solid_layers"]},
-                    "solid": {"fracture_energy": THESIS["fracture_energy"]},
-                    "coupling": {"spinup_windows": args.spinup},
+                    "solid": {"fracture_energy": THESIS["fracture_energy"]
+                              if args.fracture_energy is None else args.fracture_energy},
+                    "coupling": {"spinup_windows": args.spinup}
+                    if args.spinup_steps is None else {"spinup_steps": args.spinup_steps},
                     "flow": {"initial_state": "the shipped state resampled onto the box"}},
         "machine": {"cores": os.cpu_count(), "note": "2 cores shared with other jobs",
                     "load_average_1min_start": os.getloadavg()[0]},
