@@ -24,7 +24,9 @@ each run's ``course`` holds the fluid times [T0] of its first broken bond, first
 
     nohup python benchmarks/bench_nonmatching.py [--coupled 300 | --coupled-steps 1800]
         [--spinup 50 | --spinup-steps 100] [--window-steps 2,1] [--np 2]
-        [--bond-kernels stencil] [--fracture-energy 1.32e-3] [--work runs/bench_nonmatching]
+        [--bond-kernels stencil] [--fracture-energy 1.32e-3] [--damping 1000]
+        [--background-damping 0]
+        [--work runs/bench_nonmatching]
         [--output benchmarks/results/nonmatching.json] > log 2>&1 &
 """
 
@@ -58,9 +60,11 @@ THESIS = {"solid_layers": 12, "fracture_energy": 1.32e-3}
 
 
 def scene_raw(work: Path, spinup: int, window_steps: int, ranks: int,
-              bond_kernel: str = "stencil", fracture_energy: float | None = None) -> dict:
+              bond_kernel: str = "stencil", fracture_energy: float | None = None,
+              damping: float | None = None, background_damping: float | None = None) -> dict:
     """The reduced scene with the thesis's lattice, its box and its resampled initial state
-    (``fracture_energy`` [J/m^2]: None for the thesis's)."""
+    (``fracture_energy`` [J/m^2]: None for the thesis's; ``damping`` c and
+    ``background_damping`` c_b [kg/(m^3 s)]: None for the scene's)."""
     raw = tomllib.loads(SCENE.read_text())
     raw["solid"]["bond_kernel"] = bond_kernel
     raw["scene"]["name"] = "channel-erosion-reduced-thesis-lattice"
@@ -68,6 +72,10 @@ def scene_raw(work: Path, spinup: int, window_steps: int, ranks: int,
     raw["plate"]["solid_layers"] = THESIS["solid_layers"]
     raw["solid"]["fracture_energy"] = THESIS["fracture_energy"] if fracture_energy is None \
         else fracture_energy
+    if damping is not None:
+        raw["solid"]["damping"] = damping
+    if background_damping is not None:
+        raw["solid"]["background_damping"] = background_damping
     raw["coupling"].update(spinup_windows=spinup, window_steps=window_steps,
                            checkpoint_every=100)
     raw["parallel"]["ranks"] = ranks
@@ -163,7 +171,8 @@ def run_once(args: argparse.Namespace, window_steps: int, bond_kernel: str) -> d
         max(1, round(args.spinup_steps / window_steps))
     coupled = args.coupled if args.coupled_steps is None else \
         max(1, round(args.coupled_steps / window_steps))
-    raw = scene_raw(work, spinup, window_steps, args.np, bond_kernel, args.fracture_energy)
+    raw = scene_raw(work, spinup, window_steps, args.np, bond_kernel, args.fracture_energy,
+                    args.damping, args.background_damping)
     write_case(scene_from_dict(raw), case, nranks=args.np)
     t0 = time.perf_counter()
     ended, error = None, None
@@ -201,6 +210,10 @@ def main() -> int:
                              "window length (windows: steps / window steps, rounded)")
     parser.add_argument("--fracture-energy", type=float, default=None,
                         help="G0 [J/m^2] of the plate (default: the thesis's 1.32e-3)")
+    parser.add_argument("--damping", type=float, default=None,
+                        help="the solid's damping c [kg/(m^3 s)] (default: the scene's 1000)")
+    parser.add_argument("--background-damping", type=float, default=None,
+                        help="the solid's absolute damping c_b [kg/(m^3 s)] (default: 0)")
     parser.add_argument("--window-steps", default="2,1",
                         help="fluid steps per window, one run each (comma-separated)")
     parser.add_argument("--np", type=int, default=2, help="fluid ranks")
@@ -223,7 +236,10 @@ def main() -> int:
         "scene": str(SCENE.relative_to(ROOT)),
         "changes": {"domain": BOX, "plate": {"solid_layers": THESIS["solid_layers"]},
                     "solid": {"fracture_energy": THESIS["fracture_energy"]
-                              if args.fracture_energy is None else args.fracture_energy},
+                              if args.fracture_energy is None else args.fracture_energy,
+                              **({} if args.damping is None else {"damping": args.damping}),
+                              **({} if args.background_damping is None
+                                 else {"background_damping": args.background_damping})},
                     "coupling": {"spinup_windows": args.spinup}
                     if args.spinup_steps is None else {"spinup_steps": args.spinup_steps},
                     "flow": {"initial_state": "the shipped state resampled onto the box"}},
