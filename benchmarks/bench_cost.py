@@ -38,7 +38,7 @@ Keys of ``cost.json``:
 Usage::
 
     python benchmarks/bench_cost.py [--np 2] [--discard 20] [--timed 30] [--rounds 2]
-        [--thesis [--thesis-rounds 1] | --thesis-only] [--mpi] [--work runs/bench_cost] [--output benchmarks/results/cost.json]
+        [--thesis [--thesis-rounds 1] | --thesis-only] [--mpi | --mpi-only] [--work runs/bench_cost] [--output benchmarks/results/cost.json]
 """
 
 from __future__ import annotations
@@ -101,6 +101,9 @@ def main() -> int:
     parser.add_argument("--thesis-only", action="store_true",
                         help="only the thesis's mesh; the reduced box's record (and the "
                              "2-rank speed-up's without --mpi) is kept from --output")
+    parser.add_argument("--mpi-only", action="store_true",
+                        help="only the 2-rank speed-up (--mpi); the meshes' records are kept "
+                             "from --output")
     parser.add_argument("--mpi", action="store_true",
                         help="also the 2-rank speed-up: bare and serial on the 'fine' mesh "
                         "(154 350 cells) with 1 and with 2 ranks (about 6 min)")
@@ -126,7 +129,8 @@ def main() -> int:
               "machine": {"cores": os.cpu_count(),
                           "load_average_1min_start": os.getloadavg()[0]},
               "meshes": {}}
-    meshes = ("thesis",) if args.thesis_only else \
+    args.mpi = args.mpi or args.mpi_only
+    meshes = () if args.mpi_only else ("thesis",) if args.thesis_only else \
         ("reduced", "thesis") if args.thesis else ("reduced",)
     for mesh in meshes:
         rounds = args.thesis_rounds if mesh == "thesis" and args.thesis_rounds else args.rounds
