@@ -69,8 +69,9 @@ def undamaged_kinetic_energy(state: State, plate: Plate) -> float:
     """
     watched = ~plate.body.anchored & ~state.eroded & (state.damage == 0.0)
     v2 = np.einsum("ij,ij->i", state.velocities, state.velocities)  # no masked copies
-    return 0.5 * plate.material.density * float(
-        np.dot(plate.particle_volume, np.where(watched, v2, 0.0)))
+    # every particle of a plate has the material's volume
+    return 0.5 * plate.material.density * plate.material.particle_volume * float(
+        np.where(watched, v2, 0.0).sum())
 
 
 class CoupledInstability(RuntimeError):
