@@ -60,25 +60,21 @@ THESIS = {"solid_layers": 12, "fracture_energy": 1.32e-3}
 
 
 def scene_raw(work: Path, spinup: int, window_steps: int, ranks: int,
-              bond_kernel: str = "stencil", fracture_energy: float | None = None,
-              damping: float | None = None, background_damping: float | None = None) -> dict:
+              bond_kernel: str = "stencil", changes: dict | None = None) -> dict:
     """The reduced scene with the thesis's lattice, its box and its resampled initial state
-    (``fracture_energy`` [J/m^2]: None for the thesis's; ``damping`` c and
-    ``background_damping`` c_b [kg/(m^3 s)]: None for the scene's)."""
+    (``changes``: per table, the keys that replace the scene's, such as ``{"solid":
+    {"youngs_modulus": 500.0}}``; the fracture energy is the thesis's unless given)."""
     raw = tomllib.loads(SCENE.read_text())
     raw["solid"]["bond_kernel"] = bond_kernel
     raw["scene"]["name"] = "channel-erosion-reduced-thesis-lattice"
     raw["domain"].update(BOX)
     raw["plate"]["solid_layers"] = THESIS["solid_layers"]
-    raw["solid"]["fracture_energy"] = THESIS["fracture_energy"] if fracture_energy is None \
-        else fracture_energy
-    if damping is not None:
-        raw["solid"]["damping"] = damping
-    if background_damping is not None:
-        raw["solid"]["background_damping"] = background_damping
+    raw["solid"]["fracture_energy"] = THESIS["fracture_energy"]
     raw["coupling"].update(spinup_windows=spinup, window_steps=window_steps,
                            checkpoint_every=100)
     raw["parallel"]["ranks"] = ranks
+    for table, keys in (changes or {}).items():
+        raw.setdefault(table, {}).update(keys)
     d = raw["domain"]
     state = work / "initial_state.npz"
     height = raw["plate"]["height"]
@@ -114,6 +110,30 @@ def mapping_cost(raw: dict, repeats: int = 20) -> dict:
             "mapping_s_per_window": kept}
 
 
+def surface_shape(h: h5py.File, rows: np.ndarray) -> list[dict]:
+    """The top layer's shape at history rows ROWS, in solid spacings: the rms of its wall-normal
+    displacement about its mean (the undulation), its mean streamwise displacement (the shear
+    deflection) and the wave numbers (along x, along y; in waves per box length) of the
+    undulation's strongest Fourier mode."""
+    static = h["static"]
+    spacing = float(static.attrs["solid_spacing"] * static.attrs["L0"])
+    top = static["reference_positions"][:][static["surface"][:]]
+    ix = np.rint((top[:, 0] - top[:, 0].min()) / spacing).astype(int)
+    iy = np.rint((top[:, 1] - top[:, 1].min()) / spacing).astype(int)
+    shape = []
+    for k in rows:
+        d = h["surface_displacement"][int(k)] / spacing
+        w = np.zeros((ix.max() + 1, iy.max() + 1))
+        w[ix, iy] = d[:, 2] - d[:, 2].mean()
+        power = np.abs(np.fft.rfft2(w)) ** 2
+        power[0, 0] = 0.0
+        kx, ky = np.unravel_index(int(np.argmax(power)), power.shape)
+        kx = kx if kx <= w.shape[0] // 2 else kx - w.shape[0]
+        shape.append({"undulation_rms": float(w.std()), "mean_x": float(d[:, 0].mean()),
+                      "strongest_wave": [int(kx), int(ky)]})
+    return shape
+
+
 def summarise(case: Path, spinup: int) -> dict:
     """Per-window costs and the run's course from its history."""
     with h5py.File(case / "history.h5") as h:
@@ -126,6 +146,7 @@ def summarise(case: Path, spinup: int) -> dict:
         force = h["windows/force_n"][:]
         solid_load = h["windows/solid_load_n"][:]
     parts = {name: timing[:, getattr(TIMING, name)] for name in TIMING._fields}
+    new_breaks = np.diff(bonds, prepend=0)
 
     def mean(mask: np.ndarray) -> dict:
         m = {k: float(v[mask].mean()) if mask.any() else None for k, v in parts.items()}
@@ -140,17 +161,25 @@ def summarise(case: Path, spinup: int) -> dict:
         k = np.flatnonzero(reached)
         return float(time_t0[k[0]]) if k.size else None
 
-    course = {  # the run's course in fluid time [T0], to compare window lengths
+    marks = [k for k in np.unique(np.searchsorted(time_t0, np.arange(0.5, time_t0[-1], 0.5)))
+             if k < len(time_t0)]
+    with h5py.File(case / "history.h5") as h:
+        shapes = surface_shape(h, np.array(marks + [len(time_t0) - 1]))
+    course = {  # the run's course in fluid time [T0], to compare window lengths and plates
         "first_broken_bond_T0": first(bonds > 0), "first_detachment_T0": first(eroded > 0),
         "eroded_1000_T0": first(eroded >= 1000),
         "at_T0": [{"time": float(time_t0[k]), "eroded": int(eroded[k]),
-                   "bonds_broken": int(bonds[k])}
-                  for k in np.unique(np.searchsorted(time_t0, np.arange(0.5, time_t0[-1], 0.5)))
-                  if k < len(time_t0)]}
+                   "bonds_broken": int(bonds[k]), **shape}
+                  for k, shape in zip(marks + [len(time_t0) - 1], shapes)],
+        "surface_in": "solid spacings (undulation_rms, mean_x); strongest_wave in waves per "
+                      "box length along x and y"}
     return {
         "windows": len(timing), "coupled_windows": int(coupled.sum()),
         "fluid_time_T0": [float(time_t0[0]), float(time_t0[-1])],
-        "timing_s_per_window": {"spinup": mean(~coupled), "coupled": mean(coupled)},
+        # the solid's window costs more while bonds break by the ten thousand (the plate torn
+        # through): the coupled windows in which none broke are its intact plate's cost
+        "timing_s_per_window": {"spinup": mean(~coupled), "coupled": mean(coupled),
+                                "coupled_no_new_breaks": mean(coupled & (new_breaks == 0))},
         "eroded_at_end": int(eroded[-1]), "bonds_broken_at_end": int(bonds[-1]),
         "residual_median_coupled": float(np.median(residual[coupled])) if coupled.any()
         else None,
@@ -158,6 +187,38 @@ def summarise(case: Path, spinup: int) -> dict:
             np.abs(solid_load[:, :2] - force[:, :2]).max() / scale),
         "course": course,
     }
+
+
+def scene_changes(args: argparse.Namespace) -> dict:
+    """The scene keys the command line sets, per table (those not given keep the scene's):
+    the ``[solid]`` options, then every ``--set table.key=value`` (a TOML value)."""
+    given = {"fracture_energy": args.fracture_energy, "damping": args.damping,
+             "background_damping": args.background_damping,
+             "youngs_modulus": args.youngs_modulus}
+    changes: dict = {"solid": {k: v for k, v in given.items() if v is not None}}
+    for item in args.set:
+        name, sep, value = item.partition("=")
+        table, dot, key = name.strip().partition(".")
+        if not (sep and dot and key):
+            raise SystemExit(f"--set {item!r}: expected table.key=value, such as "
+                             "coupling.added_mass=0.0")
+        try:
+            changes.setdefault(table, {})[key] = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError as exc:
+            raise SystemExit(f"--set {item!r}: {value.strip()!r} is not a TOML value ({exc})")
+    return {table: keys for table, keys in changes.items() if keys}
+
+
+def recorded_changes(args: argparse.Namespace) -> dict:
+    """What this run changed in the scene, per table, for the JSON."""
+    changes = {"domain": BOX, "plate": {"solid_layers": THESIS["solid_layers"]},
+               "solid": {"fracture_energy": THESIS["fracture_energy"]},
+               "coupling": {"spinup_windows": args.spinup} if args.spinup_steps is None
+               else {"spinup_steps": args.spinup_steps},
+               "flow": {"initial_state": "the shipped state resampled onto the box"}}
+    for table, keys in scene_changes(args).items():
+        changes.setdefault(table, {}).update(keys)
+    return changes
 
 
 def run_once(args: argparse.Namespace, window_steps: int, bond_kernel: str) -> dict:
@@ -171,8 +232,7 @@ def run_once(args: argparse.Namespace, window_steps: int, bond_kernel: str) -> d
         max(1, round(args.spinup_steps / window_steps))
     coupled = args.coupled if args.coupled_steps is None else \
         max(1, round(args.coupled_steps / window_steps))
-    raw = scene_raw(work, spinup, window_steps, args.np, bond_kernel, args.fracture_energy,
-                    args.damping, args.background_damping)
+    raw = scene_raw(work, spinup, window_steps, args.np, bond_kernel, scene_changes(args))
     write_case(scene_from_dict(raw), case, nranks=args.np)
     t0 = time.perf_counter()
     ended, error = None, None
@@ -214,6 +274,11 @@ def main() -> int:
                         help="the solid's damping c [kg/(m^3 s)] (default: the scene's 1000)")
     parser.add_argument("--background-damping", type=float, default=None,
                         help="the solid's absolute damping c_b [kg/(m^3 s)] (default: 0)")
+    parser.add_argument("--youngs-modulus", type=float, default=None,
+                        help="the solid's E [Pa] (default: the thesis's 50; the shear-wave speed "
+                             "sqrt(E / (2.5 rho_s)) against U0 sets whether the wall undulates)")
+    parser.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                        help="any other scene key, such as coupling.added_mass=0.0 (repeatable)")
     parser.add_argument("--window-steps", default="2,1",
                         help="fluid steps per window, one run each (comma-separated)")
     parser.add_argument("--np", type=int, default=2, help="fluid ranks")
@@ -234,15 +299,7 @@ def main() -> int:
         "what": "reduced erosion box with the thesis's solid lattice under the 45-cell fluid",
         "command": "python benchmarks/bench_nonmatching.py " + " ".join(sys.argv[1:]),
         "scene": str(SCENE.relative_to(ROOT)),
-        "changes": {"domain": BOX, "plate": {"solid_layers": THESIS["solid_layers"]},
-                    "solid": {"fracture_energy": THESIS["fracture_energy"]
-                              if args.fracture_energy is None else args.fracture_energy,
-                              **({} if args.damping is None else {"damping": args.damping}),
-                              **({} if args.background_damping is None
-                                 else {"background_damping": args.background_damping})},
-                    "coupling": {"spinup_windows": args.spinup}
-                    if args.spinup_steps is None else {"spinup_steps": args.spinup_steps},
-                    "flow": {"initial_state": "the shipped state resampled onto the box"}},
+        "changes": recorded_changes(args),
         "machine": {"cores": os.cpu_count(), "note": "2 cores shared with other jobs",
                     "load_average_1min_start": os.getloadavg()[0]},
         **cost, "runs": [run_once(args, w, k) for w in steps for k in kernels],

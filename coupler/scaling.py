@@ -124,6 +124,10 @@ class Scaling:
         """A length or position in L0, in metres."""
         return np.asarray(x) * self.length
 
+    def velocity_to_solid(self, v: np.ndarray | float) -> np.ndarray:
+        """A velocity in U0, in m/s."""
+        return np.asarray(v) * self.velocity
+
     def time_to_solid(self, t: np.ndarray | float) -> np.ndarray | float:
         """A time in T0, in seconds."""
         return t * self.time

@@ -105,6 +105,41 @@ def test_a_rigid_motion_of_the_particles_is_the_markers_motion(ratio, dimension)
                                                markers.velocities.shape), rtol=1e-14)
 
 
+@pytest.mark.parametrize(("ratio", "dimension"), CASES)
+@pytest.mark.parametrize("layers", [1, None])
+def test_the_added_mass_correction_sees_the_markers_motion_only(ratio, dimension, layers):
+    """The correction's load rho_a (seen - seen_before) / dt must be, particle by particle, the
+    reaction the loads carry back when the fluid resists the markers' acceleration (a marker
+    force proportional to minus its velocity change): then C_a = w cancels it, and a motion
+    within a fluid cell, which the fluid does not see, gets no correction."""
+    plate = plate_of(RATIOS[ratio], dimension)
+    ref = plate.body.reference_positions
+    rng = np.random.default_rng(5)
+    eroded = np.zeros(plate.body.n_particles, bool)
+    eroded[rng.choice(plate.free, 7, replace=False)] = True  # the weights renormalised
+    before, after = rng.normal(size=ref.shape), rng.normal(size=ref.shape)
+    if plate.plane_strain:
+        before[:, 2] = after[:, 2] = 0.0
+    start = plate.markers(ref, before, eroded, 1, 0.0, layers)
+    seen_before = plate.seen_velocities(before, start)
+    moved = plate.markers(ref, after, eroded, 1, 0.0, layers)
+    seen = plate.seen_velocities(after, moved) - seen_before
+    change = moved.velocities - start.velocities
+    # the fluid gives an inactive marker no force
+    reaction = plate.loads(np.where(moved.active[:, None] > 0, -change, 0.0), moved)
+    loaded = plate.loaded_particles(moved.active)  # the rows the correction changes
+    assert np.all(reaction[np.setdiff1d(np.arange(len(ref)), loaded)] == 0.0)
+    reaction, seen = reaction[loaded], seen[loaded]
+    # one factor for every particle and component: the load scale over the velocity scale
+    factor = -np.sum(reaction * seen) / np.sum(seen * seen)
+    assert factor > 0
+    np.testing.assert_allclose(reaction, -factor * seen, rtol=0,
+                               atol=ROUND_OFF * np.abs(reaction).max())
+    if not plate.matching:  # the particles' own velocity change is not what the fluid saw
+        own = (after - before)[loaded]
+        assert np.abs(reaction + factor * own).max() > 0.1 * np.abs(reaction).max()
+
+
 @pytest.mark.parametrize("ratio", RATIOS)
 def test_markers_at_rest_sit_within_second_order_of_their_cell_centres(ratio):
     plate = plate_of(RATIOS[ratio], "3d")

@@ -79,7 +79,8 @@ class CouplerState:
     window: int
     """Windows done since the start of the run (the next window's number)."""
     seen: np.ndarray
-    """Marker velocity the fluid saw in the last window [m/s] (n, 3)."""
+    """Per particle, the marker velocity the fluid saw in the last window [m/s] (n, 3)
+    (:meth:`~coupler.coupling.plate.Plate.seen_velocities`)."""
     seen_before: np.ndarray
     """... and in the window before it (set from ``seen`` at each window's start)."""
     pending_loads: np.ndarray | None = None

@@ -16,6 +16,17 @@ particles therefore get the inertia rho_s + rho_a (rho_a = C_a rho_f) and the lo
 of the acceleration the fluid saw: at constant acceleration the two cancel exactly; a change of
 acceleration is amplified by |rho_a - w rho_f| / (rho_s + rho_a) < 1 whenever
 rho_a > w rho_f / 2.
+
+What the fluid saw. On a solid lattice finer than the fluid's, the fluid sees only the markers'
+motion, each marker the weighted mean of its particles' (:mod:`coupler.coupling.mapping`); its
+reaction comes back through the loads' weights. The seen velocities are therefore the markers'
+velocities shared back to the particles the same way
+(:meth:`~coupler.coupling.plate.Plate.seen_velocities`), not the particles' own: a motion within
+a fluid cell then gets no correction, as it gets no reaction. Built on the particles' own
+velocities, the correction fed those motions by itself: rho_a a(t - window) on a mode of
+frequency omega is a negative damping rho_a omega sin(omega window) / (2 (rho_s + rho_a)) the
+fluid does nothing to cancel, and the thesis's lattice under the reduced box's fluid blew up
+within 1-2 T0 of coupling, faster with shorter windows.
 """
 
 from __future__ import annotations
@@ -38,8 +49,9 @@ def added_mass_correction(loads: np.ndarray, exposed: np.ndarray, added_density:
                           duration: float) -> tuple[np.ndarray, np.ndarray]:
     """Loads [N/m^3] and added density [kg/m^3] per particle for the added-mass correction.
 
-    ``exposed``: indices of the particles the fluid loads; ``seen``/``seen_before``: the
-    marker velocities [m/s] the fluid saw in this window and the one before; ``duration`` [s].
+    ``exposed``: indices of the particles the fluid loads; ``seen``/``seen_before``: per
+    particle, the marker velocities [m/s] the fluid saw in this window and the one before
+    (see the module's doc); ``duration`` [s].
     The exposed particles get ``added_density`` and the load ``added_density`` times the
     acceleration the fluid saw, (seen - seen_before) / duration; the others get neither.
     """

@@ -177,6 +177,24 @@ class Plate:
         return self.mapping.volume_ratio * self.mapping.to_particles(
             self.to_solid_axes(f), self._eroded_now(), active)
 
+    def seen_velocities(self, velocities: np.ndarray, markers: Markers) -> np.ndarray:
+        """Per particle [m/s], the velocity of the markers that load it, as the fluid saw it.
+
+        ``velocities``: the particles' (SI), from which ``markers`` (made by :meth:`markers`)
+        took theirs. The fluid reacts to the markers' motion, and a marker moves with the
+        weighted mean of its particles, so a motion within a fluid cell (a mode of the finer
+        lattice) is not seen at all. The reaction reaches the particles through the loads'
+        weights, so the particle's seen velocity is the same share of the active markers'
+        velocities, ``(V_m / V_p) sum_m W_mp V_m``: the added-mass correction built on it
+        cancels the reaction of the fluid the markers drag, and adds nothing to a motion the
+        fluid cannot see. On the matching lattice these are the particles' own velocities.
+        """
+        if self.mapping is None:
+            return velocities
+        seen = self.to_solid_axes(self.scaling.velocity_to_solid(markers.velocities))
+        return self.mapping.volume_ratio * self.mapping.to_particles(
+            seen, self._eroded_now(), markers.active.astype(bool))
+
     def loaded_particles(self, active: np.ndarray) -> np.ndarray:
         """Indices of the particles that the ``active`` markers load (the added-mass
         correction's particles)."""

@@ -91,10 +91,12 @@ class Coupling:
 
     def _markers(self, positions: np.ndarray, velocity: np.ndarray) -> Markers:
         assert self.state is not None
-        self.memory.seen_before, self.memory.seen = self.memory.seen, velocity
-        return self.plate.markers(positions, velocity, self.state.eroded,
-                                  self.settings["window_steps"], 0.0,
-                                  self.settings["marker_layers"] or None)
+        markers = self.plate.markers(positions, velocity, self.state.eroded,
+                                     self.settings["window_steps"], 0.0,
+                                     self.settings["marker_layers"] or None)
+        self.memory.seen_before, self.memory.seen = \
+            self.memory.seen, self.plate.seen_velocities(velocity, markers)
+        return markers
 
     def remember_motion(self, previous: State) -> None:
         """The particles' window-mean velocity over the solid's window since ``previous``
