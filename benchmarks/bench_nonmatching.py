@@ -19,13 +19,17 @@ Window lengths compared at equal fluid time: ``--spinup-steps`` and ``--coupled-
 spin-up and the coupled part in fluid steps (each length gets steps / window steps windows), and
 each run's ``course`` holds the fluid times [T0] of its first broken bond, first detachment and
 1000th eroded particle and, every 0.5 T0, the eroded particles and broken bonds so far.
-``--fracture-energy`` sets the plate's G0 (the thesis's 1.32e-3 J/m^2 fails in bulk by about
-3.7 T0 under this fluid; a stronger plate runs longer).
+``--fracture-energy`` sets the plate's G0 and ``--youngs-modulus`` its E (the flow is 7.9 times
+the thesis material's shear-wave speed sqrt(E / (2.5 rho_s)); E = 500 Pa with G0 = 1.32e-2
+J/m^2 keeps the thesis's critical stretch, and the flow is then 2.5 times that speed); ``--set table.key=value`` any other scene key. Each run's
+``course`` also has, every 0.5 T0 and at its end, the top layer's undulation (rms of its
+wall-normal displacement), its mean streamwise displacement and its strongest Fourier mode, and
+``timing_s_per_window`` the windows in which no bond broke apart (``coupled_no_new_breaks``).
 
     nohup python benchmarks/bench_nonmatching.py [--coupled 300 | --coupled-steps 1800]
         [--spinup 50 | --spinup-steps 100] [--window-steps 2,1] [--np 2]
-        [--bond-kernels stencil] [--fracture-energy 1.32e-3] [--damping 1000]
-        [--background-damping 0]
+        [--bond-kernels stencil] [--fracture-energy 1.32e-3] [--youngs-modulus 50]
+        [--damping 1000] [--background-damping 0] [--set coupling.added_mass=4.0]
         [--work runs/bench_nonmatching]
         [--output benchmarks/results/nonmatching.json] > log 2>&1 &
 """
