@@ -165,6 +165,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                "window / its duration) or 'particle' (the particles' velocity "
                                "at the window's end, which carries the lattice's vibration)",
                                choices=("displacement", "particle")),
+        "load_ramp_windows": Key(int, 0, "coupled windows over which the solid's loads rise "
+                                 "from 1/N to all of the fluid's after the spin-up, so that the "
+                                 "plate is loaded gradually instead of released at once under "
+                                 "the flow (0: at once, as the thesis); the fluid still gets "
+                                 "the markers' motion in full", lambda v: v >= 0, ">= 0"),
         "load_relaxation": Key(_NUM, 1.0, "omega of b = omega b_fluid + (1 - omega) b_previous "
                                "(1: the loads as the fluid gives them; below 1 damps the explicit "
                                "coupling's added-mass instability at the cost of a lag of about "

@@ -80,6 +80,27 @@ def test_solid_receives_minus_what_the_fluid_receives(steady):
     np.testing.assert_allclose(solid[:, 2], 0.0, atol=1e-12 * scale)
 
 
+def test_a_load_ramp_gives_the_solid_its_share_and_ends_at_the_same_static_state(
+        tmp_path, steady):
+    spinup, ramp = 4, 10
+    case = tmp_path / "ramped"
+    write_case(scene_from_dict(raw_scene(coupling={"spinup_windows": spinup,
+                                                   "load_ramp_windows": ramp})), case)
+    CoupledRun(case, stream=None).run()
+    with h5py.File(case / "history.h5") as h:
+        fluid_on_plate, solid = h["windows/force_n"][:, 0], h["windows/solid_load_n"][:, 0]
+        u_top = h["surface_displacement"][-1, :, 0].mean()
+    share = np.ones(len(solid))  # the spin-up's row is the reaction recorded, not given
+    share[spinup:spinup + ramp] = np.arange(1, ramp + 1) / ramp
+    np.testing.assert_allclose(solid, share * fluid_on_plate, rtol=1e-12,
+                               atol=1e-12 * np.abs(fluid_on_plate).max())
+    with h5py.File(steady[0] / "history.h5") as h:
+        u_steady = h["surface_displacement"][-1, :, 0].mean()
+    # the ramp is over long before the end: the same static deflection (the steady run's is
+    # unchanged to 1e-3 over its last 20 windows)
+    assert u_top == pytest.approx(u_steady, rel=2e-3)
+
+
 def test_similar_scenes_give_the_same_nondimensional_history(tmp_path):
     a = raw_scene(time={"end_time": 2.0})
     factor = 3.0  # U0 x 3: E and G0 x 9, damping x 3 keep Re, Phi2, Phi3, PhiG, Phic

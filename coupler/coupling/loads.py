@@ -5,7 +5,8 @@ b = f* F / dV per particle (the reaction: exactly minus what the fluid received,
 :meth:`~coupler.coupling.plate.Plate.loads`). Before they reach the solid:
 
 1. relaxation, b = omega b_fluid + (1 - omega) b_previous (``[coupling] load_relaxation``);
-2. the added-mass correction (``[coupling] added_mass``, :func:`added_mass_correction`).
+2. the ramp after the spin-up (``[coupling] load_ramp_windows``, :func:`load_ramp`);
+3. the added-mass correction (``[coupling] added_mass``, :func:`added_mass_correction`).
 
 Why the correction: the fluid's window-mean force holds the reaction of the fluid that the
 markers dragged when their velocity changed from the last window's to this one's,
@@ -33,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["added_mass_correction", "relax"]
+__all__ = ["added_mass_correction", "load_ramp", "relax"]
 
 
 def relax(loads: np.ndarray, previous: np.ndarray | None, omega: float) -> np.ndarray:
@@ -42,6 +43,22 @@ def relax(loads: np.ndarray, previous: np.ndarray | None, omega: float) -> np.nd
     if omega < 1.0 and previous is not None:
         return omega * loads + (1.0 - omega) * previous
     return loads
+
+
+def load_ramp(coupled_window: int, ramp_windows: int) -> float:
+    """The share of the fluid's loads the solid gets in coupled window ``coupled_window`` (0:
+    the first after the spin-up): (k + 1) / N for the first N = ``ramp_windows`` windows, then
+    1 (N = 0: 1 from the start).
+
+    A sudden release puts the whole wall stress on a plate at rest, and an undamped plate then
+    swings to about twice its static deflection; loaded over a time long against its slowest
+    period (a shear layer of thickness h: 4 h / c_s) it follows its static state instead. While
+    the ramp lasts the solid gets less than the fluid's reaction (the history's
+    ``solid_load_n`` is what it got), so momentum is not exchanged in full.
+    """
+    if ramp_windows <= 0 or coupled_window >= ramp_windows:
+        return 1.0
+    return (max(coupled_window, 0) + 1) / ramp_windows
 
 
 def added_mass_correction(loads: np.ndarray, exposed: np.ndarray, added_density: float,

@@ -30,7 +30,7 @@ import numpy as np
 
 from coupler.coupling.checkpoint import CouplerState
 from coupler.coupling.fluid import FluidPeer
-from coupler.coupling.loads import added_mass_correction, relax
+from coupler.coupling.loads import added_mass_correction, load_ramp, relax
 from coupler.coupling.plate import Plate
 from coupler.coupling.solid import SolidPeer
 from coupler.exchange.protocol import Forces, Markers, State
@@ -114,11 +114,14 @@ class Coupling:
 
     def relaxed_loads(self, forces: Forces, markers: Markers) -> np.ndarray:
         """The fluid's loads relaxed against the ones the solid had last
-        (``load_relaxation``); they become the solid's last loads."""
+        (``load_relaxation``); they become the solid's last loads. Within the first
+        ``load_ramp_windows`` coupled windows the solid gets only their ramp's share."""
         loads = relax(self.fluid_loads(forces, markers), self.memory.relaxed,
                       float(self.settings["load_relaxation"]))
         self.memory.relaxed = loads
-        return loads
+        share = load_ramp(self.memory.window - int(self.settings["spinup_windows"]),
+                          int(self.settings["load_ramp_windows"]))
+        return loads if share == 1.0 else share * loads
 
     def for_solid(self, loads: np.ndarray, markers: Markers, forces: Forces
                   ) -> tuple[np.ndarray, float, np.ndarray | None]:
