@@ -149,6 +149,11 @@ def summarise(case: Path, spinup: int) -> dict:
         time_t0 = h["windows/time"][:]
         force = h["windows/force_n"][:]
         solid_load = h["windows/solid_load_n"][:]
+        # every 0.5 T0 and the last window, each once
+        rows = np.unique(np.append(np.searchsorted(time_t0, np.arange(0.5, time_t0[-1], 0.5)),
+                                   len(time_t0) - 1))
+        rows = rows[rows < len(time_t0)]
+        shapes = surface_shape(h, rows)
     parts = {name: timing[:, getattr(TIMING, name)] for name in TIMING._fields}
     new_breaks = np.diff(bonds, prepend=0)
 
@@ -165,16 +170,12 @@ def summarise(case: Path, spinup: int) -> dict:
         k = np.flatnonzero(reached)
         return float(time_t0[k[0]]) if k.size else None
 
-    marks = [k for k in np.unique(np.searchsorted(time_t0, np.arange(0.5, time_t0[-1], 0.5)))
-             if k < len(time_t0)]
-    with h5py.File(case / "history.h5") as h:
-        shapes = surface_shape(h, np.array(marks + [len(time_t0) - 1]))
     course = {  # the run's course in fluid time [T0], to compare window lengths and plates
         "first_broken_bond_T0": first(bonds > 0), "first_detachment_T0": first(eroded > 0),
         "eroded_1000_T0": first(eroded >= 1000),
         "at_T0": [{"time": float(time_t0[k]), "eroded": int(eroded[k]),
                    "bonds_broken": int(bonds[k]), **shape}
-                  for k, shape in zip(marks + [len(time_t0) - 1], shapes)],
+                  for k, shape in zip(rows, shapes)],
         "surface_in": "solid spacings (undulation_rms, mean_x); strongest_wave in waves per "
                       "box length along x and y"}
     return {
