@@ -290,6 +290,35 @@ def test_a_refusal_on_the_master_rank_ends_every_rank(tmp_path):
     assert not _processes_in(tmp_path)  # no rank left behind
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far [s] (/proc/PID/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.mpi
+def test_the_ranks_wait_for_the_coupler_asleep(tmp_path):
+    """While the master rank waits for the coupler's markers (in a serial window, the solid's
+    and the coupler's turn), every rank waits without spinning and leaves the cores to them:
+    over 2 s of waiting each rank uses under a quarter of a core (a rank spinning in an MPI
+    broadcast, as before, used most of one)."""
+    fluid, markers = start_fluid(tmp_path, nranks=2, timeout=30.0)
+    with fluid:
+        ranks = [p for p in _processes_in(tmp_path)
+                 if Path(f"/proc/{p}/comm").read_text().strip() == "pimpleFoam"]
+        assert len(ranks) == 2
+        time.sleep(1.5)  # past the handshake: both ranks reach the first window's wait
+        before, start = [_cpu_seconds(p) for p in ranks], time.monotonic()
+        time.sleep(2.0)
+        wall = time.monotonic() - start
+        used = [_cpu_seconds(p) - b for p, b in zip(ranks, before, strict=True)]
+        assert max(used) < 0.25 * wall, f"CPU seconds of the waiting ranks over {wall:.2f} s: {used}"
+        fluid.send_markers(markers)  # and the run goes on
+        forces = fluid.receive_forces()
+        assert forces.steps == 2 and np.isfinite(forces.forces).all()
+        assert fluid.stop() == 0
+
+
 # -- the solid server -----------------------------------------------------------------------
 
 class SolidServer:

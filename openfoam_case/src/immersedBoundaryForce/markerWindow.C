@@ -5,8 +5,12 @@
 #include "markerWindow.H"
 #include "OSspecific.H"
 #include "volMesh.H"
+#include "UIPstream.H"
+#include "UOPstream.H"
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <fstream>
 #include <iterator>
 
@@ -29,6 +33,39 @@ void Foam::ibm::markerWindow::scatterMarkers()
     Pstream::scatter(dVm_);
     Pstream::scatter(active_);
     Pstream::scatter(windowSteps_);
+}
+
+
+void Foam::ibm::markerWindow::shareStop(label& stop) const
+{
+    if (!Pstream::parRun())
+    {
+        return;
+    }
+    const int tag = UPstream::msgType();
+    if (Pstream::master())
+    {
+        for (int proc = 1; proc < Pstream::nProcs(); ++proc)
+        {
+            UOPstream::write
+            (
+                UPstream::commsTypes::scheduled, proc,
+                reinterpret_cast<const char*>(&stop), sizeof(label), tag
+            );
+        }
+        return;
+    }
+    const label request = UPstream::nRequests();
+    UIPstream::read
+    (
+        UPstream::commsTypes::nonBlocking, UPstream::masterNo(),
+        reinterpret_cast<char*>(&stop), sizeof(label), tag
+    );
+    while (!UPstream::finishedRequest(request))
+    {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    UPstream::resetRequests(request);
 }
 
 
@@ -66,7 +103,7 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
         timers_.add(stepTimers::wait, channel_->takeWaited());
     }
     const double scatterStart = stepTimers::now();
-    Pstream::scatter(stop);
+    shareStop(stop);
     if (stop)
     {
         Info<< name_ << ": STOP from the coupler; writing and ending after this step"

@@ -17,7 +17,9 @@ Description
       - the exchange with the coupler (master rank, couplerChannel): HELLO at
         the start; at the end of every window FORCES (the window mean), then
         MARKERS for the next window or STOP (write and end after this step);
-        at the end of the run the last window (if complete) and BYE. A frame
+        at the end of the run the last window (if complete) and BYE. The other
+        ranks wait for the master's exchange asleep (shareStop), not spinning
+        in MPI, so the solid and the coupler have the cores meanwhile. A frame
         that breaks the protocol (markersReceiver: too long, a count that does
         not match its payload, NaN or Inf, another kind) ends the run with
         ERROR to the coupler and a FatalError naming the frame; in a parallel
@@ -142,6 +144,12 @@ class markerWindow
 
         //- Send the markers from the master to all ranks
         void scatterMarkers();
+
+        //- The master's stop flag to the other ranks, which wait for it
+        //  asleep (a test every 0.2 ms) instead of in a broadcast that spins:
+        //  while the master waits for the coupler, the solid and the coupler
+        //  run on the same cores
+        void shareStop(label& stop) const;
 
         //- Add the last step, of duration dt, to the window sums
         void addStep(const scalar dt);
