@@ -25,6 +25,7 @@ __all__ = [
     "kick",
     "kinetic_energy",
     "linear_stiffness_product",
+    "replace_loads",
     "rk_stage",
 ]
 
@@ -225,6 +226,17 @@ def acceleration(force, v, vsum, wsum, load, free, inertia, c, cb, a, damping_fo
                 fd -= c * (v[i, d] - vsum[i, d] / wsum[i])
             damping_force[i, d] = fd
             a[i, d] = (force[i, d] + fd + load[i, d]) / inertia[i]
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
+def replace_loads(load, new, free, inertia, a):
+    """a += (new - load) / rho_i for the free particles, then load = new (every particle):
+    a new load changes the acceleration by its difference only (forces, damping unchanged)."""
+    for i in nb.prange(load.shape[0]):
+        for d in range(3):
+            if free[i]:
+                a[i, d] += (new[i, d] - load[i, d]) / inertia[i]
+            load[i, d] = new[i, d]
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)

@@ -434,10 +434,8 @@ class Solid:
             raise ValueError("loads: expected finite values in N/m^3")
         if self.body.is_2d and np.any(new[:, 2] != 0.0):
             raise ValueError("loads: a 2D body takes no z component")
-        # the acceleration changes by the load difference only (forces, damping unchanged)
-        delta = np.where(self.free[:, None], (new - self.load) / self.inertia[:, None], 0.0)
-        self.acceleration += delta
-        self.load[:] = new
+        K.replace_loads(self.load, np.ascontiguousarray(new), self.free, self.inertia,
+                        self.acceleration)
 
     def set_added_density(self, added_density: np.ndarray | float) -> None:
         """Added mass per unit volume rho_a [kg/m^3] per particle: inertia rho_s + rho_a.

@@ -100,7 +100,8 @@ def _buffer(a: np.ndarray) -> bytes | memoryview:
 
 class _Reader:
     def __init__(self, payload: bytes, what: str) -> None:
-        self.buf, self.pos, self.what = payload, 0, what
+        # slices of a memoryview: no copy of the payload's arrays before the caller's own
+        self.buf, self.pos, self.what = memoryview(payload).cast("B"), 0, what
 
     def take(self, n: int) -> bytes:
         if n < 0:
