@@ -25,8 +25,8 @@ export FOAM_USER_APPBIN="$_erosim_root/build/foam/bin"
 export PATH="/usr/bin:$FOAM_USER_APPBIN:$PATH:$WM_PROJECT_DIR/wmake"
 export LD_LIBRARY_PATH="$FOAM_USER_LIBBIN:/usr/lib/openfoam:${LD_LIBRARY_PATH:-}"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-# A rank that waits in MPI (for the master while the coupler and the solid work) yields its core
-# instead of spinning on it: on 2 cores a spinning rank halves the solid's numba threads
-# (benchmarks/results/nonmatching.json, solid 0.15 -> 0.10 s per window). Set it to 0 to spin.
+# A rank that waits in MPI yields its core instead of spinning on it. The longest wait, the other
+# ranks' for the master while the coupler and the solid work, sleeps in the option itself
+# (markerWindow::shareStop); this covers the short ones inside the solver. Set it to 0 to spin.
 export OMPI_MCA_mpi_yield_when_idle="${OMPI_MCA_mpi_yield_when_idle:-1}"
 unset _erosim_root
