@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import itertools
 import json
 import math
 import re
@@ -38,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coupler.channel.budget import plate_stress_ratio
 from coupler.exchange.protocol import Forces, Hello, Kind, Markers
 from coupler.exchange.transport import FileChannel, SocketListener
 from coupler.foam.case import write_case
@@ -265,58 +265,6 @@ def _first_cells(run_dir: Path, dx: float, nu: float, tau_plate: float, tau_top:
             "sublayer_distance_top_dx": nu * u_top / tau_top / dx}
 
 
-def _stress_ratio_error(run_dir: Path, t_from: float, area: float, batches: int = 8) -> dict:
-    """The plate/top-wall stress ratio with its statistical error, by batch means.
-
-    Per solver step the plate's stress tau_p = F_x / A (forces files) and the mean pressure
-    gradient G (solver logs); the top wall's stress is G h - tau_p (h = 1, the fluid above the
-    plate). The window t > t_from is cut into ``batches`` equal spans; the standard error of
-    the ratio is the scatter of the batch ratios over sqrt(batches), valid when a batch is
-    longer than the correlation time of the wall stress (the result for 4 batches is given as
-    a check). A second estimate comes from the autocorrelation of the instantaneous ratio
-    (:func:`coupler.timeseries.mean_with_error`); ``standard_error`` is the larger of the two.
-    """
-    from coupler.foam.records import pressure_gradient_series
-    from coupler.timeseries import mean_with_error
-
-    forces = read_ibm_forces(run_dir)
-    t_g, g = pressure_gradient_series(run_dir)
-    t = forces[:, 0]
-    sel = t > t_from + 1e-9
-    t, tau = t[sel], forces[sel, 1] / area
-    g_at = np.interp(t, t_g, g)
-    dt = np.diff(t, prepend=t_from)
-    out = {"window": [float(t_from), float(t[-1])], "steps": int(t.size)}
-    for n in sorted({batches, 4}):
-        edges = np.linspace(t_from, t[-1] + 1e-12, n + 1)
-        ratios = []
-        for a, b in itertools.pairwise(edges):
-            m = (t > a) & (t <= b)
-            tp = np.sum(tau[m] * dt[m]) / np.sum(dt[m])
-            gb = np.sum(g_at[m] * dt[m]) / np.sum(dt[m])
-            ratios.append(tp / (gb - tp))
-        ratios = np.asarray(ratios)
-        out[f"batch_ratios_{n}"] = ratios.tolist()
-        out[f"standard_error_{n}"] = float(ratios.std(ddof=1) / math.sqrt(n))
-    tp = np.sum(tau * dt) / np.sum(dt)
-    gm = np.sum(g_at * dt) / np.sum(dt)
-    out["ratio"] = float(tp / (gm - tp))
-    # Cross-check from the autocorrelation of the instantaneous ratio (the bulk velocity is
-    # held, so G(t) h = tau_p(t) + tau_top(t) at every step): integral time T_i up to the
-    # first zero of the autocorrelation, standard error sd sqrt(2 T_i / T).
-    grid = np.arange(t_from, t[-1], 0.05)
-    series = mean_with_error(np.interp(grid, t, tau / (g_at - tau)), 0.05)
-    out["instantaneous_ratio_sd"] = series["sd"]
-    out["integral_time"] = series["integral_time"]
-    out["standard_error_autocorrelation"] = series["standard_error"]
-    # averaging time for a standard error of 1 % of the ratio
-    out["time_for_1_percent_error"] = float(
-        2 * series["integral_time"] * (series["sd"] / (0.01 * out["ratio"])) ** 2)
-    # the larger of the two estimates (batch means understate it when batches are short)
-    out["standard_error"] = max(out[f"standard_error_{batches}"], series["standard_error"])
-    return out
-
-
 def part_turbulent(run_dir: Path, end_time: float, nranks: int,
                    cells_per_height: int = 40, average_from: float | None = None,
                    interface_offset: float = 0.0, max_courant: float = 0.5) -> dict:
@@ -369,7 +317,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
            "statistics": summary, "tau_w_ibm_from_force": tau_ibm,
            "tau_w_top_from_balance": g - tau_ibm,
            "ibm_over_top_wall": tau_ibm / (g - tau_ibm),
-           "ratio_statistics": _stress_ratio_error(run_dir, t_from, area),
+           "ratio_statistics": plate_stress_ratio(run_dir, t_from),
            "u_plus_ibm_vs_top": _u_plus_comparison(run_dir, 1.0 / n, summary["nu"], tau_ibm,
                                                    g - tau_ibm),
            "u_plus_thesis_origin": _u_plus_comparison(

@@ -19,6 +19,7 @@ from coupler.channel.budget import (
     marker_layer_forces,
     momentum_balance,
     plate_layers,
+    plate_stress_ratio,
     wall_shear_stresses,
 )
 from coupler.exchange.protocol import write_marker_file
@@ -101,6 +102,25 @@ def test_momentum_balance_closes_with_openfoams_wall_stresses(runs, request):
     # the per-layer budget gives the plate's force back, layer by layer summed
     layers = plate_layers(case)
     assert -layers.force.sum() * DX * b.area == pytest.approx(b.plate_force, rel=1e-6)
+
+
+@pytest.mark.parametrize("runs", ["top_layer", "every_layer"])
+def test_the_stress_ratio_over_steps_is_the_balance_of_the_written_time(runs, request):
+    """plate_stress_ratio, from the per-step force record and the solver log's G, against the
+    last written time's balance with OpenFOAM's wall stresses: tau_top = G h - tau_plate holds
+    the top wall's stress and the bottom wall's share. Steady over t = 18-20 to about 1e-4 (the
+    start's error decays as e^(-t/2)); a steady series has no statistical error to speak of."""
+    _scene, case = request.getfixturevalue(runs)
+    b = momentum_balance(case)
+    r = plate_stress_ratio(case, 18.0)
+    expected = b.plate_force / ((b.top_stress + b.bottom_stress) * b.area)
+    print(f"{runs}: ratio {r['ratio']:.6f} +- {r['standard_error']:.2e} over {r['steps']} steps, "
+          f"balance at t = {b.time:g}: {expected:.6f}")
+    assert r["window"][1] == pytest.approx(b.time)
+    assert r["fluid_height"] == pytest.approx(1.0) and r["area"] == pytest.approx(b.area)
+    assert r["ratio"] == pytest.approx(expected, rel=1e-3)
+    assert r["tau_plate"] == pytest.approx(b.plate_stress, rel=1e-3)
+    assert r["standard_error"] < 1e-3 * r["ratio"]
 
 
 def test_a_plate_forced_at_its_top_layer_leaks_momentum_to_the_bottom_wall(top_layer):

@@ -24,6 +24,10 @@ The wall stresses are OpenFOAM's own (the ``wallShearStress`` function object th
 adds, written at every written time), as the solver applies them: nu times the wall-normal
 gradient through the first cell. :func:`momentum_balance` closes this at one written time;
 the storage term d/dt of the box's momentum is left out, so it applies to steady runs.
+:func:`plate_stress_ratio` uses the same balance step by step over a turbulent run: the option
+holds the bulk velocity of the fluid above the plate, so G(t) h = tau_plate(t) + tau_top(t) at
+every step (h = lz - h_p, the bottom wall's share left out), and the ratio tau_plate / tau_top
+over a span comes with its standard error.
 
 Inside the plate, :func:`plate_layers` gives per cell layer the plane-mean velocity, its rms
 about that mean, and (for a steady flow without mean wall-normal velocity, as the laminar
@@ -36,6 +40,8 @@ written time (``postProcessing/ibm/markerForces_<time>.dat``).
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,11 +50,11 @@ import numpy as np
 from coupler.channel.errors import StatsError
 from coupler.channel.geometry import load_channel_geometry
 from coupler.foam.fields import read_internal_field, read_patch_field, read_scalar_entry
-from coupler.foam.records import read_ibm_forces
+from coupler.foam.records import pressure_gradient_series, read_ibm_forces
 from coupler.foam.times import same_time, time_directories, time_directory
 
 __all__ = ["MomentumBalance", "PlateLayers", "marker_layer_forces", "momentum_balance",
-           "plate_layers", "wall_shear_stresses"]
+           "plate_layers", "plate_stress_ratio", "wall_shear_stresses"]
 
 #: OpenFOAM's patch names of the box's walls.
 WALL_PATCHES = ("bottomWall", "topWall")
@@ -208,3 +214,69 @@ def marker_layer_forces(case: str | Path, time: float | None = None,
     levels, layer = np.unique(np.round(data[:, 2], 9), return_inverse=True)
     return (levels, np.bincount(layer, weights=data[:, 3]),
             np.bincount(layer, weights=data[:, 6]).astype(int))
+
+
+def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = None,
+                       batches: int = 8, sample: float = 0.05) -> dict:
+    """The plate's stress over the top wall's, tau_plate / tau_top, over t_from < t <= t_to
+    (default: to the end), with its standard error.
+
+    Per solver step tau_plate = F_x / A (the option's force record) and the mean pressure
+    gradient G (the solver's logs); the top wall's stress is G h - tau_plate (h the fluid's
+    height above the plate). A plate that moves (a coupled one) counts its whole streamwise
+    drag, form drag included. Two error estimates, the larger kept as ``standard_error``:
+    batch means (the span cut into ``batches`` equal parts; valid when a part is longer than
+    the wall stress's correlation time; 4 batches given as a check) and the autocorrelation of
+    the instantaneous ratio sampled every ``sample`` time units
+    (:func:`coupler.timeseries.mean_with_error`).
+
+    Raises
+    ------
+    StatsError
+        When the span holds fewer than 4 samples or no step.
+    """
+    from coupler.timeseries import mean_with_error
+
+    case = Path(case)
+    g = load_channel_geometry(case)
+    area, height = g.lx * g.ly, g.top_z - g.bottom_z
+    forces = read_ibm_forces(case)
+    t_g, grad = pressure_gradient_series(case)
+    t = forces[:, 0]
+    end = t[-1] if t_to is None else t_to
+    sel = (t > t_from + 1e-9) & (t <= end + 1e-9)
+    if sel.sum() < 2 or t_g.size == 0:
+        raise StatsError(f"{case}: no solver steps with forces and a pressure gradient in "
+                         f"{t_from:g} < t <= {end:g}")
+    t, tau = t[sel], forces[sel, 1] / area
+    g_at = np.interp(t, t_g, grad) * height
+    dt = np.diff(t, prepend=t_from)
+    out: dict = {"window": [float(t_from), float(t[-1])], "steps": int(t.size),
+                 "fluid_height": float(height), "area": float(area)}
+    for n in sorted({batches, 4}):
+        edges = np.linspace(t_from, t[-1] + 1e-12, n + 1)
+        ratios = []
+        for a, b in itertools.pairwise(edges):
+            m = (t > a) & (t <= b)
+            tp = np.sum(tau[m] * dt[m]) / np.sum(dt[m])
+            gb = np.sum(g_at[m] * dt[m]) / np.sum(dt[m])
+            ratios.append(tp / (gb - tp))
+        out[f"batch_ratios_{n}"] = [float(r) for r in ratios]
+        out[f"standard_error_{n}"] = float(np.std(ratios, ddof=1) / math.sqrt(n))
+    tp = np.sum(tau * dt) / np.sum(dt)
+    gm = np.sum(g_at * dt) / np.sum(dt)
+    out["tau_plate"], out["tau_top"] = float(tp), float(gm - tp)
+    out["ratio"] = float(tp / (gm - tp))
+    grid = np.arange(t_from, t[-1], sample)
+    if grid.size < 4:
+        raise StatsError(f"{case}: {t_from:g} < t <= {t[-1]:g} holds {grid.size} samples of "
+                         f"{sample:g}; at least 4 are needed for an error")
+    series = mean_with_error(np.interp(grid, t, tau / (g_at - tau)), sample)
+    out["instantaneous_ratio_sd"] = series["sd"]
+    out["integral_time"] = series["integral_time"]
+    out["standard_error_autocorrelation"] = series["standard_error"]
+    # averaging time for a standard error of 1 % of the ratio
+    out["time_for_1_percent_error"] = float(
+        2 * series["integral_time"] * (series["sd"] / (0.01 * out["ratio"])) ** 2)
+    out["standard_error"] = max(out[f"standard_error_{batches}"], series["standard_error"])
+    return out
