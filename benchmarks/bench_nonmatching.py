@@ -48,6 +48,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from coupler.channel.budget import plate_stress_ratio
+from coupler.channel.errors import StatsError
 from coupler.coupling import CoupledRun
 from coupler.coupling.history import TIMING
 from coupler.coupling.plate import plate_from_scene
@@ -138,6 +140,39 @@ def surface_shape(h: h5py.File, rows: np.ndarray) -> list[dict]:
     return shape
 
 
+def detached_depths(h: h5py.File, count: int = 100) -> dict:
+    """Where the first ``count`` detached particles sat: per layer from the top (0: the
+    initial surface), counted in solid spacings below the top layer's rest position."""
+    static = h["static"]
+    ref = static["reference_positions"][:]
+    spacing = float(static.attrs["solid_spacing"]) * float(static.attrs["L0"])  # m
+    first = h["detachments"][:count, 2].astype(np.int64)
+    depth = np.rint((ref[:, 2].max() - ref[first, 2]) / spacing).astype(np.int64)
+    layers = int(np.rint((ref[:, 2].max() - ref[:, 2].min()) / spacing)) + 1
+    return {"particles": int(first.size),
+            "by_layer_from_top": np.bincount(depth, minlength=layers).tolist(),
+            "mean_depth_spacings": float(depth.mean()) if depth.size else None}
+
+
+def stress_ratios(case: Path, spans: dict[str, tuple[float, float | None]]) -> dict:
+    """The plate's streamwise drag over the top wall's stress (from the momentum balance, step
+    by step) with its standard error, per named span of fluid time [T0]; None where a span is
+    too short for an error. The wall stresses of this box stay correlated for 3-5 T0
+    (docs/results.md, the IBM wall), so over a span of a few T0 the error is a lower bound:
+    ``span_T0`` says how long each was."""
+    out: dict[str, dict | None] = {}
+    for name, (start, end) in spans.items():
+        try:
+            r = plate_stress_ratio(case, start, end)
+        except StatsError:
+            out[name] = None
+            continue
+        out[name] = {k: r[k] for k in ("window", "ratio", "standard_error", "integral_time",
+                                       "tau_plate", "tau_top")}
+        out[name]["span_T0"] = r["window"][1] - r["window"][0]
+    return out
+
+
 def summarise(case: Path, spinup: int) -> dict:
     """Per-window costs and the run's course from its history."""
     with h5py.File(case / "history.h5") as h:
@@ -154,6 +189,7 @@ def summarise(case: Path, spinup: int) -> dict:
                                    len(time_t0) - 1))
         rows = rows[rows < len(time_t0)]
         shapes = surface_shape(h, rows)
+        depths = detached_depths(h) if h["detachments"].shape[0] else None
     parts = {name: timing[:, getattr(TIMING, name)] for name in TIMING._fields}
     new_breaks = np.diff(bonds, prepend=0)
 
@@ -177,7 +213,16 @@ def summarise(case: Path, spinup: int) -> dict:
                    "bonds_broken": int(bonds[k]), **shape}
                   for k, shape in zip(rows, shapes)],
         "surface_in": "solid spacings (undulation_rms, mean_x); strongest_wave in waves per "
-                      "box length along x and y"}
+                      "box length along x and y",
+        "first_detached": depths}
+    first_coupled = int(np.flatnonzero(coupled)[0]) if coupled.any() else None
+    start = None if first_coupled is None else \
+        (float(time_t0[first_coupled - 1]) if first_coupled else 0.0)  # coupling began [T0]
+    broke, detached = course["first_broken_bond_T0"], course["first_detachment_T0"]
+    spans = {"spinup_from_0.5_T0": (0.5, start if start is not None else float(time_t0[-1]))}
+    if start is not None:
+        spans["coupled_before_first_broken_bond"] = (start, broke)
+        spans["coupled_before_first_detachment"] = (start, detached)
     return {
         "windows": len(timing), "coupled_windows": int(coupled.sum()),
         "fluid_time_T0": [float(time_t0[0]), float(time_t0[-1])],
@@ -191,6 +236,9 @@ def summarise(case: Path, spinup: int) -> dict:
         "action_reaction_max_relative": float(
             np.abs(solid_load[:, :2] - force[:, :2]).max() / scale),
         "course": course,
+        # the plate's whole streamwise drag (form drag included) over the rigid top wall's
+        # stress: G h = tau_plate + tau_top per step (coupler.channel.budget)
+        "stress_ratio": stress_ratios(case, spans),
     }
 
 
