@@ -6,7 +6,8 @@ it did, in the thesis's clock (seconds since the solid started): the first broke
 first detachment, the time from it to 1000 eroded; where the first 100 detached particles sat
 (layers from the top); the plate's streamwise drag over the rigid top wall's stress, intact
 and before the first detachment, with its standard error (a lower bound over spans of a few
-T0: the wall stresses of this box stay correlated for 3-5 T0); the wall time and core-hours.
+T0: the wall stresses of this box stay correlated for 3-5 T0); the wall time of its windows
+(the set-up left out) and the core-hours.
 
     .venv/bin/python benchmarks/erosion_study.py RUN [RUN ...] [--output FILE]
 
