@@ -18,6 +18,7 @@ from collections import deque
 from collections.abc import Callable, Mapping
 from typing import Any
 
+import numba as nb
 import numpy as np
 
 from coupler.coupling.plate import Plate
@@ -89,14 +90,16 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
     """
     if not np.isfinite(forces.forces).all():
         return "non-finite forces in FORCES from the fluid"
-    if not np.isfinite(state.positions).all():
+    finite, jump = _largest_intact_move(
+        np.ascontiguousarray(state.positions, dtype=np.float64),
+        np.ascontiguousarray(previous.positions, dtype=np.float64),
+        np.ascontiguousarray(state.damage, dtype=np.float64),
+        np.ascontiguousarray(state.eroded, dtype=np.bool_))
+    if not finite:
         return "non-finite positions in STATE from the solid"
     if forces.residual > 2.0:
         return (f"the fluid cannot follow the markers (no-slip residual {forces.residual:.3g} "
                 "U0, the plate moves faster than the flow)")
-    intact = (state.damage < 0.5) & ~state.eroded
-    moved = state.positions - previous.positions
-    jump = np.max(np.abs(moved, out=moved), where=intact[:, None], initial=0.0)
     if jump > horizon_ratio * spacing:
         return (f"an intact particle (damage < 0.5) moved {jump / spacing:.3g} dx in one "
                 "window (more than the horizon)")
@@ -105,6 +108,23 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
         if dt < 1e-3 * last_dt:
             return f"the fluid's time step collapsed from {last_dt:.3g} to {dt:.3g} T0"
     return None
+
+
+@nb.njit(cache=True)
+def _largest_intact_move(positions, previous, damage, eroded):
+    """(all positions finite, the largest |component| of an intact particle's move [m]);
+    intact: damage < 0.5 and not eroded. One pass, no whole-plate temporaries."""
+    finite = True
+    jump = 0.0
+    for i in range(positions.shape[0]):
+        watch = damage[i] < 0.5 and not eroded[i]
+        for k in range(positions.shape[1]):
+            x = positions[i, k]
+            if not np.isfinite(x):
+                finite = False
+            elif watch:
+                jump = max(jump, abs(x - previous[i, k]))
+    return finite, jump
 
 
 def window_phase_warning(plate: Plate, solid: dict, window_duration: float) -> str | None:
