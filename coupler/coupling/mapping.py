@@ -113,6 +113,8 @@ class MarkerMapping:
         self.volume_ratio = (p / q) ** (2 if lattice.plane_strain else 3)
         self._eroded: np.ndarray | None = None
         self._intact_weights = self.weights
+        #: the last (eroded, layers, active markers), kept until ``eroded`` changes
+        self._active: tuple[np.ndarray, int | None, np.ndarray] | None = None
 
     def intact_weights(self, eroded: np.ndarray) -> sp.csr_matrix:
         """W over the intact particles, each row summing to 1; a marker whose cell no intact
@@ -140,12 +142,18 @@ class MarkerMapping:
         """The markers that force the flow: per fluid column the ``layers`` solid cells nearest
         the surface (None: every solid cell); the others, and cells that hold no intact
         particle, are off."""
+        kept = self._active
+        if kept is not None and kept[1] == layers and np.array_equal(eroded, kept[0]):
+            return kept[2].copy()  # most windows erode nothing
         solid = self.solid_cells(eroded)
         if layers is None:
-            return solid
-        column = solid.reshape(self.columns, self.lattice.cells)
-        above = np.flip(np.cumsum(np.flip(column, axis=-1), axis=-1), axis=-1) - column
-        return (column & (above < layers)).ravel()
+            active = solid
+        else:
+            column = solid.reshape(self.columns, self.lattice.cells)
+            above = np.flip(np.cumsum(np.flip(column, axis=-1), axis=-1), axis=-1) - column
+            active = (column & (above < layers)).ravel()
+        self._active = (np.array(eroded, bool), layers, active)
+        return active.copy()
 
     def to_markers(self, values: np.ndarray, eroded: np.ndarray) -> np.ndarray:
         """Per-particle vectors (positions, velocities; ``(n_particles, 3)``) at the markers:

@@ -49,6 +49,7 @@ class WindowRecorder:
                  restart_window: int | None = None) -> None:
         self.plate = plate
         self.surface = surface_particles(plate)
+        self._exposed: tuple[np.ndarray, np.ndarray] | None = None  # (eroded, exposed index)
         body, scaling = plate.body, plate.scaling
         self._surface_reference = body.reference_positions[self.surface]
         static = {
@@ -114,7 +115,10 @@ class WindowRecorder:
                        column: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Per column the particle the fluid sees and its load (zero where eroded through; a
         non-matching plate: the column's load ``column``, :meth:`_column_loads`)."""
-        index = self.plate.exposed_particles(eroded)
+        if self._exposed is None or not np.array_equal(eroded, self._exposed[0]):
+            # recomputed only when particles eroded: most windows erode none
+            self._exposed = (np.array(eroded, bool), self.plate.exposed_particles(eroded))
+        index = self._exposed[1]
         seen = loads[np.maximum(index, 0)] if column is None else column
         return index, np.where((index >= 0)[:, None], seen, 0.0)
 
