@@ -144,11 +144,13 @@ def detached_depths(h: h5py.File, count: int = 100) -> dict:
     """Where the first ``count`` detached particles sat: per layer from the top (0: the
     initial surface), counted in solid spacings below the top layer's rest position."""
     static = h["static"]
-    ref = static["reference_positions"][:]
+    # the thickness axis: y of a plane-strain plate (its history's solid_shape has two axes)
+    axis = 1 if len(static.attrs["solid_shape"]) == 2 else 2
+    z = static["reference_positions"][:, axis]
     spacing = float(static.attrs["solid_spacing"]) * float(static.attrs["L0"])  # m
     first = h["detachments"][:count, 2].astype(np.int64)
-    depth = np.rint((ref[:, 2].max() - ref[first, 2]) / spacing).astype(np.int64)
-    layers = int(np.rint((ref[:, 2].max() - ref[:, 2].min()) / spacing)) + 1
+    depth = np.rint((z.max() - z[first]) / spacing).astype(np.int64)
+    layers = int(np.rint((z.max() - z.min()) / spacing)) + 1
     return {"particles": int(first.size),
             "by_layer_from_top": np.bincount(depth, minlength=layers).tolist(),
             "mean_depth_spacings": float(depth.mean()) if depth.size else None}
