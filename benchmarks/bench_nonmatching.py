@@ -1,12 +1,14 @@
 """The reduced erosion box with the thesis's solid lattice under the 45-cell fluid.
 
-``workflows/scenes/channel_erosion_reduced.toml`` has the fluid's lattice for its solid (5 + 2
-layers of 0.025 L0). Here the plate gets the thesis's lattice, ``[plate] solid_layers = 12``
-(12 + 2 layers of 1.04e-2 L0, 2.4 particles per fluid cell), and the thesis's fracture energy
-G0 = 1.32e-3 J/m^2 (the scene's 3.17e-3 only made up for its coarse lattice). Its box must be a
-whole number of solid spacings along x and y: 1.2 x 0.6 L0 (115.2 x 57.6 spacings) becomes the
-nearest 1.25 x 0.625 L0, 50 x 25 x 45 cells (120 x 60 x 14 particles), started from the shipped
-turbulent state resampled onto it. A short spin-up, then coupled windows, once per window
+The plate has the thesis's lattice, ``[plate] solid_layers = 12`` (12 + 2 layers of 1.04e-2 L0,
+2.4 particles per fluid cell), and the thesis's fracture energy G0 = 1.32e-3 J/m^2, as
+``workflows/scenes/channel_erosion_reduced.toml`` now has (until 2026-12-18 it had the fluid's
+lattice, 5 + 2 layers of 0.025 L0, and G0 = 3.17e-3 to make up for it). Its box must be a
+whole number of solid spacings along x and y: the rigid channel's 1.2 x 0.6 L0 (115.2 x 57.6
+spacings) becomes the nearest 1.25 x 0.625 L0, 50 x 25 x 45 cells (120 x 60 x 14 particles),
+started from the shipped rigid-channel state resampled onto it (as every run here was; the
+scene starts from its own state), with the loads released at once unless ``--set
+coupling.load_ramp_windows=N``. A short spin-up, then coupled windows, once per window
 length; per window the wall time of the fluid, the solid, the exchange and the coupler (the
 history's ``timing``), and the mapping's own cost measured apart. Writes ``benchmarks/results/nonmatching.json``; the run folder
 stays under ``runs/``.
@@ -77,7 +79,7 @@ def scene_raw(work: Path, spinup: int, window_steps: int, ranks: int,
     raw["plate"]["solid_layers"] = THESIS["solid_layers"]
     raw["solid"]["fracture_energy"] = THESIS["fracture_energy"]
     raw["coupling"].update(spinup_windows=spinup, window_steps=window_steps,
-                           checkpoint_every=100)
+                           checkpoint_every=100, load_ramp_windows=0)  # sudden, unless --set
     raw["parallel"]["ranks"] = ranks
     for table, keys in (changes or {}).items():
         raw.setdefault(table, {}).update(keys)
@@ -227,6 +229,7 @@ def summarise(case: Path, spinup: int) -> dict:
         spans["coupled_before_first_detachment"] = (start, detached)
     return {
         "windows": len(timing), "coupled_windows": int(coupled.sum()),
+        "coupling_began_T0": start,
         "fluid_time_T0": [float(time_t0[0]), float(time_t0[-1])],
         # the solid's window costs more while bonds break by the ten thousand (the plate torn
         # through): the coupled windows in which none broke are its intact plate's cost

@@ -9,12 +9,23 @@ and before the first detachment, with its standard error (a lower bound over spa
 T0: the wall stresses of this box stay correlated for 3-5 T0); the wall time of its windows
 (the set-up left out) and the core-hours.
 
-    .venv/bin/python benchmarks/erosion_study.py RUN [RUN ...] [--output FILE]
+    .venv/bin/python benchmarks/erosion_study.py [RUN ...] [--output FILE] [--figure PNG]
+    .venv/bin/python benchmarks/erosion_study.py --law CASE [--report REPORT_JSON]
 
 A RUN is the work folder of ``benchmarks/bench_nonmatching.py`` (its ``window_steps_*``
 folders) or a coupled case folder (with ``history.h5``); records of earlier studies in FILE
-are kept unless a RUN replaces them (same name). Writes
-``benchmarks/results/erosion_study.json``.
+are kept unless a RUN replaces them (same name); with no RUN the figure is redrawn from FILE.
+Writes ``benchmarks/results/erosion_study.json`` and its figure ``erosion_study.png``: the
+first broken bond and the first detachment against the fluid's cells per height, one series per
+kind of case (lattice, start, forcing layers, material), the thesis's values marked at its 96
+cells, and the intact stress ratio with its standard error.
+
+``--law CASE`` writes ``benchmarks/results/erosion_law.json`` instead: the erosion law of one
+coupled run (the chosen scene's) as ``erosim report`` fitted it (``CASE/report/report.json``
+unless ``--report``): per region tau_c and k_d with their standard errors, the time bins used
+and whether the fit determines the law (k_d above zero by two standard errors, tau_c's relative
+standard error under 50 %), the run's milestones, its windows' wall time and core-hours, and
+the thesis's values.
 """
 
 from __future__ import annotations
@@ -64,19 +75,21 @@ def record(case: Path) -> dict:
         wall_s = float(h["windows/timing"][:].sum())
         ranks = int(meta.get("ranks", 1))
     course = s["course"]
-    start = s["stress_ratio"]["coupled_before_first_broken_bond"]
-    start_t0 = start["window"][0] if start else None
+    start_t0 = s["coupling_began_T0"]
 
     def since_solid(t: float | None) -> float | None:
         return None if t is None or start_t0 is None else (t - start_t0) * t0
 
     first, k1000 = course["first_detachment_T0"], course["eroded_1000_T0"]
     cells = round(domain["nx"] / domain["lx"])
+    plate_cells = round(plate["height"] * cells)
+    layers = int(plate.get("solid_layers") or plate_cells)
     ramp = int(coupling.get("load_ramp_windows", 0))
     return {
         "name": f"{case.parent.parent.name}/{case.parent.name}",
         "case": {"cells_per_height": cells,
-                 "solid_layers": f"{plate.get('solid_layers') or 'matching'} + 2",
+                 "solid_layers": f"{layers} + 2",
+                 "solid_lattice": "the fluid's" if layers == plate_cells else "finer",
                  "forcing_layers": coupling["marker_layers"],
                  "start": f"loads ramped over {ramp} windows" if ramp else "sudden release",
                  "window_steps": coupling["window_steps"],
@@ -98,13 +111,149 @@ def record(case: Path) -> dict:
     }
 
 
+LAW = ROOT / "benchmarks" / "results" / "erosion_law.json"
+#: The thesis's law (its eq. 5.12) and shear strength (5.8).
+THESIS_LAW = {"tau_c_Pa": 1.84, "tau_c_se_Pa": 0.34, "k_d_m2s_per_kg": 7.59e-5,
+              "k_d_se_m2s_per_kg": 1.95e-5, "tau_star_Pa": 1.716}
+
+
+def law(case: Path, report: Path) -> dict:
+    """The erosion law of one run from its report, with what decides whether it is one."""
+    rep = json.loads(report.read_text())
+    erosion, run = rep["erosion"], rep["run"]
+    regions = []
+    for reg in erosion.get("regions", []):
+        fit = reg.get("fit")
+        entry = {"region": reg["region"], "source": reg["source"], "sectors": reg["sectors"],
+                 "depth_last_m": reg.get("depth_last_m"), "bins": reg.get("bins"),
+                 "bins_eroding_with_stress": reg.get("bins_eroding_with_stress")}
+        if fit:
+            rel = abs(fit["tau_c_se"] / fit["tau_c"]) if fit["tau_c"] else float("inf")
+            entry.update({k: fit[k] for k in ("tau_c", "tau_c_se", "k_d", "k_d_se")},
+                         tau_c_relative_se=rel,
+                         determined=bool(fit["k_d"] > 2 * fit["k_d_se"] and rel < 0.5))
+        else:
+            entry["determined"] = False
+        entry["why_not"] = reg.get("skipped") or reg.get("verdict")
+        regions.append(entry)
+    with h5py.File(case / "history.h5") as h:
+        wall_s = float(h["windows/timing"][:].sum())
+    meta = json.loads((case / "erosim_case.json").read_text())
+    ranks = int(meta.get("ranks", 1))
+    return {"what": "erosion law v_er = k_d (tau - tau_c) (thesis 5.11) of one coupled run, "
+                    "per region, as erosim report fitted it",
+            "command": f"python benchmarks/erosion_study.py --law {case} --report {report}",
+            "run": {k: run.get(k) for k in ("scene", "windows", "coupled_windows",
+                                            "first_broken_bond_t_solid_s",
+                                            "first_detachment_t_solid_s",
+                                            "t_1000_eroded_after_first_s", "t_solid_last_s",
+                                            "eroded_particles", "free_particles",
+                                            "bonds_broken")},
+            "regions": regions,
+            "determined": any(r["determined"] for r in regions),
+            "wall_s_windows": wall_s, "core_hours": wall_s * max(ranks, 2) / 3600.0,
+            "units": "tau_c: Pa, k_d: m^2 s/kg", "thesis": THESIS_LAW}
+
+
+def family(r: dict) -> str:
+    """The kind of case a record is, for the figure's series (what is held apart from the
+    resolution): lattice, start, forcing layers, material and damping."""
+    c = r["case"]
+    lattice = ("the thesis's 12 + 2 layers" if c["solid_layers"] == "12 + 2"
+               else "the fluid's lattice")
+    parts = [lattice, "ramped" if c["start"].startswith("loads ramped") else "sudden"]
+    if c["forcing_layers"] != 1:
+        parts.append(f"{c['forcing_layers']} forcing layers")
+    if c["youngs_modulus_Pa"] != 50.0:
+        parts.append(f"E = {c['youngs_modulus_Pa']:g} Pa, G0 = {c['fracture_energy_J_m2']:.3g}")
+    if c["damping"] != 1000.0:
+        parts.append(f"c = {c['damping']:g}")
+    return ", ".join(parts)
+
+
+def plot(records: list[dict], path: Path) -> None:
+    """Milestones and the intact stress ratio against the fluid's cells per height."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8), width_ratios=(3, 2))
+    groups: dict[str, list[dict]] = {}
+    for r in records:
+        groups.setdefault(family(r), []).append(r)
+    markers = {"first_broken_bond_s": "o", "first_detachment_s": "s"}
+    for k, (name, rs) in enumerate(sorted(groups.items())):
+        colour = f"C{k}"
+        for r in rs:  # the same resolution's runs side by side, a little apart
+            cells = r["case"]["cells_per_height"]
+            same = [q for q in rs if q["case"]["cells_per_height"] == cells]
+            k_same = next(i for i, q in enumerate(same) if q is r)
+            x = cells + 0.5 * (k_same - (len(same) - 1) / 2)
+            for key, m in markers.items():
+                if r[key] is not None:
+                    ax.plot(x, r[key], m, color=colour, mfc=colour if m == "o" else "none",
+                            label=name if (r is rs[0] and m == "o") else None)
+            sr = r["stress_ratio"].get("coupled_before_first_broken_bond")
+            if sr:
+                bx.errorbar(x, sr["ratio"], yerr=sr["standard_error"], fmt="o", color=colour,
+                            capsize=3)
+    for key, m in markers.items():
+        ax.plot(THESIS["cells_per_height"], THESIS[key], m, color="k", ms=11, mfc="none",
+                mew=2)
+        ax.axhline(THESIS[key], color="k", lw=0.6, ls=":")
+    ax.plot([], [], "ko", ms=9, mfc="none", mew=2, label="thesis (Table 4.1 scene)")
+    ax.plot([], [], "ko", mfc="k", label="first broken bond (filled)")
+    ax.plot([], [], "ks", mfc="none", label="first detachment (open)")
+    ax.set_yscale("log")
+    ax.set_xlabel("fluid cells per channel height")
+    ax.set_ylabel("time since the solid started [s] (L0 = 0.1 m, U0 = 0.5 m/s)")
+    ax.set_title("erosion onset against resolution")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.2, 0.93))
+    bx.axhline(THESIS["stress_ratio_before_rupture"], color="k", ls=":",
+               label="thesis, elastic / rigid: 0.96")
+    bx.axhline(1.0, color="0.6", lw=0.6)
+    bx.set_xlabel("fluid cells per channel height")
+    bx.set_ylabel("plate drag / rigid top wall's stress, intact")
+    bx.set_title("intact stress ratio +- standard error (a lower bound)", fontsize=9)
+    bx.legend(fontsize=7)
+    for a in (ax, bx):
+        a.set_xticks(sorted({r["case"]["cells_per_height"] for r in records} | {96}))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("runs", nargs="+", type=Path, help="bench_nonmatching work folders "
-                        "or coupled case folders")
+    parser.add_argument("runs", nargs="*", type=Path, help="bench_nonmatching work folders "
+                        "or coupled case folders (none: redraw the figure from --output)")
     parser.add_argument("--output", type=Path, default=OUT)
+    parser.add_argument("--figure", type=Path, default=None,
+                        help="figure path (default: the output's name with .png)")
+    parser.add_argument("--law", type=Path, default=None, metavar="CASE",
+                        help="write the erosion law of this coupled case instead")
+    parser.add_argument("--report", type=Path, default=None,
+                        help="with --law: the run's report.json (default CASE/report/)")
     args = parser.parse_args()
+    if args.law is not None:
+        report = args.report or args.law / "report" / "report.json"
+        if not report.exists():
+            raise SystemExit(f"{report}: no report; run erosim report {args.law} first")
+        out = law(args.law, report)
+        LAW.write_text(json.dumps(out, indent=2) + "\n")
+        for r in out["regions"]:
+            print(f"{r['region']}: determined {r['determined']}; {r.get('why_not') or ''}")
+        print(f"wrote {LAW}")
+        return 0
     old = json.loads(args.output.read_text()).get("records", []) if args.output.exists() else []
+    figure = args.figure or args.output.with_suffix(".png")
+    if not args.runs:
+        if not old:
+            raise SystemExit(f"{args.output}: no records to draw; name RUN folders")
+        plot(old, figure)
+        print(f"wrote {figure} ({len(old)} records)")
+        return 0
     new = [record(c) for c in cases(args.runs)]
     names = {r["name"] for r in new}
     records = [r for r in old if r["name"] not in names] + new
@@ -125,7 +274,8 @@ def main() -> int:
               f"{sr['ratio'] if sr else float('nan'):.3f}"
               f" +- {sr['standard_error'] if sr else float('nan'):.3f}; "
               f"first 100 by layer {(r['first_100_detached'] or {}).get('by_layer_from_top')}")
-    print(f"wrote {args.output} ({len(records)} records)")
+    plot(records, figure)
+    print(f"wrote {args.output} ({len(records)} records) and {figure}")
     return 0
 
 

@@ -180,8 +180,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                           "coupling's lag, exact at constant acceleration; the fluid a marker "
                           "drags weighs 1 to 8 rho_f dx^3). It delays the added-mass instability "
                           "of light solids but does not remove the lag's feeding of the solid's "
-                          "fastest modes: keep windows short (omega_max dt_window < 0.5) or the "
-                          "plate damped (README, 'Coupled runs'); 0 switches it off",
+                          "fastest modes: keep windows short (omega dt_window < 0.6, omega the "
+                          "fastest motion the markers show) or the plate damped "
+                          "(docs/coupling.md, 'Two limits of explicit coupling'); 0 switches "
+                          "it off",
                           lambda v: v >= 0, ">= 0"),
         "stop_when_eroded_through": Key(bool, True, "end the run when a column of the plate has "
                                         "eroded down to the anchored layers (the erosion depth "

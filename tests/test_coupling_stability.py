@@ -232,3 +232,27 @@ def test_the_window_maps_undetected_failure_is_now_stopped_and_a_stable_plate_is
         _coupled(raw, tmp_path / "growing").run()
     raw["coupling"].update(window_steps=50, scheme="serial-explicit")
     assert _coupled(raw, tmp_path / "stable").run().ended_by == "end time"
+
+
+# -- the window's phase against the solid's fastest motion ---------------------------------------
+def test_the_window_warning_counts_the_fastest_motion_the_markers_show():
+    from coupler.coupling.checks import WINDOW_PHASE_LIMIT, window_phase_warning
+    from peridynamics.stability import lattice_max_frequency
+
+    plate = _plate("channel_erosion_reduced.toml")  # the thesis's lattice, 2.4 per fluid cell
+    solid = {"damping": 1000.0, "background_damping": 0.0, "density": 5000.0}
+    shown = plate.lattice.spacing / plate.lattice.dx
+    assert shown == pytest.approx(1 / 2.4, rel=1e-12)
+    omega = lattice_max_frequency(plate.material) * shown  # [1/s]
+    t0 = plate.scaling.time_to_solid(1.0)  # [s per T0]
+    dt = 0.0086  # T0: the 40-cell fluid's step at Courant 0.5
+    phase = {steps: omega * steps * dt * t0 for steps in (4, 5, 6)}
+    # 4-step windows (0.48) carried the unbreakable plate for 290 windows, 6-step ones (0.73)
+    # lost an intact particle to the lag (docs/coupling.md): the limit lies between
+    assert phase[4] < WINDOW_PHASE_LIMIT < phase[6]
+    assert window_phase_warning(plate, solid, 4 * dt) is None
+    warning = window_phase_warning(plate, solid, 6 * dt)
+    assert warning is not None and "the fastest motion the markers show" in warning
+    # damped to quasi-statics within a window (3 e-folds): no warning at any length
+    assert window_phase_warning(plate, {**solid, "damping": 3.0 * 5000 / (6 * dt * t0)},
+                                6 * dt) is None

@@ -126,8 +126,7 @@ def _differences(a, b) -> dict[str, tuple]:
 @pytest.mark.parametrize(
     ("variant", "base", "keys"),
     [
-        ("channel_erosion_demo.toml", "channel_erosion_reduced.toml",
-         {"time.end_time", "coupling.spinup_windows"}),
+        ("channel_erosion_demo.toml", "channel_erosion_reduced.toml", {"time.end_time"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
          {"flow.initial", "flow.initial_state", "flow.noise_amplitude", "time.end_time",
           "time.initial_dt", "time.write_interval"}),
@@ -143,9 +142,10 @@ def test_a_shipped_variant_differs_from_its_base_in_the_keys_its_comments_name(v
 
 def test_the_demo_is_the_reduced_erosion_scene_run_shorter():
     demo = load_scene(SCENES / "channel_erosion_demo.toml")
-    assert (demo["time"]["end_time"], demo["coupling"]["spinup_windows"]) == (7.0, 100)
-    assert demo["solid"]["fracture_energy"] == 3.17e-3  # the base's, see its comments
-    assert demo["coupling"]["window_steps"] == 2
+    assert (demo["time"]["end_time"], demo["coupling"]["spinup_windows"]) == (7.6, 50)
+    # the base's, see its comments: the thesis's lattice and G0, 4-step windows, the ramp
+    assert (demo["plate"]["solid_layers"], demo["solid"]["fracture_energy"]) == (12, 1.32e-3)
+    assert (demo["coupling"]["window_steps"], demo["coupling"]["load_ramp_windows"]) == (4, 115)
     assert "base" not in demo.raw  # the merged scene, as `erosim similar` writes it out
 
 

@@ -64,6 +64,9 @@ def _scene_path() -> Path:
     return project_root() / "workflows" / "scenes" / "channel_erosion_reduced.toml"
 
 
+_MATCHING_BOX = {"lx": 1.2, "ly": 0.6, "nx": 48, "ny": 24}
+
+
 def _state_path() -> Path:
     return project_root() / "workflows" / "states" / "channel_re4500_reduced.npz"
 
@@ -71,7 +74,9 @@ def _state_path() -> Path:
 def mesh_raw(mesh: str, work: Path) -> dict[str, Any]:
     """The scene of a mesh, its initial state resampled when the mesh is not the shipped one.
 
-    ``reduced``: ``channel_erosion_reduced.toml`` as it is (48 x 24 x 45). ``fine``: 56 cells per
+    ``reduced``: ``channel_erosion_reduced.toml`` on the fluid's lattice in the rigid channel's
+    box, as it was when these costs were first measured (48 x 24 x 45, 5 + 2 layers, G0 =
+    3.17e-3 J/m^2, 2-step windows, no ramp; the scene now has the thesis's lattice). ``fine``: 56 cells per
     channel height in the box 1.25 x 0.625 x 1.125 (70 x 35 x 63 = 154 350 cells, the plate 7
     cells on the matching lattice), the mesh of the 2-rank speed-up. ``thesis``: the
     thesis's resolution and lattice (dx = 1/96, 12 particle layers under 0.125, its fracture
@@ -79,6 +84,12 @@ def mesh_raw(mesh: str, work: Path) -> dict[str, Any]:
     whole numbers of cells along x and y).
     """
     raw = tomllib.loads(_scene_path().read_text())
+    # the scene as these costs were first measured (until 2026-12-18): the fluid's lattice,
+    # its scaled G0, 2-step windows, no ramp, in the rigid channel's box and from its state
+    raw["domain"].update(_MATCHING_BOX)
+    raw["plate"].pop("solid_layers", None)
+    raw["solid"]["fracture_energy"] = 3.17e-3
+    raw["coupling"].update(window_steps=2, spinup_windows=250, load_ramp_windows=0)
     raw["flow"]["initial_state"] = str(_state_path())
     if mesh == "thesis":
         raw["scene"]["name"] = "channel-erosion-thesis-resolution"

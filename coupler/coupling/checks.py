@@ -31,12 +31,18 @@ __all__ = ["GROWTH_FACTOR", "GROWTH_SCALES", "GROWTH_WINDOWS", "WINDOW_PHASE_LIM
            "window_phase_warning", "window_problem"]
 
 
-WINDOW_PHASE_LIMIT = 0.5
-"""Largest omega_max * window duration before the coupler warns, unless the damping,
+WINDOW_PHASE_LIMIT = 0.6
+"""Largest omega * window duration before the coupler warns, unless the damping,
 (c + c_b) / rho_s * window, takes 3 e-folds or more of a window (then the solid is
-quasi-static within a window). The solid's fastest mode turns this many radians in a window;
-measured on the reduced erosion scene (damping 0.007 e-folds per window): 1.2 unstable, 0.24
-stable."""
+quasi-static within a window). omega is the fastest motion the markers show: omega_max of the
+solid on the fluid's lattice; on a finer lattice omega_max ds / dx (the markers average the
+particles of a fluid cell, so no shorter wave reaches the fluid, and the lattice's long waves
+travel at a speed: omega ~ 1 / wavelength). Measured with little damping (0.001-0.007 e-folds
+a window): the reduced erosion scene on the fluid's lattice (its form until 2026-12-18) 1.2
+unstable, 0.24 stable; the thesis's lattice under the 40-cell fluid (ds / dx = 1 / 2.4, the
+unbreakable E = 50 Pa plate, docs/coupling.md) 0.24, 0.36, 0.48 and 0.60 (2-5 steps) held
+190-475 coupled windows, 0.73 (6 steps) lost an intact particle to the lag after 68, and the
+E = 500 Pa plate 0.40 held 800 windows where 0.79 tore locally."""
 
 
 GROWTH_FACTOR: float = SCHEMA["coupling"]["growth_factor"].default
@@ -128,19 +134,24 @@ def _largest_intact_move(positions, previous, damage, eroded):
 
 
 def window_phase_warning(plate: Plate, solid: dict, window_duration: float) -> str | None:
-    """The warning for a window long against the solid's fastest period, or None.
+    """The warning for a window long against the fastest period the markers show, or None
+    (:data:`WINDOW_PHASE_LIMIT`).
 
     ``solid``: the scene's ``[solid]`` settings; ``window_duration``: the window (T0).
     """
     window_s = plate.scaling.time_to_solid(window_duration)
-    omega_dt = lattice_max_frequency(plate.material) * window_s
+    lattice = plate.lattice
+    shown = 1.0 if lattice is None else min(1.0, lattice.spacing / lattice.dx)
+    omega_dt = lattice_max_frequency(plate.material) * shown * window_s
     damped = (solid["damping"] + solid["background_damping"]) / solid["density"] * window_s
     if omega_dt > WINDOW_PHASE_LIMIT and damped < 3.0:
-        return (f"warning: the window lasts {omega_dt:.2g} / omega_max of the solid "
+        fastest = "omega_max of the solid" if shown == 1.0 else \
+            f"the fastest motion the markers show (omega_max ds / dx = {shown:.3g} omega_max)"
+        return (f"warning: the window lasts {omega_dt:.2g} / {fastest} "
                 f"(above {WINDOW_PHASE_LIMIT}) and the damping takes only "
                 f"{damped:.2g} e-folds of it: the exchange lags the solid's fastest "
-                "motion and may feed it (channel_erosion_reduced.toml: 1.2 grew, "
-                "0.24 held); lower [coupling] window_steps or raise [solid] damping")
+                "motion and may feed it (measured: 0.24-0.60 held, 0.73-1.2 grew); lower "
+                "[coupling] window_steps or raise [solid] damping")
     return None
 
 
