@@ -174,6 +174,30 @@ def test_the_matching_lattice_gives_the_particles_themselves():
                                   default.scaling.position_to_fluid(ref[default.free, :2]))
 
 
+def test_a_detached_particle_flung_out_of_the_box_leaves_its_marker_at_rest_inside():
+    # the matching lattice's markers are the free particles; a detached particle flies on in
+    # the solid (a torn plate's debris went 1.3 box lengths downstream in a 40-cell run, and the
+    # fluid refused the marker outside its box); it forces nothing, so its marker rests at home
+    plate = plate_of(None)
+    ref = plate.body.reference_positions
+    eroded = np.zeros(len(ref), bool)
+    flung = plate.free[7]
+    eroded[flung] = True
+    moved = ref.copy()
+    moved[flung, 0] += 3 * plate.scaling.length * 0.3125  # three box lengths downstream
+    velocity = np.zeros_like(ref)
+    velocity[flung, 0] = 2.0  # m/s
+    markers = plate.markers(moved, velocity, eroded, 1, 0.0)
+    np.testing.assert_array_equal(markers.positions[7, [0, 2]],
+                                  plate.scaling.position_to_fluid(ref[flung, :2]))
+    assert not markers.velocities[7].any() and not markers.active[7]
+    others = np.arange(plate.n_markers) != 7
+    np.testing.assert_array_equal(markers.positions[others][:, [0, 2]],
+                                  plate.scaling.position_to_fluid(
+                                      moved[plate.free[others], :2]))
+    assert markers.active[others].all()
+
+
 @pytest.mark.parametrize("dimension", ["plane_strain", "3d"])
 def test_a_pocket_of_eroded_particles_moves_the_markers_to_the_new_surface(dimension):
     plate = plate_of(12, dimension)  # 2.4 particles per cell

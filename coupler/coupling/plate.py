@@ -127,14 +127,20 @@ class Plate:
 
         One marker per fluid cell of the plate, at the weighted mean of the intact particles
         around it (those of the surface the fluid sees moved down by ``[plate]
-        interface_offset`` fluid cells, as the rigid plate's top layer) and moving with their weighted mean velocity (matching lattice: every
-        free particle is a marker); those not at the surface (``layers``; None: all at intact
-        particles) are switched off.
+        interface_offset`` fluid cells, as the rigid plate's top layer) and moving with their
+        weighted mean velocity (matching lattice: every free particle is a marker, a detached
+        one at rest at its reference position); those not at the surface (``layers``; None: all
+        at intact particles) are switched off.
         """
         self._eroded = np.array(eroded, bool)
         if self.mapping is None:
             free = self.free
-            positions, velocities = positions[free], velocities[free]
+            positions, velocities = positions[free], velocities[free]  # copies
+            gone = self._eroded[free]
+            # a detached particle forces nothing, and the solid lets it fly on: its switched-off
+            # marker waits at the particle's rest place, inside the fluid's box
+            positions[gone] = self.body.reference_positions[free[gone]]
+            velocities[gone] = 0.0
         else:
             positions = self.mapping.to_markers(positions, eroded)
             velocities = self.mapping.to_markers(velocities, eroded)
