@@ -51,6 +51,12 @@ def test_non_finite_values_are_caught_and_named_with_their_frame_and_peer():
 def test_markers_outrunning_the_flow_are_caught():
     assert "cannot follow" in window_problem(forces(residual=2.2), state(REST), state(REST),
                                              DX, M, None)
+    # once particles have detached it is the plate coming apart, and the stop says so
+    eroded = np.zeros(N, bool)
+    eroded[:2] = True
+    problem = window_problem(forces(residual=5.1), state(REST, eroded=eroded), state(REST),
+                             DX, M, None)
+    assert "cannot follow" in problem and "comes apart (2 particles detached" in problem
 
 
 def test_an_intact_particle_jumping_past_the_horizon_is_caught_a_torn_one_is_not():
@@ -256,3 +262,17 @@ def test_the_window_warning_counts_the_fastest_motion_the_markers_show():
     # damped to quasi-statics within a window (3 e-folds): no warning at any length
     assert window_phase_warning(plate, {**solid, "damping": 3.0 * 5000 / (6 * dt * t0)},
                                 6 * dt) is None
+
+
+def test_a_plate_coming_apart_ends_the_run_as_its_own_failure_not_the_windows():
+    from coupler.coupling.checks import CoupledInstability, WindowChecks
+
+    plate = _plate("coupled_laminar_shear.toml")
+    checks = WindowChecks(plate, {"damping": 0.0, "background_damping": 0.0,
+                                  "density": 1000.0}, say=lambda _: None)
+    eroded = np.zeros(N, bool)
+    eroded[0] = True
+    with pytest.raises(CoupledInstability, match=r"comes apart .* The run ends here"):
+        checks(7, forces(residual=5.0), state(REST, eroded=eroded), state(REST), True)
+    with pytest.raises(CoupledInstability, match=r"faster than the flow\): lower \[coupling\]"):
+        checks(7, forces(residual=5.0), state(REST), state(REST), True)

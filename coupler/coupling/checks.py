@@ -90,7 +90,7 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
     """What makes a window's result a blow-up, or None.
 
     Non-finite forces or positions; a no-slip residual above twice the bulk velocity (no
-    particle outruns the flow so); an intact particle (damage < 0.5) that moved more than the
+    particle outruns the flow so; once particles have detached, the plate coming apart); an intact particle (damage < 0.5) that moved more than the
     horizon in one window (damaged particles may be torn away); a fluid time step that
     collapsed by 1000x (a Courant blow-up).
     """
@@ -104,6 +104,11 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
     if not finite:
         return "non-finite positions in STATE from the solid"
     if forces.residual > 2.0:
+        detached = int(np.count_nonzero(state.eroded))
+        if detached:
+            return (f"the fluid cannot follow the markers (no-slip residual "
+                    f"{forces.residual:.3g} U0) while the plate comes apart ({detached} "
+                    "particles detached so far): its torn parts move faster than the flow")
         return (f"the fluid cannot follow the markers (no-slip residual {forces.residual:.3g} "
                 "U0, the plate moves faster than the flow)")
     if jump > horizon_ratio * spacing:
@@ -281,6 +286,12 @@ class WindowChecks:
         """Raise :class:`CoupledInstability` on a blow-up; warn once about a long window."""
         problem = window_problem(forces, state, previous, self.plate.material.spacing,
                                  self.plate.material.horizon_ratio, self.last_dt)
+        if problem and "comes apart" in problem:  # the plate's own failure ends the run
+            raise CoupledInstability(
+                f"window {window}: {problem}. The run ends here, everything written so far is "
+                "kept; if the plate was intact until a few windows ago and tore in one, the "
+                "window may have fed it: lower [coupling] window_steps or raise [solid] "
+                "damping")
         if problem:
             raise CoupledInstability(
                 f"window {window}: {problem}: lower [coupling] window_steps or "
