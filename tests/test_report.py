@@ -13,7 +13,13 @@ from coupler.channel import KAPPA, LOG_LAW_B, wall_gradient
 from coupler.cli import main as cli_main
 from coupler.coupling.history import History
 from coupler.report.data import open_run
-from coupler.report.erosion import fit_erosion_law, parse_region, sector_grid, sector_heights
+from coupler.report.erosion import (
+    find_even_region,
+    fit_erosion_law,
+    parse_region,
+    sector_grid,
+    sector_heights,
+)
 from coupler.report.flow import wall_units
 from coupler.report.loads import empirical_cdf, pdf
 from coupler.report.page import JSON_NAME, MARKDOWN_NAME, make_report
@@ -297,6 +303,26 @@ def test_report_of_a_run_without_detachments_says_what_is_missing(tmp_path):
     assert "no detachments yet: first-particle history skipped" in notes
     assert "nothing has eroded" in notes
     assert report["run"]["eroded_particles"] == 0
+
+
+def test_the_found_region_is_an_eroded_one_not_one_that_barely_eroded():
+    # 40 x 20 sectors of a plate 10 mm thick: a patch eroded 1-4 mm deep (unevenly, as a
+    # surface tears) at x sectors 24-33, y 4-15, and one sector elsewhere eroded 0.01 mm
+    plate = 10e-3
+    heights = np.full((40, 20), plate)
+    rng = np.random.default_rng(5)
+    heights[24:34, 4:16] -= rng.uniform(1e-3, 4e-3, size=(10, 12))
+    heights[5, 17] -= 1e-5
+    region, _ = find_even_region(heights, plate, (1.0, 0.5), (8, 8))
+    assert 24 / 40 <= region.x0 and region.x1 <= 34 / 40  # inside the patch
+    assert 4 / 40 <= region.y0 and region.y1 <= 16 / 40
+    # a patch smaller than a block: the block with the most eroded in it
+    heights = np.full((40, 20), plate)
+    heights[30:33, 10:13] -= 2e-3
+    heights[5, 17] -= 1e-5
+    region, _ = find_even_region(heights, plate, (1.0, 0.5), (8, 8))
+    assert region.x0 <= 30 / 40 and 33 / 40 <= region.x1
+    assert find_even_region(np.full((40, 20), plate), plate, (1.0, 0.5), (8, 8)) is None
 
 
 def test_region_argument_is_checked():

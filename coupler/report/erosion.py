@@ -138,23 +138,35 @@ def fit_erosion_law(tau: np.ndarray, velocity: np.ndarray) -> dict[str, Any] | N
 
 def find_even_region(heights: np.ndarray, plate_height: float, lengths_l0: tuple[float, float],
                      size: tuple[int, int]) -> tuple[Region, float] | None:
-    """The ``size`` block of sectors that eroded most evenly: largest mean depth minus the
-    spread (std) of its sectors' depths at the last window; None if nothing eroded."""
+    """The ``size`` block of sectors that eroded most evenly: among the blocks at least half of
+    whose sectors eroded, the largest mean depth minus the spread (std) of its sectors' depths
+    at the last window; where no block is eroded so widely (erosion in a patch smaller than a
+    block), the block of the largest mean depth; None if nothing eroded. (Without the first
+    condition a block that barely eroded, its mean and spread both near zero, outscores a
+    patch eroded several particles deep.)"""
     depth = plate_height - heights
     nsx, nsy = heights.shape
     wx, wy = min(size[0], nsx), min(size[1], nsy)
     best, where = -np.inf, None
+    deepest, deepest_at = 0.0, None
     for i in range(nsx - wx + 1):
         for j in range(nsy - wy + 1):
             block = depth[i:i + wx, j:j + wy]
             mean = block.mean()
             if mean <= 0:
                 continue
+            if mean > deepest:
+                deepest, deepest_at = mean, (i, j)
+            if np.mean(block > 0) < 0.5:
+                continue
             score = mean - block.std()
             if score > best:
                 best, where = score, (i, j)
     if where is None:
-        return None
+        if deepest_at is None:
+            return None
+        block = depth[deepest_at[0]:deepest_at[0] + wx, deepest_at[1]:deepest_at[1] + wy]
+        where, best = deepest_at, float(block.mean() - block.std())
     i, j = where
     lx, ly = lengths_l0
     return Region(i * lx / nsx, (i + wx) * lx / nsx, j * ly / nsy, (j + wy) * ly / nsy,
