@@ -13,12 +13,19 @@ Parts (JSON in ``benchmarks/results/ibm.json``, figures beside it):
 - ``turbulent``: bulk Re 4500, reduced box of the rigid-channel benchmark with a 5-cell plate,
   started from the shipped rigid-channel state; u+ against z+ at the IBM wall against the rigid
   top wall and the rigid-channel benchmark; wall shear stresses.
+- ``--budget CASE --average-from T`` (key ``budget_<CASE's folder>``): the momentum budget of
+  any plate case already run (a coupled one's spin-up too): the plate/top-wall stress ratio
+  from t = T on with its standard error (``plate_stress_ratio``), and at each written time
+  after T the bottom wall's share of the lower boundary's stress and the plane-mean streamwise
+  velocity of every cell layer inside the plate (``momentum_balance``, ``plate_layers``), their
+  means with the snapshots' standard error.
 
 Usage::
 
     python benchmarks/bench_ibm.py [--parts cost,exchange,multidirect] [--turbulent]
     python benchmarks/bench_ibm.py --parts "" --turbulent --cells-per-height 56 \
         --run-dir runs/ibm_re4500_56 --end-time 25
+    python benchmarks/bench_ibm.py --parts "" --budget CASE --average-from 15
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.channel.budget import plate_stress_ratio
+from coupler.channel.budget import momentum_balance, plate_layers, plate_stress_ratio
 from coupler.exchange.protocol import Forces, Hello, Kind, Markers
 from coupler.exchange.transport import FileChannel, SocketListener
 from coupler.foam.case import write_case
@@ -434,6 +441,33 @@ def plot_turbulent(result: dict, path: Path) -> Path | None:
     return path
 
 
+def part_budget(case: Path, t_from: float) -> dict:
+    """The momentum budget of a plate case from ``t_from`` on (module docstring)."""
+    ratio = plate_stress_ratio(case, t_from)
+    times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
+    shares, interior = [], []
+    for t in times:
+        balance = momentum_balance(case, t)
+        layers = plate_layers(case, t)
+        shares.append(balance.bottom_share)
+        interior.append(layers.mean[:layers.plate_layers, 0])
+    out = {"case": str(case), "averaged_from": t_from,
+           "stress_ratio": {k: ratio[k] for k in ("ratio", "standard_error", "tau_plate",
+                                                   "tau_top", "integral_time", "window")},
+           "snapshots": len(times)}
+    if len(times) >= 2:
+        n = math.sqrt(len(times))
+        u = np.array(interior)
+        out.update(bottom_share=float(np.mean(shares)),
+                   bottom_share_se=float(np.std(shares, ddof=1) / n),
+                   interior_u_per_layer_bottom_first=u.mean(axis=0).tolist(),
+                   interior_u_se=(u.std(axis=0, ddof=1) / n).tolist())
+    print(f"[bench] {case}: plate / top wall {ratio['ratio']:.3f} +- "
+          f"{ratio['standard_error']:.3f} from t = {t_from:g}; {len(times)} snapshots, "
+          f"bottom wall's share {out.get('bottom_share', float('nan')):.4f}")
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--parts", default="cost,exchange,multidirect")
@@ -453,7 +487,11 @@ def main() -> int:
     parser.add_argument("--average-from", type=float, default=None,
                         help="turbulent statistics from this time on (default: the written "
                         "times after the first third)")
+    parser.add_argument("--budget", type=Path, default=None, metavar="CASE",
+                        help="the momentum budget of this plate case, from --average-from on")
     args = parser.parse_args()
+    if args.budget is not None and args.average_from is None:
+        parser.error("--budget needs --average-from (the time the averages start)")
     RESULTS.mkdir(parents=True, exist_ok=True)
     out_path = RESULTS / "ibm.json"
     result = json.loads(out_path.read_text()) if out_path.exists() else {}
@@ -472,6 +510,8 @@ def main() -> int:
         result[key] = part_turbulent(Path(args.run_dir), args.end_time, args.np,
                                      args.cells_per_height, args.average_from,
                                      args.interface_offset or 0.0, args.max_courant or 0.5)
+    if args.budget is not None:
+        result[f"budget_{args.budget.name}"] = part_budget(args.budget, args.average_from)
     figure = plot_turbulent(result, RESULTS / "ibm_turbulent.png")
     if figure is not None:
         print(f"[bench] wrote {figure}")
