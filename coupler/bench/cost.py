@@ -76,8 +76,8 @@ def mesh_raw(mesh: str, work: Path) -> dict[str, Any]:
 
     ``reduced``: ``channel_erosion_reduced.toml`` on the fluid's lattice in the rigid channel's
     box, as it was when these costs were first measured (48 x 24 x 45, 5 + 2 layers, G0 =
-    3.17e-3 J/m^2, 2-step windows, no ramp; the scene now has the thesis's lattice). ``fine``: 56 cells per
-    channel height in the box 1.25 x 0.625 x 1.125 (70 x 35 x 63 = 154 350 cells, the plate 7
+    3.17e-3 J/m^2, 2-step windows, no ramp; the scene now has the thesis's lattice).
+    ``fine``: 56 cells per channel height in the box 1.25 x 0.625 x 1.125 (70 x 35 x 63 = 154 350 cells, the plate 7
     cells on the matching lattice), the mesh of the 2-rank speed-up. ``thesis``: the
     thesis's resolution and lattice (dx = 1/96, 12 particle layers under 0.125, its fracture
     energy 1.32e-3 J/m^2) in the box 1.25 x 0.625 x 1.125 (120 x 60 x 108 = 777 600 cells,

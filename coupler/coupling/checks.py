@@ -90,9 +90,9 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
     """What makes a window's result a blow-up, or None.
 
     Non-finite forces or positions; a no-slip residual above twice the bulk velocity (no
-    particle outruns the flow so; once particles have detached, the plate coming apart); an intact particle (damage < 0.5) that moved more than the
-    horizon in one window (damaged particles may be torn away); a fluid time step that
-    collapsed by 1000x (a Courant blow-up).
+    particle outruns the flow so; once particles have detached, the plate coming apart); an
+    intact particle (damage < 0.5) that moved more than the horizon in one window (damaged
+    particles may be torn away); a fluid time step that collapsed by 1000x (a Courant blow-up).
     """
     if not np.isfinite(forces.forces).all():
         return "non-finite forces in FORCES from the fluid"
