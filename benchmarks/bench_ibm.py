@@ -13,7 +13,8 @@ Parts (JSON in ``benchmarks/results/ibm.json``, figures beside it):
 - ``turbulent``: bulk Re 4500, reduced box of the rigid-channel benchmark with a 5-cell plate,
   started from the shipped rigid-channel state; u+ against z+ at the IBM wall against the rigid
   top wall and the rigid-channel benchmark; wall shear stresses.
-- ``--budget CASE --average-from T`` (key ``budget_<CASE's folder>``): the momentum budget of
+- ``--budget CASE --average-from T [--budget-name NAME]`` (key ``budget_<NAME>``, default
+  CASE's folder name): the momentum budget of
   any plate case already run (a coupled one's spin-up too): the plate/top-wall stress ratio
   from t = T on with its standard error (``plate_stress_ratio``), and at each written time
   after T the bottom wall's share of the lower boundary's stress and the plane-mean streamwise
@@ -489,6 +490,8 @@ def main() -> int:
                         "times after the first third)")
     parser.add_argument("--budget", type=Path, default=None, metavar="CASE",
                         help="the momentum budget of this plate case, from --average-from on")
+    parser.add_argument("--budget-name", default=None,
+                        help="its result key's name: budget_<NAME> (default: CASE's folder)")
     args = parser.parse_args()
     if args.budget is not None and args.average_from is None:
         parser.error("--budget needs --average-from (the time the averages start)")
@@ -511,7 +514,8 @@ def main() -> int:
                                      args.cells_per_height, args.average_from,
                                      args.interface_offset or 0.0, args.max_courant or 0.5)
     if args.budget is not None:
-        result[f"budget_{args.budget.name}"] = part_budget(args.budget, args.average_from)
+        name = args.budget_name or args.budget.name
+        result[f"budget_{name}"] = part_budget(args.budget, args.average_from)
     figure = plot_turbulent(result, RESULTS / "ibm_turbulent.png")
     if figure is not None:
         print(f"[bench] wrote {figure}")
