@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 
 import h5py
@@ -185,11 +186,12 @@ def plot(records: list[dict], path: Path) -> None:
     markers = {"first_broken_bond_s": "o", "first_detachment_s": "s"}
     for k, (name, rs) in enumerate(sorted(groups.items())):
         colour = f"C{k}"
-        for r in rs:  # the same resolution's runs side by side, a little apart
+        count = Counter(r["case"]["cells_per_height"] for r in rs)
+        placed: Counter = Counter()
+        for r in rs:  # the same resolution's runs side by side, half a cell apart
             cells = r["case"]["cells_per_height"]
-            same = [q for q in rs if q["case"]["cells_per_height"] == cells]
-            k_same = next(i for i, q in enumerate(same) if q is r)
-            x = cells + 0.5 * (k_same - (len(same) - 1) / 2)
+            x = cells + 0.5 * (placed[cells] - (count[cells] - 1) / 2)
+            placed[cells] += 1
             for key, m in markers.items():
                 if r[key] is not None:
                     ax.plot(x, r[key], m, color=colour, mfc=colour if m == "o" else "none",

@@ -26,7 +26,7 @@ from coupler.exchange.protocol import Forces, State
 from coupler.scene import SCHEMA
 from peridynamics.stability import lattice_max_frequency
 
-__all__ = ["GROWTH_FACTOR", "GROWTH_SCALES", "GROWTH_WINDOWS", "WINDOW_PHASE_LIMIT",
+__all__ = ["COMING_APART", "GROWTH_FACTOR", "GROWTH_SCALES", "GROWTH_WINDOWS", "WINDOW_PHASE_LIMIT",
            "CoupledInstability", "GrowthWatch", "WindowChecks", "undamaged_kinetic_energy",
            "window_phase_warning", "window_problem"]
 
@@ -43,6 +43,11 @@ unstable, 0.24 stable; the thesis's lattice under the 40-cell fluid (ds / dx = 1
 unbreakable E = 50 Pa plate, docs/coupling.md) 0.24, 0.36, 0.48 and 0.60 (2-5 steps) held
 190-475 coupled windows, 0.73 (6 steps) lost an intact particle to the lag after 68, and the
 E = 500 Pa plate 0.40 held 800 windows where 0.79 tore locally."""
+
+
+COMING_APART = "while the plate comes apart"
+"""How :func:`window_problem` names a plate that outruns the flow once particles have detached:
+the plate's own failure, which :class:`WindowChecks` reports without blaming the window."""
 
 
 GROWTH_FACTOR: float = SCHEMA["coupling"]["growth_factor"].default
@@ -107,7 +112,7 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
         detached = int(np.count_nonzero(state.eroded))
         if detached:
             return (f"the fluid cannot follow the markers (no-slip residual "
-                    f"{forces.residual:.3g} U0) while the plate comes apart ({detached} "
+                    f"{forces.residual:.3g} U0) {COMING_APART} ({detached} "
                     "particles detached so far): its torn parts move faster than the flow")
         return (f"the fluid cannot follow the markers (no-slip residual {forces.residual:.3g} "
                 "U0, the plate moves faster than the flow)")
@@ -286,7 +291,7 @@ class WindowChecks:
         """Raise :class:`CoupledInstability` on a blow-up; warn once about a long window."""
         problem = window_problem(forces, state, previous, self.plate.material.spacing,
                                  self.plate.material.horizon_ratio, self.last_dt)
-        if problem and "comes apart" in problem:  # the plate's own failure ends the run
+        if problem and COMING_APART in problem:  # the plate's own failure ends the run
             raise CoupledInstability(
                 f"window {window}: {problem}. The run ends here, everything written so far is "
                 "kept; if the plate was intact until a few windows ago and tore in one, the "

@@ -147,27 +147,22 @@ def find_even_region(heights: np.ndarray, plate_height: float, lengths_l0: tuple
     depth = plate_height - heights
     nsx, nsy = heights.shape
     wx, wy = min(size[0], nsx), min(size[1], nsy)
-    best, where = -np.inf, None
-    deepest, deepest_at = 0.0, None
+    even: tuple[float, tuple[int, int]] | None = None  # (score, block) of the widely eroded
+    deepest: tuple[float, float, tuple[int, int]] | None = None  # (mean, score, block)
     for i in range(nsx - wx + 1):
         for j in range(nsy - wy + 1):
             block = depth[i:i + wx, j:j + wy]
             mean = block.mean()
             if mean <= 0:
                 continue
-            if mean > deepest:
-                deepest, deepest_at = mean, (i, j)
-            if np.mean(block > 0) < 0.5:
-                continue
-            score = mean - block.std()
-            if score > best:
-                best, where = score, (i, j)
-    if where is None:
-        if deepest_at is None:
-            return None
-        block = depth[deepest_at[0]:deepest_at[0] + wx, deepest_at[1]:deepest_at[1] + wy]
-        where, best = deepest_at, float(block.mean() - block.std())
-    i, j = where
+            score = float(mean - block.std())
+            if deepest is None or mean > deepest[0]:
+                deepest = (mean, score, (i, j))
+            if np.mean(block > 0) >= 0.5 and (even is None or score > even[0]):
+                even = (score, (i, j))
+    if deepest is None:
+        return None
+    best, (i, j) = even if even is not None else deepest[1:]
     lx, ly = lengths_l0
     return Region(i * lx / nsx, (i + wx) * lx / nsx, j * ly / nsy, (j + wy) * ly / nsy,
                   "found"), float(best)
