@@ -46,14 +46,15 @@ from pathlib import Path
 import numpy as np
 
 from coupler.channel.budget import momentum_balance, plate_layers, plate_stress_ratio
-from coupler.exchange.protocol import Forces, Hello, Kind, Markers
+from coupler.exchange.protocol import Forces, Hello, Kind, Markers, write_marker_file
 from coupler.exchange.transport import FileChannel, SocketListener
-from coupler.foam.case import write_case
+from coupler.foam.case import MARKER_FILE, plate_markers, write_case
 from coupler.foam.fields import read_scalar_entry
 from coupler.foam.records import read_ibm_forces
 from coupler.foam.run import foam_environment, run_case
 from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict
+from coupler.timeseries import mean_with_error
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
@@ -85,22 +86,30 @@ def _cpu_per_step(log: Path, skip: int) -> float:
 
 
 def part_cost(steps: int = 120, skip: int = 20, rounds: int = 2) -> dict:
+    """CPU per step of the plain channel and of the 5-layer rigid plate, by predictor and
+    iterations, and by which marker layers force the flow (``layers``: the top one only, as a
+    coupled plate; ``held_interior_from``: and those 2 or more layers below it; every marker
+    is in the file either way, the inactive ones written off)."""
     variants = {
-        "plain": None,
-        "ibm_solve_3": {"iterations": 3, "predictor": "solve"},
-        "ibm_jacobi_3": {"iterations": 3, "predictor": "jacobi"},
-        "ibm_solve_1": {"iterations": 1, "predictor": "solve"},
+        "plain": (None, None),
+        "ibm_solve_3": ({"iterations": 3, "predictor": "solve"}, None),
+        "ibm_jacobi_3": ({"iterations": 3, "predictor": "jacobi"}, None),
+        "ibm_solve_1": ({"iterations": 1, "predictor": "solve"}, None),
+        "ibm_jacobi_3_top_layer": ({"iterations": 3, "predictor": "jacobi"}, (1, 0)),
+        "ibm_jacobi_3_held_interior_2": ({"iterations": 3, "predictor": "jacobi"}, (1, 2)),
     }
     per_step: dict[str, list[float]] = {k: [] for k in variants}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(rounds):
-            for name, plate in variants.items():
+            for name, (plate, layers) in variants.items():
                 raw = _box(plate)
                 raw["time"]["end_time"] = steps * 0.004
                 raw["time"]["max_courant"] = 1.0
                 scene = scene_from_dict(raw)
                 case = Path(tmp) / f"{name}_{r}"
                 write_case(scene, case)
+                if layers is not None:
+                    write_marker_file(case / MARKER_FILE, plate_markers(scene, *layers))
                 run_case(case, stream=None)
                 per_step[name].append(_cpu_per_step(case / "log.pimpleFoam", skip))
                 print(f"[cost] {name} round {r}: {per_step[name][-1] * 1e3:.1f} ms per step")
@@ -109,6 +118,8 @@ def part_cost(steps: int = 120, skip: int = 20, rounds: int = 2) -> dict:
     return {
         "cells": cells,
         "markers": 48 * 24 * 5,
+        "forcing_markers": {"every layer": 48 * 24 * 5, "top_layer": 48 * 24,
+                            "held_interior_2": 48 * 24 * 4},
         "steps_timed": steps - skip - 1,
         "cpu_s_per_step": {k: statistics.median(v) for k, v in per_step.items()},
         "overhead_vs_plain": {k: statistics.median(v) / plain - 1 for k, v in per_step.items()},
@@ -446,26 +457,41 @@ def part_budget(case: Path, t_from: float) -> dict:
     """The momentum budget of a plate case from ``t_from`` on (module docstring)."""
     ratio = plate_stress_ratio(case, t_from)
     times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
-    shares, interior = [], []
+    series: dict[str, list[float]] = {"bottom_share": [], "plate_over_top": [],
+                                      "lower_over_top": []}
+    interior = []
     for t in times:
         balance = momentum_balance(case, t)
         layers = plate_layers(case, t)
-        shares.append(balance.bottom_share)
+        series["bottom_share"].append(balance.bottom_share)
+        series["plate_over_top"].append(balance.plate_stress / balance.top_stress)
+        series["lower_over_top"].append(balance.lower_stress / balance.top_stress)
         interior.append(layers.mean[:layers.plate_layers, 0])
     out = {"case": str(case), "averaged_from": t_from,
            "stress_ratio": {k: ratio[k] for k in ("ratio", "standard_error", "tau_plate",
                                                    "tau_top", "integral_time", "window")},
            "snapshots": len(times)}
-    if len(times) >= 2:
-        n = math.sqrt(len(times))
+    if len(times) >= 4:
+        # the written times are evenly spaced; neighbours may be correlated, so each mean's
+        # error comes from the series' own integral time (mean_with_error)
+        spacing = float(np.mean(np.diff(times)))
+        stats = {k: mean_with_error(np.array(v), spacing) for k, v in series.items()}
         u = np.array(interior)
-        out.update(bottom_share=float(np.mean(shares)),
-                   bottom_share_se=float(np.std(shares, ddof=1) / n),
-                   interior_u_per_layer_bottom_first=u.mean(axis=0).tolist(),
-                   interior_u_se=(u.std(axis=0, ddof=1) / n).tolist())
+        per_layer = [mean_with_error(u[:, k], spacing) for k in range(u.shape[1])]
+        out.update(snapshot_spacing=spacing,
+                   bottom_share=stats["bottom_share"]["mean"],
+                   bottom_share_se=stats["bottom_share"]["standard_error"],
+                   snapshot_plate_over_top=stats["plate_over_top"]["mean"],
+                   snapshot_plate_over_top_se=stats["plate_over_top"]["standard_error"],
+                   snapshot_lower_over_top=stats["lower_over_top"]["mean"],
+                   snapshot_lower_over_top_se=stats["lower_over_top"]["standard_error"],
+                   interior_u_per_layer_bottom_first=[m["mean"] for m in per_layer],
+                   interior_u_se=[m["standard_error"] for m in per_layer])
     print(f"[bench] {case}: plate / top wall {ratio['ratio']:.3f} +- "
-          f"{ratio['standard_error']:.3f} from t = {t_from:g}; {len(times)} snapshots, "
-          f"bottom wall's share {out.get('bottom_share', float('nan')):.4f}")
+          f"{ratio['standard_error']:.3f} per step from t = {t_from:g}; {len(times)} snapshots: "
+          f"plate / top {out.get('snapshot_plate_over_top', float('nan')):.3f}, lower boundary "
+          f"/ top {out.get('snapshot_lower_over_top', float('nan')):.3f}, bottom wall's share "
+          f"{out.get('bottom_share', float('nan')):.4f}")
     return out
 
 

@@ -160,6 +160,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
                              "a marker (the solid's interior then fights the incompressible "
                              "fluid inside it, unstable in explicit coupling)",
                              lambda v: v >= 0, ">= 0"),
+        "held_interior_from": Key(int, 0, "with marker_layers > 0: the markers that many fluid "
+                                  "cells or more below the exposed surface force the flow too, "
+                                  "holding the fluid inside the plate to the solid (0: none, "
+                                  "the interior fluid free, the thesis's forcing; 2: every layer "
+                                  "but the one under the surface, so the surface markers' "
+                                  "kernel and the interior's share no cell centre; "
+                                  "docs/physics.md, 'The fluid inside the plate')",
+                                  lambda v: v >= 0, ">= 0"),
         "marker_velocity": Key(str, "displacement", "marker velocity for the fluid: "
                                "'displacement' (the particles' displacement over the last "
                                "window / its duration) or 'particle' (the particles' velocity "
@@ -323,6 +331,11 @@ def _check_consistency(scene: Scene, check_files: bool = True) -> None:
         raise SceneError(f"[solid] anchored_layers = {s['anchored_layers']}: expected >= 1 in a "
                          "coupled scene (the plate stands on its anchored layers)")
     c = scene["coupling"]
+    if c["held_interior_from"] and not 0 < c["marker_layers"] < c["held_interior_from"]:
+        raise SceneError(
+            f"[coupling] held_interior_from = {c['held_interior_from']} needs 0 < marker_layers "
+            f"< held_interior_from (found marker_layers = {c['marker_layers']}; marker_layers = 0 "
+            "already forces every layer)")
     if c["enabled"]:
         if not p["enabled"]:
             raise SceneError("[coupling] enabled = true needs a plate: [plate] enabled = true")

@@ -5,9 +5,10 @@ channel flow at Re 20, steady. The box's x-momentum balance G V_fluid = F_plate 
 tau_bottom) A with OpenFOAM's own wall shear stresses (coupler.channel.budget), the velocity in
 the plate's cell layers, and the interface offset that puts the effective wall on the plate's
 top face, with the solver's momentum solve started from the previous U (``[plate]
-initial_guess = "previous"``). Three runs of about 15 s each: the plate forcing its top layer only (as a coupled
+initial_guess = "previous"``). Four runs of about 15 s each: the plate forcing its top layer only (as a coupled
 plate at rest, ``[coupling] marker_layers = 1``), forcing every layer (the rigid plate of a
-scene), and the top layer with ``[plate] interface_offset = -0.5``.
+scene), the top layer with ``[plate] interface_offset = -0.5``, and the top layer with the
+interior held from two layers below it (``[coupling] held_interior_from = 2``) at that offset.
 """
 
 from __future__ import annotations
@@ -59,11 +60,12 @@ def plate_scene(offset: float = 0.0):
     })
 
 
-def run(tmp_path_factory, name: str, layers: int | None, offset: float = 0.0):
+def run(tmp_path_factory, name: str, layers: int | None, offset: float = 0.0,
+        interior_from: int = 0):
     scene = plate_scene(offset)
     case = tmp_path_factory.mktemp(name)
     write_case(scene, case)
-    write_marker_file(case / MARKER_FILE, plate_markers(scene, layers))
+    write_marker_file(case / MARKER_FILE, plate_markers(scene, layers, interior_from))
     run_case(case, stream=None)
     return scene, case
 
@@ -83,7 +85,15 @@ def offset_top_layer(tmp_path_factory):
     return run(tmp_path_factory, "ibm_offset", 1, -0.5)
 
 
-@pytest.mark.parametrize("runs", ["top_layer", "every_layer", "offset_top_layer"])
+@pytest.fixture(scope="module")
+def held_interior(tmp_path_factory):
+    """The top layer and every layer 2 or more below it ([coupling] held_interior_from = 2),
+    with the tests' offset -0.5."""
+    return run(tmp_path_factory, "ibm_held_interior", 1, -0.5, 2)
+
+
+@pytest.mark.parametrize("runs", ["top_layer", "every_layer", "offset_top_layer",
+                                  "held_interior"])
 def test_momentum_balance_closes_with_openfoams_wall_stresses(runs, request):
     scene, case = request.getfixturevalue(runs)
     b = momentum_balance(case)
@@ -211,3 +221,30 @@ def test_marker_layer_forces_add_up_to_the_plate_force(every_layer, top_layer):
     assert fx[-1] > b.plate_force and fx[-2] < 0
     z, fx, active = marker_layer_forces(top_layer[1])
     assert np.all(fx[:-1] == 0) and np.all(active[:-1] == 0) and active[-1] > 0
+
+
+def test_the_held_interior_stops_the_leak_and_keeps_the_laminar_wall(held_interior,
+                                                                       offset_top_layer):
+    """``[coupling] held_interior_from = 2``: the surface markers and every layer from two
+    below them force the flow, the layer under the surface is free. The interior is held as
+    with every layer forced (1e-3 U_b from 3 cells below the top marker layer, the requirement;
+    1.2e-3 measured 2 cells below), the bottom wall takes 0.004 % (the top layer alone at this
+    offset: 1.2 %), and the laminar wall is the top layer's at the same offset: its
+    stress within 0.1 % of it and within 2 % of the analytic 6 nu U_b / H."""
+    scene, case = held_interior
+    b = momentum_balance(case)
+    p = plate_layers(case)
+    top = p.plate_layers - 1
+    u = p.mean[: top + 1, 0][::-1]
+    print("held interior: u / U_b from the top marker layer down:",
+          " ".join(f"{v:+.2e}" for v in u), f"bottom share {b.bottom_share:+.3%}")
+    assert np.abs(u[3:]).max() < 1e-3
+    assert abs(u[2]) < 2e-3
+    assert abs(b.bottom_share) < 1e-3
+    alone = momentum_balance(offset_top_layer[1])
+    assert b.lower_stress == pytest.approx(alone.lower_stress, rel=1e-3)
+    assert b.lower_stress == pytest.approx(6.0 / RE, rel=0.02)
+    # every layer from 2 below the surface carries force: the held interior's markers are on
+    z, fx, active = marker_layer_forces(case)
+    assert active[-2] == 0 and np.all(active[:-2] > 0) and active[-1] > 0
+    assert np.all(fx[-2] == 0) and np.any(fx[:-2] != 0)

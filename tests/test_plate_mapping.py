@@ -11,6 +11,7 @@ import pytest
 
 from coupler.coupling.plate import plate_from_scene
 from coupler.exchange.protocol import Markers
+from coupler.foam.case import plate_markers
 from coupler.scene import SceneError, scene_from_dict
 
 SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
@@ -248,6 +249,48 @@ def test_a_pocket_of_eroded_particles_moves_the_markers_to_the_new_surface(dimen
     markers = plate.markers(ref, np.zeros_like(ref), eroded, 1, 0.0, layers=1)
     assert not markers.active.reshape(-1, cells)[0].any()
     assert markers.active.reshape(-1, cells)[1:].any(axis=1).all()
+
+
+@pytest.mark.parametrize(("layers", "interior_from"), [(5, 2), (12, 2), (12, 3)])
+def test_the_held_interior_lies_interior_from_cells_below_the_surface_as_it_erodes(
+        layers, interior_from):
+    """``[coupling] held_interior_from``: per fluid column the surface marker and every solid
+    cell at least ``interior_from`` cells below it force the flow, the ``interior_from - 1``
+    between are free; over an eroded pocket the pattern moves down with the surface. On the
+    matching lattice (5 layers) the columns are the particles'."""
+    plate = plate_of(layers, "3d")
+    body = plate.body
+    anchored = plate.lattice.anchored
+    index = np.arange(body.n_particles).reshape(body.shape)
+    eroded = np.zeros(body.n_particles, bool)
+    # a pocket over 5 x 5 solid columns that empties their top fluid cell: the top particle
+    # layer on the matching lattice, the top 4 of 12 (as above) on the finer one
+    gone = 1 if plate.matching else 4
+    eroded[index[5:10, 5:10, anchored + layers - gone:].ravel()] = True
+    ref = body.reference_positions
+    surface = plate.markers(ref, np.zeros_like(ref), eroded, 1, 0.0, 1).active.astype(bool)
+    held = plate.markers(ref, np.zeros_like(ref), eroded, 1, 0.0, 1,
+                         interior_from).active.astype(bool)
+    cells = plate.lattice.cells if not plate.matching else layers
+    surface, held = surface.reshape(-1, cells), held.reshape(-1, cells)
+    assert (surface.sum(axis=1) == 1).all() and (surface <= held).all()
+    top = np.argmax(surface * np.arange(1, cells + 1), axis=1)  # each column's surface cell
+    assert len(np.unique(top)) == 2  # the pocket's columns one cell lower
+    k = np.arange(cells)[None, :]
+    expected = (k == top[:, None]) | (k <= top[:, None] - interior_from)
+    np.testing.assert_array_equal(held, expected)
+    # the rigid plate's markers follow the same rule
+    scene = scene_from_dict(raw_scene(layers, "3d"))
+    rigid = plate_markers(scene, 1, interior_from).active.astype(bool)
+    n = round(scene["plate"]["height"] / scene.cell_size)
+    depth = n - 1 - rigid_layer(scene, n)
+    np.testing.assert_array_equal(rigid, (depth == 0) | (depth >= interior_from))
+
+
+def rigid_layer(scene, n: int) -> np.ndarray:
+    """The cell layer of each of a rigid plate's markers (layer fastest-varying last: z)."""
+    d = scene["domain"]
+    return np.repeat(np.arange(n), d["nx"] * d["ny"])
 
 
 @pytest.mark.parametrize(("change", "message"), [

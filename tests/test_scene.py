@@ -46,6 +46,13 @@ def test_non_uniform_grid_is_refused_with_a_fix():
          r"\[plate\] interface_offset = 1.0: expected in \(-1, 1\)"),
         ({"plate": {"interface_offset": -1.5}}, r"\[plate\] interface_offset = -1.5"),
         ({"plate": {"interface_offset": "dx/3"}}, r"\[plate\] interface_offset = 'dx/3'"),
+        ({"coupling": {"held_interior_from": -1}},
+         r"\[coupling\] held_interior_from = -1: expected >= 0"),
+        ({"coupling": {"held_interior_from": 1}},
+         (r"\[coupling\] held_interior_from = 1 needs 0 < marker_layers < held_interior_from "
+          r"\(found marker_layers = 1")),
+        ({"coupling": {"held_interior_from": 2, "marker_layers": 0}},
+         r"held_interior_from = 2 needs .*found marker_layers = 0; marker_layers = 0 already"),
     ],
 )
 def test_bad_scene_keys_are_named(raw, pattern):

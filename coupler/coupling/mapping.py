@@ -113,8 +113,9 @@ class MarkerMapping:
         self.volume_ratio = (p / q) ** (2 if lattice.plane_strain else 3)
         self._eroded: np.ndarray | None = None
         self._intact_weights = self.weights
-        #: the last (eroded, layers, active markers), kept until ``eroded`` changes
-        self._active: tuple[np.ndarray, int | None, np.ndarray] | None = None
+        #: the last (eroded, (layers, interior_from), active markers), kept until ``eroded``
+        #: changes
+        self._active: tuple[np.ndarray, tuple, np.ndarray] | None = None
 
     def intact_weights(self, eroded: np.ndarray) -> sp.csr_matrix:
         """W over the intact particles, each row summing to 1; a marker whose cell no intact
@@ -138,12 +139,14 @@ class MarkerMapping:
         intact = (~np.asarray(eroded, bool)).astype(float)
         return (self.holds @ intact) > 0
 
-    def active(self, eroded: np.ndarray, layers: int | None) -> np.ndarray:
+    def active(self, eroded: np.ndarray, layers: int | None, interior_from: int = 0) -> np.ndarray:
         """The markers that force the flow: per fluid column the ``layers`` solid cells nearest
-        the surface (None: every solid cell); the others, and cells that hold no intact
-        particle, are off."""
+        the surface (None: every solid cell) and, with ``interior_from`` > 0, every solid cell
+        with at least that many solid cells above it (the held interior); the others, and cells
+        that hold no intact particle, are off."""
         kept = self._active
-        if kept is not None and kept[1] == layers and np.array_equal(eroded, kept[0]):
+        if kept is not None and kept[1] == (layers, interior_from) \
+                and np.array_equal(eroded, kept[0]):
             return kept[2].copy()  # most windows erode nothing
         solid = self.solid_cells(eroded)
         if layers is None:
@@ -151,8 +154,11 @@ class MarkerMapping:
         else:
             column = solid.reshape(self.columns, self.lattice.cells)
             above = np.flip(np.cumsum(np.flip(column, axis=-1), axis=-1), axis=-1) - column
-            active = (column & (above < layers)).ravel()
-        self._active = (np.array(eroded, bool), layers, active)
+            chosen = above < layers
+            if interior_from > 0:
+                chosen |= above >= interior_from
+            active = (column & chosen).ravel()
+        self._active = (np.array(eroded, bool), (layers, interior_from), active)
         return active.copy()
 
     def to_markers(self, values: np.ndarray, eroded: np.ndarray) -> np.ndarray:

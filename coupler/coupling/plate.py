@@ -86,19 +86,24 @@ class Plate:
         out[:, 0], out[:, 1] = v[:, 0], v[:, 2]
         return out
 
-    def exposed(self, eroded: np.ndarray, layers: int) -> np.ndarray:
+    def exposed(self, eroded: np.ndarray, layers: int, interior_from: int = 0) -> np.ndarray:
         """Free particles within ``layers`` intact particles of the surface the fluid sees.
 
         The thesis forces the flow at the interface's Lagrangian points only (section 3.3 and
         5.2: "lagrangian points at the interface ... on the upper surface"): the particles whose
         column above them holds fewer than ``layers`` intact particles. As particles erode, the
         ones beneath become the surface. (Counted on the solid lattice; the markers of a
-        non-matching plate count fluid cells, :meth:`MarkerMapping.active`.)
+        non-matching plate count fluid cells, :meth:`MarkerMapping.active`.) With
+        ``interior_from`` > 0, the particles with at least that many intact ones above them
+        too: the held interior (``[coupling] held_interior_from``).
         """
         shape = self.body.shape if not self.plane_strain else self.body.shape[:2]
         intact = (~eroded).reshape(shape)  # lattice order: the thickness axis varies fastest
         above = np.flip(np.cumsum(np.flip(intact, axis=-1), axis=-1), axis=-1) - intact
-        return (intact & (above < layers)).ravel() & ~self.body.anchored
+        chosen = above < layers
+        if interior_from > 0:
+            chosen |= above >= interior_from
+        return (intact & chosen).ravel() & ~self.body.anchored
 
     def exposed_particles(self, eroded: np.ndarray) -> np.ndarray:
         """Per column of the solid lattice, the index of its topmost intact free particle (the
@@ -113,16 +118,19 @@ class Plate:
         erosion depth has reached the plate's thickness there (the thesis stops its run there)."""
         return np.flatnonzero(self.exposed_particles(eroded) < 0)
 
-    def active_markers(self, eroded: np.ndarray, layers: int | None) -> np.ndarray:
+    def active_markers(self, eroded: np.ndarray, layers: int | None,
+                       interior_from: int = 0) -> np.ndarray:
         """The markers that force the flow (``layers``: within that many of the surface the
-        fluid sees; None: all those at intact particles)."""
+        fluid sees; None: all those at intact particles; ``interior_from`` > 0: and those with
+        at least that many intact layers above them, the held interior)."""
         if self.mapping is None:
-            active = ~eroded if layers is None else self.exposed(eroded, layers)
+            active = ~eroded if layers is None else self.exposed(eroded, layers, interior_from)
             return active[self.free]
-        return self.mapping.active(eroded, layers)
+        return self.mapping.active(eroded, layers, interior_from)
 
     def markers(self, positions: np.ndarray, velocities: np.ndarray, eroded: np.ndarray,
-                window_steps: int, time: float, layers: int | None = None) -> Markers:
+                window_steps: int, time: float, layers: int | None = None,
+                interior_from: int = 0) -> Markers:
         """Markers (fluid units) from the solid's particle state (SI).
 
         One marker per fluid cell of the plate, at the weighted mean of the intact particles
@@ -130,7 +138,7 @@ class Plate:
         interface_offset`` fluid cells, as the rigid plate's top layer) and moving with their
         weighted mean velocity (matching lattice: every free particle is a marker, a detached
         one at rest at its reference position); those not at the surface (``layers``; None: all
-        at intact particles) are switched off.
+        at intact particles) nor in the held interior (``interior_from``) are switched off.
         """
         self._eroded = np.array(eroded, bool)
         if self.mapping is None:
@@ -153,7 +161,7 @@ class Plate:
         volume = self.scaling.volume_to_fluid(self.material.particle_volume)
         if self.plane_strain or not self.matching:  # a marker fills its fluid cell
             volume = self.dx**3
-        active = self.active_markers(eroded, layers)
+        active = self.active_markers(eroded, layers, interior_from)
         return Markers(x, v, volume, active.astype(np.int32),
                        window_steps=window_steps, time=time)
 

@@ -125,7 +125,7 @@ def plate_top(scene: Scene) -> float:
     return p["height"] if p["enabled"] else 0.0
 
 
-def plate_markers(scene: Scene, layers: int | None = None) -> Markers:
+def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 0) -> Markers:
     """Markers of a rigid plate: one per particle of the solid lattice in 0 <= z <= h_p.
 
     The particles sit at the centres of the cells that the plate fills (as in the thesis: the
@@ -134,6 +134,8 @@ def plate_markers(scene: Scene, layers: int | None = None) -> Markers:
     coupled plate's surface markers. ``layers``: only the top ``layers`` marker layers
     force the flow (the others are written inactive), as a coupled plate at rest forces its
     ``[coupling] marker_layers``; None (the rigid plate of a scene): every layer.
+    ``interior_from`` > 0: the layers that many or more below the top one force too (a coupled
+    plate's ``[coupling] held_interior_from``).
     """
     d, p = scene["domain"], scene["plate"]
     dx = scene.cell_size
@@ -143,7 +145,9 @@ def plate_markers(scene: Scene, layers: int | None = None) -> Markers:
     surface = k.ravel() == n_layers - 1
     positions = np.column_stack([(i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx,
                                  (k.ravel() + 0.5 - p["interface_offset"] * surface) * dx])
-    active = np.ones(k.size) if not layers else (k.ravel() >= n_layers - layers)
+    depth = n_layers - 1 - k.ravel()  # layers above each marker
+    active = np.ones(k.size) if not layers else \
+        (depth < layers) | ((depth >= interior_from) if interior_from > 0 else False)
     return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3, active)
 
 
