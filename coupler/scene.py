@@ -134,6 +134,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                 "< 0 towards the fluid (docs/physics.md, 'The effective wall'); "
                                 "rigid and coupled plates",
                                 lambda v: -1 < v < 1, "in (-1, 1) (less than one cell)"),
+        "base": Key(str, "no_slip", "the fluid's bottom wall under the plate (z = 0, inside it): "
+                    "'no_slip' (a wall, which the fluid inside the plate drags on: part of the "
+                    "plate's stress leaks to it) or 'slip' (no shear: the markers carry the "
+                    "whole stress the flow exerts; docs/physics.md, 'The fluid inside the "
+                    "plate')", choices=("no_slip", "slip")),
     },
     "units": {
         "length": Key(_NUM, 0.1, "L0 [m]: the length scale (channel height; thesis 0.1)",

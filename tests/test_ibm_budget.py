@@ -5,10 +5,11 @@ channel flow at Re 20, steady. The box's x-momentum balance G V_fluid = F_plate 
 tau_bottom) A with OpenFOAM's own wall shear stresses (coupler.channel.budget), the velocity in
 the plate's cell layers, and the interface offset that puts the effective wall on the plate's
 top face, with the solver's momentum solve started from the previous U (``[plate]
-initial_guess = "previous"``). Four runs of about 15 s each: the plate forcing its top layer only (as a coupled
+initial_guess = "previous"``). Five runs of about 15 s each: the plate forcing its top layer only (as a coupled
 plate at rest, ``[coupling] marker_layers = 1``), forcing every layer (the rigid plate of a
 scene), the top layer with ``[plate] interface_offset = -0.5``, and the top layer with the
-interior held from two layers below it (``[coupling] held_interior_from = 2``) at that offset.
+interior held from two layers below it (``[coupling] held_interior_from = 2``) at that offset,
+and the top layer at that offset over a slip bottom wall (``[plate] base = "slip"``).
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ LZ = 1.0 + H_P
 KERNEL_RATIO = np.sqrt(3.0) - 2.0
 
 
-def plate_scene(offset: float = 0.0):
+def plate_scene(offset: float = 0.0, base: str = "no_slip"):
     return scene_from_dict({
         "scene": {"name": "ibm-budget-laminar"},
         "domain": {"lx": 0.25, "ly": 0.125, "lz": LZ, "nx": 8, "ny": 4, "nz": CELLS + LAYERS},
@@ -56,13 +57,13 @@ def plate_scene(offset: float = 0.0):
         # solve's residual (below the U tolerance) and the budget closes to 2.6e-5 only
         # (tests/test_ibm_initial_guess.py: the same step to the solver's tolerance).
         "plate": {"enabled": True, "height": H_P, "iterations": 16, "interface_offset": offset,
-                  "initial_guess": "previous"},
+                  "initial_guess": "previous", "base": base},
     })
 
 
 def run(tmp_path_factory, name: str, layers: int | None, offset: float = 0.0,
-        interior_from: int = 0):
-    scene = plate_scene(offset)
+        interior_from: int = 0, base: str = "no_slip"):
+    scene = plate_scene(offset, base)
     case = tmp_path_factory.mktemp(name)
     write_case(scene, case)
     write_marker_file(case / MARKER_FILE, plate_markers(scene, layers, interior_from))
@@ -90,6 +91,12 @@ def held_interior(tmp_path_factory):
     """The top layer and every layer 2 or more below it ([coupling] held_interior_from = 2),
     with the tests' offset -0.5."""
     return run(tmp_path_factory, "ibm_held_interior", 1, -0.5, 2)
+
+
+@pytest.fixture(scope="module")
+def slip_base(tmp_path_factory):
+    """The top layer at the tests' offset over a slip bottom wall ([plate] base = "slip")."""
+    return run(tmp_path_factory, "ibm_slip_base", 1, -0.5, base="slip")
 
 
 @pytest.mark.parametrize("runs", ["top_layer", "every_layer", "offset_top_layer",
@@ -231,7 +238,7 @@ def test_the_held_interior_stops_the_leak_and_keeps_the_laminar_wall(held_interi
     1.2e-3 measured 2 cells below), the bottom wall takes 0.004 % (the top layer alone at this
     offset: 1.2 %), and the laminar wall is the top layer's at the same offset: its
     stress within 0.1 % of it and within 2 % of the analytic 6 nu U_b / H."""
-    scene, case = held_interior
+    _scene, case = held_interior
     b = momentum_balance(case)
     p = plate_layers(case)
     top = p.plate_layers - 1
@@ -245,6 +252,31 @@ def test_the_held_interior_stops_the_leak_and_keeps_the_laminar_wall(held_interi
     assert b.lower_stress == pytest.approx(alone.lower_stress, rel=1e-3)
     assert b.lower_stress == pytest.approx(6.0 / RE, rel=0.02)
     # every layer from 2 below the surface carries force: the held interior's markers are on
-    z, fx, active = marker_layer_forces(case)
+    _z, fx, active = marker_layer_forces(case)
     assert active[-2] == 0 and np.all(active[:-2] > 0) and active[-1] > 0
     assert np.all(fx[-2] == 0) and np.any(fx[:-2] != 0)
+
+
+def test_a_slip_base_gives_the_plate_the_whole_stress_and_frees_the_interior(slip_base,
+                                                                              offset_top_layer):
+    """``[plate] base = "slip"``: the bottom wall under the plate takes no shear, so the
+    markers carry all the flow's stress on the lower boundary (the top layer over a no-slip
+    base: 98.8 % of it, the rest leaking to the bottom wall), the laminar wall the same within
+    0.1 %; the interior fluid, leaning on nothing, moves as one below the kernel's reach
+    (+1.3e-2 U_b measured: not held)."""
+    _scene, case = slip_base
+    b = momentum_balance(case)
+    print(f"slip base: G V {b.driving:.6g} = plate {b.plate_force:.6g} + top "
+          f"{b.top_stress * b.area:.6g} + bottom {b.bottom_stress * b.area:.2g}: "
+          f"{b.imbalance:+.2e}")
+    assert abs(b.imbalance) < 5e-3  # the issue's 0.5 % (measured 3e-9)
+    assert abs(b.bottom_stress) < 1e-9 * b.plate_stress
+    assert b.plate_force == pytest.approx(b.driving - b.top_stress * b.area, rel=1e-6)
+    alone = momentum_balance(offset_top_layer[1])
+    assert alone.plate_stress < 0.995 * alone.lower_stress  # the no-slip base's leak
+    assert b.lower_stress == pytest.approx(alone.lower_stress, rel=1e-3)
+    assert b.plate_stress == pytest.approx(6.0 / RE, rel=0.02)
+    p = plate_layers(case)
+    u = p.mean[: p.plate_layers, 0][::-1]
+    print("slip base: u / U_b from the top marker layer down:", " ".join(f"{v:+.2e}" for v in u))
+    assert np.ptp(u[2:]) < 1e-3 * np.abs(u[2:]).max() and abs(u[2]) > 1e-3

@@ -46,6 +46,7 @@ def test_non_uniform_grid_is_refused_with_a_fix():
          r"\[plate\] interface_offset = 1.0: expected in \(-1, 1\)"),
         ({"plate": {"interface_offset": -1.5}}, r"\[plate\] interface_offset = -1.5"),
         ({"plate": {"interface_offset": "dx/3"}}, r"\[plate\] interface_offset = 'dx/3'"),
+        ({"plate": {"base": "free"}}, r"\[plate\] base = 'free'.*'no_slip'.*'slip'"),
         ({"coupling": {"held_interior_from": -1}},
          r"\[coupling\] held_interior_from = -1: expected >= 0"),
         ({"coupling": {"held_interior_from": 1}},

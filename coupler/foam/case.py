@@ -427,9 +427,13 @@ def _edit_dictionaries(case_dir: Path, scene: Scene, nranks: int) -> list[str]:
     return changed
 
 
-def _write_field(path: Path, values: np.ndarray, template: Path) -> None:
-    """Write a field file: the template's header and boundaryField, the given internalField."""
+def _write_field(path: Path, values: np.ndarray, template: Path,
+                 patches: dict[str, dict] | None = None) -> None:
+    """Write a field file: the template's header and boundaryField (``patches``: these
+    patches' conditions instead), the given internalField."""
     field = ParsedParameterFile(str(template))
+    for name, condition in (patches or {}).items():
+        field["boundaryField"][name] = condition
     field["internalField"] = "uniform 0"  # placeholder replaced below: PyFoam is slow on lists
     text = str(field)
     n = values.shape[0]
@@ -448,10 +452,14 @@ def _write_initial_fields(case_dir: Path, scene: Scene) -> None:
     zero = case_dir / "0"
     zero.mkdir(exist_ok=True)
     u = initial_velocity(scene)
-    _write_field(zero / "U", u, TEMPLATE_DIR / "0/U")
+    p = scene["plate"]
+    # [plate] base = "slip": the bottom wall, inside the plate, holds the plate's interior
+    # fluid by no shear (docs/physics.md, "The fluid inside the plate")
+    base = {"bottomWall": {"type": "slip"}} if p["enabled"] and p["base"] == "slip" else None
+    _write_field(zero / "U", u, TEMPLATE_DIR / "0/U", base)
     if scene["flow"]["initial"] == "state":
-        p = load_state(scene.resolve(scene["flow"]["initial_state"]), scene)["p"]
-        _write_field(zero / "p", p.astype(np.float64), TEMPLATE_DIR / "0/p")
+        pressure = load_state(scene.resolve(scene["flow"]["initial_state"]), scene)["p"]
+        _write_field(zero / "p", pressure.astype(np.float64), TEMPLATE_DIR / "0/p")
     else:
         shutil.copyfile(TEMPLATE_DIR / "0/p", zero / "p")
 
