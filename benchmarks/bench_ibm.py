@@ -45,7 +45,11 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.channel.budget import momentum_balance, plate_layers, plate_stress_ratio
+from coupler.channel.budget import (
+    describe_wall_budget,
+    plate_stress_ratio,
+    wall_budget,
+)
 from coupler.exchange.protocol import Forces, Hello, Kind, Markers, write_marker_file
 from coupler.exchange.transport import FileChannel, SocketListener
 from coupler.foam.case import MARKER_FILE, plate_markers, write_case
@@ -383,8 +387,7 @@ def part_rigid_control(run_dir: Path = ROOT / "runs" / "channel_re4500",
     applies it) of each wall, plane-averaged; the ratio's error from its autocorrelation.
     """
     from coupler.foam.fields import read_internal_field
-    from coupler.timeseries import mean_with_error
-
+    
     info = json.loads((run_dir / "erosim_case.json").read_text())["scene"]
     d = info["domain"]
     nu = 1.0 / info["flow"]["reynolds_bulk"]
@@ -455,43 +458,8 @@ def plot_turbulent(result: dict, path: Path) -> Path | None:
 
 def part_budget(case: Path, t_from: float) -> dict:
     """The momentum budget of a plate case from ``t_from`` on (module docstring)."""
-    ratio = plate_stress_ratio(case, t_from)
-    times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
-    series: dict[str, list[float]] = {"bottom_share": [], "plate_over_top": [],
-                                      "lower_over_top": []}
-    interior = []
-    for t in times:
-        balance = momentum_balance(case, t)
-        layers = plate_layers(case, t)
-        series["bottom_share"].append(balance.bottom_share)
-        series["plate_over_top"].append(balance.plate_stress / balance.top_stress)
-        series["lower_over_top"].append(balance.lower_stress / balance.top_stress)
-        interior.append(layers.mean[:layers.plate_layers, 0])
-    out = {"case": str(case), "averaged_from": t_from,
-           "stress_ratio": {k: ratio[k] for k in ("ratio", "standard_error", "tau_plate",
-                                                   "tau_top", "integral_time", "window")},
-           "snapshots": len(times)}
-    if len(times) >= 4:
-        # the written times are evenly spaced; neighbours may be correlated, so each mean's
-        # error comes from the series' own integral time (mean_with_error)
-        spacing = float(np.mean(np.diff(times)))
-        stats = {k: mean_with_error(np.array(v), spacing) for k, v in series.items()}
-        u = np.array(interior)
-        per_layer = [mean_with_error(u[:, k], spacing) for k in range(u.shape[1])]
-        out.update(snapshot_spacing=spacing,
-                   bottom_share=stats["bottom_share"]["mean"],
-                   bottom_share_se=stats["bottom_share"]["standard_error"],
-                   snapshot_plate_over_top=stats["plate_over_top"]["mean"],
-                   snapshot_plate_over_top_se=stats["plate_over_top"]["standard_error"],
-                   snapshot_lower_over_top=stats["lower_over_top"]["mean"],
-                   snapshot_lower_over_top_se=stats["lower_over_top"]["standard_error"],
-                   interior_u_per_layer_bottom_first=[m["mean"] for m in per_layer],
-                   interior_u_se=[m["standard_error"] for m in per_layer])
-    print(f"[bench] {case}: plate / top wall {ratio['ratio']:.3f} +- "
-          f"{ratio['standard_error']:.3f} per step from t = {t_from:g}; {len(times)} snapshots: "
-          f"plate / top {out.get('snapshot_plate_over_top', float('nan')):.3f}, lower boundary "
-          f"/ top {out.get('snapshot_lower_over_top', float('nan')):.3f}, bottom wall's share "
-          f"{out.get('bottom_share', float('nan')):.4f}")
+    out = wall_budget(case, t_from)
+    print(f"[bench] {describe_wall_budget(out)}")
     return out
 
 

@@ -8,6 +8,7 @@ stats  DIR [--from T] [--to T] [--json F]  channel statistics, HDF5 + PNG (+ JSO
 save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
 report RUN_DIR [-o OUT]              the analyses of a coupled run (thesis ch. 5): PNG, JSON, Markdown
 similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
+wall   SCENE -o DIR [--time T] [--average-from T]  the plate at rest: its stress over the top wall's
 bench  [--quick] [-o DIR]            speed against accuracy, stability maps, scaling: JSON + PNG
 
 Each subcommand parses its arguments and calls the room that does the work: what ``run`` does
@@ -159,6 +160,17 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_wall(args: argparse.Namespace) -> int:
+    from coupler.channel.wall_check import check_wall
+
+    from .scene import load_scene
+
+    scene = load_scene(args.scene)
+    check_wall(scene, Path(args.output), args.time, args.average_from, args.write_every,
+               args.np or scene["parallel"]["ranks"])
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -182,6 +194,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--new-initial", action="store_true",
                    help="rewrite the initial fields in 0/ even if they exist")
     p.set_defaults(func=_cmd_case)
+
+    p = sub.add_parser("wall", help="the scene's plate at rest under its flow: its stress over "
+                       "the top wall's with standard errors, the bottom wall's share, the "
+                       "interior's flow (wall.json); check the IBM wall of a new grid or forcing")
+    p.add_argument("scene", help="scene TOML file with a plate")
+    p.add_argument("-o", "--output", required=True, help="case folder")
+    p.add_argument("--time", type=float, default=45.0,
+                   help="T0 to run (default 45: about +- 0.03 on the ratio at 40 cells)")
+    p.add_argument("--average-from", type=float, default=5.0,
+                   help="T0 from which the averages start (default 5, from a developed state)")
+    p.add_argument("--write-every", type=float, default=1.5,
+                   help="T0 between written times (default 1.5)")
+    p.add_argument("--np", type=int, default=None, help="MPI ranks (default: [parallel] ranks)")
+    p.set_defaults(func=_cmd_wall)
 
     p = sub.add_parser("run", help="write the case if needed and run it")
     p.add_argument("scene", help="scene TOML file")

@@ -35,7 +35,10 @@ plate) the x-force per unit volume the immersed boundary gives the layer, from t
 plane-mean balance f_k = -(G_k + nu d2<u>/dz2) discretised as the solver does (central
 differences, a wall half a cell below the first centre). :func:`marker_layer_forces` splits
 F_plate by *marker* layer, from the force of every marker that the option writes at every
-written time (``postProcessing/ibm/markerForces_<time>.dat``).
+written time (``postProcessing/ibm/markerForces_<time>.dat``). :func:`wall_budget` puts it
+together for a turbulent run: the per-step ratio, and over the written times the plate's and
+the whole lower boundary's stress over the top wall's, the bottom wall's share and the plane-
+mean velocity of the plate's cell layers, each with its standard error.
 """
 
 from __future__ import annotations
@@ -53,8 +56,9 @@ from coupler.foam.fields import read_internal_field, read_patch_field, read_scal
 from coupler.foam.records import pressure_gradient_series, read_ibm_forces
 from coupler.foam.times import same_time, time_directories, time_directory
 
-__all__ = ["MomentumBalance", "PlateLayers", "marker_layer_forces", "momentum_balance",
-           "plate_layers", "plate_stress_ratio", "wall_shear_stresses"]
+__all__ = ["MomentumBalance", "PlateLayers", "describe_wall_budget", "marker_layer_forces",
+           "momentum_balance", "plate_layers", "plate_stress_ratio", "wall_budget",
+           "wall_shear_stresses"]
 
 #: OpenFOAM's patch names of the box's walls.
 WALL_PATCHES = ("bottomWall", "topWall")
@@ -280,3 +284,62 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
         2 * series["integral_time"] * (series["sd"] / (0.01 * out["ratio"])) ** 2)
     out["standard_error"] = max(out[f"standard_error_{batches}"], series["standard_error"])
     return out
+
+
+def wall_budget(case: str | Path, t_from: float) -> dict:
+    """The momentum budget of a plate case from ``t_from`` on: :func:`plate_stress_ratio`
+    per step, and at the written times after ``t_from`` the plate / top-wall and the lower
+    boundary (plate + bottom wall) / top-wall stress ratios, the bottom wall's share of the
+    lower boundary's stress and the plane-mean u of each of the plate's cell layers (bottom
+    first), each a mean with its standard error (neighbouring written times may be
+    correlated: each series' own integral time, :func:`coupler.timeseries.mean_with_error`;
+    from 4 written times on)."""
+    from coupler.timeseries import mean_with_error
+
+    case = Path(case)
+    ratio = plate_stress_ratio(case, t_from)
+    times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
+    series: dict[str, list[float]] = {"bottom_share": [], "plate_over_top": [],
+                                      "lower_over_top": []}
+    interior = []
+    for t in times:
+        balance = momentum_balance(case, t)
+        layers = plate_layers(case, t)
+        series["bottom_share"].append(balance.bottom_share)
+        series["plate_over_top"].append(balance.plate_stress / balance.top_stress)
+        series["lower_over_top"].append(balance.lower_stress / balance.top_stress)
+        interior.append(layers.mean[:layers.plate_layers, 0])
+    out = {"case": str(case), "averaged_from": t_from,
+           "stress_ratio": {k: ratio[k] for k in ("ratio", "standard_error", "tau_plate",
+                                                   "tau_top", "integral_time", "window")},
+           "snapshots": len(times)}
+    if len(times) >= 4:
+        spacing = float(np.mean(np.diff(times)))
+        stats = {k: mean_with_error(np.array(v), spacing) for k, v in series.items()}
+        u = np.array(interior)
+        per_layer = [mean_with_error(u[:, k], spacing) for k in range(u.shape[1])]
+        out.update(snapshot_spacing=spacing,
+                   bottom_share=stats["bottom_share"]["mean"],
+                   bottom_share_se=stats["bottom_share"]["standard_error"],
+                   snapshot_plate_over_top=stats["plate_over_top"]["mean"],
+                   snapshot_plate_over_top_se=stats["plate_over_top"]["standard_error"],
+                   snapshot_lower_over_top=stats["lower_over_top"]["mean"],
+                   snapshot_lower_over_top_se=stats["lower_over_top"]["standard_error"],
+                   interior_u_per_layer_bottom_first=[m["mean"] for m in per_layer],
+                   interior_u_se=[m["standard_error"] for m in per_layer])
+    return out
+
+
+def describe_wall_budget(out: dict) -> str:
+    """One line of :func:`wall_budget`'s result."""
+    r = out["stress_ratio"]
+    line = (f"{out['case']}: plate / top wall {r['ratio']:.3f} +- {r['standard_error']:.3f} "
+            f"per step over t = {r['window'][0]:g}-{r['window'][1]:g}")
+    if "snapshot_plate_over_top" in out:
+        line += (f"; at {out['snapshots']} written times plate / top "
+                 f"{out['snapshot_plate_over_top']:.3f} +- {out['snapshot_plate_over_top_se']:.3f}"
+                 f", lower boundary / top {out['snapshot_lower_over_top']:.3f} +- "
+                 f"{out['snapshot_lower_over_top_se']:.3f}, bottom wall's share "
+                 f"{out['bottom_share']:+.2%}, interior u (bottom layer first) "
+                 + " ".join(f"{v:+.3f}" for v in out["interior_u_per_layer_bottom_first"]))
+    return line
