@@ -186,19 +186,26 @@ def test_a_plate_forced_at_every_layer_holds_its_interior(every_layer, top_layer
     assert np.abs(u_alone[3:]).max() > 1e-3  # its interior flows
 
 
+def profile_error(case, scene) -> float:
+    """Largest deviation of the plane-mean u above the plate from plane Poiseuille flow
+    between the plate's top face h_p and the top wall at the bulk velocity 1 (no fitted wall),
+    over the centre-line velocity 1.5; beyond the kernel's reach above the top marker layer."""
+    last = time_directories(case)[-1][1]
+    d = scene["domain"]
+    ux = read_internal_field(last / "U", scene.ncells)[:, 0].reshape(d["nz"], -1).mean(1)
+    z = (np.arange(d["nz"]) + 0.5) * DX
+    above = z > H_P + DX
+    exact = 6.0 * (z - H_P) * (LZ - z)  # bulk 1 over the height 1
+    return float(np.max(np.abs(ux[above] - exact[above])) / 1.5)
+
+
 def test_offset_half_a_cell_out_puts_the_wall_on_the_plate_top(offset_top_layer, top_layer):
     # Issue requirement: the profile above the plate within 2 % of the analytic one, plane
     # Poiseuille flow between the plate's top face h_p and the top wall at the bulk velocity 1
     # (no fitted wall), with the recommended offset; at offset 0 the effective wall lies about
     # half a cell below h_p and the same comparison is off by more.
     def error(case, scene):
-        last = time_directories(case)[-1][1]
-        d = scene["domain"]
-        ux = read_internal_field(last / "U", scene.ncells)[:, 0].reshape(d["nz"], -1).mean(1)
-        z = (np.arange(d["nz"]) + 0.5) * DX
-        above = z > H_P + DX  # beyond the kernel's reach above the top marker layer
-        exact = 6.0 * (z - H_P) * (LZ - z)  # bulk 1 over the height 1
-        return np.max(np.abs(ux[above] - exact[above])) / 1.5, momentum_balance(case)
+        return profile_error(case, scene), momentum_balance(case)
 
     (e_offset, b_offset), (e_zero, b_zero) = (error(c, s) for s, c in
                                                (offset_top_layer, top_layer))
@@ -264,7 +271,7 @@ def test_a_slip_base_gives_the_plate_the_whole_stress_and_frees_the_interior(sli
     base: 98.8 % of it, the rest leaking to the bottom wall), the laminar wall the same within
     0.1 %; the interior fluid, leaning on nothing, moves as one below the kernel's reach
     (+1.3e-2 U_b measured: not held)."""
-    _scene, case = slip_base
+    scene, case = slip_base
     b = momentum_balance(case)
     print(f"slip base: G V {b.driving:.6g} = plate {b.plate_force:.6g} + top "
           f"{b.top_stress * b.area:.6g} + bottom {b.bottom_stress * b.area:.2g}: "
@@ -276,6 +283,7 @@ def test_a_slip_base_gives_the_plate_the_whole_stress_and_frees_the_interior(sli
     assert alone.plate_stress < 0.995 * alone.lower_stress  # the no-slip base's leak
     assert b.lower_stress == pytest.approx(alone.lower_stress, rel=1e-3)
     assert b.plate_stress == pytest.approx(6.0 / RE, rel=0.02)
+    assert profile_error(case, scene) < 0.02  # measured 0.8 %
     p = plate_layers(case)
     u = p.mean[: p.plate_layers, 0][::-1]
     print("slip base: u / U_b from the top marker layer down:", " ".join(f"{v:+.2e}" for v in u))
