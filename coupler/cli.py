@@ -8,7 +8,7 @@ stats  DIR [--from T] [--to T] [--json F]  channel statistics, HDF5 + PNG (+ JSO
 save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
 report RUN_DIR [-o OUT]              the analyses of a coupled run (thesis ch. 5): PNG, JSON, Markdown
 similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
-wall   SCENE -o DIR [--time T] [--average-from T]  the plate at rest: its stress over the top wall's
+wall   SCENE -o DIR [--time T] [--restart]  the plate at rest: its stress over the top wall's
 bench  [--quick] [-o DIR]            speed against accuracy, stability maps, scaling: JSON + PNG
 
 Each subcommand parses its arguments and calls the room that does the work: what ``run`` does
@@ -167,7 +167,7 @@ def _cmd_wall(args: argparse.Namespace) -> int:
 
     scene = load_scene(args.scene)
     check_wall(scene, Path(args.output), args.time, args.average_from, args.write_every,
-               args.np or scene["parallel"]["ranks"])
+               args.np or scene["parallel"]["ranks"], restart=args.restart)
     return 0
 
 
@@ -207,6 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--write-every", type=float, default=1.5,
                    help="T0 between written times (default 1.5)")
     p.add_argument("--np", type=int, default=None, help="MPI ranks (default: [parallel] ranks)")
+    p.add_argument("--restart", action="store_true",
+                   help="continue the wall run in DIR from its latest checkpoint to a longer "
+                   "--time (a longer average)")
     p.set_defaults(func=_cmd_wall)
 
     p = sub.add_parser("run", help="write the case if needed and run it")

@@ -36,13 +36,18 @@ def test_the_wall_scene_never_releases_the_plate_and_writes_as_asked():
         wall_scene(scene, 30.0, 40.0)
 
 
-def test_erosim_wall_holds_the_plate_and_its_budget_closes(tmp_path):
-    case = tmp_path / "wall"
+def wall(case: Path, time: float, *extra: str) -> subprocess.CompletedProcess:
     out = subprocess.run([sys.executable, "-m", "coupler.cli", "wall", str(SCENE), "-o",
-                          str(case), "--time", "12", "--average-from", "10",
-                          "--write-every", "0.5", "--np", "1"],
+                          str(case), "--time", str(time), "--average-from", "10",
+                          "--write-every", "0.5", "--np", "1", *extra],
                          check=False, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
+    return out
+
+
+def test_erosim_wall_holds_the_plate_and_its_budget_closes(tmp_path):
+    case = tmp_path / "wall"
+    out = wall(case, 12)
     result = json.loads((case / "wall.json").read_text())
     assert "plate / top wall" in out.stdout
     # the plate never moved: every window of the history is a spin-up window, and the
@@ -67,3 +72,12 @@ def test_erosim_wall_holds_the_plate_and_its_budget_closes(tmp_path):
         b.plate_stress / (b.top_stress + b.bottom_stress), rel=2e-3)
     assert len(result["interior_u_per_layer_bottom_first"]) == round(0.25 * 32)
     assert np.isfinite(result["bottom_share"])
+    # continued to a longer time from its checkpoints: the average grows, the plate still rests
+    wall(case, 13.5, "--restart")
+    longer = json.loads((case / "wall.json").read_text())
+    assert longer["stress_ratio"]["window"][1] == pytest.approx(13.5, abs=0.05)
+    assert longer["snapshots"] == len([t for t, _ in time_directories(case) if t > 10 + 1e-9])
+    assert longer["snapshots"] >= result["snapshots"] + 2
+    with h5py.File(case / "history.h5") as h:
+        assert not h["windows/coupled"][()].any()
+        assert h["windows/time"][-1] == pytest.approx(13.5, abs=0.1)

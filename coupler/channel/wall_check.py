@@ -61,9 +61,17 @@ def wall_scene(scene: Scene, duration: float, write_every: float) -> Scene:
 
 
 def check_wall(scene: Scene, case: Path, duration: float, average_from: float,
-               write_every: float, nranks: int, say=print) -> dict:
+               write_every: float, nranks: int, restart: bool = False, say=print) -> dict:
     """Run :func:`wall_scene` in ``case`` and return (and write to ``case/wall.json``) its
-    :func:`~coupler.channel.budget.wall_budget` from ``average_from`` on."""
+    :func:`~coupler.channel.budget.wall_budget` from ``average_from`` on. ``restart``: continue
+    the wall run in ``case`` from its latest checkpoint to the (longer) ``duration``, for a
+    longer average.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``restart`` without a run (or a checkpoint) in ``case``.
+    """
     if not 0 <= average_from < duration:
         raise SceneError(f"erosim wall: --average-from {average_from:g}: expected in "
                          f"[0, {duration:g}) (the run's time)")
@@ -71,13 +79,13 @@ def check_wall(scene: Scene, case: Path, duration: float, average_from: float,
     from coupler.foam.run import run_case
 
     held = wall_scene(scene, duration, write_every)
-    prepare_case(held, case, nranks, say=say)
+    prepare_case(held, case, nranks, restart=restart, say=say)
     if held["coupling"]["enabled"]:
         from coupler.coupling import CoupledRun
 
         say(f"[erosim] the plate of '{scene.name}' at rest for {duration:g} T0 (spin-up "
             f"windows only); logs in {case}")
-        summary = CoupledRun(case, nranks=nranks).run()
+        summary = CoupledRun(case, nranks=nranks, restart=restart).run()
         say(f"[erosim] {summary.windows} windows, t = {summary.fluid_time:.5g} T0")
     else:
         say(f"[erosim] the rigid plate of '{scene.name}' for {duration:g} T0; log: "
