@@ -201,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", help="scene TOML file with a plate")
     p.add_argument("-o", "--output", required=True, help="case folder")
     p.add_argument("--time", type=float, default=45.0,
-                   help="T0 to run (default 45: about +- 0.03 on the ratio at 40 cells)")
+                   help="T0 to run (default 45: +- 0.03-0.07 on the ratio at 40 cells)")
     p.add_argument("--average-from", type=float, default=5.0,
                    help="T0 from which the averages start (default 5, from a developed state)")
     p.add_argument("--write-every", type=float, default=1.5,

@@ -312,6 +312,9 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
     out = {"case": str(case), "averaged_from": t_from,
            "stress_ratio": {k: ratio[k] for k in ("ratio", "standard_error", "tau_plate",
                                                    "tau_top", "integral_time", "window")},
+           # per step the top wall's stress is G h - tau_plate: with a no-slip base under the
+           # plate, the top wall and the bottom wall together
+           "stress_ratio_top": "G h - tau_plate (top wall + bottom wall under the plate)",
            "snapshots": len(times)}
     if len(times) >= 4:
         spacing = float(np.mean(np.diff(times)))
