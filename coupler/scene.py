@@ -173,6 +173,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                   "kernel and the interior's share no cell centre; "
                                   "docs/physics.md, 'The fluid inside the plate')",
                                   lambda v: v >= 0, ">= 0"),
+        "held_interior_components": Key(str, "all", "what the held interior's markers hold: "
+                                        "'all' (the whole velocity) or 'tangential' (x and y "
+                                        "only, the wall-normal velocity left free, so the "
+                                        "interior stays open to wall-normal motion)",
+                                        choices=("all", "tangential")),
         "marker_velocity": Key(str, "displacement", "marker velocity for the fluid: "
                                "'displacement' (the particles' displacement over the last "
                                "window / its duration) or 'particle' (the particles' velocity "
@@ -341,6 +346,10 @@ def _check_consistency(scene: Scene, check_files: bool = True) -> None:
             f"[coupling] held_interior_from = {c['held_interior_from']} needs 0 < marker_layers "
             f"< held_interior_from (found marker_layers = {c['marker_layers']}; marker_layers = 0 "
             "already forces every layer)")
+    if c["held_interior_components"] != "all" and not c["held_interior_from"]:
+        raise SceneError(f"[coupling] held_interior_components = "
+                         f"{c['held_interior_components']!r} needs a held interior: "
+                         "held_interior_from >= 2")
     if c["enabled"]:
         if not p["enabled"]:
             raise SceneError("[coupling] enabled = true needs a plate: [plate] enabled = true")

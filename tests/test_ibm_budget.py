@@ -24,7 +24,7 @@ from coupler.channel.budget import (
     plate_stress_ratio,
     wall_shear_stresses,
 )
-from coupler.exchange.protocol import write_marker_file
+from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, write_marker_file
 from coupler.foam.case import MARKER_FILE, plate_markers, write_case
 from coupler.foam.fields import read_internal_field
 from coupler.foam.run import run_case
@@ -62,11 +62,12 @@ def plate_scene(offset: float = 0.0, base: str = "no_slip"):
 
 
 def run(tmp_path_factory, name: str, layers: int | None, offset: float = 0.0,
-        interior_from: int = 0, base: str = "no_slip"):
+        interior_from: int = 0, base: str = "no_slip", interior_holds: str = "all"):
     scene = plate_scene(offset, base)
     case = tmp_path_factory.mktemp(name)
     write_case(scene, case)
-    write_marker_file(case / MARKER_FILE, plate_markers(scene, layers, interior_from))
+    write_marker_file(case / MARKER_FILE,
+                      plate_markers(scene, layers, interior_from, interior_holds))
     run_case(case, stream=None)
     return scene, case
 
@@ -91,6 +92,13 @@ def held_interior(tmp_path_factory):
     """The top layer and every layer 2 or more below it ([coupling] held_interior_from = 2),
     with the tests' offset -0.5."""
     return run(tmp_path_factory, "ibm_held_interior", 1, -0.5, 2)
+
+
+@pytest.fixture(scope="module")
+def held_tangential(tmp_path_factory):
+    """The same held interior holding the tangential velocity only
+    ([coupling] held_interior_components = "tangential")."""
+    return run(tmp_path_factory, "ibm_held_tangential", 1, -0.5, 2, interior_holds="tangential")
 
 
 @pytest.fixture(scope="module")
@@ -288,3 +296,28 @@ def test_a_slip_base_gives_the_plate_the_whole_stress_and_frees_the_interior(sli
     u = p.mean[: p.plate_layers, 0][::-1]
     print("slip base: u / U_b from the top marker layer down:", " ".join(f"{v:+.2e}" for v in u))
     assert np.ptp(u[2:]) < 1e-3 * np.abs(u[2:]).max() and abs(u[2]) > 1e-3
+
+
+def test_a_tangential_interior_leaves_the_wall_normal_force_to_the_surface(held_tangential,
+                                                                           held_interior):
+    """The interior's markers flagged ``HOLDS_TANGENTIAL`` force x and y only: the option
+    writes their z-force as exactly zero, while holding the whole velocity they carry one;
+    in the steady laminar flow (no mean w) the two give the same u to 1e-6 U_b."""
+    _, case = held_tangential
+    z, f, flags = marker_forces(case)
+    interior, surface = flags == HOLDS_TANGENTIAL, flags == HOLDS_ALL
+    # 8 x 4 columns: the surface layer, the free one under it, 4 held layers
+    assert surface.sum() == 32 and interior.sum() == 4 * 32 and (flags == 0).sum() == 32
+    assert np.all(f[interior, 2] == 0.0) and np.any(f[surface, 2] != 0.0)
+    _, f_all, flags_all = marker_forces(held_interior[1])
+    deep = np.isin(z, np.unique(z[interior]))
+    assert np.all(flags_all[deep] == HOLDS_ALL) and np.any(f_all[deep, 2] != 0.0)
+    u, u_all = (plate_layers(c).mean[:, 0] for c in (case, held_interior[1]))
+    np.testing.assert_allclose(u, u_all, rtol=0, atol=1e-6)
+
+
+def marker_forces(case):
+    """Every marker's height, force and flag at the last written time (the option's file)."""
+    last = time_directories(case)[-1][1].name
+    data = np.loadtxt(case / "postProcessing" / "ibm" / f"markerForces_{last}.dat", comments="#")
+    return data[:, 2], data[:, 3:6], data[:, 6].astype(int)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from coupler.coupling.plate import plate_from_scene
-from coupler.exchange.protocol import Markers
+from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, Markers
 from coupler.foam.case import plate_markers
 from coupler.scene import SceneError, scene_from_dict
 
@@ -279,12 +279,21 @@ def test_the_held_interior_lies_interior_from_cells_below_the_surface_as_it_erod
     k = np.arange(cells)[None, :]
     expected = (k == top[:, None]) | (k <= top[:, None] - interior_from)
     np.testing.assert_array_equal(held, expected)
+    # held for the tangential velocity only, the interior's markers carry that flag, the
+    # surface's the whole velocity's
+    flags = plate.markers(ref, np.zeros_like(ref), eroded, 1, 0.0, 1, interior_from,
+                          "tangential").active.reshape(-1, cells)
+    np.testing.assert_array_equal(flags, np.where(surface, HOLDS_ALL,
+                                                  np.where(held, HOLDS_TANGENTIAL, 0)))
     # the rigid plate's markers follow the same rule
     scene = scene_from_dict(raw_scene(layers, "3d"))
     rigid = plate_markers(scene, 1, interior_from).active.astype(bool)
     n = round(scene["plate"]["height"] / scene.cell_size)
     depth = n - 1 - rigid_layer(scene, n)
     np.testing.assert_array_equal(rigid, (depth == 0) | (depth >= interior_from))
+    rigid_flags = plate_markers(scene, 1, interior_from, "tangential").active
+    np.testing.assert_array_equal(rigid_flags, np.where(
+        depth == 0, HOLDS_ALL, np.where(depth >= interior_from, HOLDS_TANGENTIAL, 0)))
 
 
 def rigid_layer(scene, n: int) -> np.ndarray:

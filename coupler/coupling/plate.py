@@ -19,7 +19,7 @@ import numpy as np
 
 from coupler.coupling.lattice import PlateLattice, plate_lattice
 from coupler.coupling.mapping import MarkerMapping
-from coupler.exchange.protocol import Markers
+from coupler.exchange.protocol import HOLDS_TANGENTIAL, Markers
 from coupler.scaling import Scaling
 from coupler.scene import Scene
 from peridynamics.body import Body
@@ -130,7 +130,7 @@ class Plate:
 
     def markers(self, positions: np.ndarray, velocities: np.ndarray, eroded: np.ndarray,
                 window_steps: int, time: float, layers: int | None = None,
-                interior_from: int = 0) -> Markers:
+                interior_from: int = 0, interior_holds: str = "all") -> Markers:
         """Markers (fluid units) from the solid's particle state (SI).
 
         One marker per fluid cell of the plate, at the weighted mean of the intact particles
@@ -138,7 +138,9 @@ class Plate:
         interface_offset`` fluid cells, as the rigid plate's top layer) and moving with their
         weighted mean velocity (matching lattice: every free particle is a marker, a detached
         one at rest at its reference position); those not at the surface (``layers``; None: all
-        at intact particles) nor in the held interior (``interior_from``) are switched off.
+        at intact particles) nor in the held interior (``interior_from``) are switched off;
+        ``interior_holds = "tangential"``: the held interior's markers hold the tangential
+        velocity only (their active flag ``HOLDS_TANGENTIAL``).
         """
         self._eroded = np.array(eroded, bool)
         if self.mapping is None:
@@ -161,9 +163,11 @@ class Plate:
         volume = self.scaling.volume_to_fluid(self.material.particle_volume)
         if self.plane_strain or not self.matching:  # a marker fills its fluid cell
             volume = self.dx**3
-        active = self.active_markers(eroded, layers, interior_from)
-        return Markers(x, v, volume, active.astype(np.int32),
-                       window_steps=window_steps, time=time)
+        active = self.active_markers(eroded, layers, interior_from).astype(np.int32)
+        if interior_from and interior_holds == "tangential":
+            interior = active.astype(bool) & ~self.active_markers(eroded, layers)
+            active[interior] = HOLDS_TANGENTIAL
+        return Markers(x, v, volume, active, window_steps=window_steps, time=time)
 
     def loads(self, marker_force: np.ndarray, markers: Markers,
               remove_mean_normal: bool = False) -> np.ndarray:

@@ -94,7 +94,8 @@ class Coupling:
         markers = self.plate.markers(positions, velocity, self.state.eroded,
                                      self.settings["window_steps"], 0.0,
                                      self.settings["marker_layers"] or None,
-                                     self.settings["held_interior_from"])
+                                     self.settings["held_interior_from"],
+                                     self.settings["held_interior_components"])
         self.memory.seen_before, self.memory.seen = \
             self.memory.seen, self.plate.seen_velocities(velocity, markers)
         return markers

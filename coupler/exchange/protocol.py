@@ -18,6 +18,8 @@ import numpy as np
 
 __all__ = [
     "HEADER",
+    "HOLDS_ALL",
+    "HOLDS_TANGENTIAL",
     "MAGIC",
     "MAX_PAYLOAD",
     "PROTOCOL_VERSION",
@@ -39,6 +41,12 @@ PROTOCOL_VERSION = 2  # 2: STATE carries the solid's kinetic and strain energy
 HEADER = struct.Struct("<4sIIIQ")
 MAX_PAYLOAD = 1 << 31
 """The protocol's largest payload [bytes]; a channel may expect less (``Channel.max_payload``)."""
+
+
+#: A marker's active flag (PROTOCOL.md): it holds its whole velocity ...
+HOLDS_ALL = 1
+#: ... or the tangential components only (x, y; the wall-normal z left free)
+HOLDS_TANGENTIAL = 2
 
 
 class Kind(enum.IntEnum):

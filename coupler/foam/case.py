@@ -26,7 +26,7 @@ from PyFoam.Basics.DataStructures import Vector
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from coupler import __version__
-from coupler.exchange.protocol import Markers, write_marker_file
+from coupler.exchange.protocol import HOLDS_TANGENTIAL, Markers, write_marker_file
 from coupler.scene import Scene, SceneError
 
 
@@ -125,7 +125,8 @@ def plate_top(scene: Scene) -> float:
     return p["height"] if p["enabled"] else 0.0
 
 
-def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 0) -> Markers:
+def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 0,
+                  interior_holds: str = "all") -> Markers:
     """Markers of a rigid plate: one per particle of the solid lattice in 0 <= z <= h_p.
 
     The particles sit at the centres of the cells that the plate fills (as in the thesis: the
@@ -135,7 +136,8 @@ def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 
     force the flow (the others are written inactive), as a coupled plate at rest forces its
     ``[coupling] marker_layers``; None (the rigid plate of a scene): every layer.
     ``interior_from`` > 0: the layers that many or more below the top one force too (a coupled
-    plate's ``[coupling] held_interior_from``).
+    plate's ``[coupling] held_interior_from``), holding the tangential velocity only with
+    ``interior_holds = "tangential"`` (``held_interior_components``).
     """
     d, p = scene["domain"], scene["plate"]
     dx = scene.cell_size
@@ -146,8 +148,11 @@ def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 
     positions = np.column_stack([(i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx,
                                  (k.ravel() + 0.5 - p["interface_offset"] * surface) * dx])
     depth = n_layers - 1 - k.ravel()  # layers above each marker
-    active = np.ones(k.size) if not layers else \
-        (depth < layers) | ((depth >= interior_from) if interior_from > 0 else False)
+    interior = (depth >= interior_from) if layers and interior_from > 0 else np.zeros(k.size, bool)
+    active = np.ones(k.size, np.int32) if not layers else \
+        ((depth < layers) | interior).astype(np.int32)
+    if interior_holds == "tangential":
+        active[interior] = HOLDS_TANGENTIAL
     return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3, active)
 
 

@@ -19,6 +19,17 @@ namespace fv
 }
 
 
+namespace
+{
+    //- The velocity components a marker holds, by its active flag: 2 the tangential
+    //  ones (x, y), any other non-zero flag all three
+    inline Foam::vector heldComponents(const Foam::label flag, const Foam::vector& v)
+    {
+        return flag == 2 ? Foam::vector(v.x(), v.y(), 0) : v;
+    }
+}
+
+
 // * * * * * * * * * * * * * * * * Constructors  * * * * * * * * * * * * * * //
 
 Foam::fv::immersedBoundaryForce::immersedBoundaryForce
@@ -136,7 +147,7 @@ void Foam::fv::immersedBoundaryForce::constrain
         const vectorField Ul(stencil_.interpolate(Ustar));
         forAll(dF, l)
         {
-            dF[l] = active[l] ? (Um[l] - Ul[l])/dt : Zero;
+            dF[l] = active[l] ? heldComponents(active[l], Um[l] - Ul[l])/dt : Zero;
         }
         Fm += dF;
         vectorField df(cells.size(), Zero);
@@ -155,7 +166,7 @@ void Foam::fv::immersedBoundaryForce::constrain
         {
             if (active[l])
             {
-                residual = max(residual, mag(Um[l] - Ul[l]));
+                residual = max(residual, mag(heldComponents(active[l], Um[l] - Ul[l])));
             }
         }
     }

@@ -41,6 +41,11 @@ Description
     (ibm::deltaStencil, which also holds the stencils, the interpolation and the
     spreading).
 
+    A marker's active flag says what it holds: 0 nothing (off), 1 all three
+    velocity components, 2 the tangential ones only (x and y; the wall-normal z left
+    free: a plate's interior held in its own plane but open to wall-normal motion,
+    the coupler's [coupling] held_interior_components = "tangential").
+
     Markers come from a file (a MARKERS payload of the exchange protocol; a rigid or
     translating body) or from the erosim coupler each coupling window (socket or
     file buffers, see couplerChannel.H and PROTOCOL.md). Markers move with their
