@@ -134,6 +134,17 @@ def test_an_energy_growing_12_percent_per_window_is_stopped_within_two_blocks():
     assert stop is not None and stop < 60
 
 
+def test_the_growth_stop_names_only_the_changes_that_apply():
+    from coupler.coupling.checks import growth_remedies
+
+    serial = growth_remedies("serial-explicit", "no_slip")
+    assert "window_steps" in serial and "scheme" not in serial and "base" not in serial
+    parallel = growth_remedies("parallel-explicit", "slip")
+    assert "use scheme = 'serial-explicit'" in parallel
+    assert parallel.endswith("set [plate] base = 'no_slip' (the slip base leaves the fluid "
+                             "inside the plate without friction)")
+
+
 def test_a_slow_growth_is_found_by_the_longer_blocks():
     energy = 1e-12 * 1.02**np.arange(2000)  # 2 % per window: 1.5x per block of 20
     stop, message = _watch(energy)

@@ -27,7 +27,8 @@ from coupler.scene import SCHEMA
 from peridynamics.stability import lattice_max_frequency
 
 __all__ = ["COMING_APART", "GROWTH_FACTOR", "GROWTH_SCALES", "GROWTH_WINDOWS", "WINDOW_PHASE_LIMIT",
-           "CoupledInstability", "GrowthWatch", "WindowChecks", "undamaged_kinetic_energy",
+           "CoupledInstability", "GrowthWatch", "WindowChecks", "growth_remedies",
+           "undamaged_kinetic_energy",
            "window_phase_warning", "window_problem"]
 
 
@@ -165,6 +166,19 @@ def window_phase_warning(plate: Plate, solid: dict, window_duration: float) -> s
     return None
 
 
+def growth_remedies(scheme: str, plate_base: str) -> str:
+    """What to change when the growth watch stops a run, for its ``[coupling] scheme`` and
+    ``[plate] base``."""
+    out = ["lower [coupling] window_steps", "raise [solid] damping",
+           "raise [coupling] added_mass C_a (a light solid)"]
+    if scheme != "serial-explicit":
+        out.append("use scheme = 'serial-explicit'")
+    if plate_base == "slip":  # the reduced erosion scene grew so, held by the no-slip base
+        out.append("set [plate] base = 'no_slip' (the slip base leaves the fluid inside the "
+                   "plate without friction)")
+    return ", ".join(out[:-1]) + ", or " + out[-1]
+
+
 class GrowthWatch:
     """An oscillation growing over windows: the undamaged particles' kinetic energy, and the
     no-slip residual with it.
@@ -278,8 +292,10 @@ class WindowChecks:
     """
 
     def __init__(self, plate: Plate, solid: dict, say: Callable[[str], None],
-                 coupling: Mapping[str, Any] | None = None) -> None:
+                 coupling: Mapping[str, Any] | None = None, plate_base: str = "no_slip") -> None:
         self.plate, self.solid, self.say = plate, solid, say
+        self.scheme = (coupling or {}).get("scheme", "serial-explicit")
+        self.plate_base = plate_base
         self.last_dt: float | None = None  # the fluid's time step in the last window (T0)
         self.phase_checked = False
         coupling = coupling or {}
@@ -298,9 +314,11 @@ class WindowChecks:
                 "window may have fed it: lower [coupling] window_steps or raise [solid] "
                 "damping")
         if problem:
+            scheme = "" if self.scheme == "serial-explicit" else \
+                "use scheme = 'serial-explicit', "
             raise CoupledInstability(
                 f"window {window}: {problem}: lower [coupling] window_steps or "
-                "load_relaxation, use scheme = 'serial-explicit', raise [solid] damping, or lower "
+                f"load_relaxation, {scheme}raise [solid] damping, or lower "
                 "[time] max_courant; everything written so far is kept")
         if forces.steps:
             self.last_dt = forces.window_duration / forces.steps
@@ -310,10 +328,9 @@ class WindowChecks:
             raise CoupledInstability(
                 f"window {window}: {grown} (the solid's kinetic + strain energy is now "
                 f"{state.kinetic_energy + state.strain_energy:.3g} J): the explicit coupling "
-                "feeds an oscillation of the plate; lower [coupling] window_steps, raise "
-                "[solid] damping, raise [coupling] added_mass C_a (a light solid), or use "
-                "scheme = 'serial-explicit'; if the growth is physical, raise growth_factor or "
-                "set growth_windows = 0; everything written so far is kept")
+                f"feeds an oscillation of the plate; {growth_remedies(self.scheme, self.plate_base)}"
+                "; if the growth is physical, raise growth_factor or set growth_windows = 0; "
+                "everything written so far is kept")
         if coupled and not self.phase_checked:
             self.phase_checked = True
             warning = window_phase_warning(self.plate, self.solid, forces.window_duration)

@@ -114,7 +114,7 @@ class CoupledRun:
         self.coupling: Coupling | None = None
         self.recorder: WindowRecorder | None = None
         self.checks = WindowChecks(self.plate, self.scene["solid"], self._say,
-                                   coupling=self.settings)
+                                   coupling=self.settings, plate_base=self.scene["plate"]["base"])
         self.summary = RunSummary()
 
     @property
