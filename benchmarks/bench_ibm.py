@@ -13,6 +13,9 @@ Parts (JSON in ``benchmarks/results/ibm.json``, figures beside it):
 - ``turbulent``: bulk Re 4500, reduced box of the rigid-channel benchmark with a 5-cell plate,
   started from the shipped rigid-channel state; u+ against z+ at the IBM wall against the rigid
   top wall and the rigid-channel benchmark; wall shear stresses.
+- ``--pool`` (key ``budget_pools_40``): the at-rest budgets of the coupled scenes' wall at 40
+  cells grouped by whether the plate's interior is held (:data:`POOLS`), each group's weighted
+  mean ratio with its error, and every pair's separation in standard errors.
 - ``--budget CASE --average-from T [--budget-name NAME]`` (key ``budget_<NAME>``, default
   CASE's folder name): the momentum budget of
   any plate case already run (a coupled one's spin-up too): the plate/top-wall stress ratio
@@ -27,6 +30,7 @@ Usage::
     python benchmarks/bench_ibm.py --parts "" --turbulent --cells-per-height 56 \
         --run-dir runs/ibm_re4500_56 --end-time 25
     python benchmarks/bench_ibm.py --parts "" --budget CASE --average-from 15
+    python benchmarks/bench_ibm.py --parts "" --pool
 """
 
 from __future__ import annotations
@@ -103,6 +107,7 @@ def part_cost(steps: int = 120, skip: int = 20, rounds: int = 2) -> dict:
         "ibm_jacobi_3_held_interior_2": ({"iterations": 3, "predictor": "jacobi"}, (1, 2)),
     }
     per_step: dict[str, list[float]] = {k: [] for k in variants}
+    forcing: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(rounds):
             for name, (plate, layers) in variants.items():
@@ -112,8 +117,10 @@ def part_cost(steps: int = 120, skip: int = 20, rounds: int = 2) -> dict:
                 scene = scene_from_dict(raw)
                 case = Path(tmp) / f"{name}_{r}"
                 write_case(scene, case)
-                if layers is not None:
-                    write_marker_file(case / MARKER_FILE, plate_markers(scene, *layers))
+                if plate is not None:
+                    markers = plate_markers(scene, *(layers or (None,)))
+                    write_marker_file(case / MARKER_FILE, markers)
+                    forcing[name] = int(np.count_nonzero(markers.active))
                 run_case(case, stream=None)
                 per_step[name].append(_cpu_per_step(case / "log.pimpleFoam", skip))
                 print(f"[cost] {name} round {r}: {per_step[name][-1] * 1e3:.1f} ms per step")
@@ -122,8 +129,7 @@ def part_cost(steps: int = 120, skip: int = 20, rounds: int = 2) -> dict:
     return {
         "cells": cells,
         "markers": 48 * 24 * 5,
-        "forcing_markers": {"every layer": 48 * 24 * 5, "top_layer": 48 * 24,
-                            "held_interior_2": 48 * 24 * 4},
+        "forcing_markers": forcing,
         "steps_timed": steps - skip - 1,
         "cpu_s_per_step": {k: statistics.median(v) for k, v in per_step.items()},
         "overhead_vs_plain": {k: statistics.median(v) / plain - 1 for k, v in per_step.items()},
@@ -387,7 +393,7 @@ def part_rigid_control(run_dir: Path = ROOT / "runs" / "channel_re4500",
     applies it) of each wall, plane-averaged; the ratio's error from its autocorrelation.
     """
     from coupler.foam.fields import read_internal_field
-    
+
     info = json.loads((run_dir / "erosim_case.json").read_text())["scene"]
     d = info["domain"]
     nu = 1.0 / info["flow"]["reynolds_bulk"]
@@ -463,6 +469,42 @@ def part_budget(case: Path, t_from: float) -> dict:
     return out
 
 
+#: The at-rest budgets of the coupled scenes' wall at 40 cells, grouped by whether the plate's
+#: interior fluid is held (``--pool``; keys budget_thesis_lattice_<name>_at_rest_40)
+POOLS = {"held": ("every_layer", "held_interior_2", "held_interior_3",
+                  "held_interior_2_tangential"),
+         "free": ("top_layer", "slip_base")}
+
+
+def part_pool(result: dict) -> dict:
+    """The lower boundary / top wall ratios of the :data:`POOLS` budgets: each group's
+    weighted mean with its standard error, how many standard errors the groups lie apart, and
+    every pair of budgets' separation in standard errors."""
+    ratio = {name: (result[f"budget_thesis_lattice_{name}_at_rest_40"]["snapshot_lower_over_top"],
+                    result[f"budget_thesis_lattice_{name}_at_rest_40"]
+                    ["snapshot_lower_over_top_se"])
+             for group in POOLS.values() for name in group}
+    out: dict = {}
+    for group, names in POOLS.items():
+        weights = np.array([1.0 / ratio[n][1] ** 2 for n in names])
+        means = np.array([ratio[n][0] for n in names])
+        out[group] = {"runs": list(names), "mean": float(weights @ means / weights.sum()),
+                      "standard_error": float(1.0 / math.sqrt(weights.sum()))}
+    out["separation_in_standard_errors"] = (out["free"]["mean"] - out["held"]["mean"]) / \
+        math.hypot(out["free"]["standard_error"], out["held"]["standard_error"])
+    names = list(ratio)
+    out["pairs_in_standard_errors"] = {
+        f"{a} - {b}": (ratio[a][0] - ratio[b][0]) / math.hypot(ratio[a][1], ratio[b][1])
+        for i, a in enumerate(names) for b in names[i + 1:]}
+    print(f"[bench] interior held: {out['held']['mean']:.3f} +- "
+          f"{out['held']['standard_error']:.3f}; free: {out['free']['mean']:.3f} +- "
+          f"{out['free']['standard_error']:.3f}; "
+          f"{out['separation_in_standard_errors']:.1f} standard errors apart; pairs over 2: "
+          f"{sum(abs(z) > 2 for z in out['pairs_in_standard_errors'].values())} of "
+          f"{len(out['pairs_in_standard_errors'])}")
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--parts", default="cost,exchange,multidirect")
@@ -484,6 +526,9 @@ def main() -> int:
                         "times after the first third)")
     parser.add_argument("--budget", type=Path, default=None, metavar="CASE",
                         help="the momentum budget of this plate case, from --average-from on")
+    parser.add_argument("--pool", action="store_true",
+                        help="the at-rest budgets at 40 cells grouped by whether the plate's "
+                        "interior is held (key budget_pools_40)")
     parser.add_argument("--budget-name", default=None,
                         help="its result key's name: budget_<NAME> (default: CASE's folder)")
     args = parser.parse_args()
@@ -510,6 +555,8 @@ def main() -> int:
     if args.budget is not None:
         name = args.budget_name or args.budget.name
         result[f"budget_{name}"] = part_budget(args.budget, args.average_from)
+    if args.pool:
+        result["budget_pools_40"] = part_pool(result)
     figure = plot_turbulent(result, RESULTS / "ibm_turbulent.png")
     if figure is not None:
         print(f"[bench] wrote {figure}")

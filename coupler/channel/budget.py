@@ -138,17 +138,20 @@ def wall_shear_stresses(case: str | Path, time: float | None = None) -> dict[str
     return stresses
 
 
-def momentum_balance(case: str | Path, time: float | None = None) -> MomentumBalance:
+def momentum_balance(case: str | Path, time: float | None = None,
+                     forces: np.ndarray | None = None) -> MomentumBalance:
     """The box's x-momentum balance of a plate case at a written time (default: the latest).
 
     G from ``<time>/uniform/momentumSourceProperties``, F_plate from the option's record at
-    that time, the wall stresses from :func:`wall_shear_stresses`.
+    that time (``forces``: that record, already read, for many times of one case), the wall
+    stresses from :func:`wall_shear_stresses`.
     """
     case = Path(case)
     t, folder = _time_folder(case, time)
     g = load_channel_geometry(case)
     gradient = read_scalar_entry(folder / "uniform" / "momentumSourceProperties", "gradient")
-    forces = read_ibm_forces(case)
+    if forces is None:
+        forces = read_ibm_forces(case)
     row = [i for i, ft in enumerate(forces[:, 0]) if same_time(ft, t)]
     if not row:
         raise StatsError(f"{case}: the option's force record has no step at t = {t:g}")
@@ -302,8 +305,9 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
     series: dict[str, list[float]] = {"bottom_share": [], "plate_over_top": [],
                                       "lower_over_top": []}
     interior = []
+    forces = read_ibm_forces(case)  # once: every written time's F_plate is a row of it
     for t in times:
-        balance = momentum_balance(case, t)
+        balance = momentum_balance(case, t, forces)
         layers = plate_layers(case, t)
         series["bottom_share"].append(balance.bottom_share)
         series["plate_over_top"].append(balance.plate_stress / balance.top_stress)

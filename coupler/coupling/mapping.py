@@ -113,9 +113,10 @@ class MarkerMapping:
         self.volume_ratio = (p / q) ** (2 if lattice.plane_strain else 3)
         self._eroded: np.ndarray | None = None
         self._intact_weights = self.weights
-        #: the last (eroded, (layers, interior_from), active markers), kept until ``eroded``
-        #: changes
-        self._active: tuple[np.ndarray, tuple, np.ndarray] | None = None
+        #: the active markers per (layers, interior_from) for ``_active_eroded``, kept until
+        #: ``eroded`` changes (a held interior asks for two selections every window)
+        self._active: dict[tuple[int | None, int], np.ndarray] = {}
+        self._active_eroded: np.ndarray | None = None
 
     def intact_weights(self, eroded: np.ndarray) -> sp.csr_matrix:
         """W over the intact particles, each row summing to 1; a marker whose cell no intact
@@ -144,10 +145,11 @@ class MarkerMapping:
         the surface (None: every solid cell) and, with ``interior_from`` > 0, every solid cell
         with at least that many solid cells above it (the held interior); the others, and cells
         that hold no intact particle, are off."""
-        kept = self._active
-        if kept is not None and kept[1] == (layers, interior_from) \
-                and np.array_equal(eroded, kept[0]):
-            return kept[2].copy()  # most windows erode nothing
+        if self._active_eroded is None or not np.array_equal(eroded, self._active_eroded):
+            self._active, self._active_eroded = {}, np.array(eroded, bool)
+        kept = self._active.get((layers, interior_from))
+        if kept is not None:
+            return kept.copy()  # most windows erode nothing
         solid = self.solid_cells(eroded)
         if layers is None:
             active = solid
@@ -158,7 +160,7 @@ class MarkerMapping:
             if interior_from > 0:
                 chosen |= above >= interior_from
             active = (column & chosen).ravel()
-        self._active = (np.array(eroded, bool), (layers, interior_from), active)
+        self._active[(layers, interior_from)] = active
         return active.copy()
 
     def to_markers(self, values: np.ndarray, eroded: np.ndarray) -> np.ndarray:
