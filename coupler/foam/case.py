@@ -27,6 +27,7 @@ from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from coupler import __version__
 from coupler.exchange.protocol import HOLDS_TANGENTIAL, Markers, write_marker_file
+from coupler.foam.times import time_directories
 from coupler.scene import Scene, SceneError
 
 
@@ -545,15 +546,26 @@ def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
     if nranks > 1:
         decomposition(scene, nranks)  # raises a SceneError if the grid cannot be split
     fresh = not (case_dir / CASE_INFO).exists()
+    old = json.loads((case_dir / CASE_INFO).read_text()) if not fresh else {}
+    # the plate's base is the bottom wall's condition in the velocity fields themselves
+    base = scene["plate"]["base"] if scene["plate"]["enabled"] else "no_slip"
+    old_plate = old.get("scene", {}).get("plate", {})
+    old_base = old_plate.get("base", "no_slip") if old_plate.get("enabled") else "no_slip"
+    base_changed = bool(old) and old_base != base
+    if base_changed and any(t > 0 for t, _ in time_directories(case_dir)):
+        raise SceneError(f"[plate] base = {base!r}: {case_dir} was run with {old_base!r}, and "
+                         "its written times hold that bottom wall; write the case to a new "
+                         "folder")
     case_dir.mkdir(parents=True, exist_ok=True)
     changed = _edit_dictionaries(case_dir, scene, nranks)
-    if fresh or new_initial_fields or not (case_dir / "0" / "U").exists():
+    if fresh or new_initial_fields or base_changed or not (case_dir / "0" / "U").exists():
         _write_initial_fields(case_dir, scene)
+        if base_changed:
+            changed.append(f"0/U:boundaryField.bottomWall ([plate] base = {base!r})")
     if scene["plate"]["enabled"]:
         write_marker_file(case_dir / MARKER_FILE, plate_markers(scene))
     _write_scripts(case_dir)
     d = scene["domain"]
-    old = json.loads((case_dir / CASE_INFO).read_text()) if not fresh else {}
     if old and (any(old["mesh"][k] != d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz"))
                 or old["scene"].get("plate") != scene["plate"]):
         shutil.rmtree(case_dir / "constant" / "polyMesh", ignore_errors=True)
