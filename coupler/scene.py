@@ -210,6 +210,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                        "(the undetermined pressure level of a closed "
                                        "incompressible channel; needed for stable explicit "
                                        "coupling); false gives the solid the exact reaction"),
+        "solid_load": Key(str, "markers", "what the solid carries: 'markers', the reaction to "
+                          "the markers' forces; 'lower_boundary', that plus the drag of the "
+                          "fluid inside the plate on the wall under it, spread evenly over the "
+                          "active markers (that fluid is the model's: a free interior, pushed "
+                          "back by the surface markers' kernel and held by the wall, makes the "
+                          "markers carry more than the flow exerts, 7 % on the reduced scene's "
+                          "wall at rest; the two together are the flow's drag on the plate)",
+                          choices=("markers", "lower_boundary")),
         "growth_factor": Key(_NUM, 10.0, "the growth watch stops a run when, over the last "
                              "growth_windows coupled windows (or any block up to 8 times as long), the "
                              "kinetic energy of the undamaged particles rises above this factor "

@@ -27,6 +27,7 @@ from coupler.channel.budget import (
 from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, write_marker_file
 from coupler.foam.case import MARKER_FILE, plate_markers, write_case
 from coupler.foam.fields import read_internal_field
+from coupler.foam.records import read_ibm_base_drag
 from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict
@@ -146,6 +147,30 @@ def test_the_stress_ratio_over_steps_is_the_balance_of_the_written_time(runs, re
     assert r["ratio"] == pytest.approx(expected, rel=1e-3)
     assert r["tau_plate"] == pytest.approx(b.plate_stress, rel=1e-3)
     assert r["standard_error"] < 1e-3 * r["ratio"]
+
+
+@pytest.mark.parametrize("runs", ["top_layer", "slip_base"])
+def test_the_option_records_the_fluids_drag_on_the_wall_under_the_plate(runs, request):
+    """The option's per-step drag on its ``baseWalls`` (the bottom wall under the plate, which
+    the coupler adds to the solid's load with ``[coupling] solid_load = 'lower_boundary'``) is
+    OpenFOAM's own wall shear stress on that patch, and with it the record's per step lower
+    boundary is the written time's: steady, so the row's drag, taken at its step's start, is
+    the written field's to the decay of the start's error (about 1e-6 at t = 20); tangential,
+    so its wall-normal part is 0; a slip base takes no drag."""
+    _scene, case = request.getfixturevalue(runs)
+    b = momentum_balance(case)
+    base = read_ibm_base_drag(case)
+    print(f"{runs}: base drag {base[-1, 1:]} against OpenFOAM's {b.bottom_stress * b.area:.6g}")
+    assert base[-1, 0] == pytest.approx(b.time)
+    assert base[-1, 1] == pytest.approx(b.bottom_stress * b.area, rel=1e-5,
+                                        abs=1e-9 * b.plate_force)
+    assert abs(base[-1, 2]) < 1e-9 * b.plate_force and base[-1, 3] == 0.0
+    if runs == "slip_base":
+        assert np.all(base[:, 1:] == 0.0)
+    else:  # 0.85 % of the lower boundary's stress (the leak of the next test)
+        assert base[-1, 1] > 5e-3 * b.plate_force
+    lower = plate_stress_ratio(case, 18.0, with_base=True)
+    assert lower["ratio"] == pytest.approx(b.lower_stress / b.top_stress, rel=1e-4)
 
 
 def test_a_plate_forced_at_its_top_layer_leaks_momentum_to_the_bottom_wall(top_layer):

@@ -16,9 +16,17 @@ import pytest
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from coupler.coupling.fluid import FluidFinished, FluidPeer
-from coupler.exchange.protocol import Hello, Kind, Markers, PeerError, ProtocolError, encode_frame
+from coupler.exchange.protocol import (
+    PROTOCOL_VERSION,
+    Hello,
+    Kind,
+    Markers,
+    PeerError,
+    ProtocolError,
+    encode_frame,
+)
 from coupler.foam.case import plate_markers, write_case
-from coupler.foam.records import IBM_TIMING_COLUMNS, read_ibm_timings
+from coupler.foam.records import IBM_TIMING_COLUMNS, read_ibm_base_drag, read_ibm_timings
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam
@@ -127,6 +135,32 @@ def test_the_force_record_times_the_fluid_waiting_for_the_coupler(tmp_path):
     assert np.all(parts <= step_wall + 1e-6) and np.all(rows[:, col["predictor_s"]] > 0)
 
 
+def test_window_forces_carry_the_window_mean_drag_on_the_wall_under_the_plate(tmp_path):
+    # The plate forced at its top layer only: the fluid inside it moves, and its drag on the
+    # bottom wall (the option's baseWalls) goes to the coupler as the window mean of the
+    # record's steps (equal steps of 0.01: their plain mean); tangential (early in the start
+    # from the laminar profile the kernel pushes that fluid back: -2.6 % of the markers' drag).
+    scene = coupled_scene()
+    write_case(scene, tmp_path)
+    top = plate_markers(scene, 1)
+    top.window_steps = WINDOW
+    with FluidPeer(tmp_path) as fluid:
+        fluid.start()
+        forces = []
+        for _ in range(3):
+            fluid.send_markers(top)
+            forces.append(fluid.receive_forces())
+        assert fluid.stop() == 0
+    base = read_ibm_base_drag(tmp_path)[:, 1:]
+    for k, f in enumerate(forces):  # the record's 6 digits
+        window = base[k * WINDOW:(k + 1) * WINDOW].mean(axis=0)
+        np.testing.assert_allclose(f.base_drag, window, rtol=1e-5, atol=1e-9 * f.total[0])
+    last = forces[-1]
+    print(f"base drag {last.base_drag} against the markers' {last.total}")
+    assert 1e-3 * last.total[0] < abs(last.base_drag[0]) < 0.1 * last.total[0]
+    assert last.base_drag[2] == 0.0
+
+
 def test_fluid_reaching_end_time_says_bye(tmp_path):
     scene = coupled_scene(end_time=0.05)  # exactly one window of 5 steps of 0.01
     write_case(scene, tmp_path)
@@ -178,11 +212,12 @@ def test_wrong_protocol_version_ends_both_sides_with_a_message(tmp_path):
     with fluid:
         fluid.channel.receive(timeout=20)
         hello = Hello(Hello.ROLE_COUPLER, 1, 0.0, "old coupler").encode()
-        fluid.channel.sock.sendall(encode_frame(Kind.HELLO, hello, version=3))
-        with pytest.raises(PeerError, match="version 3"):
+        fluid.channel.sock.sendall(encode_frame(Kind.HELLO, hello, version=PROTOCOL_VERSION + 1))
+        with pytest.raises(PeerError, match=f"version {PROTOCOL_VERSION + 1}"):
             fluid.channel.receive(timeout=20)
         assert fluid.wait(30) != 0
-    assert "protocol version mismatch: the peer speaks version 3" in _log(tmp_path)
+    assert (f"protocol version mismatch: the peer speaks version {PROTOCOL_VERSION + 1}"
+            in _log(tmp_path))
 
 
 def test_vanished_coupler_ends_the_fluid_with_a_message(tmp_path):

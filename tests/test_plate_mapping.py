@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from coupler.coupling.loads import with_base_drag
 from coupler.coupling.plate import plate_from_scene
 from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, Markers
 from coupler.foam.case import plate_markers
@@ -78,6 +79,37 @@ def test_marker_forces_reach_the_particles_with_their_total_force_and_torque(rat
     arm = float(np.abs(x_markers - centre).max())
     np.testing.assert_allclose(torque_particles, torque_markers, rtol=0,
                                atol=ROUND_OFF * arm * np.abs(marker_force).sum())
+
+
+@pytest.mark.parametrize("ratio", RATIOS)
+def test_the_base_walls_drag_joins_the_active_markers_loads(ratio):
+    # [coupling] solid_load = "lower_boundary": the particles carry the markers' forces plus
+    # the fluid's drag on the wall under the plate, exactly, tangentially, through the active
+    # (surface) markers only; an inactive marker's particles get nothing of it
+    plate = plate_of(RATIOS[ratio], "3d")
+    ref = plate.body.reference_positions
+    eroded = np.zeros(plate.body.n_particles, bool)
+    markers = plate.markers(ref, np.zeros_like(ref), eroded, 1, 0.0, 1)
+    active = markers.active.astype(bool)
+    assert 0 < active.sum() < len(active)
+    rng = np.random.default_rng(3)
+    force = np.where(active[:, None], rng.normal(size=(plate.n_markers, 3)), 0.0)
+    base = np.array([-0.3, 0.05, 0.7]) * np.abs(force[:, 0]).sum()  # normal part: ignored
+    both = with_base_drag(force, base, markers.active)
+    np.testing.assert_array_equal(both[~active], force[~active])
+    np.testing.assert_array_equal(both[:, 2], force[:, 2])
+    scaling = plate.scaling
+
+    def total(marker_force):
+        loads = plate.loads(marker_force, markers)
+        return plate.to_fluid_axes(loads * plate.particle_volume[:, None]).sum(axis=0)
+
+    newton = scaling.load_to_solid(np.ones((1, 3)), markers.volumes[:1])[0, 0] * \
+        markers.volumes[0] * scaling.length**3  # [N] per unit fluid force
+    expected = total(force) + newton * np.array([base[0], base[1], 0.0])
+    np.testing.assert_allclose(total(both), expected, rtol=0,
+                               atol=ROUND_OFF * newton * np.abs(force).sum())
+    assert with_base_drag(force, np.zeros(3), markers.active) is force
 
 
 @pytest.mark.parametrize(("ratio", "dimension"), CASES)

@@ -52,8 +52,9 @@ import numpy as np
 
 from coupler.channel.errors import StatsError
 from coupler.channel.geometry import load_channel_geometry
+from coupler.foam.errors import FoamError
 from coupler.foam.fields import read_internal_field, read_patch_field, read_scalar_entry
-from coupler.foam.records import pressure_gradient_series, read_ibm_forces
+from coupler.foam.records import pressure_gradient_series, read_ibm_base_drag, read_ibm_forces
 from coupler.foam.times import same_time, time_directories, time_directory
 
 __all__ = ["MomentumBalance", "PlateLayers", "describe_wall_budget", "marker_layer_forces",
@@ -224,9 +225,11 @@ def marker_layer_forces(case: str | Path, time: float | None = None,
 
 
 def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = None,
-                       batches: int = 8, sample: float = 0.05) -> dict:
+                       batches: int = 8, sample: float = 0.05, with_base: bool = False) -> dict:
     """The plate's stress over the top wall's, tau_plate / tau_top, over t_from < t <= t_to
-    (default: to the end), with its standard error.
+    (default: to the end), with its standard error. ``with_base``: the plate's markers and
+    the fluid's drag on the wall under the plate together (the option's base drag record),
+    the whole lower boundary, so that the top wall is the top wall alone.
 
     Per solver step tau_plate = F_x / A (the option's force record) and the mean pressure
     gradient G (the solver's logs); the top wall's stress is G h - tau_plate (h the fluid's
@@ -256,6 +259,9 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
         raise StatsError(f"{case}: no solver steps with forces and a pressure gradient in "
                          f"{t_from:g} < t <= {end:g}")
     t, tau = t[sel], forces[sel, 1] / area
+    if with_base:
+        base = read_ibm_base_drag(case)
+        tau = tau + np.interp(t, base[:, 0], base[:, 1]) / area
     g_at = np.interp(t, t_g, grad) * height
     dt = np.diff(t, prepend=t_from)
     out: dict = {"window": [float(t_from), float(t[-1])], "steps": int(t.size),
@@ -301,6 +307,10 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
 
     case = Path(case)
     ratio = plate_stress_ratio(case, t_from)
+    try:  # the option's record of the base wall's drag (protocol 3 on)
+        lower = plate_stress_ratio(case, t_from, with_base=True)
+    except FoamError:
+        lower = None
     times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
     series: dict[str, list[float]] = {"bottom_share": [], "plate_over_top": [],
                                       "lower_over_top": []}
@@ -317,9 +327,12 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
            "stress_ratio": {k: ratio[k] for k in ("ratio", "standard_error", "tau_plate",
                                                    "tau_top", "integral_time", "window")},
            # per step the top wall's stress is G h - tau_plate: with a no-slip base under the
-           # plate, the top wall and the bottom wall together
+           # plate, the top wall and the bottom wall together (lower_stress_ratio: the top alone)
            "stress_ratio_top": "G h - tau_plate (top wall + bottom wall under the plate)",
            "snapshots": len(times)}
+    if lower is not None:
+        out["lower_stress_ratio"] = {k: lower[k] for k in ("ratio", "standard_error",
+                                                           "integral_time", "window")}
     if len(times) >= 4:
         spacing = float(np.mean(np.diff(times)))
         stats = {k: mean_with_error(np.array(v), spacing) for k, v in series.items()}
@@ -342,6 +355,10 @@ def describe_wall_budget(out: dict) -> str:
     r = out["stress_ratio"]
     line = (f"{out['case']}: plate / top wall {r['ratio']:.3f} +- {r['standard_error']:.3f} "
             f"per step over t = {r['window'][0]:g}-{r['window'][1]:g}")
+    if "lower_stress_ratio" in out:
+        lower = out["lower_stress_ratio"]
+        line += (f", lower boundary / top wall {lower['ratio']:.3f} +- "
+                 f"{lower['standard_error']:.3f} per step")
     if "snapshot_plate_over_top" in out:
         line += (f"; at {out['snapshots']} written times plate / top "
                  f"{out['snapshot_plate_over_top']:.3f} +- {out['snapshot_plate_over_top_se']:.3f}"

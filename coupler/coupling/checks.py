@@ -100,7 +100,7 @@ def window_problem(forces: Forces, state: State, previous: State, spacing: float
     intact particle (damage < 0.5) that moved more than the horizon in one window (damaged
     particles may be torn away); a fluid time step that collapsed by 1000x (a Courant blow-up).
     """
-    if not np.isfinite(forces.forces).all():
+    if not (np.isfinite(forces.forces).all() and np.isfinite(forces.base_drag).all()):
         return "non-finite forces in FORCES from the fluid"
     finite, jump = _largest_intact_move(
         np.ascontiguousarray(state.positions, dtype=np.float64),

@@ -35,7 +35,28 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["added_mass_correction", "load_ramp", "relax"]
+__all__ = ["added_mass_correction", "load_ramp", "relax", "with_base_drag"]
+
+
+def with_base_drag(marker_force: np.ndarray, base_drag: np.ndarray,
+                   active: np.ndarray) -> np.ndarray:
+    """The markers' forces with the fluid's drag on the walls under the plate spread evenly
+    over the active markers (``[coupling] solid_load = 'lower_boundary'``).
+
+    The fluid between the plate's surface markers and the wall under it stands for the solid
+    and is the model's. Left free (the surface markers force the flow), the markers' kernel
+    pushes it back and the wall holds it: the markers' forces then hold more than the flow's
+    drag on the plate, and the wall's drag (``base_drag``, the fluid's on the wall, backwards)
+    the difference. Their sum is the flow's drag on the whole lower boundary, the load a solid
+    filling the plate would carry. The wall's drag is tangential and spread evenly over the
+    active markers (equal volumes); the total is exact, its distribution the simplest one.
+    """
+    on = np.asarray(active, bool)
+    if not on.any() or not np.any(base_drag):
+        return marker_force
+    out = np.array(marker_force, dtype=np.float64)
+    out[on, :2] += np.asarray(base_drag, dtype=np.float64)[:2] / np.count_nonzero(on)
+    return out
 
 
 def relax(loads: np.ndarray, previous: np.ndarray | None, omega: float) -> np.ndarray:

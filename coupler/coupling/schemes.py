@@ -30,7 +30,7 @@ import numpy as np
 
 from coupler.coupling.checkpoint import CouplerState
 from coupler.coupling.fluid import FluidPeer
-from coupler.coupling.loads import added_mass_correction, load_ramp, relax
+from coupler.coupling.loads import added_mass_correction, load_ramp, relax, with_base_drag
 from coupler.coupling.plate import Plate
 from coupler.coupling.solid import SolidPeer
 from coupler.exchange.protocol import Forces, Markers, State
@@ -110,8 +110,13 @@ class Coupling:
                 (state.time - previous.time)
 
     def fluid_loads(self, forces: Forces, markers: Markers) -> np.ndarray:
-        """Loads b [N/m^3] on the particles: the reaction to the fluid's marker forces."""
-        return self.plate.loads(forces.forces, markers,
+        """Loads b [N/m^3] on the particles: the reaction to the fluid's marker forces, with
+        the base walls' drag spread over the active markers (``solid_load =
+        'lower_boundary'``)."""
+        marker_force = forces.forces
+        if self.settings["solid_load"] == "lower_boundary":
+            marker_force = with_base_drag(marker_force, forces.base_drag, markers.active)
+        return self.plate.loads(marker_force, markers,
                                 bool(self.settings["remove_mean_normal_load"]))
 
     def relaxed_loads(self, forces: Forces, markers: Markers) -> np.ndarray:

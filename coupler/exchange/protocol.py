@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 MAGIC = b"ERSM"
-PROTOCOL_VERSION = 2  # 2: STATE carries the solid's kinetic and strain energy
+PROTOCOL_VERSION = 3  # 2: STATE carries the solid's energies; 3: FORCES the base drag
 HEADER = struct.Struct("<4sIIIQ")
 MAX_PAYLOAD = 1 << 31
 """The protocol's largest payload [bytes]; a channel may expect less (``Channel.max_payload``)."""
@@ -202,7 +202,12 @@ class Markers:
 
 @dataclass
 class Forces:
-    """FORCES: window-averaged force of the fluid on each marker (per unit fluid density)."""
+    """FORCES: window-averaged force of the fluid on each marker (per unit fluid density).
+
+    ``base_drag``: the window-mean drag of the fluid on the walls under the body (the
+    option's ``baseWalls``, 0 without them); ``total + base_drag`` is the flow's whole drag on
+    the lower boundary.
+    """
 
     steps: int
     time: float
@@ -211,6 +216,11 @@ class Forces:
     residual: float
     forces: np.ndarray
     final: bool = False
+    base_drag: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        base = np.zeros(3) if self.base_drag is None else self.base_drag
+        self.base_drag = np.asarray(base, dtype=float).reshape(3)
 
     def encode(self) -> bytes:
         n = len(self.forces)
@@ -218,12 +228,13 @@ class Forces:
                 + struct.pack("<d", self.window_duration)
                 + np.asarray(self.total, dtype="<f8").tobytes()
                 + struct.pack("<d", self.residual)
+                + np.asarray(self.base_drag, dtype="<f8").tobytes()
                 + np.ascontiguousarray(self.forces, dtype="<f8").tobytes())
 
     @staticmethod
     def payload_bytes(n: int) -> int:
         """The payload of a FORCES frame for ``n`` markers [bytes]."""
-        return 64 + 24 * n
+        return 88 + 24 * n
 
     @classmethod
     def decode(cls, payload: bytes) -> Forces:
@@ -232,9 +243,11 @@ class Forces:
         time, duration = (float(v) for v in r.doubles(2))
         total = r.doubles(3).copy()
         (residual,) = r.doubles()
+        base_drag = r.doubles(3).copy()
         forces = r.doubles(3 * n).reshape(n, 3).copy()
         r.end()
-        return cls(steps, time, duration, total, float(residual), forces, bool(final))
+        return cls(steps, time, duration, total, float(residual), forces, bool(final),
+                   base_drag)
 
 
 @dataclass

@@ -290,6 +290,7 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
             "nIterations": plate["iterations"], "predictor": plate["predictor"],
             "initialGuess": plate["initial_guess"],
             "markerSource": plate["markers"], "periodic": Vector(1, 1, 0),
+            "baseWalls": ["bottomWall"],  # the drag of the plate's interior fluid on its base
         }
         if plate["markers"] == "file":
             ibm["markerFile"] = f'"{MARKER_FILE}"'

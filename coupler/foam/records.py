@@ -9,8 +9,10 @@ earlier run wrote. Instead, each run leaves its record under its own name:
 
 The option's record has one row per call with active markers: the columns
 :data:`IBM_FORCE_COLUMNS`, then (files written since the option timed its parts) the master
-rank's wall clock, :data:`IBM_TIMING_COLUMNS`. :func:`read_ibm_forces` reads the first,
-:func:`read_ibm_timings` the second; files without the timing columns stay readable.
+rank's wall clock, :data:`IBM_TIMING_COLUMNS`, and (since protocol 3) the fluid's drag on the
+walls under the body, :data:`IBM_BASE_COLUMNS`. :func:`read_ibm_forces` reads the first,
+:func:`read_ibm_timings` the second, :func:`read_ibm_base_drag` the third; files without the
+later columns stay readable.
 
 :func:`join_continued` is the one rule that puts such pieces together: each piece holds from
 its start on, and replaces what earlier pieces hold after that start (a restart from an earlier
@@ -30,9 +32,10 @@ import numpy as np
 from coupler.foam.errors import FoamError
 from coupler.foam.times import latest_time, time_slack
 
-__all__ = ["IBM_FORCE_COLUMNS", "IBM_TIMING_COLUMNS", "KEPT_LOG", "join_continued",
-           "keep_earlier_log", "kept_log_path", "pressure_gradient_per_step",
-           "pressure_gradient_series", "read_ibm_forces", "read_ibm_timings", "solver_logs"]
+__all__ = ["IBM_BASE_COLUMNS", "IBM_FORCE_COLUMNS", "IBM_TIMING_COLUMNS", "KEPT_LOG",
+           "join_continued", "keep_earlier_log", "kept_log_path", "pressure_gradient_per_step",
+           "pressure_gradient_series", "read_ibm_base_drag", "read_ibm_forces",
+           "read_ibm_timings", "solver_logs"]
 
 KEPT_LOG = "log.{app}.until_{time}"  # an earlier run's log, its steps valid up to time
 
@@ -49,6 +52,9 @@ IBM_FORCE_COLUMNS = ("time", "Fx", "Fy", "Fz", "residual", "active_markers")
 #: the markers to the other ranks (stepTimers.H of the option)
 IBM_TIMING_COLUMNS = ("clock_s", "predictor_s", "stencil_s", "iterations_s", "source_s",
                       "exchange_s", "wait_s", "scatter_s")
+#: then the viscous drag of the fluid on the option's ``baseWalls`` (the walls under the body)
+#: at the step's start, per unit density, tangential (0 without base walls)
+IBM_BASE_COLUMNS = ("base_Fx", "base_Fy", "base_Fz")
 
 
 def join_continued(pieces: Sequence[tuple[float, np.ndarray]]) -> np.ndarray | None:
@@ -157,6 +163,20 @@ def read_ibm_timings(case_dir: Path, name: str = "ibm") -> np.ndarray:
     if rows is None:
         raise FoamError(f"{folder}: no forces file with the timing columns "
                         f"{', '.join(IBM_TIMING_COLUMNS)} (an option built before them?)")
+    return rows
+
+
+def read_ibm_base_drag(case_dir: Path, name: str = "ibm") -> np.ndarray:
+    """Rows (time, base_Fx, base_Fy, base_Fz) of the option's record, joined like the forces,
+    from the files that have :data:`IBM_BASE_COLUMNS`. FoamError if no file has them."""
+    folder, pieces = _ibm_records(case_dir, name)
+    start = len(IBM_FORCE_COLUMNS) + len(IBM_TIMING_COLUMNS)
+    width = start + len(IBM_BASE_COLUMNS)
+    rows = join_continued([(t0, np.hstack([block[:, :1], block[:, start:width]]))
+                           for t0, block in pieces if block.shape[1] >= width])
+    if rows is None:
+        raise FoamError(f"{folder}: no forces file with the base drag columns "
+                        f"{', '.join(IBM_BASE_COLUMNS)} (an option built before them?)")
     return rows
 
 

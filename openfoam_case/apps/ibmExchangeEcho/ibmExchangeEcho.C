@@ -112,6 +112,7 @@ int main(int argc, char* argv[])
         forces.windowDuration = 0.0;
         forces.total = sum(markers.velocities);
         forces.residual = 0.0;
+        forces.baseDrag = Zero;
         forces.forces.transfer(markers.velocities);
         channel->send(ibm::FORCES, forces.encode());
         ++windows;

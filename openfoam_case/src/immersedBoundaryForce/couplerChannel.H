@@ -54,7 +54,7 @@ namespace ibm
 {
 
 //- Protocol version checked on every frame (PROTOCOL.md)
-constexpr uint32_t protocolVersion = 2;
+constexpr uint32_t protocolVersion = 3;
 
 //- Message kinds (PROTOCOL.md)
 enum messageKind : uint32_t

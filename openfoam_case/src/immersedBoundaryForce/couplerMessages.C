@@ -398,6 +398,7 @@ std::vector<char> Foam::ibm::forcesMessage::encode() const
     out.put(windowDuration);
     out.put(total);
     out.put(residual);
+    out.put(baseDrag);
     out.put(forces);
     return out.release();
 }

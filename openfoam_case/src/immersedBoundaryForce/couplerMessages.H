@@ -284,6 +284,9 @@ public:
     //- Largest no-slip residual |U_l - U_target| in the window
     double residual;
 
+    //- Window-mean drag of the fluid on the walls under the body (baseWalls)
+    vector baseDrag;
+
     //- Force per marker
     vectorField forces;
 

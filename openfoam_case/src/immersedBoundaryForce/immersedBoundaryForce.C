@@ -106,6 +106,7 @@ void Foam::fv::immersedBoundaryForce::constrain
 
     volVectorField& U = const_cast<volVectorField&>(eqn.psi());
     const scalar dt = mesh_.time().deltaTValue();
+    const vector drag(baseDrag(U));  // the step's start (the last step's solution)
 
     // 1. predicted velocity without the IBM force (u* of 3.32): in U itself after the
     //    predictor's solve (which starts from the previous U), else a field of its own
@@ -211,12 +212,33 @@ void Foam::fv::immersedBoundaryForce::constrain
         force[l] = -dt*dVm[l]*cmptMultiply(Fm[l], rowSumAtMarker[l]);
     }
     timers.lap(ibm::stepTimers::source, lap);
-    const vector total(markers_.recordStep(force, residual, nActive));
+    const vector total(markers_.recordStep(force, residual, nActive, drag));
     if (log_)
     {
         Info<< name_ << ": " << nActive << " markers, force on body " << total
             << ", no-slip residual " << residual << endl;
     }
+}
+
+
+Foam::vector Foam::fv::immersedBoundaryForce::baseDrag(const volVectorField& U) const
+{
+    vector drag(Zero);
+    if (basePatches_.size())
+    {
+        const dictionary& transport =
+            mesh_.lookupObject<IOdictionary>("transportProperties");
+        const scalar nu = dimensionedScalar("nu", dimViscosity, transport).value();
+        for (const label patchi : basePatches_)
+        {
+            const fvPatchVectorField& Up = U.boundaryField()[patchi];
+            const vectorField n(Up.patch().nf());
+            const vectorField shear(-nu*Up.snGrad());  // of the fluid on the wall
+            drag += sum((shear - n*(n & shear))*Up.patch().magSf());
+        }
+    }
+    reduce(drag, sumOp<vector>());
+    return drag;
 }
 
 
@@ -263,6 +285,18 @@ bool Foam::fv::immersedBoundaryForce::read(const dictionary& dict)
     }
     predictedGuess_ = (guess == "predicted");
     log_ = coeffs_.getOrDefault<bool>("log", false);
+    const wordList walls(coeffs_.getOrDefault<wordList>("baseWalls", wordList()));
+    basePatches_.setSize(walls.size());
+    forAll(walls, i)
+    {
+        basePatches_[i] = mesh_.boundaryMesh().findPatchID(walls[i]);
+        if (basePatches_[i] < 0)
+        {
+            FatalIOErrorInFunction(coeffs_)
+                << "baseWalls: no patch " << walls[i] << " in the mesh (its patches: "
+                << mesh_.boundaryMesh().names() << ")" << exit(FatalIOError);
+        }
+    }
     return true;
 }
 

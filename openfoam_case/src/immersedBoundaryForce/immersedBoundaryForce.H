@@ -55,6 +55,19 @@ Description
     seconds in each part of the option (ibm::stepTimers: predictor, stencil,
     iterations, source, exchange, wait, scatter).
 
+    baseWalls names the wall patches under the body (a plate's bottomWall): the
+    fluid between a body's surface markers and such a wall is the model's, not the
+    flow's, and what it passes to the wall is part of the flow's drag on the body
+    that the markers' reaction alone does not show (with the fluid inside a plate
+    free, the markers' kernel pushes it backwards and the wall holds it: the
+    markers then carry more than the flow exerts, the wall the difference). Each
+    step the option adds up the viscous drag of the fluid on these patches, the
+    tangential part of -nu snGrad(U) |S_f| (the laminar viscosity of
+    constant/transportProperties: the project's flows are resolved, not
+    modelled), per unit density like the marker forces; it is written with the
+    step's record and its window mean goes to the coupler with the forces. The
+    markers plus this drag are the flow's whole drag on the lower boundary.
+
     MPI: every rank holds all markers; each interpolation is one combine-reduce of
     the marker array, each spreading is local, so a multidirect iteration costs one
     collective call whatever the number of markers.
@@ -72,6 +85,7 @@ Usage
         markerFile      "constant/ibmMarkers";  // for markerSource file
         periodic        (1 1 0);                // periodic directions (cyclic)
         initialGuess    predicted;              // predicted | previous
+        baseWalls       (bottomWall);           // walls under the body (drag)
         coupling                                // for markerSource coupler
         {
             transport   socket;                 // socket | file
@@ -92,6 +106,7 @@ Usage
         residual     | compute max no-slip residual         | no       | yes
         predictor    | solve or jacobi (u* of step 1)       | no       | solve
         initialGuess | predicted or previous (step 4)       | no       | predicted
+        baseWalls    | wall patches under the body          | no       | ()
         log          | a line per step in the solver's log  | no       | no
         coupling     | channel dictionary                   | coupler  |
     \endtable
@@ -155,6 +170,9 @@ class immersedBoundaryForce
         //- A line in the solver's log each step
         bool log_;
 
+        //- The wall patches under the body whose drag is recorded (baseWalls)
+        labelList basePatches_;
+
         //- The markers, the window sums, the exchange with the coupler and
         //  the force record
         ibm::markerWindow markers_;
@@ -168,6 +186,10 @@ class immersedBoundaryForce
 
 
     // Private Member Functions
+
+        //- The fluid's viscous drag on the base walls, tangential, summed over
+        //  all ranks (per unit density)
+        vector baseDrag(const volVectorField& U) const;
 
         //- No copy
         immersedBoundaryForce(const immersedBoundaryForce&) = delete;

@@ -74,6 +74,7 @@ void Foam::ibm::markerWindow::addStep(const scalar dt)
     windowForce_ += stepForce_*dt;
     windowTime_ += dt;
     windowResidual_ = max(windowResidual_, stepResidual_);
+    windowBaseDrag_ += stepBaseDrag_*dt;
     ++stepInWindow_;
 }
 
@@ -122,6 +123,7 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
     windowForce_ = Zero;
     windowTime_ = 0;
     windowResidual_ = 0;
+    windowBaseDrag_ = Zero;
 }
 
 
@@ -135,6 +137,7 @@ void Foam::ibm::markerWindow::sendForces(const bool final, const scalar time)
     forces.windowDuration = windowTime_;
     forces.total = sum(mean);
     forces.residual = windowResidual_;
+    forces.baseDrag = windowBaseDrag_/max(windowTime_, VSMALL);
     forces.forces.transfer(mean);
     channel_->send(FORCES, forces.encode());
 }
@@ -153,7 +156,9 @@ Foam::ibm::markerWindow::markerWindow(const word& name, const fvMesh& mesh)
     stepInWindow_(0),
     windowTime_(0),
     stepResidual_(0),
-    windowResidual_(0)
+    windowResidual_(0),
+    stepBaseDrag_(Zero),
+    windowBaseDrag_(Zero)
 {}
 
 
@@ -278,7 +283,8 @@ void Foam::ibm::markerWindow::openForceFile()
             << "  residual max|U_l - U_target|  active_markers"
             << "  clock_s (master's wall clock at this call)  predictor_s stencil_s"
             << " iterations_s source_s exchange_s wait_s scatter_s (master's wall"
-            << " seconds since the previous line)" << endl;
+            << " seconds since the previous line)  base_Fx base_Fy base_Fz (drag of the"
+            << " fluid on the baseWalls at the step's start, per unit density)" << endl;
     }
 }
 
@@ -306,6 +312,7 @@ void Foam::ibm::markerWindow::beginStep()
     stepForce_.setSize(X0_.size());
     stepForce_ = Zero;
     stepResidual_ = 0;
+    stepBaseDrag_ = Zero;
 }
 
 
@@ -320,11 +327,13 @@ Foam::vector Foam::ibm::markerWindow::recordStep
 (
     const vectorField& force,
     const scalar residual,
-    const label nActive
+    const label nActive,
+    const vector& baseDrag
 )
 {
     stepForce_ = force;
     stepResidual_ = residual;
+    stepBaseDrag_ = baseDrag;
     const vector total(sum(stepForce_));
     if (Pstream::master())
     {
@@ -339,7 +348,7 @@ Foam::vector Foam::ibm::markerWindow::recordStep
         {
             os  << tab << timers_[stepTimers::part(p)];
         }
-        os  << endl;
+        os  << tab << baseDrag.x() << tab << baseDrag.y() << tab << baseDrag.z() << endl;
     }
     timers_.clear();
     if (Pstream::master() && !channel_.valid() && mesh_.time().writeTime())

@@ -123,6 +123,10 @@ class markerWindow
         //- No-slip residual: last step, and maximum in the window
         scalar stepResidual_, windowResidual_;
 
+        //- The fluid's drag on the base walls: last step, and its time
+        //  integral in this window
+        vector stepBaseDrag_, windowBaseDrag_;
+
         //- Exchange with the coupler (master only)
         autoPtr<couplerChannel> channel_;
 
@@ -210,13 +214,15 @@ public:
             tmp<vectorField> positions() const;
 
             //- Record the step: the force of the fluid on the body per marker,
-            //  the no-slip residual; writes the forces.dat line (and at written
-            //  times the markers' forces) and returns the total force
+            //  the no-slip residual, the fluid's drag on the base walls; writes
+            //  the forces.dat line (and at written times the markers' forces)
+            //  and returns the total force
             vector recordStep
             (
                 const vectorField& force,
                 const scalar residual,
-                const label nActive
+                const label nActive,
+                const vector& baseDrag
             );
 
 
