@@ -86,6 +86,9 @@ def test_serial_and_two_rank_marker_forces_agree(tmp_path):
         # two runs differ only by the linear solvers' convergence, ~1e-9 here).
         assert np.abs(a.forces - b.forces).max() / scale < 1e-6
         np.testing.assert_allclose(a.total, a.forces.sum(axis=0), rtol=1e-12, atol=1e-15)
+        # the drag on the wall under the plate, summed over both ranks' faces
+        assert abs(a.base_drag[0]) > 1e-5 * a.total[0]
+        np.testing.assert_allclose(b.base_drag, a.base_drag, rtol=1e-6, atol=1e-9 * a.total[0])
     print(f"max relative difference {np.abs(f1[-1].forces - f2[-1].forces).max() / scale:.2e}")
 
 
