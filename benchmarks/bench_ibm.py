@@ -13,16 +13,14 @@ Parts (JSON in ``benchmarks/results/ibm.json``, figures beside it):
 - ``turbulent``: bulk Re 4500, reduced box of the rigid-channel benchmark with a 5-cell plate,
   started from the shipped rigid-channel state; u+ against z+ at the IBM wall against the rigid
   top wall and the rigid-channel benchmark; wall shear stresses.
-- ``--pool`` (key ``budget_pools_40``): the at-rest budgets of the coupled scenes' wall at 40
-  cells grouped by whether the plate's interior is held (:data:`POOLS`), each group's weighted
-  mean ratio with its error, and every pair's separation in standard errors.
 - ``--budget CASE --average-from T [--budget-name NAME]`` (key ``budget_<NAME>``, default
   CASE's folder name): the momentum budget of
   any plate case already run (a coupled one's spin-up too): the plate/top-wall stress ratio
   from t = T on with its standard error (``plate_stress_ratio``), and at each written time
   after T the bottom wall's share of the lower boundary's stress and the plane-mean streamwise
   velocity of every cell layer inside the plate (``momentum_balance``, ``plate_layers``), their
-  means with the snapshots' standard error.
+  means with the snapshots' standard error (``benchmarks/wall_at_rest.py`` pools the coupled
+  scenes' budgets at rest and draws them).
 
 Usage::
 
@@ -30,7 +28,6 @@ Usage::
     python benchmarks/bench_ibm.py --parts "" --turbulent --cells-per-height 56 \
         --run-dir runs/ibm_re4500_56 --end-time 25
     python benchmarks/bench_ibm.py --parts "" --budget CASE --average-from 15
-    python benchmarks/bench_ibm.py --parts "" --pool
 """
 
 from __future__ import annotations
@@ -469,42 +466,6 @@ def part_budget(case: Path, t_from: float) -> dict:
     return out
 
 
-#: The at-rest budgets of the coupled scenes' wall at 40 cells, grouped by whether the plate's
-#: interior fluid is held (``--pool``; keys budget_thesis_lattice_<name>_at_rest_40)
-POOLS = {"held": ("every_layer", "held_interior_2", "held_interior_3",
-                  "held_interior_2_tangential"),
-         "free": ("top_layer", "slip_base")}
-
-
-def part_pool(result: dict) -> dict:
-    """The lower boundary / top wall ratios of the :data:`POOLS` budgets: each group's
-    weighted mean with its standard error, how many standard errors the groups lie apart, and
-    every pair of budgets' separation in standard errors."""
-    ratio = {name: (result[f"budget_thesis_lattice_{name}_at_rest_40"]["snapshot_lower_over_top"],
-                    result[f"budget_thesis_lattice_{name}_at_rest_40"]
-                    ["snapshot_lower_over_top_se"])
-             for group in POOLS.values() for name in group}
-    out: dict = {}
-    for group, names in POOLS.items():
-        weights = np.array([1.0 / ratio[n][1] ** 2 for n in names])
-        means = np.array([ratio[n][0] for n in names])
-        out[group] = {"runs": list(names), "mean": float(weights @ means / weights.sum()),
-                      "standard_error": float(1.0 / math.sqrt(weights.sum()))}
-    out["separation_in_standard_errors"] = (out["free"]["mean"] - out["held"]["mean"]) / \
-        math.hypot(out["free"]["standard_error"], out["held"]["standard_error"])
-    names = list(ratio)
-    out["pairs_in_standard_errors"] = {
-        f"{a} - {b}": (ratio[a][0] - ratio[b][0]) / math.hypot(ratio[a][1], ratio[b][1])
-        for i, a in enumerate(names) for b in names[i + 1:]}
-    print(f"[bench] interior held: {out['held']['mean']:.3f} +- "
-          f"{out['held']['standard_error']:.3f}; free: {out['free']['mean']:.3f} +- "
-          f"{out['free']['standard_error']:.3f}; "
-          f"{out['separation_in_standard_errors']:.1f} standard errors apart; pairs over 2: "
-          f"{sum(abs(z) > 2 for z in out['pairs_in_standard_errors'].values())} of "
-          f"{len(out['pairs_in_standard_errors'])}")
-    return out
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--parts", default="cost,exchange,multidirect")
@@ -526,9 +487,6 @@ def main() -> int:
                         "times after the first third)")
     parser.add_argument("--budget", type=Path, default=None, metavar="CASE",
                         help="the momentum budget of this plate case, from --average-from on")
-    parser.add_argument("--pool", action="store_true",
-                        help="the at-rest budgets at 40 cells grouped by whether the plate's "
-                        "interior is held (key budget_pools_40)")
     parser.add_argument("--budget-name", default=None,
                         help="its result key's name: budget_<NAME> (default: CASE's folder)")
     args = parser.parse_args()
@@ -555,8 +513,6 @@ def main() -> int:
     if args.budget is not None:
         name = args.budget_name or args.budget.name
         result[f"budget_{name}"] = part_budget(args.budget, args.average_from)
-    if args.pool:
-        result["budget_pools_40"] = part_pool(result)
     figure = plot_turbulent(result, RESULTS / "ibm_turbulent.png")
     if figure is not None:
         print(f"[bench] wrote {figure}")

@@ -12,8 +12,9 @@ Description
         volumes, active flags), identical on every rank, from a marker file (a
         MARKERS payload: a rigid or translating body) or from the coupler;
       - their positions during the window, X_l(t) = X_l0 + U_l (t - t_0);
-      - the window sums: the time integral of each marker's force on the body
-        and the largest no-slip residual over the window's steps;
+      - the window sums: the time integral of each marker's force on the body,
+        of the fluid's drag on the walls under the body (the option's
+        baseWalls) and the largest no-slip residual over the window's steps;
       - the exchange with the coupler (master rank, couplerChannel): HELLO at
         the start; at the end of every window FORCES (the window mean), then
         MARKERS for the next window or STOP (write and end after this step);
@@ -30,7 +31,8 @@ Description
         clock: clock_s (the start of this call, seconds since the option was
         built) and the seconds spent in each part of the option since the
         previous line (stepTimers.H: predictor, stencil, iterations, source,
-        exchange, wait, scatter). A continued run (start time > 0) writes
+        exchange, wait, scatter), then the drag on the base walls (base_Fx
+        base_Fy base_Fz). A continued run (start time > 0) writes
         forces_<startTime>.dat instead, so that the earlier run's record is
         kept.
       - markers from a file: at every written time, every marker's force of
