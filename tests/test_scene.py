@@ -139,6 +139,8 @@ def _differences(a, b) -> dict[str, tuple]:
     ("variant", "base", "keys"),
     [
         ("channel_erosion_demo.toml", "channel_erosion_reduced.toml", {"time.end_time"}),
+        ("channel_erosion_reduced_56.toml", "channel_erosion_reduced.toml",
+         {"domain.nx", "domain.ny", "domain.nz", "flow.initial_state"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
          {"flow.initial", "flow.initial_state", "flow.noise_amplitude", "time.end_time",
           "time.initial_dt", "time.write_interval"}),
