@@ -113,7 +113,7 @@ def plot(result: dict, path: Path) -> Path:
                   fontsize=8)
     ax.set(ylabel="stress / same run's top wall",
            title="the coupled scenes' wall at rest (written times, mean +- 1 standard error)")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -295,6 +295,10 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     return out
 
 
+#: the span of the blocks whose means :func:`wall_budget` lists [T0]
+BLOCK = 15.0
+
+
 def wall_budget(case: str | Path, t_from: float) -> dict:
     """The momentum budget of a plate case from ``t_from`` on: :func:`plate_stress_ratio`
     per step, and at the written times after ``t_from`` the plate / top-wall and the lower
@@ -302,7 +306,9 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
     lower boundary's stress and the plane-mean u of each of the plate's cell layers (bottom
     first), each a mean with its standard error (neighbouring written times may be
     correlated: each series' own integral time, :func:`coupler.timeseries.mean_with_error`;
-    from 4 written times on)."""
+    from 4 written times on); and the lower boundary / top wall's mean over each :data:`BLOCK`
+    T0 from ``t_from`` (how far the ratio wanders: in a small box the two walls' stresses
+    drift apart for tens of T0)."""
     from coupler.timeseries import mean_with_error
 
     case = Path(case)
@@ -347,6 +353,11 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
                    snapshot_lower_over_top_se=stats["lower_over_top"]["standard_error"],
                    interior_u_per_layer_bottom_first=[m["mean"] for m in per_layer],
                    interior_u_se=[m["standard_error"] for m in per_layer])
+        t, lower = np.array(times), np.array(series["lower_over_top"])
+        block = np.floor((t - t_from - 1e-9) / BLOCK)
+        out["lower_over_top_blocks"] = {
+            "span": BLOCK, "starts": [t_from + BLOCK * k for k in np.unique(block)],
+            "means": [float(lower[block == k].mean()) for k in np.unique(block)]}
     return out
 
 
