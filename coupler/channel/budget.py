@@ -353,11 +353,11 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
                    snapshot_lower_over_top_se=stats["lower_over_top"]["standard_error"],
                    interior_u_per_layer_bottom_first=[m["mean"] for m in per_layer],
                    interior_u_se=[m["standard_error"] for m in per_layer])
-        t, lower = np.array(times), np.array(series["lower_over_top"])
-        block = np.floor((t - t_from - 1e-9) / BLOCK)
+        written, ratios = np.array(times), np.array(series["lower_over_top"])
+        block = np.floor((written - t_from - 1e-9) / BLOCK)
         out["lower_over_top_blocks"] = {
-            "span": BLOCK, "starts": [t_from + BLOCK * k for k in np.unique(block)],
-            "means": [float(lower[block == k].mean()) for k in np.unique(block)]}
+            "span": BLOCK, "starts": [float(t_from + BLOCK * k) for k in np.unique(block)],
+            "means": [float(ratios[block == k].mean()) for k in np.unique(block)]}
     return out
 
 

@@ -46,8 +46,8 @@ def with_base_drag(marker_force: np.ndarray, base_drag: np.ndarray,
     The fluid between the plate's surface markers and the wall under it stands for the solid
     and is the model's. Left free (the surface markers force the flow), the markers' kernel
     pushes it back and the wall holds it: the markers' forces then hold more than the flow's
-    drag on the plate, and the wall's drag (``base_drag``, the fluid's on the wall, backwards)
-    the difference. Their sum is the flow's drag on the whole lower boundary, the load a solid
+    drag on the plate, and the wall's drag (``base_drag``, the fluid's on the wall: backwards
+    where the interior flows back) the difference. Their sum is the flow's drag on the whole lower boundary, the load a solid
     filling the plate would carry. The wall's drag is tangential and spread evenly over the
     active markers (equal volumes); the total is exact, its distribution the simplest one.
     """
