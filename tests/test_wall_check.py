@@ -70,6 +70,12 @@ def test_erosim_wall_holds_the_plate_and_its_budget_closes(tmp_path):
     assert result["snapshot_lower_over_top"] == pytest.approx(lower, rel=1e-3)
     assert result["stress_ratio"]["ratio"] == pytest.approx(
         b.plate_stress / (b.top_stress + b.bottom_stress), rel=2e-3)
+    # per step with the option's record of the bottom wall's drag: the lower boundary over
+    # the top wall alone, the written times' again; one 15-T0 block, their mean
+    assert result["lower_stress_ratio"]["ratio"] == pytest.approx(lower, rel=2e-3)
+    blocks = result["lower_over_top_blocks"]
+    assert blocks["starts"] == [10.0] and blocks["means"] == pytest.approx(
+        [result["snapshot_lower_over_top"]], rel=1e-12)
     assert len(result["interior_u_per_layer_bottom_first"]) == round(0.25 * 32)
     assert np.isfinite(result["bottom_share"])
     # continued to a longer time from its checkpoints: the average grows, the plate still rests
