@@ -13,7 +13,12 @@ import pytest
 from coupler.channel import mean_pressure_gradient
 from coupler.foam.case import cell_centres, write_case
 from coupler.foam.fields import read_internal_field, read_scalar_entry
-from coupler.foam.records import read_ibm_forces, read_ibm_timings
+from coupler.foam.records import (
+    IBM_TIMING_COLUMNS,
+    read_ibm_base_drag,
+    read_ibm_forces,
+    read_ibm_timings,
+)
 from coupler.foam.run import FoamError, run_case
 from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict
@@ -248,3 +253,23 @@ def test_force_records_join_with_a_restart_from_an_earlier_time(tmp_path):
     # files without the timing columns (an option built before them) have no timings
     with pytest.raises(FoamError, match="clock_s"):
         read_ibm_timings(tmp_path)
+
+
+def test_the_base_drag_is_read_from_the_files_that_have_it(tmp_path):
+    # A run recorded without the base drag columns, continued from t = 2 by an option that
+    # writes them: the base drag's rows are the continuation's only, the forces' all of them.
+    folder = tmp_path / "postProcessing" / "ibm"
+    folder.mkdir(parents=True)
+    timers = [0.0] * len(IBM_TIMING_COLUMNS)
+    old = [[t, t, 0, 0, 1e-4, 8, *timers] for t in (1.0, 2.0)]
+    new = [[t, t, 0, 0, 1e-4, 8, *timers, -0.1 * t, 0.0, 0.0] for t in (2.5, 3.0)]
+    for name, rows in (("forces.dat", old), ("forces_2.dat", new)):
+        (folder / name).write_text("# time ...\n" + "".join(
+            " ".join(map(str, r)) + "\n" for r in rows))
+    base = read_ibm_base_drag(tmp_path)
+    np.testing.assert_array_equal(base[:, 0], [2.5, 3.0])
+    np.testing.assert_allclose(base[:, 1], [-0.25, -0.3], rtol=1e-15)
+    assert len(read_ibm_forces(tmp_path)) == 4
+    (folder / "forces_2.dat").unlink()
+    with pytest.raises(FoamError, match="base_Fx"):
+        read_ibm_base_drag(tmp_path)

@@ -229,7 +229,9 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     """The plate's stress over the top wall's, tau_plate / tau_top, over t_from < t <= t_to
     (default: to the end), with its standard error. ``with_base``: the plate's markers and
     the fluid's drag on the wall under the plate together (the option's base drag record),
-    the whole lower boundary, so that the top wall is the top wall alone.
+    the whole lower boundary, so that the top wall is the top wall alone; over the steps that
+    record covers (``window`` says which: a run continued by an option that records it covers
+    its continuation only).
 
     Per solver step tau_plate = F_x / A (the option's force record) and the mean pressure
     gradient G (the solver's logs); the top wall's stress is G h - tau_plate (h the fluid's
@@ -255,12 +257,15 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     t = forces[:, 0]
     end = t[-1] if t_to is None else t_to
     sel = (t > t_from + 1e-9) & (t <= end + 1e-9)
+    if with_base:  # the steps the base record covers (a run continued by a newer option)
+        base = read_ibm_base_drag(case)
+        sel &= (t >= base[0, 0] - 1e-9) & (t <= base[-1, 0] + 1e-9)
+        t_from = max(t_from, float(base[0, 0]) - 1e-9) if sel.any() else t_from
     if sel.sum() < 2 or t_g.size == 0:
         raise StatsError(f"{case}: no solver steps with forces and a pressure gradient in "
                          f"{t_from:g} < t <= {end:g}")
     t, tau = t[sel], forces[sel, 1] / area
     if with_base:
-        base = read_ibm_base_drag(case)
         tau = tau + np.interp(t, base[:, 0], base[:, 1]) / area
     g_at = np.interp(t, t_g, grad) * height
     dt = np.diff(t, prepend=t_from)
@@ -313,9 +318,9 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
 
     case = Path(case)
     ratio = plate_stress_ratio(case, t_from)
-    try:  # the option's record of the base wall's drag (protocol 3 on)
+    try:  # the option's record of the base wall's drag (protocol 3 on): the steps it covers
         lower = plate_stress_ratio(case, t_from, with_base=True)
-    except FoamError:
+    except (FoamError, StatsError):
         lower = None
     times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
     series: dict[str, list[float]] = {"bottom_share": [], "plate_over_top": [],
@@ -369,7 +374,8 @@ def describe_wall_budget(out: dict) -> str:
     if "lower_stress_ratio" in out:
         lower = out["lower_stress_ratio"]
         line += (f", lower boundary / top wall {lower['ratio']:.3f} +- "
-                 f"{lower['standard_error']:.3f} per step")
+                 f"{lower['standard_error']:.3f} per step over t = {lower['window'][0]:g}-"
+                 f"{lower['window'][1]:g}")
     if "snapshot_plate_over_top" in out:
         line += (f"; at {out['snapshots']} written times plate / top "
                  f"{out['snapshot_plate_over_top']:.3f} +- {out['snapshot_plate_over_top_se']:.3f}"
