@@ -55,7 +55,7 @@ from coupler.channel.geometry import load_channel_geometry
 from coupler.foam.errors import FoamError
 from coupler.foam.fields import read_internal_field, read_patch_field, read_scalar_entry
 from coupler.foam.records import pressure_gradient_series, read_ibm_base_drag, read_ibm_forces
-from coupler.foam.times import same_time, time_directories, time_directory
+from coupler.foam.times import TIME_TOLERANCE, time_directories, time_directory
 
 __all__ = ["MomentumBalance", "PlateLayers", "describe_wall_budget", "marker_layer_forces",
            "momentum_balance", "plate_layers", "plate_stress_ratio", "wall_budget",
@@ -153,8 +153,10 @@ def momentum_balance(case: str | Path, time: float | None = None,
     gradient = read_scalar_entry(folder / "uniform" / "momentumSourceProperties", "gradient")
     if forces is None:
         forces = read_ibm_forces(case)
-    row = [i for i, ft in enumerate(forces[:, 0]) if same_time(ft, t)]
-    if not row:
+    times = forces[:, 0]  # the rows at t (same_time, over the whole record at once)
+    row = np.flatnonzero(np.abs(times - t) <= TIME_TOLERANCE * np.maximum(
+        1.0, np.maximum(np.abs(times), abs(t))))
+    if not row.size:
         raise StatsError(f"{case}: the option's force record has no step at t = {t:g}")
     stress = wall_shear_stresses(case, t)
     area = g.lx * g.ly
@@ -225,13 +227,16 @@ def marker_layer_forces(case: str | Path, time: float | None = None,
 
 
 def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = None,
-                       batches: int = 8, sample: float = 0.05, with_base: bool = False) -> dict:
+                       batches: int = 8, sample: float = 0.05, with_base: bool = False,
+                       forces: np.ndarray | None = None,
+                       gradient: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
     """The plate's stress over the top wall's, tau_plate / tau_top, over t_from < t <= t_to
     (default: to the end), with its standard error. ``with_base``: the plate's markers and
     the fluid's drag on the wall under the plate together (the option's base drag record),
     the whole lower boundary, so that the top wall is the top wall alone; over the steps that
     record covers (``window`` says which: a run continued by an option that records it covers
-    its continuation only).
+    its continuation only). ``forces``, ``gradient``: the option's record and the logs'
+    pressure gradient series, already read (for several ratios of one case).
 
     Per solver step tau_plate = F_x / A (the option's force record) and the mean pressure
     gradient G (the solver's logs); the top wall's stress is G h - tau_plate (h the fluid's
@@ -252,8 +257,8 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     case = Path(case)
     g = load_channel_geometry(case)
     area, height = g.lx * g.ly, g.top_z - g.bottom_z
-    forces = read_ibm_forces(case)
-    t_g, grad = pressure_gradient_series(case)
+    forces = read_ibm_forces(case) if forces is None else forces
+    t_g, grad = pressure_gradient_series(case) if gradient is None else gradient
     t = forces[:, 0]
     end = t[-1] if t_to is None else t_to
     sel = (t > t_from + 1e-9) & (t <= end + 1e-9)
@@ -317,16 +322,17 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
     from coupler.timeseries import mean_with_error
 
     case = Path(case)
-    ratio = plate_stress_ratio(case, t_from)
+    forces = read_ibm_forces(case)  # once: every written time's F_plate is a row of it
+    records = {"forces": forces, "gradient": pressure_gradient_series(case)}
+    ratio = plate_stress_ratio(case, t_from, **records)
     try:  # the option's record of the base wall's drag (protocol 3 on): the steps it covers
-        lower = plate_stress_ratio(case, t_from, with_base=True)
+        lower = plate_stress_ratio(case, t_from, with_base=True, **records)
     except (FoamError, StatsError):
         lower = None
     times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
     series: dict[str, list[float]] = {"bottom_share": [], "plate_over_top": [],
                                       "lower_over_top": []}
     interior = []
-    forces = read_ibm_forces(case)  # once: every written time's F_plate is a row of it
     for t in times:
         balance = momentum_balance(case, t, forces)
         layers = plate_layers(case, t)

@@ -148,6 +148,20 @@ def read_ibm_forces(case_dir: Path, name: str = "ibm") -> np.ndarray:
     return rows
 
 
+def _later_columns(case_dir: Path, name: str, start: int, columns: tuple[str, ...],
+                   what: str) -> np.ndarray:
+    """Rows of time and the record's ``columns`` from column ``start`` on, joined like the
+    forces, from the files that have them. FoamError if no file has them."""
+    folder, pieces = _ibm_records(case_dir, name)
+    width = start + len(columns)
+    rows = join_continued([(t0, np.hstack([block[:, :1], block[:, start:width]]))
+                           for t0, block in pieces if block.shape[1] >= width])
+    if rows is None:
+        raise FoamError(f"{folder}: no forces file with the {what} columns "
+                        f"{', '.join(columns)} (an option built before them?)")
+    return rows
+
+
 def read_ibm_timings(case_dir: Path, name: str = "ibm") -> np.ndarray:
     """The option's wall-clock record, joined across continued runs like the forces.
 
@@ -155,29 +169,15 @@ def read_ibm_timings(case_dir: Path, name: str = "ibm") -> np.ndarray:
     from the files that have them (those of an option built before it timed its parts are
     left out). FoamError if no file has them.
     """
-    folder, pieces = _ibm_records(case_dir, name)
-    width = len(IBM_FORCE_COLUMNS) + len(IBM_TIMING_COLUMNS)
-    timed = [(start, np.hstack([block[:, :1], block[:, len(IBM_FORCE_COLUMNS):width]]))
-             for start, block in pieces if block.shape[1] >= width]
-    rows = join_continued(timed)
-    if rows is None:
-        raise FoamError(f"{folder}: no forces file with the timing columns "
-                        f"{', '.join(IBM_TIMING_COLUMNS)} (an option built before them?)")
-    return rows
+    return _later_columns(case_dir, name, len(IBM_FORCE_COLUMNS), IBM_TIMING_COLUMNS,
+                          "timing")
 
 
 def read_ibm_base_drag(case_dir: Path, name: str = "ibm") -> np.ndarray:
     """Rows (time, base_Fx, base_Fy, base_Fz) of the option's record, joined like the forces,
     from the files that have :data:`IBM_BASE_COLUMNS`. FoamError if no file has them."""
-    folder, pieces = _ibm_records(case_dir, name)
-    start = len(IBM_FORCE_COLUMNS) + len(IBM_TIMING_COLUMNS)
-    width = start + len(IBM_BASE_COLUMNS)
-    rows = join_continued([(t0, np.hstack([block[:, :1], block[:, start:width]]))
-                           for t0, block in pieces if block.shape[1] >= width])
-    if rows is None:
-        raise FoamError(f"{folder}: no forces file with the base drag columns "
-                        f"{', '.join(IBM_BASE_COLUMNS)} (an option built before them?)")
-    return rows
+    return _later_columns(case_dir, name, len(IBM_FORCE_COLUMNS) + len(IBM_TIMING_COLUMNS),
+                          IBM_BASE_COLUMNS, "base drag")
 
 
 _LOG_LINE = re.compile(rb"^Time = (\S+)\s*$|pressure gradient = ([-+0-9.eE]+)", re.MULTILINE)

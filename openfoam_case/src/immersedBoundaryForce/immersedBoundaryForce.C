@@ -236,8 +236,8 @@ Foam::vector Foam::fv::immersedBoundaryForce::baseDrag(const volVectorField& U) 
             const vectorField shear(-nu*Up.snGrad());  // of the fluid on the wall
             drag += sum((shear - n*(n & shear))*Up.patch().magSf());
         }
+        reduce(drag, sumOp<vector>());  // every rank has the same baseWalls
     }
-    reduce(drag, sumOp<vector>());
     return drag;
 }
 
