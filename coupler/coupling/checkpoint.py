@@ -40,9 +40,15 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.foam.times import time_directories, time_directory, time_slack
+from coupler.foam.times import (
+    FOAM_END_DIVIDER,
+    fluid_time_is_whole,
+    time_directories,
+    time_directory,
+    time_slack,
+)
 
-__all__ = ["CHECKPOINT_FIELDS", "CouplerState", "WriteFailure", "disk_trouble",
+__all__ = ["CHECKPOINT_FIELDS", "FOAM_END_DIVIDER", "CouplerState", "WriteFailure", "disk_trouble",
            "fluid_time_is_whole", "latest_checkpoint", "main", "restore_checkpoint",
            "set_later_times_aside", "solid_checkpoint", "write_checkpoint",
            "write_failure_advice"]
@@ -204,35 +210,6 @@ def checkpoint_info(case: Path, window: int) -> dict:
     return json.loads((checkpoint_folder(case) / f"coupler_{window}.json").read_text())
 
 
-#: The line OpenFOAM closes every file it writes with (ASCII and binary formats alike).
-FOAM_END_DIVIDER = b"// " + b"*" * 73 + b" //"
-
-
-def fluid_time_is_whole(folder: Path) -> bool:
-    """Whether every file OpenFOAM wrote into a time folder ends with its closing divider.
-
-    A fluid that meets a full disk stops inside the file it is writing ("FOAM FATAL IO ERROR:
-    error in IOstream") and exits, leaving that file cut short and the later ones unwritten.
-    Compressed files (``.gz``) are taken whole when they are not empty.
-    """
-    for path in folder.rglob("*"):
-        if not path.is_file():
-            continue
-        try:
-            size = path.stat().st_size
-            if path.suffix == ".gz":
-                if size == 0:
-                    return False
-                continue
-            with open(path, "rb") as f:
-                f.seek(max(0, size - 2 * len(FOAM_END_DIVIDER)))
-                if FOAM_END_DIVIDER not in f.read():
-                    return False
-        except OSError:
-            return False
-    return True
-
-
 def latest_checkpoint(case: Path) -> int | None:
     """The newest window with a complete checkpoint (coupler, solid and a whole fluid time)."""
     case = Path(case)
@@ -264,27 +241,29 @@ def _later_checkpoint_files(case: Path, window: int) -> list[Path]:
 def set_later_times_aside(case: Path, window: int) -> None:
     """Take the fluid back to the checkpoint of ``window``.
 
-    Time folders written after it, and the files of later (incomplete) checkpoints, move to
-    ``after_checkpoint/<date-time>/`` (kept, never deleted: a later checkpoint's leftovers must
-    not pair with the files the continued run writes); processor folders are removed (the fluid
-    decomposes the checkpoint's time again).
+    Time folders written after it, in the case and in its ``processor*`` folders, and the files
+    of later (incomplete) checkpoints, move to ``after_checkpoint/<date-time>/`` (kept, never
+    deleted: a later checkpoint's leftovers must not pair with the files the continued run
+    writes). The processor folders themselves stay: their checkpoint time is the one a
+    parallel fluid on as many ranks continues from exactly (:func:`coupler.foam.run.decompose`).
     """
     keep = time_directory(case, checkpoint_info(case, window)["fluid_time"])
     assert keep is not None
-    later = [d for t, d in time_directories(case)
-             if t > float(keep.name) + time_slack(float(keep.name))]
+    last = float(keep.name) + time_slack(float(keep.name))
+    later = [(d, Path(d.name)) for t, d in time_directories(case) if t > last]
+    for proc in sorted(case.glob("processor*")):
+        later += [(d, Path(proc.name) / d.name) for t, d in time_directories(proc) if t > last]
     stale = _later_checkpoint_files(case, window)
     if later or stale:
         aside = case / "after_checkpoint" / time.strftime("%Y%m%d-%H%M%S")
         aside.mkdir(parents=True, exist_ok=True)
-        for d in later:
-            shutil.move(str(d), aside / d.name)
+        for d, name in later:
+            (aside / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.move(str(d), aside / name)
         if stale:
             (aside / "checkpoints").mkdir(exist_ok=True)
             for path in stale:
                 shutil.move(str(path), aside / "checkpoints" / path.name)
-    for d in case.glob("processor*"):
-        shutil.rmtree(d)
 
 
 def disk_trouble(folder: Path) -> str | None:

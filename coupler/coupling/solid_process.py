@@ -3,8 +3,10 @@
 Run as its own process (``erosim-solid-server CASE`` or ``python -m coupler.coupling.solid_process CASE``),
 as a cluster job script would. It builds the plate of the case's scene, connects to the
 coupler (socket ``exchange/solid.sock`` or frame files in ``exchange/solid/``), and serves:
-LOADS -> advance the window under those loads, answer STATE; SAVE -> write a checkpoint, answer
-SAVE; STOP -> answer BYE and exit. An unstable solid answers ERROR with the reason and exits 1.
+LOADS -> advance the window under those loads, answer STATE (a LOADS of duration 0 is a query:
+the solid takes neither its loads nor its added density, so that the coupler's first look at a
+restarted solid leaves it as its checkpoint kept it, bit for bit); SAVE -> write a checkpoint,
+answer SAVE; STOP -> answer BYE and exit. An unstable solid answers ERROR with the reason and exits 1.
 Everything is SI.
 
 What the coupler sends is checked before the solid touches it; anything wrong is answered with
@@ -226,10 +228,12 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
             if problem is not None:
                 channel.fail(problem)
             try:
-                if loads.added_density is not None:
-                    solid.set_added_density(loads.added_density)
-                solid.set_loads(loads.loads)
-                substeps = solid.advance(loads.duration)
+                substeps = 0
+                if loads.duration > 0:  # duration 0: the state as it is (see the module)
+                    if loads.added_density is not None:
+                        solid.set_added_density(loads.added_density)
+                    solid.set_loads(loads.loads)
+                    substeps = solid.advance(loads.duration)
             except (InstabilityError, ValueError) as exc:
                 channel.fail(str(exc))  # the channel says "solid: " before it
             channel.send(Kind.STATE, _state(solid, substeps, broken.since_last()).parts())

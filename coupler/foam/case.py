@@ -60,7 +60,8 @@ CASE_INFO = "erosim_case.json"
 #: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
 OWNED_ENTRIES: dict[str, list[str]] = {
     "system/controlDict": ["endTime", "deltaT", "writeControl", "writeInterval", "purgeWrite",
-                           "maxCo", "maxDeltaT", "libs", "functions.wallShearStress"],
+                           "writePrecision", "timePrecision", "maxCo", "maxDeltaT", "libs",
+                           "functions.wallShearStress"],
     "system/blockMeshDict": ["vertices", "blocks"],
     "system/fvSolution": ["solvers.p", "solvers.pFinal.tolerance", "solvers.U.tolerance",
                           "PIMPLE.nOuterCorrectors", "PIMPLE.nCorrectors"],
@@ -78,6 +79,14 @@ WALL_SHEAR_STRESS = {"type": "wallShearStress", "libs": ['"libfieldFunctionObjec
                      "patches": ["bottomWall", "topWall"], "executeControl": "writeTime",
                      "writeControl": "writeTime", "log": "no"}
 IBM_LIBRARY = "libimmersedBoundaryForce.so"
+#: ``writePrecision`` and ``timePrecision`` of a coupled case, whose written times are its
+#: checkpoints: 17 significant digits read back to the same double (IEEE 754 binary64,
+#: max_digits10), so a restart reads the fields, the time step in ``uniform/time``, the driving
+#: pressure gradient in ``uniform/momentumSourceProperties`` and the time itself (OpenFOAM
+#: takes it from the folder's name, not from ``uniform/time``) as the run held them. Binary
+#: fields would not do: ``uniform/time`` is ASCII at this precision whatever writeFormat says.
+#: Other cases keep the template's 10 and 12 digits (their written times are for statistics).
+CHECKPOINT_PRECISION = 17
 _DELETE = object()  # an owned entry that must not be there
 
 
@@ -306,9 +315,11 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
                      "ibm": _DELETE}
         libs = []
     c = scene["coupling"]
-    if c["enabled"]:  # the fluid writes at the window ends of the coupler's checkpoints
+    if c["enabled"]:  # the fluid writes at the window ends of the coupler's checkpoints,
+        # every number with the digits that read back to the same double
         write = {"writeControl": "timeStep",
-                 "writeInterval": c["window_steps"] * c["checkpoint_every"]}
+                 "writeInterval": c["window_steps"] * c["checkpoint_every"],
+                 "writePrecision": CHECKPOINT_PRECISION, "timePrecision": CHECKPOINT_PRECISION}
     else:
         write = {"writeControl": "adjustableRunTime", "writeInterval": t["write_interval"]}
     big = 10 * max(lx, ly, lz)

@@ -26,7 +26,13 @@ from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from coupler.foam.errors import FoamError
 from coupler.foam.records import keep_earlier_log
-from coupler.foam.times import latest_time, time_slack
+from coupler.foam.times import (
+    fluid_time_is_whole,
+    latest_time,
+    same_time,
+    time_directories,
+    time_slack,
+)
 
 __all__ = [
     "FoamError",
@@ -261,7 +267,7 @@ def prepare_fluid(case_dir: Path, nranks: int = 1) -> None:
     prepare_mesh(case_dir)
     if nranks > 1:
         check_subdomains(case_dir, nranks)
-        decompose(case_dir)
+        decompose(case_dir, nranks)
     keep_earlier_log(case_dir)
 
 
@@ -271,11 +277,43 @@ def finish_fluid(case_dir: Path) -> None:
     reconstruct_new_times(Path(case_dir))
 
 
-def decompose(case_dir: Path) -> None:
-    """decomposePar of the latest time, replacing any earlier decomposition."""
+def decompose(case_dir: Path, nranks: int | None = None) -> None:
+    """decomposePar of the latest time, replacing any earlier decomposition, unless the case
+    continues from a decomposition that already holds it (:func:`holds_latest_time`).
+
+    A parallel fluid continued from its own processor folders is the same run bit for bit: the
+    neighbour values it kept on the processor boundaries are in its files. A new decomposition
+    rebuilds them from the reconstructed cells, which the fluid saw one step earlier (before
+    the mean-flow correction of its last step); such a continuation is a different run, and
+    says so.
+    """
+    if nranks is not None and holds_latest_time(case_dir, nranks):
+        return
+    if nranks is not None and latest_time(case_dir) > 0:
+        print(f"[erosim] {case_dir}: decomposing t = {latest_time(case_dir):.12g} anew for "
+              f"{nranks} ranks: the fluid does not continue bit for bit (the processor "
+              "boundaries' neighbour values are rebuilt)", file=sys.stderr)
     for proc_dir in case_dir.glob("processor*"):
         shutil.rmtree(proc_dir)
     run_application("decomposePar", case_dir, ["-force", "-latestTime"], stream=None)
+
+
+def holds_latest_time(case_dir: Path, nranks: int) -> bool:
+    """Whether the case continues from a written time (> 0) that ``processor0`` ..
+    ``processor<nranks-1>`` (and no other) hold whole, with no later time: the files the
+    parallel fluid wrote itself (or decomposed for it before)."""
+    case_dir = Path(case_dir)
+    latest = latest_time(case_dir)
+    folders = sorted(case_dir.glob("processor*"))
+    if latest <= 0 or len(folders) != nranks:
+        return False
+    for rank in range(nranks):
+        times = time_directories(case_dir / f"processor{rank}") \
+            if (case_dir / f"processor{rank}").is_dir() else []
+        if not times or not same_time(times[-1][0], latest) or \
+                not fluid_time_is_whole(times[-1][1]):
+            return False
+    return True
 
 
 def check_subdomains(case_dir: Path, nranks: int) -> None:

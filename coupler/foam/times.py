@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-__all__ = ["TIME_TOLERANCE", "is_time_name", "latest_time", "same_time", "time_directories",
+__all__ = ["FOAM_END_DIVIDER", "TIME_TOLERANCE", "fluid_time_is_whole", "is_time_name", "latest_time", "same_time", "time_directories",
            "time_directory", "time_slack"]
 
 TIME_TOLERANCE = 1e-9
@@ -63,3 +63,32 @@ def latest_time(case_dir: str | Path) -> float:
     """The latest written time of a case root (0 when there is none)."""
     times = time_directories(case_dir)
     return times[-1][0] if times else 0.0
+
+
+#: The line OpenFOAM closes every file it writes with (ASCII and binary formats alike).
+FOAM_END_DIVIDER = b"// " + b"*" * 73 + b" //"
+
+
+def fluid_time_is_whole(folder: Path) -> bool:
+    """Whether every file OpenFOAM wrote into a time folder ends with its closing divider.
+
+    A fluid that meets a full disk stops inside the file it is writing ("FOAM FATAL IO ERROR:
+    error in IOstream") and exits, leaving that file cut short and the later ones unwritten.
+    Compressed files (``.gz``) are taken whole when they are not empty.
+    """
+    for path in folder.rglob("*"):
+        if not path.is_file():
+            continue
+        try:
+            size = path.stat().st_size
+            if path.suffix == ".gz":
+                if size == 0:
+                    return False
+                continue
+            with open(path, "rb") as f:
+                f.seek(max(0, size - 2 * len(FOAM_END_DIVIDER)))
+                if FOAM_END_DIVIDER not in f.read():
+                    return False
+        except OSError:
+            return False
+    return True
