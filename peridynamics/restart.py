@@ -22,7 +22,7 @@ from .body import Body
 from .material import PMBMaterial
 
 __all__ = ["RESTART_ARRAYS", "RESTART_FORMAT", "RESTART_OPTIONS", "RESTART_SCALARS",
-           "RESTART_VERSION", "read_state", "write_state"]
+           "RESTART_VERSION", "read_state", "state_file_problem", "write_state"]
 
 #: restart files: their format name and version
 RESTART_FORMAT, RESTART_VERSION = "erosim-peridynamics-state", 1
@@ -97,3 +97,40 @@ def read_state(cls: type, path: str | os.PathLike) -> Any:
         solid._new_breaks = 0
         solid._anchors_move = bool(np.any(solid.prescribed_velocity != 0.0))
     return solid
+
+
+def state_file_problem(path: str | os.PathLike) -> str | None:
+    """What keeps ``path`` from restarting a solid, in a few words, or None when it is whole.
+
+    Reads the file through: its format, every attribute and dataset ``write_state`` writes,
+    each dataset's length against the body's particle count (and the bond states' against
+    their bond count). A file cut short or zeroed does not open or fails a read (HDF5's
+    checks, the gzip filter's); a missing dataset is named.
+    """
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != RESTART_FORMAT:
+                return "not a peridynamics state file"
+            missing = [k for k in ("format_version", "material", "options", "bond_checksum",
+                                   *RESTART_SCALARS) if k not in f.attrs]
+            if missing:
+                return f"no attribute {missing[0]}"
+            for name in ("body/lattice_index", "body/anchored", "body/volume",
+                         *(f"state/{k}" for k in (*RESTART_ARRAYS, "bond_state"))):
+                if name not in f:
+                    return f"no dataset {name}"
+            n = f["body/lattice_index"].shape[0]
+            for name in ("body/anchored", "body/volume", *(f"state/{k}" for k in RESTART_ARRAYS)):
+                data = f[name][...]
+                if data.shape[:1] != (n,):
+                    return f"dataset {name} holds {data.shape[:1]} rows for {n} particles"
+            bonds = f["state/bond_state"]
+            packed = (int(bonds.attrs["n_bonds"]) + 7) // 8
+            if bonds[...].shape != (packed,):
+                return f"dataset state/bond_state holds {bonds.shape} bytes, expected {packed}"
+            json.loads(f.attrs["material"])
+            json.loads(f.attrs["options"])
+    except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
+        return f"unreadable ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
+    return None
+

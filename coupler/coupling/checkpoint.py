@@ -11,10 +11,17 @@ Each file appears whole (written aside, flushed to disk, then renamed) and the J
 the window's JSON of an earlier attempt is removed before anything else is written. So a
 coupler killed while it writes, or a write that fails (a full or read-only disk), leaves no
 checkpoint that looks complete and is not; a failed write removes what it left aside and raises
-:class:`WriteFailure`. A checkpoint is complete when its JSON reads, its solid file exists, and
-the fluid's time folder of its ``fluid_time`` exists with every file in it whole (OpenFOAM ends
-each file with its closing divider line; a fluid that meets a full disk leaves the file it was
-writing cut short and exits): :func:`latest_checkpoint` takes the newest such window.
+:class:`WriteFailure`. A checkpoint is complete when every file of it reads through: its JSON
+and arrays, its solid file, and the fluid's time folder of its ``fluid_time`` in the case and in
+the processor folders that hold it, with the fields a restart reads (OpenFOAM ends each file
+with its closing divider line; a fluid that meets a full disk leaves the file it was writing cut
+short and exits; :mod:`coupler.coupling.checkpoint_integrity`). :func:`latest_checkpoint` takes
+the newest such window and names each newer one it passes over.
+
+What a restart restores, and how exactly (docs/running.md, "Restart"): the fluid's fields with
+their old time level, its time, time step and driving pressure gradient at 17 digits (bit for
+bit; a parallel fluid from its own processor folders, on as many ranks); the solid's whole state
+(bit for bit); the coupler's state (:class:`CouplerState`) and its instability checks' memory.
 
 A write that fails stops the run with one message (:func:`write_failure_advice`): what could
 not be written and why, the latest complete checkpoint, and what to do (free space, or copy the
@@ -40,6 +47,12 @@ from pathlib import Path
 
 import numpy as np
 
+from coupler.coupling.checkpoint_integrity import (
+    coupler_files_problem,
+    fluid_fields_needed,
+    fluid_time_problem,
+    solid_file_problem,
+)
 from coupler.foam.times import (
     FOAM_END_DIVIDER,
     fluid_time_is_whole,
@@ -48,7 +61,8 @@ from coupler.foam.times import (
     time_slack,
 )
 
-__all__ = ["CHECKPOINT_FIELDS", "FOAM_END_DIVIDER", "CouplerState", "WriteFailure", "disk_trouble",
+__all__ = ["CHECKPOINT_FIELDS", "FOAM_END_DIVIDER", "CouplerState", "WriteFailure",
+           "checkpoint_problem", "disk_trouble",
            "fluid_time_is_whole", "latest_checkpoint", "main", "restore_checkpoint",
            "set_later_times_aside", "solid_checkpoint", "write_checkpoint",
            "write_failure_advice"]
@@ -99,6 +113,9 @@ class CouplerState:
     """Window-mean velocity of the particles over the last solid window [m/s]."""
     relaxed: np.ndarray | None = None
     """The loads last given to the solid [N/m^3] (the load relaxation's previous loads)."""
+    checks: dict[str, np.ndarray] | None = None
+    """What the instability checks remember (:meth:`~coupler.coupling.checks.WindowChecks.memory`):
+    the last time step, the warning given, the growth watch's windows."""
 
     @classmethod
     def at_start(cls, n_particles: int) -> CouplerState:
@@ -127,7 +144,10 @@ CHECKPOINT_FIELDS = {
 }
 """The :class:`CouplerState` fields a checkpoint keeps, and their names in ``coupler_<w>.npz``
 (None is not written; ``window`` is the file's own number; ``seen_before`` is set from ``seen``
-before it is read)."""
+before it is read; ``checks`` is written as one array per entry, named ``checks_<entry>``)."""
+
+CHECKS_PREFIX = "checks_"
+"""The prefix of the instability checks' arrays in ``coupler_<w>.npz``."""
 
 
 def checkpoint_folder(case: Path) -> Path:
@@ -182,6 +202,7 @@ def write_checkpoint(case: Path, state: CouplerState, fluid_time: float, eroded:
     save_solid(solid_checkpoint(case, state.window))
     arrays = {key: getattr(state, name) for name, key in CHECKPOINT_FIELDS.items()
               if getattr(state, name) is not None}
+    arrays.update({CHECKS_PREFIX + k: v for k, v in (state.checks or {}).items()})
     if arrays:
         _write_whole(ck / f"coupler_{state.window}.npz",
                      ck / f"coupler_{state.window}.partial.npz",
@@ -202,6 +223,9 @@ def restore_checkpoint(case: Path, window: int, n_particles: int) -> CouplerStat
                 if key in data:
                     value = data[key]
                     setattr(state, name, value.item() if value.ndim == 0 else value)
+            checks = {k[len(CHECKS_PREFIX):]: data[k] for k in data.files
+                      if k.startswith(CHECKS_PREFIX)}
+            state.checks = checks or None
     return state
 
 
@@ -210,21 +234,45 @@ def checkpoint_info(case: Path, window: int) -> dict:
     return json.loads((checkpoint_folder(case) / f"coupler_{window}.json").read_text())
 
 
-def latest_checkpoint(case: Path) -> int | None:
-    """The newest window with a complete checkpoint (coupler, solid and a whole fluid time)."""
+def checkpoint_problem(case: Path, window: int) -> str | None:
+    """What keeps the checkpoint of ``window`` from restarting the run, naming the file, or
+    None when every file of it is whole (:mod:`coupler.coupling.checkpoint_integrity`)."""
     case = Path(case)
-    best = None
+    ck = checkpoint_folder(case)
+    info, solid = ck / f"coupler_{window}.json", solid_checkpoint(case, window)
+    problem = coupler_files_problem(info, ck / f"coupler_{window}.npz", window, solid) or \
+        solid_file_problem(solid)
+    if problem is not None:
+        return problem
+    fluid_time = float(checkpoint_info(case, window)["fluid_time"])
+    fluid = time_directory(case, fluid_time)
+    if fluid is None:
+        return f"no fluid time folder of t = {fluid_time:.17g} in {case}"
+    needed = fluid_fields_needed(case)
+    for folder in [fluid, *(d for proc in sorted(case.glob("processor*"))
+                            if (d := time_directory(proc, fluid_time)) is not None)]:
+        problem = fluid_time_problem(folder, needed)
+        if problem is not None:
+            return problem
+    return None
+
+
+def latest_checkpoint(case: Path, say: Callable[[str], None] | None = None) -> int | None:
+    """The newest window whose checkpoint is whole in all three processes' files
+    (:func:`checkpoint_problem`); ``say`` hears a line for each newer one passed over."""
+    case = Path(case)
+    windows = []
     for path in checkpoint_folder(case).glob("coupler_*.json"):
-        try:
-            w = int(path.stem.split("_")[1])
-            info = json.loads(path.read_text())
-            fluid = time_directory(case, float(info["fluid_time"]))
-        except (OSError, ValueError, KeyError, TypeError, IndexError):
-            continue  # not a complete checkpoint (json.JSONDecodeError is a ValueError)
-        if solid_checkpoint(case, w).exists() and fluid is not None and \
-                (best is None or w > best) and fluid_time_is_whole(fluid):
-            best = w
-    return best
+        number = path.stem.split("_", 1)[1]
+        if number.isdigit():
+            windows.append(int(number))
+    for w in sorted(windows, reverse=True):
+        problem = checkpoint_problem(case, w)
+        if problem is None:
+            return w
+        if say is not None:
+            say(f"the checkpoint of window {w} is damaged ({problem}); trying the one before")
+    return None
 
 
 def _later_checkpoint_files(case: Path, window: int) -> list[Path]:
@@ -333,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
         description="The solid checkpoint file of a coupled case's latest complete checkpoint.")
     parser.add_argument("case", help="the coupled case folder")
     case = Path(parser.parse_args(argv).case)
-    window = latest_checkpoint(case)
+    window = latest_checkpoint(case, say=lambda line: print(f"[erosim] {line}", file=sys.stderr))
     if window is None:
         print(f"{case}: no complete checkpoint (coupler, solid and fluid) in "
               f"{checkpoint_folder(case)}", file=sys.stderr)

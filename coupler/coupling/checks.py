@@ -196,8 +196,9 @@ class GrowthWatch:
     plate at rest once a period) does not read as growth. The residual alone does not stop a
     run: it rises as the surface tears and particles detach (on the reduced erosion scene from
     1e-3 to 6e-2 U0 over the first 34 detachments, while the undamaged kinetic energy fell), and
-    its median ignores the single window in which it jumps at a detachment. The watch starts
-    again after a restart (its memory is not checkpointed).
+    its median ignores the single window in which it jumps at a detachment. A checkpoint keeps
+    its memory (:meth:`memory`, :meth:`restore`): a restarted run watches as the uninterrupted
+    one did.
 
     Parameters
     ----------
@@ -274,6 +275,26 @@ class GrowthWatch:
         return (f"{what}; [coupling] growth_factor = {self.factor:g}, growth_windows = "
                 f"{self.windows})")
 
+    def memory(self) -> dict[str, np.ndarray]:
+        """What the watch remembers, as arrays (a checkpoint keeps them)."""
+        out = {"seen": np.array(self.seen), "energy": np.array(self.energy, float),
+               "energy_peak": np.array(self.energy_peak, float),
+               "residual": np.array(self.residual, float)}
+        out.update({f"median_peak_{m}": np.array(peaks, float)
+                    for m, peaks in self.median_peak.items()})
+        return out
+
+    def restore(self, memory: Mapping[str, np.ndarray]) -> None:
+        """Take up what :meth:`memory` gave (of a watch with the same settings)."""
+        self.seen = int(memory["seen"])
+        for name in ("energy", "energy_peak", "residual"):
+            kept: deque[float] = getattr(self, name)
+            kept.clear()
+            kept.extend(np.asarray(memory[name], float).tolist())
+        for m, peaks in self.median_peak.items():
+            peaks.clear()
+            peaks.extend(np.asarray(memory.get(f"median_peak_{m}", []), float).tolist())
+
 
 class WindowChecks:
     """The checks after every window, and what they remember (the fluid's last time step).
@@ -301,6 +322,21 @@ class WindowChecks:
         coupling = coupling or {}
         self.growth = GrowthWatch(coupling.get("growth_factor", GROWTH_FACTOR),
                                   coupling.get("growth_windows", GROWTH_WINDOWS))
+
+    def memory(self) -> dict[str, np.ndarray]:
+        """What the checks remember (the last time step, the warning given, the growth watch),
+        as arrays for a checkpoint."""
+        return {"last_dt": np.array(np.nan if self.last_dt is None else self.last_dt),
+                "phase_checked": np.array(self.phase_checked),
+                **{f"growth_{k}": v for k, v in self.growth.memory().items()}}
+
+    def restore(self, memory: Mapping[str, np.ndarray]) -> None:
+        """Take up what :meth:`memory` gave: a restart checks as the uninterrupted run did."""
+        last_dt = float(memory["last_dt"])
+        self.last_dt = None if math.isnan(last_dt) else last_dt
+        self.phase_checked = bool(memory["phase_checked"])
+        self.growth.restore({k[len("growth_"):]: v for k, v in memory.items()
+                             if k.startswith("growth_")})
 
     def __call__(self, window: int, forces: Forces, state: State, previous: State,
                  coupled: bool) -> None:

@@ -108,7 +108,7 @@ class CoupledRun:
         self.scheme = scheme_named(self.settings["scheme"])
         if restart:  # a parallel fluid that died wrote its checkpoints into processor*/ only
             finish_fluid(self.case)
-        self.restart_window = latest_checkpoint(self.case) if restart else None
+        self.restart_window = latest_checkpoint(self.case, self._say) if restart else None
         if restart and self.restart_window is None:
             raise FileNotFoundError(f"{self.case}: no complete checkpoint to restart from")
         self.coupling: Coupling | None = None
@@ -129,6 +129,8 @@ class CoupledRun:
         if w is not None:
             set_later_times_aside(self.case, w)
             memory = restore_checkpoint(self.case, w, n)
+            if memory.checks is not None:
+                self.checks.restore(memory.checks)
             self._say(f"restarting from the checkpoint of window {w} (t = "
                       f"{checkpoint_info(self.case, w)['fluid_time']:.6g} T0)")
         if not self.launch:  # a job script prepares the fluid once this is said
@@ -196,6 +198,7 @@ class CoupledRun:
         """
         c = self.coupling
         assert c is not None and c.state is not None
+        c.memory.checks = self.checks.memory()
         write_checkpoint(self.case, c.memory, fluid_time, int(c.state.eroded.sum()),
                          c.solid.save)
 
