@@ -8,8 +8,8 @@ through, so that a file cut short, zeroed or missing a part is found here and no
 that dies on it:
 
 - the JSON parses, holds its keys and names its own window;
-- every array of the npz reads (the zip's CRC-32 check), and the per-particle ones have the
-  solid file's particle count;
+- the npz holds ``seen`` (every checkpoint's), every array of it reads (the zip's CRC-32
+  check), and the per-particle ones have the solid file's particle count;
 - the solid file passes :func:`peridynamics.restart.state_file_problem`;
 - every file of the fluid's time folder ends with OpenFOAM's closing divider, and the fields a
   restart reads are there (``U``, ``p``, ``phi``, ``uniform/time``, and ``U_0``, ``phi_0`` for a
@@ -62,7 +62,7 @@ def fluid_time_problem(folder: Path, needed: Iterable[str]) -> str | None:
     folder = Path(folder)
     for name in needed:
         if not (folder / name).is_file() and not (folder / f"{name}.gz").is_file():
-            return f"{folder}: no {name}"
+            return f"{folder / name}: missing"
     for path in sorted(folder.rglob("*")):
         if not path.is_file():
             continue
@@ -112,11 +112,13 @@ def coupler_files_problem(info: Path, arrays: Path, window: int, solid: Path) ->
         float(record["fluid_time"])
     except (OSError, ValueError, TypeError) as exc:
         return f"{info}: unreadable ({exc})"
-    if not Path(arrays).exists():
-        return None  # a checkpoint before any state (nothing seen, nothing pending) has none
+    if not Path(arrays).is_file():
+        return f"{arrays}: missing"
     n = _particle_count(solid)
     try:
         with np.load(arrays) as data:
+            if "seen" not in data.files:  # every checkpoint has it (zeros at the start)
+                return f"{arrays}: no array seen"
             for key in data.files:
                 value = data[key]  # reads the member through: zip checks its CRC-32
                 if key in PER_PARTICLE and n is not None and value.shape[:1] != (n,):
