@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import io
 import shutil
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -77,6 +79,8 @@ DAMAGE = {
     "coupler arrays zeroed": (lambda c: c / "checkpoints" / "coupler_10.npz", _zero),
     "coupler arrays missing one": (lambda c: c / "checkpoints" / "coupler_10.npz", _drop_array),
     "coupler record cut short": (lambda c: c / "checkpoints" / "coupler_10.json", _cut),
+    "coupler record empty": (lambda c: c / "checkpoints" / "coupler_10.json",
+                             lambda path: path.write_bytes(b"")),
     "fluid field cut short": (lambda c: _fluid(c) / "U", _cut),
     "fluid field zeroed": (lambda c: _fluid(c) / "phi", _zero),
     "fluid old time level missing": (lambda c: _fluid(c) / "U_0", Path.unlink),
@@ -114,3 +118,28 @@ def test_a_restart_past_a_cut_solid_file_continues_from_the_intact_checkpoint(fi
     assert summary.windows == 2
     with h5py.File(copy / "history.h5") as h:
         assert h["windows/index"][:].tolist() == list(range(7))
+
+
+def _ask_for_checkpoint(case: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "coupler.coupling.checkpoint", str(case)],
+                          capture_output=True, text=True, check=False)
+
+
+def test_a_job_script_asks_for_the_solid_file_of_the_latest_intact_checkpoint(finished,
+                                                                              tmp_path):
+    # workflows/run_coupled.sh starts the solid itself from the file this names
+    empty = tmp_path / "empty"
+    (empty / "checkpoints").mkdir(parents=True)
+    answer = _ask_for_checkpoint(empty)
+    assert answer.returncode == 1 and not answer.stdout
+    assert "no complete checkpoint" in answer.stderr
+    copy = tmp_path / "copy"
+    shutil.copytree(finished, copy)
+    answer = _ask_for_checkpoint(copy)
+    assert answer.returncode == 0 and not answer.stderr, answer.stderr
+    assert Path(answer.stdout.strip()) == (copy / "checkpoints" / "solid_10.h5").resolve()
+    _cut(copy / "checkpoints" / "coupler_10.json")
+    answer = _ask_for_checkpoint(copy)
+    assert answer.returncode == 0, answer.stderr
+    assert Path(answer.stdout.strip()) == (copy / "checkpoints" / "solid_5.h5").resolve()
+    assert "window 10 is damaged" in answer.stderr and "coupler_10.json" in answer.stderr

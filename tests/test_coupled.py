@@ -3,7 +3,6 @@ the coupler, on the small laminar scene ``coupled_laminar_shear.toml`` (plane st
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -143,11 +142,12 @@ def test_restart_matches_an_uninterrupted_run(tmp_path):
         assert h2["windows/index"][:].tolist() == list(range(20))
         d1, d2 = h1["surface_displacement"][:], h2["surface_displacement"][:]
         f1, f2 = h1["windows/force"][:], h2["windows/force"][:]
-    # Windows before the checkpoint are the same records; after it the flow restarts from a
-    # written field (10 significant digits), so it agrees to solver tolerance (1e-6).
-    np.testing.assert_array_equal(d1[:10], d2[:10])
-    np.testing.assert_allclose(f2, f1, rtol=1e-6, atol=1e-9 * np.abs(f1).max())
-    np.testing.assert_allclose(d2, d1, rtol=1e-6, atol=1e-9 * np.abs(d1).max())
+    # The same run, bit for bit: before the checkpoint the same records, after it the fluid
+    # continues from fields, time and time step written with 17 digits and the solid from its
+    # whole state (docs/coupling.md, "What a restart preserves").
+    np.testing.assert_array_equal(d2, d1)
+    np.testing.assert_array_equal(f2, f1)
+    assert np.abs(d1[10:]).max() > 0
     assert list((resumed / "after_checkpoint").iterdir())  # later fluid times kept aside
 
 
@@ -314,42 +314,6 @@ def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path,
         apply_restart_changes(scene_from_dict(raw_scene(solid={"youngs_modulus": 60.0})),
                               case, 1)
     assert read_case_info(case)["scene"]["solid"]["youngs_modulus"] == 30.0
-
-
-def test_a_checkpoint_cut_short_is_not_taken_for_a_complete_one(tmp_path):
-    # A coupler killed while it writes window 10's checkpoint leaves an empty (or partial)
-    # JSON: restarts and whoever polls for checkpoints must take window 5, the last whole one.
-    ck = tmp_path / "checkpoints"
-    ck.mkdir()
-    for w, t in ((5, 0.5), (10, 1.0)):
-        (tmp_path / f"{t:g}").mkdir()
-        (ck / f"solid_{w}.h5").write_bytes(b"")
-    (ck / "coupler_5.json").write_text('{"window": 5, "fluid_time": 0.5, "eroded": 0}')
-    (ck / "coupler_10.json").write_text('{"window": 10, "fluid_ti')
-    assert latest_checkpoint(tmp_path) == 5
-    (ck / "coupler_10.json").write_text("")
-    assert latest_checkpoint(tmp_path) == 5
-
-
-def _ask_for_checkpoint(case: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "coupler.coupling.checkpoint", str(case)],
-                          capture_output=True, text=True, check=False)
-
-
-def test_a_job_script_asks_for_the_solid_file_of_the_latest_complete_checkpoint(tmp_path):
-    ck = tmp_path / "checkpoints"
-    ck.mkdir()
-    answer = _ask_for_checkpoint(tmp_path)
-    assert answer.returncode == 1 and not answer.stdout
-    assert "no complete checkpoint" in answer.stderr
-    for w, t in ((5, 0.5), (10, 1.0)):
-        (tmp_path / f"{t:g}").mkdir()
-        (ck / f"solid_{w}.h5").write_bytes(b"")
-        (ck / f"coupler_{w}.json").write_text(json.dumps({"window": w, "fluid_time": t}))
-    (ck / "coupler_10.json").write_text('{"window": 10, "fluid_ti')  # cut short
-    answer = _ask_for_checkpoint(tmp_path)
-    assert answer.returncode == 0, answer.stderr
-    assert Path(answer.stdout.strip()) == (ck / "solid_5.h5").resolve()
 
 
 def test_a_scheme_is_found_by_its_name_and_by_its_earlier_name():

@@ -141,8 +141,7 @@ def test_a_restarted_nonmatching_run_equals_the_uninterrupted_run(tmp_path):
         assert set(s1["state"]) == set(s2["state"])
         for name in s1["state"]:
             np.testing.assert_array_equal(s1["state"][name][:], s2["state"][name][:], name)
-    # before the checkpoint the same records, bit for bit; after it the flow restarts from a
-    # written field (10 significant digits): solver tolerance (1e-6), as the matching plate
-    np.testing.assert_array_equal(d1[:10], d2[:10])
-    np.testing.assert_allclose(f2, f1, rtol=1e-6, atol=1e-9 * np.abs(f1).max())
-    np.testing.assert_allclose(d2, d1, rtol=1e-6, atol=1e-9 * np.abs(d1).max())
+    # the same run, bit for bit, before the checkpoint and after it (as the matching plate)
+    np.testing.assert_array_equal(d2, d1)
+    np.testing.assert_array_equal(f2, f1)
+    assert np.abs(d1[10:]).max() > 0

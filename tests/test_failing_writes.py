@@ -39,6 +39,9 @@ from coupler.coupling.history import History
 from coupler.coupling.restart import apply_restart_changes
 from coupler.foam.case import write_case
 from coupler.scene import scene_from_dict
+from peridynamics.body import Body
+from peridynamics.material import PMBMaterial
+from peridynamics.solid import Solid
 
 SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
     "coupled_laminar_shear.toml"
@@ -178,15 +181,34 @@ def test_a_history_on_a_full_disk_refuses_the_window_and_keeps_the_whole_ones(tm
 
 
 def _fluid_time(case: Path, t: float, whole: bool = True) -> None:
+    """A fluid time folder with the files a restart reads (``p`` cut short unless ``whole``)."""
     folder = case / f"{t:g}"
-    folder.mkdir()
+    (folder / "uniform").mkdir(parents=True)
     text = b"FoamFile { }\ninternalField uniform 0;\n"
-    (folder / "U").write_bytes(text + b"\n\n" + FOAM_END_DIVIDER + b"\n")
+    for name in ("U", "phi", "uniform/time"):
+        (folder / name).write_bytes(text + b"\n\n" + FOAM_END_DIVIDER + b"\n")
     (folder / "p").write_bytes(text + (b"\n\n" + FOAM_END_DIVIDER + b"\n" if whole else b"(0 0"))
 
 
+_SOLID: list[bytes] = []
+
+
+def _save_solid(path: Path) -> None:
+    """A real solid checkpoint (a small periodic block of :data:`N_SOLID` particles)."""
+    if not _SOLID:
+        material = PMBMaterial(youngs_modulus=1e4, density=1e3, fracture_energy=1.0,
+                               spacing=0.01, horizon_ratio=2.0)
+        solid = Solid(Body.box((6, 6, 6), 0.01, periodic=(True, True, True)), material)
+        solid.save(path)
+        _SOLID.append(path.read_bytes())
+    path.write_bytes(_SOLID[0])
+
+
+N_SOLID = 216
+
+
 def _state(window: int) -> CouplerState:
-    state = CouplerState.at_start(1000)
+    state = CouplerState.at_start(N_SOLID)
     state.window = window
     return state
 
@@ -195,14 +217,14 @@ def test_a_checkpoint_whose_files_cannot_be_written_is_not_taken_for_complete(tm
     with small_disk(tmp_path / "case", "256k") as case:
         for t in (0.5, 1.0):
             _fluid_time(case, t)
-        write_checkpoint(case, _state(5), 0.5, 0, lambda p: p.write_bytes(b"solid"))
+        write_checkpoint(case, _state(5), 0.5, 0, _save_solid)
         assert latest_checkpoint(case) == 5
         # an earlier attempt's JSON of window 10 must not pair with this attempt's files
         (case / "checkpoints" / "coupler_10.json").write_text(
             '{"window": 10, "fluid_time": 1.0, "eroded": 0}')
 
         def solid_fills_the_disk(path: Path) -> None:
-            path.write_bytes(b"solid")
+            _save_solid(path)
             fill_disk(case, leave=0)
 
         with pytest.raises(WriteFailure, match="No space left on device") as failure:
@@ -219,7 +241,7 @@ def test_a_fluid_time_cut_short_is_not_a_complete_checkpoint(tmp_path):
     _fluid_time(tmp_path, 0.5)
     _fluid_time(tmp_path, 1.0, whole=False)
     for w, t in ((5, 0.5), (10, 1.0)):
-        write_checkpoint(tmp_path, _state(w), t, 0, lambda p: p.write_bytes(b"solid"))
+        write_checkpoint(tmp_path, _state(w), t, 0, _save_solid)
     assert latest_checkpoint(tmp_path) == 5
     assert solid_checkpoint(tmp_path, 10).exists()
 

@@ -8,8 +8,8 @@ after the restart (4..9, 6 windows, all coupled) must carry the uninterrupted ru
 times, loads, displacements and damage to the last bit, and both runs' checkpoints of window 8
 the same solid state and coupler state: a turbulent flow amplifies any difference at the
 restart (before erosim wrote its checkpoints with 17 digits the forces differed by 1e-10 after
-one window on 1 rank; a parallel fluid decomposed anew for the restart, by 2 % in F_x and 5x in
-F_z).
+one window on 1 rank; with the parallel fluid decomposed anew for the restart, by 0.5-1.5 % in
+F_x and 2.5-5x in F_z over the six windows after it).
 """
 
 from __future__ import annotations

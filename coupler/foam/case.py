@@ -79,13 +79,9 @@ WALL_SHEAR_STRESS = {"type": "wallShearStress", "libs": ['"libfieldFunctionObjec
                      "patches": ["bottomWall", "topWall"], "executeControl": "writeTime",
                      "writeControl": "writeTime", "log": "no"}
 IBM_LIBRARY = "libimmersedBoundaryForce.so"
-#: ``writePrecision`` and ``timePrecision`` of a coupled case, whose written times are its
-#: checkpoints: 17 significant digits read back to the same double (IEEE 754 binary64,
-#: max_digits10), so a restart reads the fields, the time step in ``uniform/time``, the driving
-#: pressure gradient in ``uniform/momentumSourceProperties`` and the time itself (OpenFOAM
-#: takes it from the folder's name, not from ``uniform/time``) as the run held them. Binary
-#: fields would not do: ``uniform/time`` is ASCII at this precision whatever writeFormat says.
-#: Other cases keep the template's 10 and 12 digits (their written times are for statistics).
+#: ``writePrecision``/``timePrecision`` of a coupled case (its written times are checkpoints):
+#: 17 digits read back to the same double, so a restart reads the fields, ``uniform/time``'s
+#: step, the pressure gradient and the time (from the folder's name) as the run held them.
 CHECKPOINT_PRECISION = 17
 _DELETE = object()  # an owned entry that must not be there
 
