@@ -84,6 +84,9 @@ def trial(case: Path, delay: float, ranks: int, reference: dict[str, np.ndarray]
     while not target.exists() and time.monotonic() < deadline and coupler.poll() is None:
         time.sleep(0.01)
     time.sleep(delay)
+    if coupler.poll() is not None:
+        return {"delay_s": delay, "outcome": "failed",
+                "error": f"the coupler ended (exit {coupler.returncode}) before its kill"}
     os.kill(coupler.pid, signal.SIGKILL)
     coupler.wait()
     subprocess.run(["pkill", "-9", "-f", str(case)], check=False)  # its solvers
