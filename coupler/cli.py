@@ -117,8 +117,12 @@ def _cmd_similar(args: argparse.Namespace) -> int:
         raw.setdefault("units", {}).update(velocity=units["velocity"])
         raw.setdefault("solid", {}).update(youngs_modulus=solid["youngs_modulus"],
                                            fracture_energy=solid["fracture_energy"],
-                                           damping=solid["damping"],
                                            background_damping=solid["background_damping"])
+        if s["damping_number"] is None:
+            raw["solid"]["damping"] = solid["damping"]
+        else:  # the damping stays stated as Phic, which the similar scene keeps
+            raw["solid"].pop("damping", None)
+            raw["solid"]["damping_number"] = s["damping_number"]
         raw.setdefault("scene", {})["name"] = f"{scene.name}-U0-{args.velocity:g}"
         Path(args.output).write_text(tomli_w.dumps(raw))
         print(f"[erosim] wrote {args.output}")

@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Scaling", "load_to_stress", "similar_material", "similarity_groups"]
+__all__ = ["Scaling", "damping_from_number", "load_to_stress", "similar_material",
+           "similarity_groups"]
 
 
 @dataclass(frozen=True)
@@ -177,6 +178,12 @@ def similarity_groups(reynolds: float, youngs_modulus: float, solid_density: flo
     if damping is not None:
         groups["Phic"] = damping * length / (solid_density * velocity)
     return groups
+
+
+def damping_from_number(damping_number: float, solid_density: float, velocity: float,
+                        length: float) -> float:
+    """c [kg/(m^3 s)] of the damping number Phic = c L0 / (rho_s U0): c = Phic rho_s U0 / L0."""
+    return damping_number * solid_density * velocity / length
 
 
 def similar_material(youngs_modulus: float, solid_density: float, fracture_energy: float,

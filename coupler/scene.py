@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from coupler.scaling import damping_from_number
 from peridynamics.scene import (
     NUMBER,
     SOLID_KEYS,
@@ -39,6 +40,10 @@ __all__ = ["SCHEMA", "Key", "Scene", "SceneError", "load_scene", "scene_from_dic
 
 def _positive(v: Any) -> bool:
     return v > 0
+
+
+def _non_negative(v: Any) -> bool:
+    return v >= 0
 
 
 def _positive_int(v: Any) -> bool:
@@ -146,7 +151,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "velocity": Key(_NUM, 0.5, "U0 [m/s]: the bulk velocity (thesis 0.5)", _positive, "> 0"),
         "fluid_density": Key(_NUM, 1000.0, "rho_f [kg/m^3] (thesis 1000)", _positive, "> 0"),
     },
-    "solid": SOLID_KEYS,  # shared with the standalone solid scenes (peridynamics.scene)
+    # shared with the standalone solid scenes (peridynamics.scene), and the one key that needs
+    # the scales of [units]
+    "solid": {**SOLID_KEYS, "damping_number": Key(
+        _NUM, None, "Phic = c L0 / (rho_s U0), the damping as the non-dimensional coefficient of "
+        "(4.15) (the thesis's c = 1000 read that way: docs/physics.md, 'Two readings of the "
+        "damping'); when set, c = Phic rho_s U0 / L0, and damping is not given beside it",
+        _non_negative, ">= 0")},
     "coupling": {
         "enabled": Key(bool, False, "two-way coupling with the peridynamic plate (needs [plate])"),
         "window_steps": Key(int, 10, "fluid steps per coupling window", _positive_int, ">= 1"),
@@ -309,12 +320,45 @@ def scene_from_dict(raw: dict[str, Any], source: Path | None = None,
 def _validated(raw: dict[str, Any], origins: dict, source: Path | None,
                label: Path | str | None, check_files: bool) -> Scene:
     values = validate_sections(raw, SCHEMA, origins, label)
+    try:
+        _damping_from_number(values, raw, origins, source)
+    except SceneError as exc:
+        raise SceneError(f"{label}: {exc}" if label else str(exc)) from None
     scene = Scene(values=values, source=source, raw=raw)
     try:
         _check_consistency(scene, check_files)
     except SceneError as exc:
         raise SceneError(f"{label}: {exc}" if label else str(exc)) from None
     return scene
+
+
+def _damping_from_number(values: dict[str, dict[str, Any]], raw: dict[str, Any],
+                         origins: dict, source: Path | None) -> None:
+    """``[solid] damping_number`` (Phic) sets ``damping`` (c in SI, :mod:`coupler.scaling`).
+
+    The scene's own file decides when a base gives the other one; both in one file are refused.
+    """
+    solid = values["solid"]
+    given = raw.get("solid", {}) if isinstance(raw.get("solid"), dict) else {}
+
+    def own(key: str) -> bool:  # stated by this scene itself, not by a base
+        return key in given and origins.get(("solid", key)) in (None, source)
+
+    u = values["units"]
+    if solid["damping_number"] is not None:
+        derived = damping_from_number(solid["damping_number"], solid["density"], u["velocity"],
+                                      u["length"])
+    if "damping" in given and "damping_number" in given and solid["damping_number"] is not None \
+            and not math.isclose(solid["damping"], derived, rel_tol=1e-12):
+        # (a scene read back from its case holds both, the one derived from the other)
+        if own("damping") == own("damping_number"):
+            raise SceneError(f"[solid] damping = {solid['damping']!r} and damping_number = "
+                             f"{solid['damping_number']!r} both given: state the damping one "
+                             "way (damping in kg/(m^3 s), or damping_number, Phic)")
+        if own("damping"):
+            solid["damping_number"] = None  # this scene states c; its base's Phic yields
+    if solid["damping_number"] is not None:
+        solid["damping"] = derived
 
 
 def _check_consistency(scene: Scene, check_files: bool = True) -> None:

@@ -47,4 +47,5 @@ def solid_from(body: Body, material: PMBMaterial, solid: Mapping[str, Any],
         damping=solid["damping"],
         background_damping=solid["background_damping"],
         bond_kernel=solid["bond_kernel"],
+        damping_scheme=solid["damping_scheme"],
     )

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from . import kernels as K
+
 if TYPE_CHECKING:  # pragma: no cover
     from .solid import Solid
 
-__all__ = ["INTEGRATORS", "RK3_GAMMA", "RK3_ZETA", "rk3_step", "verlet_step"]
+__all__ = ["INTEGRATORS", "RK3_GAMMA", "RK3_ZETA", "relax_damping", "rk3_step", "take_step",
+           "verlet_step"]
 
 RK3_GAMMA = (8.0 / 15.0, 5.0 / 12.0, 3.0 / 4.0)
 RK3_ZETA = (0.0, -17.0 / 60.0, -5.0 / 12.0)
@@ -42,3 +45,28 @@ def rk3_step(solid: Solid, dt: float) -> None:
 
 
 INTEGRATORS = {"verlet": verlet_step, "rk3": rk3_step}
+
+
+def relax_damping(solid: Solid, h: float) -> None:
+    """The damping alone over ``h`` (split damping): v - v_avg decays as exp(-c h / rho_i) with
+    the family means held (``kernels.relax_to_family_mean``), stable for any c; the kinetic
+    energy it takes is the damping's work. The stored acceleration holds no damping."""
+    b = solid.bonds
+    K.family_velocity_sum(solid.velocity, solid.volume, b.indptr, b.partner, b.bond,
+                          b.chunk_start, b.beta, solid._vsum)
+    K.relax_to_family_mean(solid.velocity, solid._vsum, solid.intact_volume, solid.free,
+                           solid.inertia, solid.volume, solid.damping, solid.background_damping,
+                           h, solid._ke)
+    solid.damping_work += float(solid._ke.sum())
+
+
+def take_step(solid: Solid, dt: float) -> None:
+    """One step of the solid's integrator; with ``damping_scheme = 'split'`` between two half
+    steps of the damping alone (Strang splitting: the integrator then sees no damping)."""
+    if solid.damping_scheme == "split":
+        relax_damping(solid, 0.5 * dt)
+        INTEGRATORS[solid.integrator](solid, dt)
+        relax_damping(solid, 0.5 * dt)
+    else:
+        INTEGRATORS[solid.integrator](solid, dt)
+

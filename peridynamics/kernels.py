@@ -10,6 +10,8 @@ s stretch, V particle volume, cb = c0 beta (tabulated by |n|^2).
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
@@ -162,6 +164,56 @@ def intact_family_volume(vol, indptr, partner, bond, chunk_start, beta, out):
                     acc += beta[n2] * vol[j]
                     out[j] += beta[n2] * vol[i]
                 out[i] += acc
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
+def family_velocity_sum(v, vol, indptr, partner, bond, chunk_start, beta, vsum):
+    """vsum_i = sum_j beta V_j v_j over the intact bonds: with the intact family volume, the
+    family's mean velocity v_avg,i of (4.7), the same sum the bond pass gives."""
+    n = v.shape[0]
+    for i in nb.prange(n):
+        for d in range(3):
+            vsum[i, d] = 0.0
+    nchunk = chunk_start.shape[0] - 1
+    for phase in range(2):
+        for h in nb.prange((nchunk - phase + 1) // 2):
+            c = phase + 2 * h
+            for i in range(chunk_start[c], chunk_start[c + 1]):
+                for k in range(indptr[i], indptr[i + 1]):
+                    if bond[k, 3] == 0:
+                        continue
+                    j = partner[k]
+                    n2 = bond[k, 0] * bond[k, 0] + bond[k, 1] * bond[k, 1] + bond[k, 2] * bond[k, 2]
+                    wj = beta[n2] * vol[j]
+                    wi = beta[n2] * vol[i]
+                    for d in range(3):
+                        vsum[i, d] += wj * v[j, d]
+                        vsum[j, d] += wi * v[i, d]
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
+def relax_to_family_mean(v, vsum, wsum, free, inertia, vol, c, cb, h, work):
+    """The damping alone over h, each particle's family mean held: v_i - v_avg,i decays by
+    exp(-c h / rho_i), then v_i by exp(-c_b h / rho_i) (split damping; stable for any c).
+
+    ``work[i]`` receives the kinetic energy the damping took, as work (<= 0 but for the
+    family means' own change) [J]. Non-free particles keep their velocity.
+    """
+    n = v.shape[0]
+    for i in nb.prange(n):
+        work[i] = 0.0
+        if not free[i]:
+            continue
+        f = math.exp(-c * h / inertia[i])
+        g = math.exp(-cb * h / inertia[i])
+        e = 0.0
+        for d in range(3):
+            old = v[i, d]
+            mean = vsum[i, d] / wsum[i] if wsum[i] > 0.0 else old
+            new = g * (mean + (old - mean) * f)
+            v[i, d] = new
+            e += new * new - old * old
+        work[i] = 0.5 * inertia[i] * vol[i] * e
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)

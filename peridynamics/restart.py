@@ -35,7 +35,8 @@ RESTART_SCALARS = ("step_count", "time", "time_step", "external_work", "damping_
                    "strain_energy", "_energy_floor")
 #: the constructor options it holds (a file without one of them gets the default)
 RESTART_OPTIONS = ("integrator", "damping", "background_damping", "safety_factor",
-                   "energy_growth_limit", "check_interval", "threads", "bond_kernel")
+                   "energy_growth_limit", "check_interval", "threads", "bond_kernel",
+                   "damping_scheme")
 
 
 def write_state(solid: Any, path: str | os.PathLike) -> None:

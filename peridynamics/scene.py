@@ -137,6 +137,11 @@ SOLID_KEYS: dict[str, Key] = {
                    "to the family's mean (thesis 1000)", _non_negative, ">= 0"),
     "background_damping": Key(NUMBER, 0.0, "absolute damping -c_b v [kg/(m^3 s)] for relaxing "
                               "to a static state (0: the thesis's model)", _non_negative, ">= 0"),
+    "damping_scheme": Key(str, "explicit", "how the damping is integrated: 'explicit' (in the "
+                          "step's forces; the step must resolve its rate 2c / rho_s) or 'split' "
+                          "(the decay of v - v_avg over half a step before and after each "
+                          "undamped step: any c at the undamped step)",
+                          choices=("explicit", "split")),
     "anchored_layers": Key(int, 2, "the lowest particle layers (z in 3D, y in 2D), held fixed: "
                            "the solid stands on them (thesis 2; a coupled plate needs >= 1)",
                            _non_negative, ">= 0"),

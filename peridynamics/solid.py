@@ -28,18 +28,20 @@ import numpy as np
 
 from . import kernels as K
 from .body import Body
-from .integrators import INTEGRATORS
+from .integrators import INTEGRATORS, take_step
 from .material import PMBMaterial
 from .neighbours import build_bonds
 from .restart import RESTART_ARRAYS, RESTART_OPTIONS, RESTART_SCALARS, read_state, write_state
 from .stability import critical_time_step, instability_message, lattice_max_frequency
 from .stencil import StencilBonds
 
-__all__ = ["BOND_KERNELS", "RESTART_ARRAYS", "RESTART_OPTIONS", "RESTART_SCALARS",
+__all__ = ["BOND_KERNELS", "DAMPING_SCHEMES", "RESTART_ARRAYS", "RESTART_OPTIONS", "RESTART_SCALARS",
            "InstabilityError", "Solid"]
 
 #: the bond passes a solid can run (``Solid(bond_kernel=...)``)
 BOND_KERNELS = ("stencil", "csr")
+#: how the damping is integrated (``Solid(damping_scheme=...)``)
+DAMPING_SCHEMES = ("explicit", "split")
 
 class InstabilityError(RuntimeError):
     """The explicit integration blew up (NaN or energy growth)."""
@@ -64,6 +66,10 @@ class Solid:
         c of 4.7 [kg/(m^3 s)] (the thesis uses 1000).
     background_damping : float
         c_b of an absolute damping -c_b v [kg/(m^3 s)], for dynamic relaxation (0).
+    damping_scheme : str
+        'explicit' (default): the damping force in the acceleration, so the step resolves the
+        damping's rate; 'split': the damping alone over half a step before and after each
+        undamped step (``relax_damping``), stable at the undamped step for any c.
     force_time_step : bool
         Accept a ``time_step`` above the critical step.
     energy_growth_limit : float
@@ -97,6 +103,7 @@ class Solid:
         check_interval: int = 1,
         threads: int | None = None,
         bond_kernel: str = "stencil",
+        damping_scheme: str = "explicit",
     ) -> None:
         if not math.isclose(body.spacing, material.spacing, rel_tol=1e-12):
             raise ValueError(
@@ -111,6 +118,9 @@ class Solid:
             raise ValueError(f"safety_factor = {safety_factor!r}: expected 0 < value <= 1")
         if bond_kernel not in BOND_KERNELS:
             raise ValueError(f"bond_kernel = {bond_kernel!r}: expected one of {BOND_KERNELS}")
+        if damping_scheme not in DAMPING_SCHEMES:
+            raise ValueError(f"damping_scheme = {damping_scheme!r}: expected one of "
+                             f"{DAMPING_SCHEMES}")
         if int(check_interval) < 1:
             raise ValueError(f"check_interval = {check_interval!r}: expected >= 1")
         self.body = body
@@ -118,6 +128,7 @@ class Solid:
         self.integrator = integrator
         self.damping = float(damping)
         self.background_damping = float(background_damping)
+        self.damping_scheme = damping_scheme
         self.safety_factor = float(safety_factor)
         self.energy_growth_limit = float(energy_growth_limit)
         self.check_interval = int(check_interval)
@@ -178,8 +189,8 @@ class Solid:
         self.break_log: list[np.ndarray] | None = None
 
         self.omega_max = lattice_max_frequency(material)
-        gamma = (2.0 * self.damping + self.background_damping) / material.density
-        self.critical_time_step = critical_time_step(self.omega_max, integrator, gamma)
+        self.critical_time_step = critical_time_step(self.omega_max, integrator,
+                                                     self.damping_rate)
         default = self.safety_factor * self.critical_time_step
         self.time_step = default if time_step is None else float(time_step)
         if not math.isfinite(self.time_step) or self.time_step <= 0:
@@ -204,7 +215,7 @@ class Solid:
         """Advance one step of ``dt`` (default ``time_step``) [s]."""
         dt = self.time_step if dt is None else float(dt)
         with self._thread_count():
-            INTEGRATORS[self.integrator](self, dt)
+            take_step(self, dt)
             self.advance_clock(dt)
             self.check_stability()
 
@@ -275,7 +286,7 @@ class Solid:
             st = self._stencil
             energy, released, n_new = st.bond_forces(
                 self.displacement, self.velocity, self.material.critical_stretch, self.force,
-                self._vsum, self.damping != 0.0)
+                self._vsum, self._damping_in_forces)
             if n_new:
                 self.bonds.bond[st.broken_csr, 3] = 0
                 self._touched = np.concatenate([self._touched, st.touched])
@@ -303,7 +314,7 @@ class Solid:
             self.velocity,
             b.beta,
             self._vsum,
-            self.damping != 0.0,
+            self._damping_in_forces,
         )
         self._account_pass(float(self._chunk_energy.sum()), float(self._chunk_released.sum()),
                            int(self._chunk_broken.sum()))
@@ -352,11 +363,23 @@ class Solid:
             self.load,
             self.free,
             self.inertia,
-            self.damping,
-            self.background_damping,
+            self.damping if self._damping_in_forces else 0.0,
+            self.background_damping if self.damping_scheme == "explicit" else 0.0,
             self.acceleration,
             self.damping_force,
         )
+
+    @property
+    def damping_rate(self) -> float:
+        """The damping's largest rate a step must resolve, (2 c + c_b) / rho_s [1/s]; 0 when
+        the damping is split from the step."""
+        if self.damping_scheme == "split":
+            return 0.0
+        return (2.0 * self.damping + self.background_damping) / self.material.density
+
+    @property
+    def _damping_in_forces(self) -> bool:
+        return self.damping != 0.0 and self.damping_scheme == "explicit"
 
     def advance_clock(self, dt: float) -> None:
         """time += dt, step += 1."""
@@ -414,7 +437,7 @@ class Solid:
         return instability_message(
             f"unstable at step {self.step_count} (t = {self.time:.6g} s): {what}",
             self.time_step, self.critical_time_step, self.integrator, self.omega_max,
-            (2.0 * self.damping + self.background_damping) / self.material.density)
+            self.damping_rate)
 
     # -- driver API ------------------------------------------------------------------------------
     def set_loads(self, loads: np.ndarray, indices: np.ndarray | None = None) -> None:

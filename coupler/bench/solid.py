@@ -171,7 +171,8 @@ LATE_ENERGY_GROWTH = 10.0
 
 
 def _unstable_block(integrator: str, ratio: float, damping: float = 0.0,
-                    steps: int = 1000) -> Callable[[], dict[str, Any]]:
+                    steps: int = 1000, damping_scheme: str = "explicit"
+                    ) -> Callable[[], dict[str, Any]]:
     """A periodic 2D block from seeded random velocities at ``ratio`` x the undamped bound;
     its energy is recorded every step (the independent measure of the maps)."""
     mat = thesis_material(2.0, "plane_strain", "lattice")
@@ -181,7 +182,8 @@ def _unstable_block(integrator: str, ratio: float, damping: float = 0.0,
         probe = Solid(body, mat, integrator=integrator)
         crit = probe.critical_time_step
         solid = Solid(body, mat, integrator=integrator, time_step=ratio * crit,
-                      force_time_step=True, damping=damping, threads=1)
+                      force_time_step=True, damping=damping, threads=1,
+                      damping_scheme=damping_scheme)
         rng = np.random.default_rng(0)
         v0 = 1e-9 * mat.wave_speed * rng.standard_normal((body.n_particles, 3))
         v0[:, 2] = 0.0
@@ -236,28 +238,36 @@ def solid_step_map(out: Path, quick: bool, say: Say) -> dict[str, Any]:
 
 
 def solid_damping_map(out: Path, quick: bool, say: Say) -> dict[str, Any]:
-    """Damping c of 4.7 at a fixed step (a fraction of the undamped bound)."""
+    """Damping c of 4.7 at a fixed step (a fraction of the undamped bound), integrated
+    explicitly and split from the step."""
     cs = (0.0, 1e3, 1e5, 1e6, 1e7) if quick else (0.0, 1e3, 1e4, 1e5, 3e5, 1e6, 3e6, 1e7, 3e7)
     ratios = (0.9,) if quick else (0.5, 0.9)
     points = []
-    for r in ratios:
-        for c in cs:
-            o = run_outcome(_unstable_block("verlet", r, damping=c, steps=500),
-                            (InstabilityError,), _energy_bounded)
-            points.append({"damping": c, "dt_over_undamped_bound": r,
-                           "row": f"Verlet, dt = {r:g} x undamped bound", **o.as_dict()})
-            say(f"damping map: c = {c:g}, dt = {r:g} x undamped bound: {o.status}")
+    for scheme in ("explicit", "split"):
+        for r in ratios:
+            for c in cs:
+                o = run_outcome(_unstable_block("verlet", r, damping=c, steps=500,
+                                                damping_scheme=scheme),
+                                (InstabilityError,), _energy_bounded)
+                points.append({"damping": c, "dt_over_undamped_bound": r,
+                               "damping_scheme": scheme,
+                               "row": f"Verlet, {scheme} damping, dt = {r:g} x undamped bound",
+                               **o.as_dict()})
+                say(f"damping map: {scheme}, c = {c:g}, dt = {r:g} x undamped bound: "
+                    f"{o.status}")
     fig, (ax,) = charts.figure(height=3.0, width=7.0)
     shown = [dict(p, damping=max(p["damping"], 100.0)) for p in points]  # c = 0 at 1e2
     charts.stability_chart(ax, shown, "damping", "row",
                            "damping c of eq. 4.7 [kg/(m^3 s)] (c = 0 drawn at 1e2)", "",
-                           "solid damping c at a fixed step (the computed bound shrinks with c)")
+                           "solid damping c at a fixed step (explicit: the computed bound "
+                           "shrinks with c; split: it does not)")
     charts.save(fig, out / "stability_damping.png")
     mat = thesis_material(2.0, "plane_strain", "lattice")
     probe = Solid(Body.box((12, 12), mat.spacing, periodic=(True, True, False)), mat)
     bound = {f"{c:g}": critical_time_step(probe.omega_max, "verlet", 2 * c / mat.density)
              / probe.critical_time_step for c in cs}
-    return {"case": "as the step map; Verlet; the damping c (v - v_avg) with rho_s = 5000",
+    return {"case": "as the step map; Verlet; the damping c (v - v_avg) with rho_s = 5000, "
+            "explicit (damping_scheme = 'explicit') and split from the step ('split')",
             "damped_bound_over_undamped": bound, "points": points}
 
 
