@@ -7,6 +7,9 @@ Each integrator is a flat sequence of named calls on a ``Solid``; the arithmetic
     gamma = (8/15, 5/12, 3/4),  zeta = (0, -17/60, -5/12),
 
 with q = (u, v) and F = (v, a). It keeps two registers per unknown (low storage).
+
+Either runs with the damping split off (``take_step``, ``damping_scheme = 'split'``): half a
+step of the damping alone (``relax_damping``), the undamped step, half a step of the damping.
 """
 
 from __future__ import annotations
