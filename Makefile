@@ -10,7 +10,7 @@ NP    ?= 2
 setup:                 ## Debian packages, OpenFOAM headers + wmake, fvOptions, Python venv
 	./workflows/setup.sh
 
-demo: setup            ## turbulent erosion of a soft plate from the shipped state, then its report (< 10 min, 2 cores)
+demo: setup            ## turbulent erosion of a soft plate from the shipped state, then its report
 	./workflows/demo.sh
 
 test: setup            ## the whole test suite (real OpenFOAM, real solvers)

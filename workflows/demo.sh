@@ -3,7 +3,7 @@
 # box (scene channel_erosion_demo.toml): the flow starts from the shipped turbulent state over
 # the plate, spins up 50 windows with the plate held, then the loads rise over 4 time units and
 # the plate deforms, cracks and sheds particles from its surface until t = 7.6; then the run's
-# report (erosim report). About 8 minutes on 2 cores.
+# report (erosim report); docs/results.md, "The demo and the tests", says how long it took.
 #   workflows/demo.sh [RUN_DIR]        (default runs/demo-DATE; NP=1 for one core)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
