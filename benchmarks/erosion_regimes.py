@@ -22,6 +22,7 @@ ends (records of other regimes kept), with the thesis's milestones beside them.
 
     python benchmarks/erosion_regimes.py [--only "Phic = 1000@40" ...] [--solid-time 6]
         [--np 2] [--work runs/regimes] [--restart]
+    python benchmarks/erosion_regimes.py --report   # the figure and the table, from the JSON
 
 ``--restart`` continues each selected run from its latest checkpoint (runs in pieces).
 """
@@ -96,6 +97,13 @@ def measure(run: Path) -> dict:
         timing = h["windows/timing"][:]
         coupled = h["windows/coupled"][:].astype(bool)
         fluid_t = h["windows/time"][:]
+    grid = np.arange(0.0, float(t[-1]) + 1e-9, 0.05)
+    on = t >= 0
+    series = {"t_s": grid.round(3).tolist(),
+              "eroded": np.interp(grid, t[on], eroded[on]).round().astype(int).tolist()
+              if on.any() else [],
+              "undulation_rms_spacings": np.interp(grid, t[on], (uz.std(axis=1) / spacing)[on])
+              .round(5).tolist() if on.any() else []}
     first = detach[:100, 2].astype(int) if len(detach) else np.zeros(0, int)
     depth = (top - ref[first, 2]) / spacing
     undulation = uz.std(axis=1) / spacing
@@ -128,8 +136,59 @@ def measure(run: Path) -> dict:
         "lower_boundary_over_top": ratio,
         "surface_tau_x_p99_9_Pa": loads.get("p99.9"),
         "wall_per_window_s": float(timing[coupled].sum(1).mean()) if coupled.any() else None,
-        "wall_s": wall, "core_hours": 2 * wall / 3600,
+        "wall_s": wall, "core_hours": 2 * wall / 3600, "series": series,
     }
+
+
+def figure(out: dict, path: Path) -> None:
+    """Eroded particles and the surface's undulation against solid time, per run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
+    for item, r in sorted(out["runs"].items()):
+        line = "-" if r["cells_per_height"] == 40 else "--"
+        t = np.asarray(r["series"]["t_s"])
+        a.plot(t, np.maximum(r["series"]["eroded"], 0.8), line, label=item)
+        b.plot(t, r["series"]["undulation_rms_spacings"], line, label=item)
+    a.set_yscale("log")
+    a.axvline(THESIS["first_rupture_s"], color="k", lw=0.8, ls=":")
+    a.text(THESIS["first_rupture_s"], 1.2, " thesis: first rupture", fontsize=7)
+    a.set(xlabel="solid time since coupling [s]", ylabel="eroded particles (0 drawn at 0.8)",
+          title="erosion against time")
+    b.set(xlabel="solid time since coupling [s]", ylabel="rms of the top layer's u_z [spacings]",
+          title="the surface's undulation")
+    a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def table(out: dict) -> str:
+    """The runs as a markdown table (docs/results.md, "The damping's regimes")."""
+    def f(v: object, fmt: str = ".3g") -> str:
+        return "-" if v is None else format(v, fmt) if isinstance(v, float) else str(v)
+
+    head = ("| run | ended | solid time [s] | first bond [s] | first detachment [s] | 1000 "
+            "eroded after it [s] | eroded | depth of first 100 [layers] | undulation largest / "
+            "last [spacings] | lower boundary / top | tau_x p99.9 [Pa] | wall per window [s] | "
+            "core-hours |")
+    rows = [head, "|" + "---|" * 13]
+    for item, r in sorted(out["runs"].items()):
+        ratio = r["lower_boundary_over_top"] or {}
+        rr = (f"{ratio['ratio']:.3f} +- {ratio['standard_error']:.3f}" if "ratio" in ratio
+              else "-")
+        u = r["undulation_rms_spacings"]
+        d = r["first_100_detached_depth_layers"]
+        rows.append(f"| {item} | {r['ended_by'][:60]} | {f(r['solid_time_s'])} | "
+                    f"{f(r['first_broken_bond_s'])} | {f(r['first_detachment_s'])} | "
+                    f"{f(r['t_1000_eroded_after_first_s'])} | {r['eroded']} | "
+                    f"{f(d['mean'], '.2f')} (max {f(d['max'], '.0f')}) | "
+                    f"{f(u['largest'])} / {f(u['last'])} | {rr} | "
+                    f"{f(r['surface_tau_x_p99_9_Pa'])} | {f(r['wall_per_window_s'])} | "
+                    f"{f(r['core_hours'], '.2f')} |")
+    return "\n".join(rows)
 
 
 def main() -> int:
@@ -140,7 +199,15 @@ def main() -> int:
     parser.add_argument("--np", type=int, default=2)
     parser.add_argument("--work", type=Path, default=ROOT / "runs" / "regimes")
     parser.add_argument("--restart", action="store_true")
+    parser.add_argument("--report", action="store_true",
+                        help="run nothing: draw benchmarks/results/erosion_regimes.png and print "
+                             "the table from the JSON")
     args = parser.parse_args()
+    if args.report:
+        out = json.loads(OUTPUT.read_text())
+        figure(out, OUTPUT.with_suffix(".png"))
+        print(table(out))
+        return 0
     args.work.mkdir(parents=True, exist_ok=True)
     selected = args.only or [f"{r}@{c}" for c in SCENES for r in REGIMES]
     erosim = Path(sys.executable).parent / "erosim"
