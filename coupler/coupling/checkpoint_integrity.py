@@ -23,13 +23,12 @@ from __future__ import annotations
 import json
 import re
 import zipfile
-from collections.abc import Iterable
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from coupler.foam.times import FOAM_END_DIVIDER
+from coupler.foam.times import fluid_time_problem
 from peridynamics.restart import state_file_problem
 
 __all__ = ["PER_PARTICLE", "coupler_files_problem", "fluid_fields_needed", "fluid_time_problem",
@@ -55,30 +54,6 @@ def fluid_fields_needed(case: Path) -> tuple[str, ...]:
     if ddt and any(name in ddt.group(1) for name in _SECOND_ORDER):
         needed += ("U_0", "phi_0")
     return needed
-
-
-def fluid_time_problem(folder: Path, needed: Iterable[str]) -> str | None:
-    """What is wrong with a fluid time folder for a restart, or None."""
-    folder = Path(folder)
-    for name in needed:
-        if not (folder / name).is_file() and not (folder / f"{name}.gz").is_file():
-            return f"{folder / name}: missing"
-    for path in sorted(folder.rglob("*")):
-        if not path.is_file():
-            continue
-        try:
-            size = path.stat().st_size
-            if path.suffix == ".gz":
-                if size == 0:
-                    return f"{path}: empty"
-                continue
-            with open(path, "rb") as f:
-                f.seek(max(0, size - 2 * len(FOAM_END_DIVIDER)))
-                if FOAM_END_DIVIDER not in f.read():
-                    return f"{path}: cut short (no closing divider)"
-        except OSError as exc:
-            return f"{path}: unreadable ({exc.strerror or exc})"
-    return None
 
 
 def solid_file_problem(path: Path) -> str | None:

@@ -10,9 +10,11 @@ max(1, |t|): far below any time step (1e-6 T0 and up) and far above the 12-digit
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
 
-__all__ = ["FOAM_END_DIVIDER", "TIME_TOLERANCE", "fluid_time_is_whole", "is_time_name", "latest_time", "same_time", "time_directories",
+__all__ = ["FOAM_END_DIVIDER", "TIME_TOLERANCE", "fluid_time_is_whole", "fluid_time_problem",
+           "is_time_name", "latest_time", "same_time", "time_directories",
            "time_directory", "time_slack"]
 
 TIME_TOLERANCE = 1e-9
@@ -69,6 +71,32 @@ def latest_time(case_dir: str | Path) -> float:
 FOAM_END_DIVIDER = b"// " + b"*" * 73 + b" //"
 
 
+def fluid_time_problem(folder: Path, needed: Iterable[str] = ()) -> str | None:
+    """What is wrong with a time folder OpenFOAM wrote, naming the file, or None: a file of
+    ``needed`` missing (``name`` or ``name.gz``), or a file not ending with its closing divider
+    (a compressed one: empty)."""
+    folder = Path(folder)
+    for name in needed:
+        if not (folder / name).is_file() and not (folder / f"{name}.gz").is_file():
+            return f"{folder / name}: missing"
+    for path in sorted(folder.rglob("*")):
+        if not path.is_file():
+            continue
+        try:
+            size = path.stat().st_size
+            if path.suffix == ".gz":
+                if size == 0:
+                    return f"{path}: empty"
+                continue
+            with open(path, "rb") as f:
+                f.seek(max(0, size - 2 * len(FOAM_END_DIVIDER)))
+                if FOAM_END_DIVIDER not in f.read():
+                    return f"{path}: cut short (no closing divider)"
+        except OSError as exc:
+            return f"{path}: unreadable ({exc.strerror or exc})"
+    return None
+
+
 def fluid_time_is_whole(folder: Path) -> bool:
     """Whether every file OpenFOAM wrote into a time folder ends with its closing divider.
 
@@ -76,19 +104,4 @@ def fluid_time_is_whole(folder: Path) -> bool:
     error in IOstream") and exits, leaving that file cut short and the later ones unwritten.
     Compressed files (``.gz``) are taken whole when they are not empty.
     """
-    for path in folder.rglob("*"):
-        if not path.is_file():
-            continue
-        try:
-            size = path.stat().st_size
-            if path.suffix == ".gz":
-                if size == 0:
-                    return False
-                continue
-            with open(path, "rb") as f:
-                f.seek(max(0, size - 2 * len(FOAM_END_DIVIDER)))
-                if FOAM_END_DIVIDER not in f.read():
-                    return False
-        except OSError:
-            return False
-    return True
+    return fluid_time_problem(folder) is None
