@@ -251,16 +251,15 @@ def solid_damping_map(out: Path, quick: bool, say: Say) -> dict[str, Any]:
                                 (InstabilityError,), _energy_bounded)
                 points.append({"damping": c, "dt_over_undamped_bound": r,
                                "damping_scheme": scheme,
-                               "row": f"Verlet, {scheme} damping, dt = {r:g} x undamped bound",
+                               "row": f"{scheme}, dt = {r:g} x undamped",
                                **o.as_dict()})
                 say(f"damping map: {scheme}, c = {c:g}, dt = {r:g} x undamped bound: "
                     f"{o.status}")
-    fig, (ax,) = charts.figure(height=3.0, width=7.0)
+    fig, (ax,) = charts.figure(height=3.0, width=8.0)
     shown = [dict(p, damping=max(p["damping"], 100.0)) for p in points]  # c = 0 at 1e2
     charts.stability_chart(ax, shown, "damping", "row",
                            "damping c of eq. 4.7 [kg/(m^3 s)] (c = 0 drawn at 1e2)", "",
-                           "solid damping c at a fixed step (explicit: the computed bound "
-                           "shrinks with c; split: it does not)")
+                           "Verlet at a fixed step: explicit damping, and split")
     charts.save(fig, out / "stability_damping.png")
     mat = thesis_material(2.0, "plane_strain", "lattice")
     probe = Solid(Body.box((12, 12), mat.spacing, periodic=(True, True, False)), mat)
