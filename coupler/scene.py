@@ -42,10 +42,6 @@ def _positive(v: Any) -> bool:
     return v > 0
 
 
-def _non_negative(v: Any) -> bool:
-    return v >= 0
-
-
 def _positive_int(v: Any) -> bool:
     return isinstance(v, int) and v >= 1
 
@@ -151,13 +147,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "velocity": Key(_NUM, 0.5, "U0 [m/s]: the bulk velocity (thesis 0.5)", _positive, "> 0"),
         "fluid_density": Key(_NUM, 1000.0, "rho_f [kg/m^3] (thesis 1000)", _positive, "> 0"),
     },
-    # shared with the standalone solid scenes (peridynamics.scene), and the one key that needs
-    # the scales of [units]
-    "solid": {**SOLID_KEYS, "damping_number": Key(
-        _NUM, None, "Phic = c L0 / (rho_s U0), the damping as the non-dimensional coefficient of "
-        "(4.15) (the thesis's c = 1000 read that way: docs/physics.md, 'Two readings of the "
-        "damping'); when set, c = Phic rho_s U0 / L0, and damping is not given beside it",
-        _non_negative, ">= 0")},
+    "solid": SOLID_KEYS,  # shared with the standalone solid scenes (peridynamics.scene)
     "coupling": {
         "enabled": Key(bool, False, "two-way coupling with the peridynamic plate (needs [plate])"),
         "window_steps": Key(int, 10, "fluid steps per coupling window", _positive_int, ">= 1"),

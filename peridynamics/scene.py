@@ -137,6 +137,11 @@ SOLID_KEYS: dict[str, Key] = {
                    "to the family's mean (thesis 1000)", _non_negative, ">= 0"),
     "background_damping": Key(NUMBER, 0.0, "absolute damping -c_b v [kg/(m^3 s)] for relaxing "
                               "to a static state (0: the thesis's model)", _non_negative, ">= 0"),
+    "damping_number": Key(NUMBER, None, "Phi_c = c L0 / (rho_s U0), the damping as the "
+                          "non-dimensional coefficient of (4.15) (the thesis's c = 1000 read "
+                          "that way: docs/physics.md, 'Two readings of the damping'); when set, "
+                          "c = Phi_c rho_s U0 / L0 and damping is not given beside it (coupled "
+                          "scenes: it needs [units])", _non_negative, ">= 0"),
     "damping_scheme": Key(str, "explicit", "how the damping is integrated: 'explicit' (in the "
                           "step's forces; the step must resolve its rate 2c / rho_s) or 'split' "
                           "(the decay of v - v_avg over half a step before and after each "
@@ -453,6 +458,10 @@ def _upgrade_old_layout(raw: dict[str, Any], file: Path) -> dict[str, Any]:
 
 
 def _check_standalone(values: dict[str, dict[str, Any]]) -> None:
+    if values["solid"]["damping_number"] is not None:
+        raise SceneError(f"[solid] damping_number = {values['solid']['damping_number']!r}: a "
+                         "standalone solid scene has no [units] to make it c; give damping "
+                         "in kg/(m^3 s)")
     shape, dim = values["lattice"]["shape"], values["solid"]["dimension"]
     is_2d = len(shape) == 2 or shape[2] == 1
     if is_2d != (dim != "3d"):
