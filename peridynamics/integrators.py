@@ -16,13 +16,15 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from . import kernels as K
 
 if TYPE_CHECKING:  # pragma: no cover
     from .solid import Solid
 
-__all__ = ["INTEGRATORS", "RK3_GAMMA", "RK3_ZETA", "relax_damping", "rk3_step", "take_step",
-           "verlet_step"]
+__all__ = ["INTEGRATORS", "RK3_GAMMA", "RK3_ZETA", "relax_damping", "rk3_step", "rkl_stages",
+           "take_step", "verlet_step"]
 
 RK3_GAMMA = (8.0 / 15.0, 5.0 / 12.0, 3.0 / 4.0)
 RK3_ZETA = (0.0, -17.0 / 60.0, -5.0 / 12.0)
@@ -50,17 +52,57 @@ def rk3_step(solid: Solid, dt: float) -> None:
 INTEGRATORS = {"verlet": verlet_step, "rk3": rk3_step}
 
 
+def rkl_stages(tau_rate: float) -> int:
+    """Stages s of an RKL2 step whose stability, tau rho <= (s^2 + s - 2) / 2, covers the
+    damping's spectral radius rho over tau (``tau_rate`` = tau rho) with a 20 % margin; 2 at
+    least."""
+    s = 2
+    while (s * s + s - 2) / 2 < 1.2 * tau_rate:
+        s += 1
+    return s
+
+
 def relax_damping(solid: Solid, h: float) -> None:
-    """The damping alone over ``h`` (split damping): v - v_avg decays as exp(-c h / rho_i) with
-    the family means held (``kernels.relax_to_family_mean``), stable for any c; the kinetic
-    energy it takes is the damping's work. The stored acceleration holds no damping."""
+    """The damping alone over ``h`` (split damping): dv/dt = (-c (v - v_avg) - c_b v) / rho_i
+    by one Runge-Kutta-Legendre step (RKL2; Meyer, Balsara and Aslam, J. Comput. Phys. 257,
+    2014): second order, stable for any h with s ~ sqrt(h rho) stages, each one family sum.
+    The family means move with the stages, so a long wave of relative motion decays at its own
+    rate c lambda / rho (not capped as by holding the means). The kinetic energy it takes is
+    the damping's work; the stored acceleration holds no damping."""
     b = solid.bonds
-    K.family_velocity_sum(solid.velocity, solid.volume, b.indptr, b.partner, b.bond,
-                          b.chunk_start, b.beta, solid._vsum)
-    K.relax_to_family_mean(solid.velocity, solid._vsum, solid.intact_volume, solid.free,
-                           solid.inertia, solid.volume, solid.damping, solid.background_damping,
-                           h, solid._ke)
-    solid.damping_work += float(solid._ke.sum())
+    v = solid.velocity
+    # the damping's spectral radius: (2 c + c_b) / rho_i at most (Gershgorin)
+    rate = (2.0 * solid.damping + solid.background_damping) / float(solid.inertia.min())
+    if rate <= 0.0 or h <= 0.0:
+        return
+    s = rkl_stages(h * rate)
+    before = solid.kinetic_energy()
+    if getattr(solid, "_rkl", None) is None:  # five work arrays, made once
+        solid._rkl = tuple(np.zeros_like(v) for _ in range(5))
+    y0, y1, y2, m0, m1 = solid._rkl
+    y0[:] = v
+
+    def m_of(y, out):
+        K.family_velocity_sum(y, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start,
+                              b.beta, solid._vsum)
+        K.damping_acceleration(y, solid._vsum, solid.intact_volume, solid.free, solid.inertia,
+                               solid.damping, solid.background_damping, out)
+
+    m_of(y0, m0)
+    w1 = 4.0 / (s * s + s - 2)
+    bj = [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0] + [(j * j + j - 2) / (2.0 * j * (j + 1))
+                                              for j in range(3, s + 1)]
+    y2[:] = y0
+    y1[:] = y0 + (bj[1] * w1 * h) * m0 * solid.free[:, None]
+    for j in range(2, s + 1):
+        mu = (2 * j - 1) / j * bj[j] / bj[j - 1]
+        nu = -(j - 1) / j * bj[j] / bj[j - 2]
+        m_of(y1, m1)
+        K.rkl_stage(v, y1, y2, y0, m1, m0, mu, nu, mu * w1, -(1.0 - bj[j - 1]) * mu * w1, h,
+                    solid.free)
+        y2[:] = y1
+        y1[:] = v
+    solid.damping_work += solid.kinetic_energy() - before
 
 
 def take_step(solid: Solid, dt: float) -> None:

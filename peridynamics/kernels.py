@@ -10,8 +10,6 @@ s stretch, V particle volume, cb = c0 beta (tabulated by |n|^2).
 
 from __future__ import annotations
 
-import math
-
 import numba as nb
 import numpy as np
 
@@ -192,28 +190,34 @@ def family_velocity_sum(v, vol, indptr, partner, bond, chunk_start, beta, vsum):
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def relax_to_family_mean(v, vsum, wsum, free, inertia, vol, c, cb, h, work):
-    """The damping alone over h, each particle's family mean held: v_i - v_avg,i decays by
-    exp(-c h / rho_i), then v_i by exp(-c_b h / rho_i) (split damping; stable for any c).
-
-    ``work[i]`` receives the kinetic energy the damping took, as work (<= 0 but for the
-    family means' own change) [J]. Non-free particles keep their velocity.
-    """
+def damping_acceleration(v, vsum, wsum, free, inertia, c, cb, out):
+    """out = (-c (v - v_avg) - c_b v) / rho_i for the free particles, 0 for the others: the
+    damping alone (v_avg = vsum / wsum over the intact family; v itself if it has none)."""
     n = v.shape[0]
     for i in nb.prange(n):
-        work[i] = 0.0
-        if not free[i]:
-            continue
-        f = math.exp(-c * h / inertia[i])
-        g = math.exp(-cb * h / inertia[i])
-        e = 0.0
         for d in range(3):
-            old = v[i, d]
-            mean = vsum[i, d] / wsum[i] if wsum[i] > 0.0 else old
-            new = g * (mean + (old - mean) * f)
-            v[i, d] = new
-            e += new * new - old * old
-        work[i] = 0.5 * inertia[i] * vol[i] * e
+            if not free[i]:
+                out[i, d] = 0.0
+                continue
+            f = -cb * v[i, d]
+            if c != 0.0 and wsum[i] > 0.0:
+                f -= c * (v[i, d] - vsum[i, d] / wsum[i])
+            out[i, d] = f / inertia[i]
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
+def rkl_stage(y, y1, y2, y0, m1, m0, mu, nu, mut, gamt, tau, free):
+    """One stage of the Runge-Kutta-Legendre step (RKL2), free particles only:
+    y = mu y1 + nu y2 + (1 - mu - nu) y0 + mut tau m1 + gamt tau m0 (y1, y2 the two stages
+    before, m1 = M(y1), m0 = M(y0)); the others keep y0."""
+    n = y.shape[0]
+    for i in nb.prange(n):
+        for d in range(3):
+            if free[i]:
+                y[i, d] = (mu * y1[i, d] + nu * y2[i, d] + (1.0 - mu - nu) * y0[i, d]
+                           + mut * tau * m1[i, d] + gamt * tau * m0[i, d])
+            else:
+                y[i, d] = y0[i, d]
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)

@@ -1,8 +1,8 @@
 """The damping split from the step (``[solid] damping_scheme = 'split'``).
 
 Each step is half a step of the damping alone, the undamped step, and half a step of the
-damping alone; the damping alone takes v_i - v_avg,i down by exp(-c h / rho_i) with the family
-means held (``peridynamics.integrators.relax_damping``). The plate: the thesis's material
+damping alone; the damping alone is one Runge-Kutta-Legendre step of dv/dt = -c (v - v_avg) /
+rho_i (``peridynamics.integrators.relax_damping``), stable for any step. The plate: the thesis's material
 (E = 50 Pa, rho_s = 5000 kg/m^3) on a 6 x 6 x 14 lattice of the thesis's spacing, periodic in x
 and y, 2 anchored layers.
 """
@@ -70,25 +70,75 @@ def test_split_damping_converges_at_second_order_where_the_explicit_step_is_stab
     assert np.abs(finals["split"] - finals["explicit"]).max() / scale < 2 * 5.4e-3
 
 
-def test_one_particle_among_anchors_decays_as_the_exact_solution():
+def _decayed(c: float, dt: float, steps: int, length: int = 16) -> tuple[float, float]:
+    """A long wave of relative motion, v_y = sin(2 pi x / L) on a periodic ``length`` x 6 x 6 block
+    (E = 1e-6 Pa: the bonds' force out of it), damped alone for ``steps`` steps: (its decay
+    factor, the exact one exp(-c lambda t / rho_s)). W v = m v for this wave on a uniform
+    periodic lattice, the family mean m of cos(2 pi xi_x / L); lambda = 1 - m."""
+    from peridynamics import kernels as K
+
+    body = Body.box((length, 6, 6), DX, periodic=(True, True, True))
+    solid = Solid(body, material(1e-6), damping=c, damping_scheme="split", time_step=dt,
+                  force_time_step=True, threads=1)
+    x = solid.reference_positions[:, 0]
+    v = np.zeros((solid.n_particles, 3))
+    v[:, 1] = np.sin(2 * np.pi * x / (length * DX))
+    b, vsum = solid.bonds, np.zeros_like(v)
+    K.family_velocity_sum(v, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta,
+                          vsum)
+    at = int(np.argmax(v[:, 1]))
+    lam = 1.0 - vsum[at, 1] / solid.intact_volume[at] / v[at, 1]
+    solid.set_state(velocity=v)
+    solid.advance(steps * dt)
+    factor = float(solid.velocity[:, 1] @ v[:, 1] / (v[:, 1] @ v[:, 1]))
+    return factor, float(np.exp(-c * lam * steps * dt / RHO))
+
+
+def test_a_long_wave_of_relative_motion_decays_at_its_exact_rate_at_any_step():
+    # A wave of 16 spacings (lambda = 0.0715) at c h / rho_s = 5 a step (the explicit step
+    # would be 10x shorter): its own rate c lambda / rho_s = 36 / s gives 0.028 over 10 steps.
+    # Holding the family means over each half step (the first split of 2026-12-22) capped the
+    # decay at 1 - lambda a half step, 0.25 over the same span; the Runge-Kutta-Legendre step
+    # moves the means with its stages: within 1.1 %, and second order.
+    factor, exact = _decayed(2.5e6, 0.01, 10)
+    assert exact == pytest.approx(0.028, rel=0.02)
+    assert factor == pytest.approx(exact, rel=0.011)
+    fine, _ = _decayed(2.5e6, 0.005, 20)
+    assert abs(fine - exact) < 0.35 * abs(factor - exact)
+    # Phic = 1000 at the undamped step (c h / rho_s = 54): a wave of 80 spacings (the length of
+    # the reduced scene's surface wave, 0.83 L0) decays at its rate, 0.204 in 10 steps
+    factor, exact = _decayed(THESIS_PHIC_DAMPING, 0.0108, 10, length=80)
+    assert exact == pytest.approx(0.204, rel=0.01)
+    assert factor == pytest.approx(exact, rel=0.01)
+
+
+def test_one_particle_among_anchors_decays_at_the_exact_rate():
     # Its family mean is the anchors' velocity, 0, whatever it does: dv/dt = -(c / rho) v,
     # v = v0 exp(-c t / rho). E = 1e-6 Pa keeps the bonds' force out of it (10 steps of 2 ms).
-    solid = plate(THESIS_PHIC_DAMPING / 50, "split", dt=2e-3, mat=material(1e-6))
-    centre = int(np.argmin(np.abs(solid.reference_positions
-                                  - solid.reference_positions.mean(axis=0)).sum(axis=1)))
-    solid.anchored[:] = True
-    solid.anchored[centre] = False
-    solid.free[:] = ~solid.anchored
-    v0 = np.zeros((solid.n_particles, 3))
-    v0[centre] = [1e-3, -2e-3, 5e-4]
-    solid.set_state(velocity=v0)
-    solid.advance(10 * 2e-3)
-    rate = THESIS_PHIC_DAMPING / 50 / RHO  # c h / rho = 0.2 a step
-    np.testing.assert_allclose(solid.velocity[centre], v0[centre] * np.exp(-rate * 0.02),
-                               rtol=1e-6)
+    c = THESIS_PHIC_DAMPING / 50  # c h / rho = 0.2 a step
+
+    def run(steps: int) -> tuple[Solid, int, np.ndarray]:
+        solid = plate(c, "split", dt=0.02 / steps, mat=material(1e-6))
+        centre = int(np.argmin(np.abs(solid.reference_positions
+                                      - solid.reference_positions.mean(axis=0)).sum(axis=1)))
+        solid.anchored[:] = True
+        solid.anchored[centre] = False
+        solid.free[:] = ~solid.anchored
+        v0 = np.zeros((solid.n_particles, 3))
+        v0[centre] = [1e-3, -2e-3, 5e-4]
+        solid.set_state(velocity=v0)
+        solid.advance(0.02)
+        return solid, centre, v0
+
+    exact = np.exp(-c / RHO * 0.02)
+    solid, centre, v0 = run(10)
+    error = np.abs(solid.velocity[centre] / v0[centre] - exact).max()
+    assert error < 5e-3 * exact
+    fine, _, _ = run(20)
+    assert np.abs(fine.velocity[centre] / v0[centre] - exact).max() < 0.3 * error
     # the damping's work is the kinetic energy it took
     ke0 = 0.5 * RHO * solid.volume[centre] * (v0[centre] @ v0[centre])
-    assert solid.damping_work == pytest.approx(solid.kinetic_energy() - ke0, rel=1e-6)
+    assert solid.damping_work == pytest.approx(solid.kinetic_energy() - ke0, rel=1e-9)
 
 
 def test_the_thesis_damping_number_runs_at_the_undamped_step_and_keeps_the_static_shear():
