@@ -181,7 +181,10 @@ def table(out: dict) -> str:
               else "-")
         u = r["undulation_rms_spacings"]
         d = r["first_100_detached_depth_layers"]
-        rows.append(f"| {item} | {r['ended_by'][:60]} | {f(r['solid_time_s'])} | "
+        ended = ("torn: the fluid cannot follow the markers" if "cannot follow" in r["ended_by"]
+                 else "growth watch: the surface wave grew" if "grew" in r["ended_by"]
+                 else r["ended_by"])
+        rows.append(f"| {item} | {ended} | {f(r['solid_time_s'])} | "
                     f"{f(r['first_broken_bond_s'])} | {f(r['first_detachment_s'])} | "
                     f"{f(r['t_1000_eroded_after_first_s'])} | {r['eroded']} | "
                     f"{f(d['mean'], '.2f')} (max {f(d['max'], '.0f')}) | "
