@@ -79,8 +79,7 @@ def relax_damping(solid: Solid, h: float) -> None:
     before = solid.kinetic_energy()
     if getattr(solid, "_rkl", None) is None:  # five work arrays, made once
         solid._rkl = tuple(np.zeros_like(v) for _ in range(5))
-    y0, y1, y2, m0, m1 = solid._rkl
-    y0[:] = v
+    m0, m1, *spare = solid._rkl
 
     def m_of(y, out):
         K.family_velocity_sum(y, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start,
@@ -88,20 +87,24 @@ def relax_damping(solid: Solid, h: float) -> None:
         K.damping_acceleration(y, solid._vsum, solid.intact_volume, solid.free, solid.inertia,
                                solid.damping, solid.background_damping, out)
 
+    y0 = v  # Y_0 is read by every stage: the stages go to the spare arrays, Y_s back into v
     m_of(y0, m0)
     w1 = 4.0 / (s * s + s - 2)
     bj = [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0] + [(j * j + j - 2) / (2.0 * j * (j + 1))
                                               for j in range(3, s + 1)]
-    y2[:] = y0
-    y1[:] = y0 + (bj[1] * w1 * h) * m0 * solid.free[:, None]
+    y1, y2, free = spare[0], y0, spare[1:]
+    K.rkl_stage(y1, y0, y0, y0, m0, m0, 1.0, 0.0, bj[1] * w1, 0.0, h, solid.free)  # Y_1
     for j in range(2, s + 1):
         mu = (2 * j - 1) / j * bj[j] / bj[j - 1]
         nu = -(j - 1) / j * bj[j] / bj[j - 2]
         m_of(y1, m1)
-        K.rkl_stage(v, y1, y2, y0, m1, m0, mu, nu, mu * w1, -(1.0 - bj[j - 1]) * mu * w1, h,
+        out = free.pop()
+        K.rkl_stage(out, y1, y2, y0, m1, m0, mu, nu, mu * w1, -(1.0 - bj[j - 1]) * mu * w1, h,
                     solid.free)
-        y2[:] = y1
-        y1[:] = v
+        if y2 is not y0:
+            free.append(y2)  # the buffers rotate: no stage is copied
+        y1, y2 = out, y1
+    v[:] = y1
     solid.damping_work += solid.kinetic_energy() - before
 
 

@@ -14,6 +14,7 @@ F_x and 2.5-5x in F_z over the six windows after it).
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import h5py
@@ -49,18 +50,9 @@ def test_a_restarted_turbulent_run_is_the_uninterrupted_run(tmp_path, scheme, ra
     CoupledRun(straight, nranks=ranks, stream=None).run(max_windows=10)
     CoupledRun(resumed, nranks=ranks, stream=None).run(max_windows=6)
     assert latest_checkpoint(resumed) == 4
-    lines = []
-
-    class Said:
-        def write(self, text):
-            lines.append(text)
-
-        def flush(self):
-            pass
-
-    CoupledRun(resumed, nranks=ranks, stream=Said(), restart=True).run(max_windows=6)
-    said = "".join(lines)
-    assert "restarting from the checkpoint of window 4" in said
+    said = io.StringIO()
+    CoupledRun(resumed, nranks=ranks, stream=said, restart=True).run(max_windows=6)
+    assert "restarting from the checkpoint of window 4" in said.getvalue()
     with h5py.File(straight / "history.h5") as h1, h5py.File(resumed / "history.h5") as h2:
         assert h2["windows/index"][:].tolist() == list(range(10))
         assert h1["windows/coupled"][4:].all()

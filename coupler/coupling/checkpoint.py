@@ -50,12 +50,12 @@ import numpy as np
 from coupler.coupling.checkpoint_integrity import (
     coupler_files_problem,
     fluid_fields_needed,
-    fluid_time_problem,
     solid_file_problem,
 )
 from coupler.foam.times import (
     FOAM_END_DIVIDER,
     fluid_time_is_whole,
+    fluid_time_problem,
     time_directories,
     time_directory,
     time_slack,

@@ -12,8 +12,9 @@ that dies on it:
   check), and the per-particle ones have the solid file's particle count;
 - the solid file passes :func:`peridynamics.restart.state_file_problem`;
 - every file of the fluid's time folder ends with OpenFOAM's closing divider, and the fields a
-  restart reads are there (``U``, ``p``, ``phi``, ``uniform/time``, and ``U_0``, ``phi_0`` for a
-  second-order time scheme, whose old time level they are).
+  restart reads are there (:func:`coupler.foam.times.fluid_time_problem` with
+  :func:`fluid_fields_needed`: ``U``, ``p``, ``phi``, ``uniform/time``, and ``U_0``, ``phi_0``
+  for a second-order time scheme, whose old time level they are).
 
 Each check returns what is wrong in a few words naming the file, or None.
 """
@@ -28,11 +29,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from coupler.foam.times import fluid_time_problem
 from peridynamics.restart import state_file_problem
 
-__all__ = ["PER_PARTICLE", "coupler_files_problem", "fluid_fields_needed", "fluid_time_problem",
-           "solid_file_problem"]
+__all__ = ["PER_PARTICLE", "coupler_files_problem", "fluid_fields_needed", "solid_file_problem"]
 
 PER_PARTICLE = ("loads", "added", "moved", "relaxed", "seen")
 """The coupler's arrays with a row per particle (``coupler_<w>.npz``)."""
