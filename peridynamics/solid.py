@@ -28,6 +28,7 @@ import numpy as np
 
 from . import kernels as K
 from .body import Body
+from .damping_split import SplitDamping
 from .integrators import INTEGRATORS, take_step
 from .material import PMBMaterial
 from .neighbours import build_bonds
@@ -69,7 +70,7 @@ class Solid:
     damping_scheme : str
         'explicit' (default): the damping force in the acceleration, so the step resolves the
         damping's rate; 'split': the damping alone over half a step before and after each
-        undamped step (``relax_damping``), stable at the undamped step for any c.
+        undamped step (``damping_split``), stable at the undamped step for any c.
     force_time_step : bool
         Accept a ``time_step`` above the critical step.
     energy_growth_limit : float
@@ -163,15 +164,9 @@ class Solid:
         self.fracture_energy_released = 0.0
         self._ke = np.zeros(n)
         self.family_volume = np.zeros(n)
-        K.intact_family_volume(
-            self.volume,
-            self.bonds.indptr,
-            self.bonds.partner,
-            self.bonds.bond,
-            self.bonds.chunk_start,
-            self.bonds.beta,
-            self.family_volume,
-        )
+        b = self.bonds
+        K.intact_family_volume(self.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta,
+                               self.family_volume)
         if (self.family_volume <= 0).any():
             p = int(np.argmax(self.family_volume <= 0))
             raise ValueError(f"particle {p} at lattice site {body.lattice_index[p]} has no bond")
@@ -187,6 +182,7 @@ class Solid:
         #: with the stencil pass, a list that collects the CSR indices of the bonds each pass
         #: breaks once a driver sets it to ``[]`` (``None``: not kept)
         self.break_log: list[np.ndarray] | None = None
+        self.split_damping = SplitDamping(self) if damping_scheme == "split" else None
 
         self.omega_max = lattice_max_frequency(material)
         self.critical_time_step = critical_time_step(self.omega_max, integrator,

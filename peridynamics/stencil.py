@@ -102,6 +102,8 @@ class StencilBonds:
                                    dtype=np.int64)
         self.csr_index = _csr_map(bonds, li, self.shape, self.offsets, self.site)
         self.state = np.zeros(len(o) * n_sites, dtype=np.uint8)
+        #: counts the changes of ``state`` (a reader of the states knows when to read anew)
+        self.version = 0
         self.read_states(bonds)
         size = int(np.prod(self.padded))
         self._u = np.zeros((3, size))
@@ -121,6 +123,7 @@ class StencilBonds:
         self.state[:] = 0
         have = self.csr_index >= 0
         self.state[have] = bonds.bond[self.csr_index[have], 3] != 0
+        self.version += 1
 
     def set_volume(self, volume: np.ndarray) -> None:
         """Particle volumes into the padded box (images in the periodic halos)."""
@@ -155,6 +158,7 @@ class StencilBonds:
         n_new = int(self._breaks.sum())
         released = 0.0
         if n_new:
+            self.version += 1
             rows, dirs = np.nonzero(self._breaks)
             sites = np.empty(n_new, dtype=np.int64)
             d_of = np.empty(n_new, dtype=np.int64)

@@ -2,8 +2,8 @@
 
 Each step is half a step of the damping alone, the undamped step, and half a step of the
 damping alone; the damping alone is one Runge-Kutta-Legendre step of dv/dt = -c (v - v_avg) /
-rho_i (``peridynamics.integrators.relax_damping``), stable for any step. The plate: the thesis's material
-(E = 50 Pa, rho_s = 5000 kg/m^3) on a 6 x 6 x 14 lattice of the thesis's spacing, periodic in x
+rho_i (``peridynamics.damping_split.SplitDamping``), stable for any step. The plate: the
+thesis's material (E = 50 Pa, rho_s = 5000 kg/m^3) on a 6 x 6 x 14 lattice of the thesis's spacing, periodic in x
 and y, 2 anchored layers.
 """
 
@@ -169,3 +169,35 @@ def test_the_thesis_damping_number_runs_at_the_undamped_step_and_keeps_the_stati
     expected = split.initial_energy + split.external_work + split.damping_work
     assert abs(split.kinetic_energy() + split.strain_energy - expected) < \
         1e-2 * split.external_work
+
+
+@pytest.mark.parametrize("shape, periodic", [((6, 5, 7), (True, True, False)),
+                                             ((7, 6, 1), (True, False, False)),
+                                             ((5, 6, 6), (False, False, False))])
+def test_the_dense_family_sum_is_the_csr_sum_with_broken_bonds_and_images(shape, periodic):
+    # The split damping's family sum on a lattice body: the dense sum over every offset less
+    # the bonds not intact must be the CSR sum over the intact bonds to round-off (1e-13 of
+    # the sum's scale), periodic images and box faces included, and follow the bond states
+    # when they change (a first break, then more).
+    from peridynamics import kernels as K
+    from peridynamics.damping_split import DenseFamilySum
+
+    body = Body.box(shape, DX, periodic=periodic, anchored_layers=0)
+    mat = material() if shape[2] > 1 else PMBMaterial(
+        youngs_modulus=50.0, density=RHO, fracture_energy=1e3, spacing=DX, horizon_ratio=2.0,
+        dimension="plane_stress", thickness=DX)
+    solid = Solid(body, mat, damping=1.0, damping_scheme="split", threads=1)
+    dense = DenseFamilySum(solid._stencil)
+    rng = np.random.default_rng(7)
+    v = rng.standard_normal((solid.n_particles, 3))
+    b = solid.bonds
+    intact = np.ones(b.n_bonds, dtype=bool)
+    for fraction in (0.0, 0.05, 0.3):
+        intact &= rng.random(b.n_bonds) >= fraction
+        solid.set_bond_states(intact)
+        csr, got = np.zeros_like(v), np.zeros_like(v)
+        K.family_velocity_sum(v, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start,
+                              b.beta, csr)
+        dense(v, got)
+        scale = np.abs(csr).max()
+        assert np.abs(got - csr).max() < 1e-13 * scale, fraction
