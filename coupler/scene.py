@@ -311,7 +311,7 @@ def _validated(raw: dict[str, Any], origins: dict, source: Path | None,
                label: Path | str | None, check_files: bool) -> Scene:
     values = validate_sections(raw, SCHEMA, origins, label)
     try:
-        _damping_from_number(values, raw, origins, source)
+        _damping_from_number(values, raw)
     except SceneError as exc:
         raise SceneError(f"{label}: {exc}" if label else str(exc)) from None
     scene = Scene(values=values, source=source, raw=raw)
@@ -322,33 +322,25 @@ def _validated(raw: dict[str, Any], origins: dict, source: Path | None,
     return scene
 
 
-def _damping_from_number(values: dict[str, dict[str, Any]], raw: dict[str, Any],
-                         origins: dict, source: Path | None) -> None:
+def _damping_from_number(values: dict[str, dict[str, Any]], raw: dict[str, Any]) -> None:
     """``[solid] damping_number`` (Phic) sets ``damping`` (c in SI, :mod:`coupler.scaling`).
 
-    The scene's own file decides when a base gives the other one; both in one file are refused.
+    A file that states one of the two replaces its bases' statement of the other
+    (``peridynamics.scene.ALTERNATIVE_KEYS``); both in one file are refused, unless they agree
+    (a scene read back from its case holds both, the one derived from the other).
     """
     solid = values["solid"]
     given = raw.get("solid", {}) if isinstance(raw.get("solid"), dict) else {}
-
-    def own(key: str) -> bool:  # stated by this scene itself, not by a base
-        return key in given and origins.get(("solid", key)) in (None, source)
-
+    if solid["damping_number"] is None:
+        return
     u = values["units"]
-    if solid["damping_number"] is not None:
-        derived = damping_from_number(solid["damping_number"], solid["density"], u["velocity"],
-                                      u["length"])
-    if "damping" in given and "damping_number" in given and solid["damping_number"] is not None \
-            and not math.isclose(solid["damping"], derived, rel_tol=1e-12):
-        # (a scene read back from its case holds both, the one derived from the other)
-        if own("damping") == own("damping_number"):
-            raise SceneError(f"[solid] damping = {solid['damping']!r} and damping_number = "
-                             f"{solid['damping_number']!r} both given: state the damping one "
-                             "way (damping in kg/(m^3 s), or damping_number, Phic)")
-        if own("damping"):
-            solid["damping_number"] = None  # this scene states c; its base's Phic yields
-    if solid["damping_number"] is not None:
-        solid["damping"] = derived
+    derived = damping_from_number(solid["damping_number"], solid["density"], u["velocity"],
+                                  u["length"])
+    if "damping" in given and not math.isclose(solid["damping"], derived, rel_tol=1e-12):
+        raise SceneError(f"[solid] damping = {solid['damping']!r} and damping_number = "
+                         f"{solid['damping_number']!r} both given: state the damping one "
+                         "way (damping in kg/(m^3 s), or damping_number, Phic)")
+    solid["damping"] = derived
 
 
 def _check_consistency(scene: Scene, check_files: bool = True) -> None:

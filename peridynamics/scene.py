@@ -329,6 +329,13 @@ def _parse(path: Path) -> dict[str, Any]:
 Upgrade = Callable[[dict[str, Any], Path], dict[str, Any]]
 
 
+#: keys that state one thing in two ways: a file that gives one of a group replaces what its
+#: bases give of the group (both in one file is the loader's to refuse)
+ALTERNATIVE_KEYS: dict[str, tuple[frozenset[str], ...]] = {
+    "solid": (frozenset({"damping", "damping_number"}),),
+}
+
+
 def _merged(
     raw: dict[str, Any],
     file: Path,
@@ -363,6 +370,11 @@ def _merged(
     merged = {s: dict(t) if isinstance(t, dict) else t for s, t in under.items()}
     for section, table in raw.items():
         if isinstance(table, dict) and isinstance(merged.get(section), dict):
+            for group in ALTERNATIVE_KEYS.get(section, ()):
+                if group & table.keys():  # this file's statement replaces its bases' one
+                    for key in group - table.keys():
+                        merged[section].pop(key, None)
+                        origins.pop((section, key), None)
             merged[section].update(table)
         else:
             merged[section] = table

@@ -138,14 +138,17 @@ def _differences(a, b) -> dict[str, tuple]:
 @pytest.mark.parametrize(
     ("variant", "base", "keys"),
     [
-        ("channel_erosion_demo.toml", "channel_erosion_reduced.toml", {"time.end_time"}),
+        ("channel_erosion_demo.toml", "channel_erosion_reduced_si.toml", {"time.end_time"}),
+        ("channel_erosion_reduced_si.toml", "channel_erosion_reduced.toml",
+         {"solid.damping", "solid.damping_number", "solid.damping_scheme"}),
         ("channel_erosion_reduced_56.toml", "channel_erosion_reduced.toml",
          {"domain.nx", "domain.ny", "domain.nz", "flow.initial_state"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
          {"flow.initial", "flow.initial_state", "flow.noise_amplitude", "time.end_time",
           "time.initial_dt", "time.write_interval"}),
+        # (Phic kept, its c in SI follows U0)
         ("thesis_realistic.toml", "thesis.toml",
-         {"units.velocity", "solid.youngs_modulus", "solid.fracture_energy"}),
+         {"units.velocity", "solid.youngs_modulus", "solid.fracture_energy", "solid.damping"}),
     ],
 )
 def test_a_shipped_variant_differs_from_its_base_in_the_keys_its_comments_name(variant, base,
@@ -161,6 +164,40 @@ def test_the_demo_is_the_reduced_erosion_scene_run_shorter():
     assert (demo["plate"]["solid_layers"], demo["solid"]["fracture_energy"]) == (12, 1.32e-3)
     assert (demo["coupling"]["window_steps"], demo["coupling"]["load_ramp_windows"]) == (4, 115)
     assert "base" not in demo.raw  # the merged scene, as `erosim similar` writes it out
+
+
+def test_the_thesis_material_scenes_read_the_damping_as_phic_and_the_demo_in_si():
+    # Phic = c L0 / (rho_s U0) = 1000 at L0 = 0.1 m, U0 = 0.5 m/s, rho_s = 5000: c = 2.5e7 SI;
+    # Table 4.2's U0 = 50 m/s keeps the group: c = 2.5e9. The demo's base states c = 1000 SI.
+    for name, c, number, scheme in (
+            ("channel_erosion_reduced.toml", 2.5e7, 1000.0, "split"),
+            ("channel_erosion_reduced_56.toml", 2.5e7, 1000.0, "split"),
+            ("thesis.toml", 2.5e7, 1000.0, "split"),
+            ("thesis_realistic.toml", 2.5e9, 1000.0, "split"),
+            ("channel_erosion_reduced_si.toml", 1000.0, None, "explicit"),
+            ("channel_erosion_demo.toml", 1000.0, None, "explicit")):
+        solid = load_scene(SCENES / name)["solid"]
+        assert solid["damping"] == pytest.approx(c, rel=1e-12), name
+        assert (solid["damping_number"], solid["damping_scheme"]) == (number, scheme), name
+
+
+def test_the_damping_is_stated_one_way_a_file_and_its_base_may_differ(tmp_path, monkeypatch):
+    units = "[units]\nlength = 0.1\nvelocity = 0.5\nfluid_density = 1000.0\n"
+    both = _write(tmp_path / "both.toml", units + "[solid]\ndensity = 5000.0\ndamping = 1000.0\n"
+                                                  "damping_number = 30.0\n")
+    with pytest.raises(SceneError, match=r"both\.toml: \[solid\] damping = 1000\.0 and "
+                                         r"damping_number = 30\.0 both given"):
+        load_scene(both)
+    _write(tmp_path / "base.toml", units + "[solid]\ndensity = 5000.0\ndamping_number = 30.0\n")
+    child = _write(tmp_path / "sub" / "child.toml", 'base = "../base.toml"\n[solid]\n'
+                                                    "damping = 1000.0\n")
+    monkeypatch.chdir(tmp_path)
+    # the file's own c wins over its base's Phic, whether the file is named relative or not
+    for path in (child, Path("sub/child.toml"), Path("sub/../sub/child.toml")):
+        solid = load_scene(path)["solid"]
+        assert (solid["damping"], solid["damping_number"]) == (1000.0, None), path
+    solid = load_scene(tmp_path / "base.toml")["solid"]
+    assert solid["damping"] == pytest.approx(30.0 * 5000.0 * 0.5 / 0.1, rel=1e-12)
 
 
 def _write(path: Path, text: str) -> Path:
