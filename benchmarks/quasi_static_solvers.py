@@ -120,6 +120,8 @@ def main() -> int:
         count = [0]
         x, info = spla.cg(K, f, x0=x0, rtol=tol, M=jacobi, maxiter=10_000,
                           callback=lambda _: count.__setitem__(0, count[0] + 1))
+        if info != 0:
+            raise RuntimeError(f"CG did not reach {tol:g} in {count[0]} iterations")
         return x, count[0]
 
     near_null = np.zeros((K.shape[0], 3))
