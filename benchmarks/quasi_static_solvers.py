@@ -141,7 +141,7 @@ def main() -> int:
                                  "operator_complexity": float(ml.operator_complexity())})):
         runs, x = [], np.zeros(K.shape[0])
         for label, f in cases:
-            (x, its), seconds = timed(lambda f=f, x=x: solve(f, x))
+            (x, its), seconds = timed(lambda f=f, x=x, solve=solve: solve(f, x))
             runs.append({"case": label, "iterations": its, "wall_s": seconds,
                          "residual": residual(x, f)})
             print(f"[qs] {name}, {label}: {its} iterations, {seconds:.2f} s, residual "
