@@ -11,6 +11,9 @@ with
 - conjugate gradients (scipy) preconditioned by the diagonal (Jacobi);
 - conjugate gradients preconditioned by smoothed-aggregation multigrid (pyamg), its set-up
   apart;
+- conjugate gradients preconditioned by the intact lattice's exact inverse through the Fourier
+  transform along the plate's periodic axes (``peridynamics.quasi_static.LatticeInverse``, the
+  quasi-static solver's), its set-up apart;
 
 each from zero, then warm from the last solution for the next window's loads: the same field
 1 % changed, and a new field of fluctuations (the turbulent loads decorrelate in a few
@@ -18,7 +21,9 @@ windows). The loads: 1 Pa of shear on the top layer with 30 % fluctuations, and 
 normal fluctuations, seeded. Besides: one stencil bond pass (the product a matrix-free
 solver would use in place of the assembled one) and one assembled product, timed.
 
-Per solver: iterations, wall time, the residual reached. Writes
+Per solver: iterations, wall time, the residual reached. Then whole windows of the solver as
+the plate runs it (``Solid(dynamics='quasi-static').advance``: the equilibrium of the full PMB
+force, the breaking pass, the detachment), four windows of fresh loads. Writes
 ``benchmarks/results/quasi_static_solvers.json``.
 
     python benchmarks/quasi_static_solvers.py [--tolerance 1e-6]
@@ -39,6 +44,8 @@ import scipy.sparse.linalg as spla
 from coupler.coupling.plate import plate_from_scene
 from coupler.coupling.solid_process import build_solid
 from coupler.scene import load_scene
+from peridynamics.quasi_static import LatticeInverse
+from peridynamics.solid import Solid
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "workflows" / "scenes" / "channel_erosion_reduced.toml"
@@ -135,10 +142,25 @@ def main() -> int:
         x = ml.solve(f, x0=x0, tol=tol, accel="cg", residuals=history, maxiter=500)
         return x, len(history) - 1
 
+    lattice, lattice_setup_s = timed(lambda: LatticeInverse.of(solid))
+    particles = np.flatnonzero(solid.free)
+    fourier = spla.LinearOperator(K.shape, dtype=np.float64, matvec=lambda x: lattice.apply(
+        x.reshape(-1, 3), particles).ravel())
+
+    def cg_fourier(f, x0):
+        count = [0]
+        x, info = spla.cg(K, f, x0=x0, rtol=tol, M=fourier, maxiter=1000,
+                          callback=lambda _: count.__setitem__(0, count[0] + 1))
+        if info != 0:
+            raise RuntimeError(f"CG did not reach {tol:g} in {count[0]} iterations")
+        return x, count[0]
+
     for name, solve, extra in (("CG, Jacobi", cg, {}),
                                ("CG, smoothed-aggregation AMG (pyamg)", amg,
                                 {"setup_s": setup_s, "levels": len(ml.levels),
-                                 "operator_complexity": float(ml.operator_complexity())})):
+                                 "operator_complexity": float(ml.operator_complexity())}),
+                               ("CG, the intact lattice's Fourier inverse", cg_fourier,
+                                {"setup_s": lattice_setup_s})):
         runs, x = [], np.zeros(K.shape[0])
         for label, f in cases:
             (x, its), seconds = timed(lambda f=f, x=x, solve=solve: solve(f, x))
@@ -147,6 +169,19 @@ def main() -> int:
             print(f"[qs] {name}, {label}: {its} iterations, {seconds:.2f} s, residual "
                   f"{runs[-1]['residual']:.2e}", flush=True)
         record["solvers"][name] = {**extra, "runs": runs}
+    plate = plate_from_scene(load_scene(SCENE))
+    quasi, build_s = timed(lambda: Solid(plate.body, plate.material, dynamics="quasi-static"))
+    windows = []
+    for k in range(4):
+        quasi.set_loads(loads(quasi, rng))
+        _, seconds = timed(lambda: quasi.advance(0.01))
+        q = quasi.quasi_static
+        windows.append({"wall_s": seconds, "cg_iterations": q.last_iterations,
+                        "rounds": q.last_rounds, "residual": q.last_residual,
+                        "bonds_broken": quasi.bonds_broken})
+        print(f"[qs] quasi-static window {k}: {seconds:.2f} s, {q.last_iterations} CG "
+              f"iterations, residual {q.last_residual:.2e}", flush=True)
+    record["quasi_static_windows"] = {"build_s": build_s, "windows": windows}
     OUT.write_text(json.dumps(record, indent=1) + "\n")
     print(f"[qs] -> {OUT}")
     return 0

@@ -219,6 +219,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
                           "markers carry more than the flow exerts, 7 % on the reduced scene's "
                           "wall at rest; the two together are the flow's drag on the plate)",
                           choices=("markers", "lower_boundary")),
+        "wall_motion": Key(str, "follows", "what the fluid sees of the plate: 'follows', the "
+                           "markers at the particles, moving with them; 'fixed', the markers at "
+                           "the particles' rest positions, at rest, less the eroded particles' "
+                           "(a one-way wall: the solid still takes the flow's loads; for a "
+                           "stiff solid whose deformation the flow cannot tell from none)",
+                           choices=("follows", "fixed")),
         "growth_factor": Key(_NUM, 10.0, "the growth watch stops a run when, over the last "
                              "growth_windows coupled windows (or any block up to 8 times as long), the "
                              "kinetic energy of the undamaged particles rises above this factor "

@@ -48,4 +48,7 @@ def solid_from(body: Body, material: PMBMaterial, solid: Mapping[str, Any],
         background_damping=solid["background_damping"],
         bond_kernel=solid["bond_kernel"],
         damping_scheme=solid["damping_scheme"],
+        dynamics=solid["dynamics"],
+        quasi_static_iterations=solid["quasi_static_iterations"],
+        quasi_static_rounds=solid["quasi_static_rounds"],
     )

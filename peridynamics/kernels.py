@@ -260,6 +260,51 @@ def linear_stiffness_product(w, vol, indptr, partner, bond, chunk_start, inv_len
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
+def tangent_stiffness_product(u, w, vol, indptr, partner, bond, chunk_start, inv_len, cb, dx,
+                              out):
+    """out = -K_t(u) w: the change of the bond force density (3.4-3.6) along w at u.
+
+    Per intact bond, y = xi + u_j - u_i, l = |y|, s = l / |xi| - 1: d(c0 beta s y / l) =
+    (c0 beta / l) (s dy + y (y . dy) / l^2), dy = w_j - w_i (the tension's own transverse
+    stiffness s / l holds a particle its last bonds hold in a line). At u = 0 it is
+    ``linear_stiffness_product``.
+    """
+    n = w.shape[0]
+    for i in nb.prange(n):
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
+        out[i, 2] = 0.0
+    nchunk = chunk_start.shape[0] - 1
+    for phase in range(2):
+        for h in nb.prange((nchunk - phase + 1) // 2):
+            c = phase + 2 * h
+            for i in range(chunk_start[c], chunk_start[c + 1]):
+                for k in range(indptr[i], indptr[i + 1]):
+                    if bond[k, 3] == 0:
+                        continue
+                    j = partner[k]
+                    n2 = bond[k, 0] * bond[k, 0] + bond[k, 1] * bond[k, 1] + bond[k, 2] * bond[k, 2]
+                    yx = dx * bond[k, 0] + u[j, 0] - u[i, 0]
+                    yy = dx * bond[k, 1] + u[j, 1] - u[i, 1]
+                    yz = dx * bond[k, 2] + u[j, 2] - u[i, 2]
+                    l2 = yx * yx + yy * yy + yz * yz
+                    ly = np.sqrt(l2)
+                    st = ly * inv_len[n2] - 1.0
+                    dyx, dyy, dyz = w[j, 0] - w[i, 0], w[j, 1] - w[i, 1], w[j, 2] - w[i, 2]
+                    p = (yx * dyx + yy * dyy + yz * dyz) / l2
+                    t = cb[n2] / ly
+                    fx = t * (st * dyx + p * yx)
+                    fy = t * (st * dyy + p * yy)
+                    fz = t * (st * dyz + p * yz)
+                    out[i, 0] += vol[j] * fx
+                    out[i, 1] += vol[j] * fy
+                    out[i, 2] += vol[j] * fz
+                    out[j, 0] -= vol[i] * fx
+                    out[j, 1] -= vol[i] * fy
+                    out[j, 2] -= vol[i] * fz
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
 def acceleration(force, v, vsum, wsum, load, free, inertia, c, cb, a, damping_force):
     """a = (sum f beta V - c (v - v_avg) - c_b v + b) / rho_i (4.7) for free particles.
 

@@ -36,7 +36,7 @@ RESTART_SCALARS = ("step_count", "time", "time_step", "external_work", "damping_
 #: the constructor options it holds (a file without one of them gets the default)
 RESTART_OPTIONS = ("integrator", "damping", "background_damping", "safety_factor",
                    "energy_growth_limit", "check_interval", "threads", "bond_kernel",
-                   "damping_scheme")
+                   "damping_scheme", "dynamics", "quasi_static_iterations", "quasi_static_rounds")
 
 
 def write_state(solid: Any, path: str | os.PathLike) -> None:

@@ -144,8 +144,8 @@ SOLID_KEYS: dict[str, Key] = {
                           "scenes: it needs [units])", _non_negative, ">= 0"),
     "damping_scheme": Key(str, "explicit", "how the damping is integrated: 'explicit' (in the "
                           "step's forces; the step must resolve its rate 2c / rho_s) or 'split' "
-                          "(the decay of v - v_avg over half a step before and after each "
-                          "undamped step: any c at the undamped step)",
+                          "(the damping alone, one Runge-Kutta-Legendre step over half a step "
+                          "before and after each undamped step: any c at the undamped step)",
                           choices=("explicit", "split")),
     "anchored_layers": Key(int, 2, "the lowest particle layers (z in 3D, y in 2D), held fixed: "
                            "the solid stands on them (thesis 2; a coupled plate needs >= 1)",
@@ -157,6 +157,15 @@ SOLID_KEYS: dict[str, Key] = {
     "bond_kernel": Key(str, "stencil", "the bond pass: 'stencil' (the lattice's bonds as fixed "
                        "index offsets, vectorised) or 'csr' (the bond list); the same forces to "
                        "round-off and the same breaks", choices=("stencil", "csr")),
+    "dynamics": Key(str, "inertial", "how the solid moves: 'inertial' (integrated in time) or "
+                    "'quasi-static' (each window in equilibrium under its loads, then what that "
+                    "stretches beyond s0 breaks and what comes loose detaches; no step, no "
+                    "inertia: a stiff solid such as a soil)", choices=("inertial", "quasi-static")),
+    "quasi_static_iterations": Key(int, 500, "quasi-static: conjugate-gradient iterations per "
+                                   "equilibrium solve at most", lambda v: v >= 1, ">= 1"),
+    "quasi_static_rounds": Key(int, 100, "quasi-static: rounds of breaking and re-equilibrating "
+                               "a window at most; a window still breaking bonds after them stops "
+                               "the run as a cascade", lambda v: v >= 1, ">= 1"),
 }
 
 #: The sections of a standalone solid scene (``erosim-solid``).

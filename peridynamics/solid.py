@@ -32,6 +32,7 @@ from .damping_split import SplitDamping
 from .integrators import INTEGRATORS, take_step
 from .material import PMBMaterial
 from .neighbours import build_bonds
+from .quasi_static import QuasiStatic
 from .restart import RESTART_ARRAYS, RESTART_OPTIONS, RESTART_SCALARS, read_state, write_state
 from .stability import critical_time_step, instability_message, lattice_max_frequency
 from .stencil import StencilBonds
@@ -43,6 +44,8 @@ __all__ = ["BOND_KERNELS", "DAMPING_SCHEMES", "RESTART_ARRAYS", "RESTART_OPTIONS
 BOND_KERNELS = ("stencil", "csr")
 #: how the damping is integrated (``Solid(damping_scheme=...)``)
 DAMPING_SCHEMES = ("explicit", "split")
+#: how the solid moves (``Solid(dynamics=...)``): in time, or from equilibrium to equilibrium
+DYNAMICS = ("inertial", "quasi-static")
 
 class InstabilityError(RuntimeError):
     """The explicit integration blew up (NaN or energy growth)."""
@@ -84,6 +87,13 @@ class Solid:
         'stencil' (default): the bond pass in stencil form, vectorised (``stencil``); 'csr':
         the pass over the CSR bond list (``kernels.bond_forces``). Same forces to round-off,
         same breaks; the CSR bonds record the bond states either way.
+    dynamics : str
+        'inertial' (default): integrated in time by ``integrator``; 'quasi-static': each
+        ``advance`` puts the body in equilibrium under its loads, breaks what that stretches
+        beyond s0 and detaches what comes loose (``quasi_static``); no step, no inertia.
+    quasi_static_iterations, quasi_static_rounds : int
+        Conjugate-gradient iterations per solve and rounds of breaking per ``advance`` at most
+        (quasi-static; past them the run stops with a message).
     """
 
     #: below this many bonds a step runs on one thread by default
@@ -105,6 +115,9 @@ class Solid:
         threads: int | None = None,
         bond_kernel: str = "stencil",
         damping_scheme: str = "explicit",
+        dynamics: str = "inertial",
+        quasi_static_iterations: int = 500,
+        quasi_static_rounds: int = 100,
     ) -> None:
         if not math.isclose(body.spacing, material.spacing, rel_tol=1e-12):
             raise ValueError(
@@ -122,6 +135,8 @@ class Solid:
         if damping_scheme not in DAMPING_SCHEMES:
             raise ValueError(f"damping_scheme = {damping_scheme!r}: expected one of "
                              f"{DAMPING_SCHEMES}")
+        if dynamics not in DYNAMICS:
+            raise ValueError(f"dynamics = {dynamics!r}: expected one of {DYNAMICS}")
         if int(check_interval) < 1:
             raise ValueError(f"check_interval = {check_interval!r}: expected >= 1")
         self.body = body
@@ -130,6 +145,9 @@ class Solid:
         self.damping = float(damping)
         self.background_damping = float(background_damping)
         self.damping_scheme = damping_scheme
+        self.dynamics = dynamics
+        self.quasi_static_iterations = int(quasi_static_iterations)
+        self.quasi_static_rounds = int(quasi_static_rounds)
         self.safety_factor = float(safety_factor)
         self.energy_growth_limit = float(energy_growth_limit)
         self.check_interval = int(check_interval)
@@ -183,6 +201,8 @@ class Solid:
         #: breaks once a driver sets it to ``[]`` (``None``: not kept)
         self.break_log: list[np.ndarray] | None = None
         self.split_damping = SplitDamping(self) if damping_scheme == "split" else None
+        self.quasi_static = None if dynamics == "inertial" else QuasiStatic(
+            self, iterations=quasi_static_iterations, rounds=quasi_static_rounds)
 
         self.omega_max = lattice_max_frequency(material)
         self.critical_time_step = critical_time_step(self.omega_max, integrator,
@@ -210,6 +230,9 @@ class Solid:
     def step(self, dt: float | None = None) -> None:
         """Advance one step of ``dt`` (default ``time_step``) [s]."""
         dt = self.time_step if dt is None else float(dt)
+        if self.quasi_static is not None:
+            self.advance(dt)
+            return
         with self._thread_count():
             take_step(self, dt)
             self.advance_clock(dt)
@@ -222,6 +245,9 @@ class Solid:
         """
         if duration <= 0:
             return 0
+        if self.quasi_static is not None:  # one equilibrium for the whole span
+            with self._thread_count():
+                return self.quasi_static.advance(duration)
         n = max(1, math.ceil(duration / self.time_step * (1.0 - 1e-12)))
         h = duration / n
         with self._thread_count():
@@ -236,19 +262,9 @@ class Solid:
 
     def drift(self, h: float) -> None:
         """u += h v (anchored: h v_prescribed), with the work of loads, damping and anchors."""
-        K.drift(
-            self.displacement,
-            self.velocity,
-            h,
-            self.free,
-            self.anchored,
-            self.prescribed_velocity,
-            self.volume,
-            self.load,
-            self.damping_force,
-            self.force,
-            self._work,
-        )
+        K.drift(self.displacement, self.velocity, h, self.free, self.anchored,
+                self.prescribed_velocity, self.volume, self.load, self.damping_force, self.force,
+                self._work)
         self._account_work(h)
 
     def rk_stage(self, dt: float, gamma: float, zeta: float) -> None:
@@ -256,24 +272,10 @@ class Solid:
         if zeta == 0.0:
             self._du_prev[:] = 0.0
             self._dv_prev[:] = 0.0
-        K.rk_stage(
-            self.displacement,
-            self.velocity,
-            self.acceleration,
-            self._du_prev,
-            self._dv_prev,
-            dt,
-            gamma,
-            zeta,
-            self.free,
-            self.anchored,
-            self.prescribed_velocity,
-            self.volume,
-            self.load,
-            self.damping_force,
-            self.force,
-            self._work,
-        )
+        K.rk_stage(self.displacement, self.velocity, self.acceleration, self._du_prev,
+                   self._dv_prev, dt, gamma, zeta, self.free, self.anchored,
+                   self.prescribed_velocity, self.volume, self.load, self.damping_force,
+                   self.force, self._work)
         self._account_work(dt * (gamma + zeta))
 
     def compute_bond_forces(self) -> None:
@@ -291,27 +293,11 @@ class Solid:
             self._account_pass(energy, released, n_new)
             return
         b = self.bonds
-        K.bond_forces(
-            self.displacement,
-            self.volume,
-            b.indptr,
-            b.partner,
-            b.bond,
-            b.chunk_start,
-            b.bond_length,
-            b.inverse_length,
-            self._cbeta,
-            self.material.spacing,
-            self.material.critical_stretch,
-            self.force,
-            self._chunk_energy,
-            self._chunk_broken,
-            self._chunk_released,
-            self.velocity,
-            b.beta,
-            self._vsum,
-            self._damping_in_forces,
-        )
+        K.bond_forces(self.displacement, self.volume, b.indptr, b.partner, b.bond, b.chunk_start,
+                      b.bond_length, b.inverse_length, self._cbeta, self.material.spacing,
+                      self.material.critical_stretch, self.force, self._chunk_energy,
+                      self._chunk_broken, self._chunk_released, self.velocity, b.beta, self._vsum,
+                      self._damping_in_forces)
         self._account_pass(float(self._chunk_energy.sum()), float(self._chunk_released.sum()),
                            int(self._chunk_broken.sum()))
 
@@ -351,19 +337,10 @@ class Solid:
 
         The neighbourhood velocity sum comes from the last bond-force pass (same velocities).
         """
-        K.acceleration(
-            self.force,
-            self.velocity,
-            self._vsum,
-            self.intact_volume,
-            self.load,
-            self.free,
-            self.inertia,
-            self.damping if self._damping_in_forces else 0.0,
-            self.background_damping if self.damping_scheme == "explicit" else 0.0,
-            self.acceleration,
-            self.damping_force,
-        )
+        K.acceleration(self.force, self.velocity, self._vsum, self.intact_volume, self.load,
+                       self.free, self.inertia, self.damping if self._damping_in_forces else 0.0,
+                       self.background_damping if self.damping_scheme == "explicit" else 0.0,
+                       self.acceleration, self.damping_force)
 
     @property
     def damping_rate(self) -> float:

@@ -100,6 +100,27 @@ def test_a_load_ramp_gives_the_solid_its_share_and_ends_at_the_same_static_state
     assert u_top == pytest.approx(u_steady, rel=2e-3)
 
 
+def test_a_quasi_static_plate_under_a_fixed_wall_takes_the_same_static_deflection(tmp_path,
+                                                                                   steady):
+    # [solid] dynamics = 'quasi-static' (each window the plate's equilibrium under its loads)
+    # with [coupling] wall_motion = 'fixed' (the fluid sees the plate at rest): the flow's shear
+    # on the rigid wall gives the deflection the inertial, moving plate reached in its steady
+    # state; the plate moves 1e-4 of its height, so the fluid cannot tell the two walls apart
+    case = tmp_path / "quasi_static"
+    write_case(scene_from_dict(raw_scene(solid={"dynamics": "quasi-static"},
+                                         coupling={"wall_motion": "fixed"})), case)
+    summary = CoupledRun(case, stream=None).run()
+    assert summary.ended_by == "end time"
+    with h5py.File(case / "history.h5") as h:
+        u = h["surface_displacement"][:, :, 0].mean(axis=1)
+        force = h["windows/force"][:, 0]
+    with h5py.File(steady[0] / "history.h5") as h:
+        u_steady = h["surface_displacement"][-1, :, 0].mean()
+        force_steady = h["windows/force"][-1, 0]
+    assert force[-1] == pytest.approx(force_steady, rel=1e-3)
+    assert u[-1] == pytest.approx(u_steady, rel=2e-3)
+
+
 def test_similar_scenes_give_the_same_nondimensional_history(tmp_path):
     a = raw_scene(time={"end_time": 2.0})
     factor = 3.0  # U0 x 3: E and G0 x 9, damping x 3 keep Re, Phi2, Phi3, PhiG, Phic

@@ -141,6 +141,10 @@ def _differences(a, b) -> dict[str, tuple]:
         ("channel_erosion_demo.toml", "channel_erosion_reduced_si.toml", {"time.end_time"}),
         ("channel_erosion_reduced_si.toml", "channel_erosion_reduced.toml",
          {"solid.damping", "solid.damping_number", "solid.damping_scheme"}),
+        ("channel_erosion_soil.toml", "channel_erosion_reduced.toml",
+         {"solid.youngs_modulus", "solid.density", "solid.fracture_energy", "solid.damping",
+          "solid.damping_number", "solid.damping_scheme", "solid.dynamics",
+          "coupling.wall_motion"}),
         ("channel_erosion_reduced_56.toml", "channel_erosion_reduced.toml",
          {"domain.nx", "domain.ny", "domain.nz", "flow.initial_state"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
@@ -179,6 +183,20 @@ def test_the_thesis_material_scenes_read_the_damping_as_phic_and_the_demo_in_si(
         solid = load_scene(SCENES / name)["solid"]
         assert solid["damping"] == pytest.approx(c, rel=1e-12), name
         assert (solid["damping_number"], solid["damping_scheme"]) == (number, scheme), name
+
+
+def test_the_soil_scene_is_quasi_static_one_way_with_the_strength_its_comments_state():
+    from coupler.coupling.plate import plate_from_scene
+    from peridynamics.stability import critical_time_step, lattice_max_frequency
+
+    scene = load_scene(SCENES / "channel_erosion_soil.toml")
+    assert (scene["solid"]["dynamics"], scene["coupling"]["wall_motion"]) == ("quasi-static",
+                                                                           "fixed")
+    material = plate_from_scene(scene).material
+    # tau* = E s0 / 3 (thesis 5.8) = 3 Pa; the inertial step its comments quote, 2.35e-5 s
+    assert 5e6 * material.critical_stretch / 3 == pytest.approx(3.0, rel=1e-3)
+    step = critical_time_step(lattice_max_frequency(material), "verlet", 0.0)
+    assert step == pytest.approx(2.35e-5, rel=2e-3)
 
 
 def test_the_damping_is_stated_one_way_a_file_and_its_base_may_differ(tmp_path, monkeypatch):

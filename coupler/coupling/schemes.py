@@ -77,8 +77,11 @@ class Coupling:
 
     def markers(self) -> Markers:
         """Markers at the solid's particles, moving as the particles did over the last window
-        (``marker_velocity = 'displacement'``) or as they do now (``'particle'``)."""
+        (``marker_velocity = 'displacement'``) or as they do now (``'particle'``); at rest at
+        the rest positions with ``wall_motion = 'fixed'`` (the eroded left out either way)."""
         assert self.state is not None
+        if self.settings["wall_motion"] == "fixed":
+            return self.markers_at_rest()
         velocity = self.state.velocities
         if self.settings["marker_velocity"] == "displacement" and self.memory.moved is not None:
             velocity = self.memory.moved  # the window-mean particle velocity
