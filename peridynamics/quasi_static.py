@@ -225,7 +225,8 @@ class QuasiStatic:
         return spla.LinearOperator((size, size), matvec=apply, dtype=np.float64)
 
     def equilibrate(self) -> None:
-        """Modified Newton to |R| <= tolerance |b| on the free particles (module doc, 1)."""
+        """Newton to |R| <= tolerance |b| on the free particles (module doc, 1; without loads,
+        to a tolerance of the bonds' first residual)."""
         s, c = self.solid, self.comps
         particles = np.flatnonzero(s.free)
         if len(particles) == 0:
@@ -238,7 +239,9 @@ class QuasiStatic:
         for _ in range(NEWTON_STEPS):
             r = self._force()[particles, :c] + load
             norm = float(np.linalg.norm(r))
-            self.last_residual = norm / scale if scale > 0 else norm
+            if scale == 0.0:  # no load (what it held has left): relax the bonds' own force
+                scale = norm
+            self.last_residual = norm / scale if scale > 0 else 0.0
             if not math.isfinite(norm):
                 raise QuasiStaticError(self._message(f"the equilibrium's residual is {norm}"))
             if norm <= self.tolerance * scale or norm == 0.0:
@@ -249,7 +252,7 @@ class QuasiStatic:
                 halvings += 1
                 continue
             du, info = spla.cg(a, (vol * r).ravel(), rtol=0.0,
-                               atol=0.1 * self.tolerance * float(np.linalg.norm(vol * load)),
+                               atol=0.1 * self.tolerance * scale * float(vol.max()),
                                maxiter=self.iterations, M=m, callback=self._count)
             if info != 0:
                 raise QuasiStaticError(self._message(

@@ -150,8 +150,11 @@ def test_similar_scenes_give_the_same_nondimensional_history(tmp_path):
                                atol=1e-9 * np.abs(ha["force"]).max())
 
 
-def test_restart_matches_an_uninterrupted_run(tmp_path):
+@pytest.mark.parametrize("quasi_static", [False, True])
+def test_restart_matches_an_uninterrupted_run(tmp_path, quasi_static):
     raw = raw_scene(time={"end_time": 3.0}, coupling={"checkpoint_every": 5})
+    if quasi_static:  # each window the plate's equilibrium, the fluid seeing it move
+        raw["solid"]["dynamics"] = "quasi-static"
     straight, resumed = tmp_path / "straight", tmp_path / "resumed"
     write_case(scene_from_dict(raw), straight)
     write_case(scene_from_dict(raw), resumed)

@@ -155,3 +155,72 @@ def test_an_unanchored_body_is_refused():
     material = thesis_material()
     with pytest.raises(ValueError, match="needs anchored particles"):
         shear_plate(material, anchored_layers=0, dynamics="quasi-static")
+
+
+def _notched_strip(**options) -> tuple[Solid, np.ndarray]:
+    """A plane-stress strip of the thesis's material, 20 sites wide (periodic) and 12 + 2
+    anchored high, its bonds across the mid-height plane cut over half the width (a periodic
+    row of notches); and the mask of its top layer."""
+    from peridynamics.body import Body
+
+    material = thesis_material(dimension="plane_stress", thickness=1.04e-3)
+    body = Body.box((20, 14), material.spacing, periodic=(True, False, False),
+                    anchored_layers=2)
+    solid = Solid(body, material, threads=1, **options)
+    li, b = solid.body.lattice_index, solid.bonds
+    owner = b.owner()
+    below = li[:, 1] < 8
+    notch = (below[owner] != below[b.partner]) & (np.maximum(li[owner, 0],
+                                                             li[b.partner, 0]) < 10)
+    solid.set_bond_states(b.bond[:, 3].astype(bool) & ~notch)
+    solid.bonds_broken = int(notch.sum())
+    return solid, solid.body.layer(-1)
+
+
+def _pulled(solid: Solid, top: np.ndarray, traction: float) -> None:
+    loads = np.zeros((solid.n_particles, 3))
+    loads[top, 1] = traction / solid.material.spacing
+    solid.set_loads(loads)
+
+
+def test_a_notched_strip_in_tension_breaks_at_the_load_a_slow_dynamic_run_breaks_it():
+    import scipy.sparse as sp
+    from scipy.sparse import csgraph
+
+    # quasi-static: the traction raised 1 % a window until the strip comes apart (its top
+    # detaches, or no equilibrium is left near the last one)
+    quasi, top = _notched_strip(dynamics="quasi-static", quasi_static_rounds=10_000)
+    traction = 1.0
+    while True:
+        _pulled(quasi, top, traction)
+        try:
+            quasi.advance(0.01)
+        except QuasiStaticError as stop:
+            assert "no equilibrium" in str(stop)
+            break
+        if quasi.eroded.any():
+            break
+        traction *= 1.01
+    assert quasi.bonds_broken > 100  # the notch's and more
+
+    def apart(s: Solid) -> bool:  # some free particle no intact path joins to the anchors
+        b = s.bonds
+        intact = b.bond[:, 3] != 0
+        graph = sp.csr_matrix((np.ones(int(intact.sum()), np.int8),
+                               (b.owner()[intact], b.partner[intact])),
+                              shape=(s.n_particles, s.n_particles))
+        _, label = csgraph.connected_components(graph, directed=False)
+        return not np.isin(label, label[s.anchored]).all()
+
+    # inertial, the traction ramped by 1 Pa in 40 s (about 80 periods of the strip's first
+    # tensile mode, pi sqrt(E / rho_s) / (2 h) = 12.6 / s) with an absolute damping c_b = 2e4
+    # (about a sixth of that mode's critical damping): the load when it comes apart, within
+    # 0.5 % of the quasi-static one (a 20 s ramp: 1.2 %; c_b = 5e3 overshoots, 7 % early)
+    dynamic, top = _notched_strip(background_damping=2e4)
+    t, steps = 0.0, 0
+    while not (steps % 10 == 0 and apart(dynamic)):
+        _pulled(dynamic, top, t / 40.0)
+        dynamic.step()
+        t, steps = t + dynamic.time_step, steps + 1
+        assert t < 120.0, "the strip did not come apart"
+    assert traction == pytest.approx(t / 40.0, rel=0.05)

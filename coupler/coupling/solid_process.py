@@ -42,6 +42,7 @@ from coupler.exchange.transport import Channel, FileChannel, SocketChannel
 from coupler.foam.case import case_scene
 from coupler.memory import keep_freed_memory
 from peridynamics.build import solid_from
+from peridynamics.quasi_static import QuasiStaticError
 from peridynamics.solid import RESTART_ARRAYS, InstabilityError, Solid
 
 __all__ = ["LONGEST_WINDOWS", "build_solid", "connect", "loads_payload_bytes", "loads_problem", "main",
@@ -234,7 +235,7 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
                         solid.set_added_density(loads.added_density)
                     solid.set_loads(loads.loads)
                     substeps = solid.advance(loads.duration)
-            except (InstabilityError, ValueError) as exc:
+            except (InstabilityError, QuasiStaticError, ValueError) as exc:
                 channel.fail(str(exc))  # the channel says "solid: " before it
             channel.send(Kind.STATE, _state(solid, substeps, broken.since_last()).parts())
         elif kind == Kind.SAVE:
