@@ -20,7 +20,10 @@ that break there and the particles that detach. ``QuasiStatic.advance`` finds it
    bonds are all broken detach, and so do fragments that no intact bond path joins to the
    anchors (no equilibrium holds them: the flow carries them off);
 3. back to 1 until a round breaks nothing, at most ``rounds`` rounds: a window that still
-   breaks bonds after them is a cascade, and the run stops saying so.
+   breaks bonds after them is a cascade, and the run stops saying so. Where Newton finds no
+   equilibrium near the present state (a loaded patch half torn off), the bonds its last
+   iterate stretches beyond s0 break and the round goes on: the plate fails where it cannot
+   hold. If that iterate breaks none, the run stops.
 
 The velocity a window reports is its displacement's change over the window.
 """
@@ -40,7 +43,7 @@ from . import kernels as K
 if TYPE_CHECKING:  # pragma: no cover
     from .solid import Solid
 
-__all__ = ["LatticeInverse", "QuasiStatic", "QuasiStaticError"]
+__all__ = ["LatticeInverse", "NoEquilibrium", "QuasiStatic", "QuasiStaticError"]
 
 NEWTON_STEPS = 50
 """Modified-Newton steps per equilibrium at most (one for the small strains of a soil)."""
@@ -53,6 +56,10 @@ components); larger bodies are preconditioned by their diagonal."""
 
 class QuasiStaticError(RuntimeError):
     """No equilibrium was found, or breaking cascaded through the plate."""
+
+
+class NoEquilibrium(QuasiStaticError):
+    """Newton found no equilibrium near the present state."""
 
 
 class LatticeInverse:
@@ -261,7 +268,7 @@ class QuasiStatic:
                     "quasi_static_iterations"))
             step, previous, halvings = du.reshape(-1, c), norm, 0
             s.displacement[particles, :c] += step
-        raise QuasiStaticError(self._message(
+        raise NoEquilibrium(self._message(
             f"no equilibrium in {NEWTON_STEPS} Newton steps (residual {norm / scale:.3g} of the "
             "load): the plate has no equilibrium near this one (a collapse); use [solid] "
             "dynamics = 'inertial'"))
@@ -301,11 +308,17 @@ class QuasiStatic:
         self.last_iterations = 0
         window_start = s.bonds_broken
         for rounds in range(1, self.rounds + 1):
-            self.equilibrate()
+            failed = None
+            try:
+                self.equilibrate()
+            except NoEquilibrium as stop:  # it fails where its last iterate overstretches
+                failed = stop
             round_start = s.bonds_broken
             s.compute_bond_forces()  # breaks the bonds stretched beyond s0
             s.update_damage()
             if s.bonds_broken == round_start:
+                if failed is not None:
+                    raise failed
                 break  # the equilibrium holds every bond left
             self.detach_fragments()
         else:

@@ -187,21 +187,18 @@ def test_a_notched_strip_in_tension_breaks_at_the_load_a_slow_dynamic_run_breaks
     import scipy.sparse as sp
     from scipy.sparse import csgraph
 
-    # quasi-static: the traction raised 1 % a window until the strip comes apart (its top
-    # detaches, or no equilibrium is left near the last one)
+    # quasi-static: the traction raised 1 % a window until the strip comes apart: past the
+    # last equilibrium the crack runs (the bonds Newton's last iterate overstretches break,
+    # round after round) and the part above it detaches, the top layer with it
     quasi, top = _notched_strip(dynamics="quasi-static", quasi_static_rounds=10_000)
     traction = 1.0
-    while True:
+    while not quasi.eroded.any():
         _pulled(quasi, top, traction)
-        try:
-            quasi.advance(0.01)
-        except QuasiStaticError as stop:
-            assert "no equilibrium" in str(stop)
-            break
-        if quasi.eroded.any():
-            break
+        quasi.advance(0.01)
         traction *= 1.01
-    assert quasi.bonds_broken > 100  # the notch's and more
+        assert traction < 10.0, "the strip did not come apart"
+    traction /= 1.01
+    assert quasi.eroded[top].all() and not quasi.eroded[quasi.anchored].any()
 
     def apart(s: Solid) -> bool:  # some free particle no intact path joins to the anchors
         b = s.bonds
