@@ -46,7 +46,9 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["LatticeInverse", "NoEquilibrium", "QuasiStatic", "QuasiStaticError"]
 
 NEWTON_STEPS = 50
-"""Modified-Newton steps per equilibrium at most (one for the small strains of a soil)."""
+"""Newton steps per equilibrium at most (one or two for the small strains of a soil)."""
+STALL_STEPS = 6
+"""Newton steps without halving the best residual so far after which no equilibrium is near."""
 BACKTRACKS = 6
 """Halvings of a Newton step that raised the residual, at most, before the next step."""
 LARGEST_BLOCK = 4000
@@ -243,7 +245,8 @@ class QuasiStatic:
         a, m = self._operator(particles), self._preconditioner(particles)
         vol = s.volume[particles, None]
         step, previous, halvings = None, math.inf, 0
-        for _ in range(NEWTON_STEPS):
+        best, best_at = math.inf, 0
+        for newton in range(NEWTON_STEPS):
             r = self._force()[particles, :c] + load
             norm = float(np.linalg.norm(r))
             if scale == 0.0:  # no load (what it held has left): relax the bonds' own force
@@ -253,6 +256,12 @@ class QuasiStatic:
                 raise QuasiStaticError(self._message(f"the equilibrium's residual is {norm}"))
             if norm <= self.tolerance * scale or norm == 0.0:
                 return
+            if norm < 0.5 * best:
+                best, best_at = norm, newton
+            elif newton - best_at >= STALL_STEPS:
+                raise NoEquilibrium(self._message(
+                    f"no equilibrium: {STALL_STEPS} Newton steps did not halve the residual "
+                    f"({norm / scale:.3g} of the load); use [solid] dynamics = 'inertial'"))
             if step is not None and norm > previous and halvings < BACKTRACKS:
                 step *= 0.5  # the step overshot: take back half of it
                 s.displacement[particles, :c] -= step
