@@ -9,7 +9,8 @@ that break there and the particles that detach. ``QuasiStatic.advance`` finds it
    breaking), by Newton: u += K_t^-1 R(u), R = f_bond(u) + b, K_t the tangent stiffness at u
    over the intact bonds (its tension term holds a particle whose last bonds lie in a line),
    a step that raises |R| halved, until |R| <= tolerance |b| (1e-6 by default). Each solve is
-   conjugate gradients (scipy) on V K_t (symmetric), preconditioned by the exact inverse of
+   conjugate gradients (scipy) on V K_t (symmetric; a step CG leaves at its iteration cap is
+   taken as it is, an inexact Newton step), preconditioned by the exact inverse of
    the intact lattice's stiffness at rest (``LatticeInverse``): along a body's periodic axes
    the intact lattice is translation invariant, so that stiffness is block diagonal over the
    wavevectors of those axes, a dense Hermitian block over the free sites of the other axes
@@ -161,7 +162,7 @@ class LatticeInverse:
 class QuasiStatic:
     """Equilibrium, breaking and detachment of one ``Solid`` per window (see the module doc)."""
 
-    def __init__(self, solid: Solid, tolerance: float = 1e-6, iterations: int = 500,
+    def __init__(self, solid: Solid, tolerance: float = 1e-6, iterations: int = 50,
                  rounds: int = 100) -> None:
         if not solid.anchored.any():
             raise ValueError("dynamics = 'quasi-static' needs anchored particles (an unanchored "
@@ -245,7 +246,7 @@ class QuasiStatic:
         a, m = self._operator(particles), self._preconditioner(particles)
         vol = s.volume[particles, None]
         step, previous, halvings = None, math.inf, 0
-        best, best_at = math.inf, 0
+        best, best_at, short = math.inf, 0, 0
         for newton in range(NEWTON_STEPS):
             r = self._force()[particles, :c] + load
             norm = float(np.linalg.norm(r))
@@ -261,7 +262,10 @@ class QuasiStatic:
             elif newton - best_at >= STALL_STEPS:
                 raise NoEquilibrium(self._message(
                     f"no equilibrium: {STALL_STEPS} Newton steps did not halve the residual "
-                    f"({norm / scale:.3g} of the load); use [solid] dynamics = 'inertial'"))
+                    f"({norm / scale:.3g} of the load; CG stopped at its cap of "
+                    f"{self.iterations} iterations in {short} of {newton} steps): raise [solid] "
+                    "quasi_static_iterations if CG stopped short, else use [solid] dynamics = "
+                    "'inertial'"))
             if step is not None and norm > previous and halvings < BACKTRACKS:
                 step *= 0.5  # the step overshot: take back half of it
                 s.displacement[particles, :c] -= step
@@ -270,11 +274,7 @@ class QuasiStatic:
             du, info = spla.cg(a, (vol * r).ravel(), rtol=0.0,
                                atol=0.1 * self.tolerance * scale * float(vol.max()),
                                maxiter=self.iterations, M=m, callback=self._count)
-            if info != 0:
-                raise QuasiStaticError(self._message(
-                    f"conjugate gradients did not reach the tolerance in {self.iterations} "
-                    f"iterations (residual {norm / scale:.3g} of the load); raise [solid] "
-                    "quasi_static_iterations"))
+            short += info != 0  # an inexact Newton step: CG stopped at its cap
             step, previous, halvings = du.reshape(-1, c), norm, 0
             s.displacement[particles, :c] += step
         raise NoEquilibrium(self._message(

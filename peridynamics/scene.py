@@ -161,8 +161,10 @@ SOLID_KEYS: dict[str, Key] = {
                     "'quasi-static' (each window in equilibrium under its loads, then what that "
                     "stretches beyond s0 breaks and what comes loose detaches; no step, no "
                     "inertia: a stiff solid such as a soil)", choices=("inertial", "quasi-static")),
-    "quasi_static_iterations": Key(int, 500, "quasi-static: conjugate-gradient iterations per "
-                                   "equilibrium solve at most", lambda v: v >= 1, ">= 1"),
+    "quasi_static_iterations": Key(int, 50, "quasi-static: conjugate-gradient iterations per "
+                                   "Newton step at most (a step stopped there is taken as it "
+                                   "is); 5-10 serve the undamaged plate", lambda v: v >= 1,
+                                   ">= 1"),
     "quasi_static_rounds": Key(int, 100, "quasi-static: rounds of breaking and re-equilibrating "
                                "a window at most; a window still breaking bonds after them stops "
                                "the run as a cascade", lambda v: v >= 1, ">= 1"),

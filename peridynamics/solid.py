@@ -116,7 +116,7 @@ class Solid:
         bond_kernel: str = "stencil",
         damping_scheme: str = "explicit",
         dynamics: str = "inertial",
-        quasi_static_iterations: int = 500,
+        quasi_static_iterations: int = 50,
         quasi_static_rounds: int = 100,
     ) -> None:
         if not math.isclose(body.spacing, material.spacing, rel_tol=1e-12):

@@ -135,7 +135,9 @@ def test_a_fragment_no_bond_holds_to_the_anchors_detaches():
 def test_a_solve_that_does_not_converge_stops_naming_the_setting():
     solid = _sheared("3d", 1.0, quasi_static_iterations=1)
     solid.quasi_static.inverse = None  # the diagonal preconditioner needs many iterations
-    with pytest.raises(QuasiStaticError, match=r"did not reach the tolerance in 1 iterations.*"
+    # one CG iteration a Newton step on the diagonal: the residual stalls, nothing breaks
+    with pytest.raises(QuasiStaticError, match=r"did not halve the residual.*cap of 1 "
+                                               r"iterations in \d+ of \d+ steps.*raise \[solid\] "
                                                r"quasi_static_iterations"):
         solid.advance(0.01)
 
