@@ -32,6 +32,7 @@ The velocity a window reports is its displacement's change over the window.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -176,6 +177,8 @@ class QuasiStatic:
         self.last_iterations = 0  # conjugate-gradient iterations of the last window
         self.last_rounds = 0
         self.last_residual = 0.0  # |R| / |b| of the last equilibrium
+        #: called with a line of progress each round past the first of a window (None: quiet)
+        self.progress: Callable[[str], None] | None = None
 
     # -- pieces -------------------------------------------------------------------------------
     def _force(self) -> np.ndarray:
@@ -329,7 +332,12 @@ class QuasiStatic:
                 if failed is not None:
                     raise failed
                 break  # the equilibrium holds every bond left
-            self.detach_fragments()
+            detached = self.detach_fragments()
+            if self.progress is not None:
+                self.progress(f"round {rounds}: {s.bonds_broken - round_start} bonds broke"
+                              f"{' (no equilibrium before)' if failed else ''}, {detached} "
+                              f"particles detached as fragments, {self.last_iterations} CG "
+                              "iterations so far this window")
         else:
             n, total = s.bonds_broken - round_start, s.bonds_broken - window_start
             raise QuasiStaticError(self._message(

@@ -269,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     scene = case_scene(case)
     plate = plate_from_scene(scene)
     solid = Solid.load(args.restart) if args.restart else build_solid(plate, scene["solid"])
+    if solid.quasi_static is not None:  # a window that breaks bonds says how it goes
+        solid.quasi_static.progress = lambda line: print(f"[solid] {line}", flush=True)
     print(f"[solid] {solid.n_particles} particles, {solid.bonds.n_bonds} bonds, dt = "
           f"{solid.time_step:.4g} s (critical {solid.critical_time_step:.4g} s)", flush=True)
     try:
