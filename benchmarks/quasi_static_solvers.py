@@ -121,15 +121,17 @@ def main() -> int:
     _, record["stencil_pass_s"] = timed(lambda: solid._stencil.bond_forces(
         solid.displacement, solid.velocity, np.inf, solid.force, solid._vsum, False))
 
-    jacobi = sp.diags(1.0 / K.diagonal())
+    def cg_with(preconditioner):
+        def solve(f, x0):
+            count = [0]
+            x, info = spla.cg(K, f, x0=x0, rtol=tol, M=preconditioner, maxiter=10_000,
+                              callback=lambda _: count.__setitem__(0, count[0] + 1))
+            if info != 0:
+                raise RuntimeError(f"CG did not reach {tol:g} in {count[0]} iterations")
+            return x, count[0]
+        return solve
 
-    def cg(f, x0):
-        count = [0]
-        x, info = spla.cg(K, f, x0=x0, rtol=tol, M=jacobi, maxiter=10_000,
-                          callback=lambda _: count.__setitem__(0, count[0] + 1))
-        if info != 0:
-            raise RuntimeError(f"CG did not reach {tol:g} in {count[0]} iterations")
-        return x, count[0]
+    cg = cg_with(sp.diags(1.0 / K.diagonal()))  # Jacobi
 
     near_null = np.zeros((K.shape[0], 3))
     for a in range(3):
@@ -147,13 +149,7 @@ def main() -> int:
     fourier = spla.LinearOperator(K.shape, dtype=np.float64, matvec=lambda x: lattice.apply(
         x.reshape(-1, 3), particles).ravel())
 
-    def cg_fourier(f, x0):
-        count = [0]
-        x, info = spla.cg(K, f, x0=x0, rtol=tol, M=fourier, maxiter=1000,
-                          callback=lambda _: count.__setitem__(0, count[0] + 1))
-        if info != 0:
-            raise RuntimeError(f"CG did not reach {tol:g} in {count[0]} iterations")
-        return x, count[0]
+    cg_fourier = cg_with(fourier)
 
     for name, solve, extra in (("CG, Jacobi", cg, {}),
                                ("CG, smoothed-aggregation AMG (pyamg)", amg,

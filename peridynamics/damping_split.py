@@ -26,7 +26,7 @@ import numba as nb
 import numpy as np
 
 from . import kernels as K
-from .stencil import StencilBonds, _fill_halo
+from .stencil import StencilBonds, _fill_halo, _from_padded, _to_padded, offset_site
 
 if TYPE_CHECKING:  # pragma: no cover
     from .solid import Solid
@@ -92,9 +92,9 @@ class DenseFamilySum:
     def __call__(self, v: np.ndarray, out: np.ndarray) -> None:
         """out (N, 3) = the sum of the particles' velocities ``v`` (N, 3)."""
         site = self.stencil.padded_site
-        _gather(v, site, self._y)
+        _to_padded(v, site, self._y)
         self.padded(self._y, self._sum)
-        _scatter(self._sum, site, out)
+        _from_padded(self._sum, site, out)
 
 
 class SplitDamping:
@@ -153,7 +153,7 @@ class SplitDamping:
         before = solid.kinetic_energy()
         self._coefficients()
         y0, m0, vsum, *spare = self._work
-        _gather(solid.velocity, self.site, y0)
+        _to_padded(solid.velocity, self.site, y0)
         self._family_sum(y0, vsum)
         _stage(m0, y0, y0, y0, y0, vsum, self._p, self._q, m0, 0.0, 0.0, 1.0, 0.0, 0.0,
                self._free, self.lo, self.hi)  # M(Y_0) itself: y1 = y0, weights (0, 0, 1, 0)
@@ -172,7 +172,7 @@ class SplitDamping:
             _stage(out, last, prev, y0, last, vsum, self._p, self._q, m0, mu, nu, mu * w1 * h,
                    -(1.0 - bj[j - 1]) * mu * w1 * h, 0.0, self._free, self.lo, self.hi)
             prev, last = last, out
-        _scatter(last, self.site, solid.velocity)
+        _from_padded(last, self.site, solid.velocity)
         solid.damping_work += solid.kinetic_energy() - before
 
 
@@ -192,26 +192,6 @@ def _stage(out, y1, y2, y0, ym, vsum, p, q, m0, mu, nu, a, g, b0, free, lo, hi):
                              + a * mk + (g + b0) * m0[c, k])
             else:
                 out[c, k] = y0[c, k]
-
-
-@nb.njit(parallel=True, cache=True)
-def _gather(v, site, out):
-    """out[:, site_p] = v_p (the work layout's sites of the particles)."""
-    for p in nb.prange(v.shape[0]):
-        s = site[p]
-        out[0, s] = v[p, 0]
-        out[1, s] = v[p, 1]
-        out[2, s] = v[p, 2]
-
-
-@nb.njit(parallel=True, cache=True)
-def _scatter(a, site, v):
-    """v_p = a[:, site_p]."""
-    for p in nb.prange(v.shape[0]):
-        s = site[p]
-        v[p, 0] = a[0, s]
-        v[p, 1] = a[1, s]
-        v[p, 2] = a[2, s]
 
 
 @nb.njit(parallel=True, cache=True)
@@ -270,25 +250,15 @@ def _missing_bonds(state, offsets, beta, shape, periodic, particle_at, padded_si
     mi = np.empty(count, dtype=np.int64)
     mj = np.empty(count, dtype=np.int64)
     mb = np.empty(count)
-    c = np.empty(3, dtype=np.int64)
     m = 0
     for d in range(ndir):
         for s in range(n_sites):
             if state[d * n_sites + s] == 1 or particle_at[s] < 0:
                 continue
-            c[0], c[1], c[2] = s % nx, (s // nx) % ny, s // (nx * ny)
-            inside = True
-            for a in range(3):
-                c[a] += offsets[d, a]
-                if c[a] < 0 or c[a] >= shape[a]:
-                    if not periodic[a]:
-                        inside = False
-                    c[a] %= shape[a]
-            if not inside:
+            partner = offset_site(s, offsets[d], 1, shape, periodic)
+            if partner < 0 or particle_at[partner] < 0:
                 continue
-            t = particle_at[c[0] + nx * (c[1] + ny * c[2])]
-            if t < 0:
-                continue
+            t = particle_at[partner]
             mi[m] = padded_site[particle_at[s]]
             mj[m] = padded_site[t]
             mb[m] = beta[d]

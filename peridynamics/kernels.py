@@ -24,9 +24,9 @@ __all__ = [
     "intact_family_volume",
     "kick",
     "kinetic_energy",
-    "linear_stiffness_product",
     "replace_loads",
     "rk_stage",
+    "tangent_stiffness_product",
 ]
 
 
@@ -221,53 +221,14 @@ def rkl_stage(y, y1, y2, y0, m1, m0, mu, nu, mut, gamt, tau, free):
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def linear_stiffness_product(w, vol, indptr, partner, bond, chunk_start, inv_len, cb, dx, out):
-    """out = -K w: the bond force density of the PMB lattice linearised about the reference.
-
-    K_ij = -c0 beta V_j e e^T / |xi| for each bond (e = xi/|xi|); used for the critical step.
-    """
-    n = w.shape[0]
-    for i in nb.prange(n):
-        out[i, 0] = 0.0
-        out[i, 1] = 0.0
-        out[i, 2] = 0.0
-    nchunk = chunk_start.shape[0] - 1
-    for phase in range(2):
-        for h in nb.prange((nchunk - phase + 1) // 2):
-            c = phase + 2 * h
-            for i in range(chunk_start[c], chunk_start[c + 1]):
-                for k in range(indptr[i], indptr[i + 1]):
-                    if bond[k, 3] == 0:
-                        continue
-                    j = partner[k]
-                    n2 = bond[k, 0] * bond[k, 0] + bond[k, 1] * bond[k, 1] + bond[k, 2] * bond[k, 2]
-                    il = inv_len[n2]
-                    exx = dx * bond[k, 0] * il
-                    exy = dx * bond[k, 1] * il
-                    exz = dx * bond[k, 2] * il
-                    proj = (
-                        exx * (w[j, 0] - w[i, 0])
-                        + exy * (w[j, 1] - w[i, 1])
-                        + exz * (w[j, 2] - w[i, 2])
-                    )
-                    g = cb[n2] * il * proj
-                    out[i, 0] += g * vol[j] * exx
-                    out[i, 1] += g * vol[j] * exy
-                    out[i, 2] += g * vol[j] * exz
-                    out[j, 0] -= g * vol[i] * exx
-                    out[j, 1] -= g * vol[i] * exy
-                    out[j, 2] -= g * vol[i] * exz
-
-
-@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
 def tangent_stiffness_product(u, w, vol, indptr, partner, bond, chunk_start, inv_len, cb, dx,
                               out):
     """out = -K_t(u) w: the change of the bond force density (3.4-3.6) along w at u.
 
     Per intact bond, y = xi + u_j - u_i, l = |y|, s = l / |xi| - 1: d(c0 beta s y / l) =
     (c0 beta / l) (s dy + y (y . dy) / l^2), dy = w_j - w_i (the tension's own transverse
-    stiffness s / l holds a particle its last bonds hold in a line). At u = 0 it is
-    ``linear_stiffness_product``.
+    stiffness s / l holds a particle its last bonds hold in a line). At u = 0 it is the
+    lattice linearised about the reference, -c0 beta V_j e e^T / |xi| a bond (e = xi / |xi|).
     """
     n = w.shape[0]
     for i in nb.prange(n):

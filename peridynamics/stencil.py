@@ -466,28 +466,40 @@ def _partner_sites(sites, offsets, shape, periodic):
 
 
 @nb.njit(cache=True)
+def offset_site(s, offset, sign, shape, periodic):
+    """Box index of site s plus sign x offset (the periodic image across a periodic face), -1
+    past a face that is not periodic."""
+    nx, ny = shape[0], shape[1]
+    x = s % nx + sign * offset[0]
+    y = (s // nx) % ny + sign * offset[1]
+    z = s // (nx * ny) + sign * offset[2]
+    c = (x, y, z)
+    out = 0
+    stride = 1
+    for a in range(3):
+        v = c[a]
+        if v < 0 or v >= shape[a]:
+            if not periodic[a]:
+                return -1
+            v %= shape[a]
+        out += stride * v
+        stride *= shape[a]
+    return out
+
+
+@nb.njit(cache=True)
 def _intact_volume(particles, site, state, offsets, beta, shape, periodic, particle_at, volume,
                    padded_site, out):
-    nx, ny, nz = shape[0], shape[1], shape[2]
-    n_sites = nx * ny * nz
-    c = np.empty(3, dtype=np.int64)
+    n_sites = shape[0] * shape[1] * shape[2]
     for q in range(particles.shape[0]):
         p = particles[q]
         s = site[p]
-        base = np.array([s % nx, (s // nx) % ny, s // (nx * ny)])
         acc = 0.0
         for sign in (1, -1):
             for d in range(offsets.shape[0]):
-                inside = True
-                for a in range(3):
-                    c[a] = base[a] + sign * offsets[d, a]
-                    if c[a] < 0 or c[a] >= shape[a]:
-                        if not periodic[a]:
-                            inside = False
-                        c[a] %= shape[a]
-                if not inside:
+                other = offset_site(s, offsets[d], sign, shape, periodic)
+                if other < 0:
                     continue
-                other = c[0] + nx * (c[1] + ny * c[2])
                 from_site = s if sign == 1 else other
                 if state[d * n_sites + from_site] == 1:
                     acc += beta[d] * volume[padded_site[particle_at[other]]]

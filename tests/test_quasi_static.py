@@ -80,8 +80,9 @@ def test_the_lattice_inverse_inverts_the_intact_stiffness():
     w, out = np.zeros((solid.n_particles, 3)), np.zeros((solid.n_particles, 3))
     w[free] = x
     b = solid.bonds
-    K.linear_stiffness_product(w, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start,
-                               b.inverse_length, solid._cbeta, material.spacing, out)
+    K.tangent_stiffness_product(np.zeros_like(w), w, solid.volume, b.indptr, b.partner, b.bond,
+                                b.chunk_start, b.inverse_length, solid._cbeta, material.spacing,
+                                out)  # at rest: the stiffness the inverse inverts
     back = inverse.apply(-solid.volume[free, None] * out[free], free)
     assert np.abs(back - x).max() < 1e-9 * np.abs(x).max()
 

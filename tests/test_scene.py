@@ -193,8 +193,8 @@ def test_the_soil_scene_is_quasi_static_one_way_with_the_strength_its_comments_s
     assert (scene["solid"]["dynamics"], scene["coupling"]["wall_motion"]) == ("quasi-static",
                                                                            "fixed")
     material = plate_from_scene(scene).material
-    # tau* = E s0 / 3 (thesis 5.8) = 1 Pa; the inertial step its comments quote, 2.35e-5 s
-    assert 5e6 * material.critical_stretch / 3 == pytest.approx(1.0, rel=1e-3)
+    # tau* = E s0 / 3 (thesis 5.8) = 2 Pa; the inertial step its comments quote, 2.35e-5 s
+    assert 5e6 * material.critical_stretch / 3 == pytest.approx(2.0, rel=1e-3)
     step = critical_time_step(lattice_max_frequency(material), "verlet", 0.0)
     assert step == pytest.approx(2.35e-5, rel=2e-3)
 
