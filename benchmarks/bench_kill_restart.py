@@ -1,8 +1,8 @@
 """A coupler killed at random moments restarts from its last checkpoint and continues the same run.
 
-The turbulent reduced erosion scene (``channel_erosion_reduced.toml``: bulk Re 4500 from its
-shipped state, the thesis's plate of 100 800 particles, the fluid on 2 ranks) with 2 spin-up
-windows, a 2-window load ramp and checkpoints every 4 windows. One uninterrupted run of
+The turbulent reduced erosion scene with c in SI (``channel_erosion_reduced_si.toml``: bulk Re
+4500 from its shipped state, the thesis's plate of 100 800 particles, the fluid on 2 ranks)
+with 2 spin-up windows, a 2-window load ramp and checkpoints every 4 windows. One uninterrupted run of
 :data:`REFERENCE_WINDOWS` windows is the reference. Each trial writes the case anew, starts the
 coupler, SIGKILLs it at a random moment 0-1.5 s after its window-8 checkpoint appears (it is
 then in windows 8-12: inside the history's writes, the fluid's and the solid's windows, or the
@@ -38,7 +38,7 @@ from coupler.foam.case import write_case
 from coupler.scene import Scene, load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENE = ROOT / "workflows" / "scenes" / "channel_erosion_reduced.toml"
+SCENE = ROOT / "workflows" / "scenes" / "channel_erosion_reduced_si.toml"  # as recorded
 REFERENCE_WINDOWS = 16
 """The reference's length: the latest restart (from window 12) plus its 3 windows fit in it."""
 RESTART_WINDOWS = 3
@@ -142,7 +142,7 @@ def main() -> int:
         counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
     out = {"command": f"python benchmarks/bench_kill_restart.py --trials {args.trials} "
                       f"--seed {args.seed} --ranks {args.ranks}",
-           "scene": "channel_erosion_reduced.toml, spinup_windows 2, load_ramp_windows 2, "
+           "scene": "channel_erosion_reduced_si.toml, spinup_windows 2, load_ramp_windows 2, "
                     "checkpoint_every 4",
            "compared": list(COMPARED), "restart_windows": RESTART_WINDOWS,
            "trials": args.trials, "outcomes": counts, "wall_s": time.perf_counter() - t0,

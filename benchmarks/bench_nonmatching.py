@@ -2,7 +2,8 @@
 
 The plate has the thesis's lattice, ``[plate] solid_layers = 12`` (12 + 2 layers of 1.04e-2 L0,
 2.4 particles per fluid cell), and the thesis's fracture energy G0 = 1.32e-3 J/m^2, as
-``workflows/scenes/channel_erosion_reduced.toml`` now has (until 2026-12-18 it had the fluid's
+``workflows/scenes/channel_erosion_reduced_si.toml`` has (the reduced scene with c read in SI,
+the reading these runs used; until 2026-12-18 the reduced scene had the fluid's
 lattice, 5 + 2 layers of 0.025 L0, and G0 = 3.17e-3 to make up for it). Its box must be a
 whole number of solid spacings along x and y: the rigid channel's 1.2 x 0.6 L0 (115.2 x 57.6
 spacings) becomes the nearest 1.25 x 0.625 L0, 50 x 25 x 45 cells (120 x 60 x 14 particles),
@@ -60,7 +61,7 @@ from coupler.scene import scene_from_dict
 from peridynamics.neighbours import build_bonds
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENE = ROOT / "workflows" / "scenes" / "channel_erosion_reduced.toml"
+SCENE = ROOT / "workflows" / "scenes" / "channel_erosion_reduced_si.toml"  # c in SI, as measured
 STATE = ROOT / "workflows" / "states" / "channel_re4500_reduced.npz"
 OUT = ROOT / "benchmarks" / "results" / "nonmatching.json"
 BOX = {"lx": 1.25, "nx": 50, "ly": 0.625, "ny": 25}  # whole in cells and in solid spacings

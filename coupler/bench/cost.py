@@ -61,7 +61,8 @@ _COL = {name: k + 1 for k, name in enumerate(IBM_TIMING_COLUMNS)}  # time is col
 
 
 def _scene_path() -> Path:
-    return project_root() / "workflows" / "scenes" / "channel_erosion_reduced.toml"
+    # the reduced scene with c read in SI, the damping these costs were measured with
+    return project_root() / "workflows" / "scenes" / "channel_erosion_reduced_si.toml"
 
 
 _MATCHING_BOX = {"lx": 1.2, "ly": 0.6, "nx": 48, "ny": 24}
@@ -74,7 +75,7 @@ def _state_path() -> Path:
 def mesh_raw(mesh: str, work: Path) -> dict[str, Any]:
     """The scene of a mesh, its initial state resampled when the mesh is not the shipped one.
 
-    ``reduced``: ``channel_erosion_reduced.toml`` on the fluid's lattice in the rigid channel's
+    ``reduced``: ``channel_erosion_reduced_si.toml`` on the fluid's lattice in the rigid channel's
     box, as it was when these costs were first measured (48 x 24 x 45, 5 + 2 layers, G0 =
     3.17e-3 J/m^2, 2-step windows, no ramp; the scene now has the thesis's lattice).
     ``fine``: 56 cells per channel height in the box 1.25 x 0.625 x 1.125 (70 x 35 x 63 = 154 350 cells, the plate 7
