@@ -7,6 +7,7 @@ run    SCENE -o DIR [--np N]         write the case if needed, then run it with 
 stats  DIR [--from T] [--to T] [--json F]  channel statistics, HDF5 + PNG (+ JSON)
 save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
 report RUN_DIR [-o OUT]              the analyses of a coupled run (thesis ch. 5): PNG, JSON, Markdown
+law    RUN_DIR [--region R] [-o OUT] the run's erosion law: tau_c, k_d and their errors, a figure
 similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
 wall   SCENE -o DIR [--time T] [--restart]  the plate at rest: its stress over the top wall's
 bench  [--quick] [-o DIR]            speed against accuracy, stability maps, scaling: JSON + PNG
@@ -164,6 +165,20 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_law(args: argparse.Namespace) -> int:
+    from .report import parse_region
+    from .report.law import run_law
+
+    sectors = tuple(int(v) for v in args.sectors.split(","))
+    record = run_law(Path(args.run_dir), args.output,
+                     regions=[parse_region(r) for r in args.region] or None, sectors=sectors)
+    for line in record["lines"]:
+        print(f"[erosim law] {line}")
+    figure = f" and {record['figure']}" if record["figure"] else " (no region has bins to draw)"
+    print(f"[erosim law] wrote {record['json']}{figure}")
+    return 0
+
+
 def _cmd_wall(args: argparse.Namespace) -> int:
     from coupler.channel.wall_check import check_wall
 
@@ -266,6 +281,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--times", default=None, metavar="T1,T2,...",
                    help="times [s] since the solid started for the damage maps")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("law", help="the run's erosion law v_er = k_d (tau - tau_c): one line "
+                       "per region, law.png and law.json")
+    p.add_argument("run_dir", help="coupled case folder (history.h5; may still be running)")
+    p.add_argument("-o", "--output", default=None, help="output folder (default RUN_DIR/law)")
+    p.add_argument("--region", action="append", default=[], metavar="X0,X1,Y0,Y1",
+                   help="region to fit, in L0 (channel heights); repeatable (default: the "
+                   "region found to erode most evenly)")
+    p.add_argument("--sectors", default="100,30", metavar="NX,NY",
+                   help="sectors in x, y (default 100,30; at most one per particle column)")
+    p.set_defaults(func=_cmd_law)
 
     p = sub.add_parser("bench", help="speed against accuracy, stability maps and scaling "
                        "(JSON, PNG, summary.md)")

@@ -414,3 +414,38 @@ def test_erosion_law_of_a_plate_eroding_by_a_known_law_is_recovered(tmp_path):
     assert abs(fit["k_d"] - k_d) < 3 * fit["k_d_se"] + 1e-9
     assert fit["tau_c"] == pytest.approx(tau_c, rel=0.1)
     assert fit["k_d"] == pytest.approx(k_d, rel=0.1)
+
+
+def test_erosim_law_prints_the_known_law_in_one_line_with_its_figure(tmp_path, capsys):
+    # the run eroding by v = k_d (tau - tau_c) of the test above: `erosim law` gives tau_c and
+    # k_d within three standard errors, says the law is determined, sets them beside the
+    # thesis's with the ratios, and writes law.json and law.png
+    make_eroding_run(tmp_path, 1.5, 2.0e-4)
+    assert cli_main(["law", str(tmp_path), "--region", "0,1,0,0.5"]) == 0
+    out = capsys.readouterr().out
+    record = json.loads((tmp_path / "law" / "law.json").read_text())
+    assert (tmp_path / "law" / "law.png").stat().st_size > 0
+    fit = record["regions"][0]["fit"]
+    assert record["regions"][0]["determined"]
+    assert abs(fit["tau_c"] - 1.5) < 3 * fit["tau_c_se"] + 1e-3
+    assert abs(fit["k_d"] - 2.0e-4) < 3 * fit["k_d_se"] + 1e-9
+    line = record["lines"][0]
+    assert line in out and "determined (thesis: tau_c = 1.84" in line
+    assert f"tau_c = {fit['tau_c']:.3g} +- {fit['tau_c_se']:.2g} Pa" in line
+    # the ratio to the thesis's k_d, 2e-4 / 7.59e-5 = 2.6
+    assert f"{fit['k_d'] / 7.59e-5:.3g} +-" in line
+
+
+def test_erosim_law_says_why_a_law_is_not_determined(tmp_path, capsys):
+    from coupler.report.erosion import determination
+
+    # no erosion at all: no region, and the line says so
+    make_eroding_run(tmp_path, 50.0, 2.0e-4)  # tau never reaches tau_c
+    assert cli_main(["law", str(tmp_path)]) == 0
+    assert "no region: nothing has eroded" in capsys.readouterr().out
+    # the two criteria, each with its reason
+    assert "not above zero by two standard errors" in determination(
+        {"k_d": 1e-5, "k_d_se": 1e-5, "tau_c": 1.0, "tau_c_se": 0.1})
+    assert "not under half of tau_c" in determination(
+        {"k_d": 1e-4, "k_d_se": 1e-5, "tau_c": 1.0, "tau_c_se": 0.6})
+    assert determination({"k_d": 1e-4, "k_d_se": 1e-5, "tau_c": 1.0, "tau_c_se": 0.4}) is None

@@ -39,9 +39,12 @@ from .data import RunData
 from .figures import save
 
 __all__ = [
+    "THESIS_K_D",
+    "THESIS_TAU_C",
     "ErosionResult",
     "Region",
     "analyse_erosion",
+    "determination",
     "find_even_region",
     "fit_erosion_law",
     "parse_region",
@@ -101,6 +104,25 @@ def sector_heights(column_heights: np.ndarray, sectors: tuple[int, int]) -> np.n
     np.add.at(total, (sx[:, None], sy[None, :]), column_heights)
     np.add.at(count, (sx[:, None], sy[None, :]), 1.0)
     return total / count
+
+
+THESIS_TAU_C = (1.84, 0.34)
+"""The thesis's critical shear stress and its standard error [Pa] (section 5.3)."""
+THESIS_K_D = (7.59e-5, 1.95e-5)
+"""The thesis's erosion coefficient and its standard error [m^2 s/kg] (section 5.3)."""
+
+
+def determination(fit: dict[str, Any] | None) -> str | None:
+    """None when ``fit`` determines the law, else why it does not (one clause)."""
+    if fit is None:
+        return "fewer than 3 time bins erode with a recorded stress"
+    if not fit["k_d"] > 2.0 * fit["k_d_se"]:
+        return (f"k_d = {fit['k_d']:.3g} is not above zero by two standard errors "
+                f"({fit['k_d_se']:.2g}): erosion here does not follow the stress")
+    if not fit["tau_c_se"] < 0.5 * abs(fit["tau_c"]):
+        return (f"tau_c's standard error {fit['tau_c_se']:.2g} Pa is not under half of tau_c "
+                f"= {fit['tau_c']:.3g} Pa")
+    return None
 
 
 def fit_erosion_law(tau: np.ndarray, velocity: np.ndarray) -> dict[str, Any] | None:
@@ -239,10 +261,10 @@ def _region_series(run: RunData, result: ErosionResult, region: Region,
                           f"{MIN_TOP_LAYER:.0%} of the region's top layer (whose loads the "
                           "history keeps) is intact: too few for a fit with errors (3 needed)")
     else:
-        fit["determined"] = bool(fit["k_d"] > 2.0 * fit["k_d_se"])
-        if not fit["determined"]:
-            out["verdict"] = ("the fit does not determine the law: k_d is not above zero by two "
-                              "standard errors (erosion here does not follow the mean stress)")
+        why = determination(fit)
+        fit["determined"] = why is None
+        if why is not None:
+            out["verdict"] = f"the fit does not determine the law: {why}"
         fit["k_er"] = rho_s * fit["k_d"]
         fit["k_er_se"] = rho_s * fit["k_d_se"]
         fit["units"] = "tau_c: Pa, k_d: m^2 s/kg, k_er = rho_s k_d: s/m"
@@ -329,7 +351,7 @@ def analyse_erosion(run: RunData, notes: list[str], regions: list[Region] | None
         "wall_shear_from_force_Pa_last": float(force_tau[-1]),
         "regions": [{k: v for k, v in s.items() if not isinstance(v, np.ndarray)}
                     for s in result.region_series],
-        "thesis": {"tau_c_Pa": [1.84, 0.34], "k_d_m2s_per_kg": [7.59e-5, 1.95e-5]},
+        "thesis": {"tau_c_Pa": list(THESIS_TAU_C), "k_d_m2s_per_kg": list(THESIS_K_D)},
     }
     if found is not None:
         result.numbers["found_region_score_m"] = found[1]
@@ -430,11 +452,12 @@ def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: 
                             label=f"v = k_d (tau - tau_c): tau_c = {fit['tau_c']:.3g} +- "
                             f"{fit['tau_c_se']:.2g} Pa, k_d = {fit['k_d']:.3g} +- "
                             f"{fit['k_d_se']:.2g} m^2 s/kg")
+                tc, kd = THESIS_TAU_C[0], THESIS_K_D[0]
                 top = (float(np.nanmax(s["bin_tau"])) if np.isfinite(s["bin_tau"]).any()
-                       else 1.84)
-                xt = np.array([1.84, max(1.84, top)])
-                bx.plot(xt, 7.59e-5 * (xt - 1.84) * 1e3, "k:",
-                        label="thesis: tau_c = 1.84 Pa, k_d = 7.59e-5 m^2 s/kg")
+                       else tc)
+                xt = np.array([tc, max(tc, top)])
+                bx.plot(xt, kd * (xt - tc) * 1e3, "k:",
+                        label=f"thesis: tau_c = {tc} Pa, k_d = {kd} m^2 s/kg")
             bx.set_xlabel("region mean streamwise wall shear stress tau [Pa]")
             bx.set_ylabel("erosion velocity v_er [mm/s]")
             if bx.get_legend_handles_labels()[0]:

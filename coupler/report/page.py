@@ -23,7 +23,14 @@ from .damage import (
     plot_first_particle,
 )
 from .data import RunData, open_run
-from .erosion import DEFAULT_SECTORS, Region, analyse_erosion, plot_erosion
+from .erosion import (
+    DEFAULT_SECTORS,
+    THESIS_K_D,
+    THESIS_TAU_C,
+    Region,
+    analyse_erosion,
+    plot_erosion,
+)
 from .flow import analyse_flow, plot_flow
 from .loads import analyse_loads, plot_loads
 
@@ -217,10 +224,11 @@ def markdown(r: dict[str, Any]) -> str:
         fit = reg.get("fit")
         if fit:
             lines.append(f"| region {k + 1} ({reg['source']}): tau_c [Pa] | "
-                         f"{_fmt(fit['tau_c'])} +- {_fmt(fit['tau_c_se'], '.2g')} | 1.84 +- 0.34 |")
+                         f"{_fmt(fit['tau_c'])} +- {_fmt(fit['tau_c_se'], '.2g')} | "
+                         f"{THESIS_TAU_C[0]} +- {THESIS_TAU_C[1]} |")
             lines.append(f"| region {k + 1}: k_d [m^2 s/kg]; k_er = rho_s k_d [s/m] | "
                          f"({_fmt(fit['k_d'])} +- {_fmt(fit['k_d_se'], '.2g')}); "
-                         f"{_fmt(fit['k_er'])} | (7.59 +- 1.95)e-5 |")
+                         f"{_fmt(fit['k_er'])} | {THESIS_K_D[0]:.3g} +- {THESIS_K_D[1]:.3g} |")
     lines.append("")
 
     def figure(key: str, caption: str) -> None:
