@@ -199,6 +199,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _erosion_arguments(p: argparse.ArgumentParser, folder: str) -> None:
+    """The run folder, the output folder (default RUN_DIR/``folder``), regions and sectors."""
+    p.add_argument("run_dir", help="coupled case folder (history.h5; may still be running)")
+    p.add_argument("-o", "--output", default=None,
+                   help=f"output folder (default RUN_DIR/{folder})")
+    p.add_argument("--region", action="append", default=[], metavar="X0,X1,Y0,Y1",
+                   help="region for the erosion law, in L0 (channel heights); repeatable "
+                   "(default: the region found to erode most evenly)")
+    p.add_argument("--sectors", default="100,30", metavar="NX,NY",
+                   help="sectors in x, y (default 100,30; at most one per particle column)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="erosim", description="Turbulent-flow wall erosion: OpenFOAM DNS, immersed "
@@ -271,26 +283,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_save_state)
 
     p = sub.add_parser("report", help="analyses of a coupled run: figures, JSON, report.md")
-    p.add_argument("run_dir", help="coupled case folder (history.h5; may still be running)")
-    p.add_argument("-o", "--output", default=None, help="output folder (default RUN_DIR/report)")
-    p.add_argument("--region", action="append", default=[], metavar="X0,X1,Y0,Y1",
-                   help="region for the erosion law, in L0 (channel heights); repeatable "
-                   "(default: the region found to erode most evenly)")
-    p.add_argument("--sectors", default="100,30", metavar="NX,NY",
-                   help="sectors in x, y (default 100,30; at most one per particle column)")
+    _erosion_arguments(p, "report")
     p.add_argument("--times", default=None, metavar="T1,T2,...",
                    help="times [s] since the solid started for the damage maps")
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("law", help="the run's erosion law v_er = k_d (tau - tau_c): one line "
                        "per region, law.png and law.json")
-    p.add_argument("run_dir", help="coupled case folder (history.h5; may still be running)")
-    p.add_argument("-o", "--output", default=None, help="output folder (default RUN_DIR/law)")
-    p.add_argument("--region", action="append", default=[], metavar="X0,X1,Y0,Y1",
-                   help="region to fit, in L0 (channel heights); repeatable (default: the "
-                   "region found to erode most evenly)")
-    p.add_argument("--sectors", default="100,30", metavar="NX,NY",
-                   help="sectors in x, y (default 100,30; at most one per particle column)")
+    _erosion_arguments(p, "law")
     p.set_defaults(func=_cmd_law)
 
     p = sub.add_parser("bench", help="speed against accuracy, stability maps and scaling "
