@@ -155,41 +155,45 @@ class SplitDamping:
         y0, m0, vsum, *spare = self._work
         _to_padded(solid.velocity, self.site, y0)
         self._family_sum(y0, vsum)
-        _stage(m0, y0, y0, y0, y0, vsum, self._p, self._q, m0, 0.0, 0.0, 1.0, 0.0, 0.0,
-               self._free, self.lo, self.hi)  # M(Y_0) itself: y1 = y0, weights (0, 0, 1, 0)
+        _rate(m0, y0, vsum, self._p, self._q, self._free, self.lo, self.hi)  # M(Y_0)
         w1 = 4.0 / (s * s + s - 2)
         bj = [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0] + [(j * j + j - 2) / (2.0 * j * (j + 1))
                                                   for j in range(3, s + 1)]
         y1, y2 = spare
-        _stage(y1, y0, y0, y0, y0, vsum, self._p, self._q, m0, 1.0, 0.0, 0.0, 0.0,
-               bj[1] * w1 * h, self._free, self.lo, self.hi)  # Y_1 = Y_0 + w1 b1 h M(Y_0)
+        _stage(y1, y0, y0, y0, vsum, self._p, self._q, m0, 1.0, 0.0, 0.0, bj[1] * w1 * h,
+               self._free, self.lo, self.hi)  # Y_1 = Y_0 + w1 b1 h M(Y_0)
         prev, last = y0, y1
         for j in range(2, s + 1):
             mu = (2 * j - 1) / j * bj[j] / bj[j - 1]
             nu = -(j - 1) / j * bj[j] / bj[j - 2]
             self._family_sum(last, vsum)
             out = y2 if prev is y0 else prev  # the buffers rotate: no stage is copied
-            _stage(out, last, prev, y0, last, vsum, self._p, self._q, m0, mu, nu, mu * w1 * h,
-                   -(1.0 - bj[j - 1]) * mu * w1 * h, 0.0, self._free, self.lo, self.hi)
+            _stage(out, last, prev, y0, vsum, self._p, self._q, m0, mu, nu, mu * w1 * h,
+                   -(1.0 - bj[j - 1]) * mu * w1 * h, self._free, self.lo, self.hi)
             prev, last = last, out
         _from_padded(last, self.site, solid.velocity)
         solid.damping_work += solid.kinetic_energy() - before
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def _stage(out, y1, y2, y0, ym, vsum, p, q, m0, mu, nu, a, g, b0, free, lo, hi):
-    """out = mu y1 + nu y2 + (1 - mu - nu) y0 + a M(ym) + (g + b0) m0 on the free sites, y0
-    on the others, M(ym) = -p ym + q vsum the damping's acceleration (vsum that of ym).
-    With (mu, nu, a, g, b0) = (0, 0, 1, 0, 0) and out = m0: m0 = M(y0) (the others 0)."""
-    only_m = mu == 0.0 and nu == 0.0 and a == 1.0 and g == 0.0 and b0 == 0.0
+def _rate(out, y, vsum, p, q, free, lo, hi):
+    """out = M(y) = -p y + q vsum, the damping's acceleration (vsum that of y), on the free
+    sites; 0 on the others."""
     for k in nb.prange(lo, hi):
         for c in range(3):
-            mk = -p[k] * ym[c, k] + q[k] * vsum[c, k]
-            if only_m:
-                out[c, k] = mk if free[k] else 0.0
-            elif free[k]:
+            out[c, k] = -p[k] * y[c, k] + q[k] * vsum[c, k] if free[k] else 0.0
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
+def _stage(out, y1, y2, y0, vsum, p, q, m0, mu, nu, a, g, free, lo, hi):
+    """out = mu y1 + nu y2 + (1 - mu - nu) y0 + a M(y1) + g m0 on the free sites, y0 on the
+    others; M(y1) = -p y1 + q vsum, vsum that of y1 (one RKL2 stage)."""
+    for k in nb.prange(lo, hi):
+        for c in range(3):
+            if free[k]:
+                m1 = -p[k] * y1[c, k] + q[k] * vsum[c, k]
                 out[c, k] = (mu * y1[c, k] + nu * y2[c, k] + (1.0 - mu - nu) * y0[c, k]
-                             + a * mk + (g + b0) * m0[c, k])
+                             + a * m1 + g * m0[c, k])
             else:
                 out[c, k] = y0[c, k]
 

@@ -190,37 +190,6 @@ def family_velocity_sum(v, vol, indptr, partner, bond, chunk_start, beta, vsum):
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def damping_acceleration(v, vsum, wsum, free, inertia, c, cb, out):
-    """out = (-c (v - v_avg) - c_b v) / rho_i for the free particles, 0 for the others: the
-    damping alone (v_avg = vsum / wsum over the intact family; v itself if it has none)."""
-    n = v.shape[0]
-    for i in nb.prange(n):
-        for d in range(3):
-            if not free[i]:
-                out[i, d] = 0.0
-                continue
-            f = -cb * v[i, d]
-            if c != 0.0 and wsum[i] > 0.0:
-                f -= c * (v[i, d] - vsum[i, d] / wsum[i])
-            out[i, d] = f / inertia[i]
-
-
-@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def rkl_stage(y, y1, y2, y0, m1, m0, mu, nu, mut, gamt, tau, free):
-    """One stage of the Runge-Kutta-Legendre step (RKL2), free particles only:
-    y = mu y1 + nu y2 + (1 - mu - nu) y0 + mut tau m1 + gamt tau m0 (y1, y2 the two stages
-    before, m1 = M(y1), m0 = M(y0)); the others keep y0."""
-    n = y.shape[0]
-    for i in nb.prange(n):
-        for d in range(3):
-            if free[i]:
-                y[i, d] = (mu * y1[i, d] + nu * y2[i, d] + (1.0 - mu - nu) * y0[i, d]
-                           + mut * tau * m1[i, d] + gamt * tau * m0[i, d])
-            else:
-                y[i, d] = y0[i, d]
-
-
-@nb.njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
 def tangent_stiffness_product(u, w, vol, indptr, partner, bond, chunk_start, inv_len, cb, dx,
                               out):
     """out = -K_t(u) w: the change of the bond force density (3.4-3.6) along w at u.

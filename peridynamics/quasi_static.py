@@ -41,6 +41,7 @@ import scipy.sparse.linalg as spla
 from scipy.sparse import csgraph
 
 from . import kernels as K
+from .material import lattice_offsets
 
 if TYPE_CHECKING:  # pragma: no cover
     from .solid import Solid
@@ -98,11 +99,9 @@ class LatticeInverse:
             ks.append(2 * np.pi * np.fft.rfftfreq(self.p_shape[-1]))
         grids = np.meshgrid(*ks, indexing="ij") if ks else []
         nk = int(np.prod([len(k) for k in ks])) if ks else 1
-        self.k_shape = tuple(len(k) for k in ks)
         block = np.zeros((nk, m, c, m, c), dtype=np.complex128)
         b = solid.bonds
-        offsets = np.unique(b.bond[:, :3].astype(np.int64), axis=0)
-        offsets = np.unique(np.concatenate([offsets, -offsets]), axis=0)
+        offsets = lattice_offsets(solid.material.horizon_ratio, solid.material.dimension)
         volume = float(solid.volume[0])
         dx = solid.material.spacing
         d_coord = np.array(np.unravel_index(free_d, d_shape)).T  # (m, len(D))
@@ -163,37 +162,36 @@ class LatticeInverse:
 class QuasiStatic:
     """Equilibrium, breaking and detachment of one ``Solid`` per window (see the module doc)."""
 
-    def __init__(self, solid: Solid, tolerance: float = 1e-6, iterations: int = 50,
-                 rounds: int = 100) -> None:
+    def __init__(self, solid: Solid, tolerance: float = 1e-6) -> None:
         if not solid.anchored.any():
             raise ValueError("dynamics = 'quasi-static' needs anchored particles (an unanchored "
                              "body has no equilibrium under loads)")
         self.solid = solid
         self.tolerance = float(tolerance)
-        self.iterations = int(iterations)
-        self.rounds = int(rounds)
         self.comps = 2 if solid.body.is_2d else 3
         self.inverse = LatticeInverse.of(solid)
         self.last_iterations = 0  # conjugate-gradient iterations of the last window
         self.last_rounds = 0
         self.last_residual = 0.0  # |R| / |b| of the last equilibrium
-        #: called with a line of progress each round past the first of a window (None: quiet)
+        #: called with a line of progress each round that broke bonds and at the end of such a
+        #: window (None: quiet)
         self.progress: Callable[[str], None] | None = None
+
+    @property
+    def iterations(self) -> int:
+        """CG iterations a Newton step at most (``Solid.quasi_static_iterations``)."""
+        return self.solid.quasi_static_iterations
+
+    @property
+    def rounds(self) -> int:
+        """Rounds of breaking a window at most (``Solid.quasi_static_rounds``)."""
+        return self.solid.quasi_static_rounds
 
     # -- pieces -------------------------------------------------------------------------------
     def _force(self) -> np.ndarray:
         """f_bond(u) [N/m^3] with no bond breaking."""
-        s = self.solid
-        if s._stencil is not None:
-            s._stencil.bond_forces(s.displacement, s.velocity, math.inf, s.force, s._vsum, False)
-        else:
-            b = s.bonds
-            zeros = np.zeros(len(b.chunk_start) - 1)
-            K.bond_forces(s.displacement, s.volume, b.indptr, b.partner, b.bond, b.chunk_start,
-                          b.bond_length, b.inverse_length, s._cbeta, s.material.spacing,
-                          math.inf, s.force, zeros.copy(), np.zeros(len(zeros), np.int64),
-                          zeros.copy(), s.velocity, b.beta, s._vsum, False)
-        return s.force
+        self.solid.compute_bond_forces(critical_stretch=math.inf)
+        return self.solid.force
 
     def _operator(self, particles: np.ndarray) -> spla.LinearOperator:
         """V K_t on the free particles' components: the tangent stiffness at the present
@@ -296,10 +294,7 @@ class QuasiStatic:
         held = np.zeros(label.max() + 1, dtype=bool)
         held[label[s.anchored]] = True
         fragment = ~held[label] & ~s.eroded
-        if fragment.any():
-            s.eroded |= fragment
-            s.free &= ~fragment
-            s.velocity[fragment] = 0.0
+        s.detach(fragment)
         return int(fragment.sum())
 
     def _count(self, _x: np.ndarray) -> None:
@@ -347,6 +342,9 @@ class QuasiStatic:
                 "the plate is still settling, or the material's strength ([solid] "
                 "fracture_energy)"))
         self.last_rounds = rounds
+        if self.progress is not None and rounds > 1:
+            self.progress(f"t = {s.time + duration:.6g} s: {rounds} rounds of breaking, "
+                          f"{self.last_iterations} CG iterations, {s.bonds_broken} bonds broken")
         s.velocity[:] = (s.displacement - before) / duration
         s.velocity[~s.free & ~s.anchored] = 0.0
         s.acceleration[:] = 0.0

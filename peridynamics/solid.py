@@ -201,8 +201,7 @@ class Solid:
         #: breaks once a driver sets it to ``[]`` (``None``: not kept)
         self.break_log: list[np.ndarray] | None = None
         self.split_damping = SplitDamping(self) if damping_scheme == "split" else None
-        self.quasi_static = None if dynamics == "inertial" else QuasiStatic(
-            self, iterations=quasi_static_iterations, rounds=quasi_static_rounds)
+        self.quasi_static = None if dynamics == "inertial" else QuasiStatic(self)
 
         self.omega_max = lattice_max_frequency(material)
         self.critical_time_step = critical_time_step(self.omega_max, integrator,
@@ -278,13 +277,15 @@ class Solid:
                    self.force, self._work)
         self._account_work(dt * (gamma + zeta))
 
-    def compute_bond_forces(self) -> None:
-        """Bond force density (3.4-3.6) at the current displacements; breaks bonds."""
+    def compute_bond_forces(self, critical_stretch: float | None = None) -> None:
+        """Bond force density (3.4-3.6) at the current displacements; breaks the bonds
+        stretched beyond ``critical_stretch`` (default the material's s0; inf: none)."""
+        s0 = self.material.critical_stretch if critical_stretch is None else critical_stretch
         if self._stencil is not None:
             st = self._stencil
             energy, released, n_new = st.bond_forces(
-                self.displacement, self.velocity, self.material.critical_stretch, self.force,
-                self._vsum, self._damping_in_forces)
+                self.displacement, self.velocity, s0, self.force, self._vsum,
+                self._damping_in_forces)
             if n_new:
                 self.bonds.bond[st.broken_csr, 3] = 0
                 self._touched = np.concatenate([self._touched, st.touched])
@@ -295,7 +296,7 @@ class Solid:
         b = self.bonds
         K.bond_forces(self.displacement, self.volume, b.indptr, b.partner, b.bond, b.chunk_start,
                       b.bond_length, b.inverse_length, self._cbeta, self.material.spacing,
-                      self.material.critical_stretch, self.force, self._chunk_energy,
+                      s0, self.force, self._chunk_energy,
                       self._chunk_broken, self._chunk_released, self.velocity, b.beta, self._vsum,
                       self._damping_in_forces)
         self._account_pass(float(self._chunk_energy.sum()), float(self._chunk_released.sum()),
@@ -324,13 +325,16 @@ class Solid:
             K.intact_family_volume(self.volume, b.indptr, b.partner, b.bond, b.chunk_start,
                                    b.beta, self.intact_volume)
             np.subtract(1.0, self.intact_volume / self.family_volume, out=self.damage)
-        detached = (self.intact_volume == 0.0) & ~self.eroded
-        if detached.any():
-            self.eroded |= detached
-            self.free &= ~detached
-            self.velocity[detached] = 0.0
-            self.acceleration[detached] = 0.0
+        self.detach((self.intact_volume == 0.0) & ~self.eroded)
         self._new_breaks = 0
+
+    def detach(self, particles: np.ndarray) -> None:
+        """Flag the particles of the mask ``particles`` eroded: they stop moving and stay put."""
+        if particles.any():
+            self.eroded |= particles
+            self.free &= ~particles
+            self.velocity[particles] = 0.0
+            self.acceleration[particles] = 0.0
 
     def compute_acceleration(self) -> None:
         """a from bond forces, damping (4.7, v_avg over the intact family) and loads.

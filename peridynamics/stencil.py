@@ -452,16 +452,9 @@ def _list_breaks(state, rows, dirs, nx, ny, halo, padded, u, vol, index_offset, 
 @nb.njit(cache=True)
 def _partner_sites(sites, offsets, shape, periodic):
     """Box index of site + offset (with the periodic image), per break."""
-    nx, ny = shape[0], shape[1]
     out = np.empty(sites.shape[0], dtype=np.int64)
     for q in range(sites.shape[0]):
-        s = sites[q]
-        c = np.array([s % nx, (s // nx) % ny, s // (nx * ny)])
-        for a in range(3):
-            c[a] += offsets[q, a]
-            if periodic[a]:
-                c[a] %= shape[a]
-        out[q] = c[0] + nx * (c[1] + ny * c[2])
+        out[q] = offset_site(sites[q], offsets[q], 1, shape, periodic)  # a bond's: inside
     return out
 
 

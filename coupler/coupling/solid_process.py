@@ -235,11 +235,6 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
                         solid.set_added_density(loads.added_density)
                     solid.set_loads(loads.loads)
                     substeps = solid.advance(loads.duration)
-                    quasi = solid.quasi_static
-                    if quasi is not None and quasi.last_rounds > 1:  # a window that broke bonds
-                        print(f"[solid] t = {solid.time:.6g} s: {quasi.last_rounds} rounds of "
-                              f"breaking, {quasi.last_iterations} CG iterations, "
-                              f"{solid.bonds_broken} bonds broken", flush=True)
             except (InstabilityError, QuasiStaticError, ValueError) as exc:
                 channel.fail(str(exc))  # the channel says "solid: " before it
             channel.send(Kind.STATE, _state(solid, substeps, broken.since_last()).parts())
