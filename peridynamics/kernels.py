@@ -27,6 +27,7 @@ __all__ = [
     "replace_loads",
     "rk_stage",
     "tangent_stiffness_product",
+    "unanchored",
 ]
 
 
@@ -400,3 +401,41 @@ def strain_energy_density(
                     w = 0.25 * cb[n2] * s * s * bond_len[n2]  # half of w = c0 s^2 |xi| / 2
                     out[i] += w * vol[j]
                     out[j] += w * vol[i]
+
+
+@nb.njit(cache=True, inline="always")
+def _root(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]  # path halving
+        i = parent[i]
+    return i
+
+
+@nb.njit(cache=True)
+def unanchored(indptr, partner, bond, anchored, eroded):
+    """Particles (not eroded) that no path of intact bonds joins to an anchored particle: the
+    fragments a crack has cut off. One union-find pass over the bonds (serial: the joins do
+    not split into independent chunks), about 25 ms for 3.75 M bonds."""
+    n = indptr.shape[0] - 1
+    parent = np.arange(n)
+    for i in range(n):
+        if eroded[i]:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            j = partner[k]
+            if bond[k, 3] == 0 or eroded[j]:
+                continue
+            ri = _root(parent, i)
+            rj = _root(parent, j)
+            if ri < rj:
+                parent[rj] = ri
+            elif rj < ri:
+                parent[ri] = rj
+    held = np.zeros(n, np.bool_)
+    for i in range(n):
+        if anchored[i]:
+            held[_root(parent, i)] = True
+    out = np.zeros(n, np.bool_)
+    for i in range(n):
+        out[i] = not eroded[i] and not held[_root(parent, i)]
+    return out

@@ -38,7 +38,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse import csgraph
 
 from . import kernels as K
 from .material import lattice_offsets
@@ -283,20 +282,6 @@ class QuasiStatic:
             "load): the plate has no equilibrium near this one (a collapse); use [solid] "
             "dynamics = 'inertial'"))
 
-    def detach_fragments(self) -> int:
-        """Detach the particles that no intact bond path joins to an anchor; their number."""
-        s, b = self.solid, self.solid.bonds
-        intact = b.bond[:, 3] != 0
-        owner = b.owner()[intact]
-        graph = sp.csr_matrix((np.ones(len(owner), np.int8), (owner, b.partner[intact])),
-                              shape=(s.n_particles, s.n_particles))
-        _, label = csgraph.connected_components(graph, directed=False)
-        held = np.zeros(label.max() + 1, dtype=bool)
-        held[label[s.anchored]] = True
-        fragment = ~held[label] & ~s.eroded
-        s.detach(fragment)
-        return int(fragment.sum())
-
     def _count(self, _x: np.ndarray) -> None:
         self.last_iterations += 1
 
@@ -322,16 +307,15 @@ class QuasiStatic:
                 failed = stop
             round_start = s.bonds_broken
             s.compute_bond_forces()  # breaks the bonds stretched beyond s0
-            s.update_damage()
+            detached = s.update_damage()  # and detaches the fragments it cuts off
             if s.bonds_broken == round_start:
                 if failed is not None:
                     raise failed
                 break  # the equilibrium holds every bond left
-            detached = self.detach_fragments()
             if self.progress is not None:
                 self.progress(f"round {rounds}: {s.bonds_broken - round_start} bonds broke"
                               f"{' (no equilibrium before)' if failed else ''}, {detached} "
-                              f"particles detached as fragments, {self.last_iterations} CG "
+                              f"particles detached, {self.last_iterations} CG "
                               "iterations so far this window")
         else:
             n, total = s.bonds_broken - round_start, s.bonds_broken - window_start

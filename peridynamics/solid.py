@@ -311,10 +311,12 @@ class Solid:
             self._anchor_half(self._pending_anchor)
             self._pending_anchor = 0.0
 
-    def update_damage(self) -> None:
-        """Damage phi (3.14) where bonds broke; detach the particles whose phi reached 1."""
+    def update_damage(self) -> int:
+        """Damage phi (3.14) where bonds broke; detach the particles whose phi reached 1 and,
+        on an anchored body, the fragments no intact bond joins to an anchor any more (a piece
+        the cracks cut off is eroded as a whole). Returns the number detached."""
         if not self._new_breaks:
-            return
+            return 0
         b = self.bonds
         if self._stencil is not None:  # only the particles the new breaks touched
             touched = np.unique(self._touched)
@@ -325,8 +327,17 @@ class Solid:
             K.intact_family_volume(self.volume, b.indptr, b.partner, b.bond, b.chunk_start,
                                    b.beta, self.intact_volume)
             np.subtract(1.0, self.intact_volume / self.family_volume, out=self.damage)
+        before = int(np.count_nonzero(self.eroded))
         self.detach((self.intact_volume == 0.0) & ~self.eroded)
+        self.detach_fragments()
         self._new_breaks = 0
+        return int(np.count_nonzero(self.eroded)) - before
+
+    def detach_fragments(self) -> None:
+        """Detach the pieces no intact bond path joins to an anchor (none without anchors)."""
+        if self.anchored.any():
+            b = self.bonds
+            self.detach(K.unanchored(b.indptr, b.partner, b.bond, self.anchored, self.eroded))
 
     def detach(self, particles: np.ndarray) -> None:
         """Flag the particles of the mask ``particles`` eroded: they stop moving and stay put."""

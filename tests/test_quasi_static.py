@@ -126,7 +126,7 @@ def test_a_fragment_no_bond_holds_to_the_anchors_detaches():
     cut = block[owner] != block[b.partner]
     solid.set_bond_states(b.bond[:, 3].astype(bool) & ~cut)
     solid.bonds_broken = int(cut.sum())
-    solid.quasi_static.detach_fragments()
+    solid.detach_fragments()
     np.testing.assert_array_equal(solid.eroded, block)
     solid.advance(0.01)
     assert solid.quasi_static.last_residual < 1e-6
@@ -187,9 +187,6 @@ def _pulled(solid: Solid, top: np.ndarray, traction: float) -> None:
 
 
 def test_a_notched_strip_in_tension_breaks_at_the_load_a_slow_dynamic_run_breaks_it():
-    import scipy.sparse as sp
-    from scipy.sparse import csgraph
-
     # quasi-static: the traction raised 1 % a window until the strip comes apart: past the
     # last equilibrium the crack runs (the bonds Newton's last iterate overstretches break,
     # round after round) and the part above it detaches, the top layer with it
@@ -203,24 +200,16 @@ def test_a_notched_strip_in_tension_breaks_at_the_load_a_slow_dynamic_run_breaks
     traction /= 1.01
     assert quasi.eroded[top].all() and not quasi.eroded[quasi.anchored].any()
 
-    def apart(s: Solid) -> bool:  # some free particle no intact path joins to the anchors
-        b = s.bonds
-        intact = b.bond[:, 3] != 0
-        graph = sp.csr_matrix((np.ones(int(intact.sum()), np.int8),
-                               (b.owner()[intact], b.partner[intact])),
-                              shape=(s.n_particles, s.n_particles))
-        _, label = csgraph.connected_components(graph, directed=False)
-        return not np.isin(label, label[s.anchored]).all()
-
     # inertial, the traction ramped by 1 Pa in 40 s (about 80 periods of the strip's first
     # tensile mode, pi sqrt(E / rho_s) / (2 h) = 12.6 / s) with an absolute damping c_b = 2e4
     # (about a sixth of that mode's critical damping): the load when it comes apart, within
     # 0.5 % of the quasi-static one (a 20 s ramp: 1.2 %; c_b = 5e3 overshoots, 7 % early)
     dynamic, top = _notched_strip(background_damping=2e4)
-    t, steps = 0.0, 0
-    while not (steps % 10 == 0 and apart(dynamic)):
+    t = 0.0
+    while not dynamic.eroded.any():  # the part above the crack detaches as one fragment
         _pulled(dynamic, top, t / 40.0)
         dynamic.step()
-        t, steps = t + dynamic.time_step, steps + 1
+        t += dynamic.time_step
         assert t < 120.0, "the strip did not come apart"
+    assert dynamic.eroded[top].all() and not dynamic.eroded[dynamic.anchored].any()
     assert traction == pytest.approx(t / 40.0, rel=0.05)

@@ -299,7 +299,8 @@ class CoupledRun:
         elapsed = time.perf_counter() - wall0
         rate = self.summary.windows / elapsed if elapsed > 0 else 0.0
         left = (end_time - forces.time) / max(forces.window_duration, 1e-30) / max(rate, 1e-30)
+        broken = self.recorder.bonds_broken if self.recorder is not None else 0
         self._say(f"window {self.window}  t = {forces.time:.5g} / {end_time:g} T0  "
-                  f"{rate:.2f} windows/s  eroded {self.summary.eroded}  "
+                  f"{rate:.2f} windows/s  eroded {self.summary.eroded}  bonds broken {broken}  "
                   f"F = ({forces.total[0]:.4g}, {forces.total[1]:.3g}, {forces.total[2]:.3g})  "
                   f"ETA {int(left // 60)}:{int(left % 60):02d}")
