@@ -87,7 +87,8 @@ def record(case: Path) -> dict:
     layers = int(plate.get("solid_layers") or plate_cells)
     ramp = int(coupling.get("load_ramp_windows", 0))
     return {
-        "name": f"{case.parent.parent.name}/{case.parent.name}",
+        "name": (f"{case.parent.parent.name}/{case.parent.name}" if case.name == "case"
+                 else case.name),  # bench_nonmatching's WORK/window_steps_N/case, or a run
         "case": {"cells_per_height": cells,
                  "solid_layers": f"{layers} + 2",
                  "solid_lattice": "the fluid's" if layers == plate_cells else "finer",
@@ -96,7 +97,9 @@ def record(case: Path) -> dict:
                  "window_steps": coupling["window_steps"],
                  "youngs_modulus_Pa": solid["youngs_modulus"],
                  "fracture_energy_J_m2": solid["fracture_energy"],
-                 "damping": solid["damping"], "box_L0": [domain["lx"], domain["ly"]]},
+                 "damping": solid["damping"],
+                 "damping_number": solid.get("damping_number"),
+                 "box_L0": [domain["lx"], domain["ly"]]},
         "coupling_began_T0": start_t0,
         "first_broken_bond_s": since_solid(course["first_broken_bond_T0"]),
         "first_detachment_s": since_solid(first),
@@ -166,8 +169,12 @@ def family(r: dict) -> str:
     if c["forcing_layers"] != 1:
         parts.append(f"{c['forcing_layers']} forcing layers")
     if c["youngs_modulus_Pa"] != 50.0:
-        parts.append(f"E = {c['youngs_modulus_Pa']:g} Pa, G0 = {c['fracture_energy_J_m2']:.3g}")
-    if c["damping"] != 1000.0:
+        parts.append(f"E = {c['youngs_modulus_Pa']:g} Pa")
+    if c["youngs_modulus_Pa"] != 50.0 or c["fracture_energy_J_m2"] != 1.32e-3:
+        parts.append(f"G0 = {c['fracture_energy_J_m2']:.3g}")
+    if c.get("damping_number") is not None:
+        parts.append(f"Phic = {c['damping_number']:g}")
+    elif c["damping"] != 1000.0:
         parts.append(f"c = {c['damping']:g}")
     return ", ".join(parts)
 

@@ -147,6 +147,11 @@ def _differences(a, b) -> dict[str, tuple]:
           "coupling.wall_motion"}),
         ("channel_erosion_reduced_56.toml", "channel_erosion_reduced.toml",
          {"domain.nx", "domain.ny", "domain.nz", "flow.initial_state"}),
+        ("channel_erosion_law.toml", "channel_erosion_reduced.toml",
+         {"plate.solid_layers", "solid.fracture_energy", "time.end_time"}),
+        ("channel_erosion_law_56.toml", "channel_erosion_law.toml",
+         {"domain.nx", "domain.ny", "domain.nz", "flow.initial_state", "plate.solid_layers",
+          "solid.fracture_energy"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
          {"flow.initial", "flow.initial_state", "flow.noise_amplitude", "time.end_time",
           "time.initial_dt", "time.write_interval"}),
@@ -309,3 +314,16 @@ def test_a_coupled_scene_refuses_what_its_plate_cannot_be(tmp_path, solid, patte
     scene = _write(tmp_path / "plate.toml", f"[solid]\n{body}")
     with pytest.raises(SceneError, match=r"plate\.toml: " + pattern):
         load_scene(scene)
+
+
+def test_the_law_scenes_put_the_plate_on_the_fluid_s_lattice_at_one_strength():
+    # one particle per fluid cell at 40 and 56 cells per height, and the one critical stretch
+    # their comments state (s0 = 0.0332, tau* = E s0 / 3 = 0.55 Pa) at both horizons
+    from coupler.coupling.plate import plate_from_scene
+
+    for name, cells in (("channel_erosion_law.toml", 40), ("channel_erosion_law_56.toml", 56)):
+        scene = load_scene(SCENES / name)
+        material = plate_from_scene(scene).material
+        assert material.spacing == pytest.approx(scene["units"]["length"] / cells, rel=1e-12)
+        assert material.critical_stretch == pytest.approx(0.0332, rel=2e-3), name
+        assert 50.0 * material.critical_stretch / 3 == pytest.approx(0.553, rel=2e-3), name
