@@ -41,6 +41,8 @@ import h5py
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_nonmatching import summarise
 
+from coupler.report.erosion import determination
+
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "results" / "erosion_study.json"
 
@@ -134,8 +136,7 @@ def law(case: Path, report: Path) -> dict:
         if fit:
             rel = abs(fit["tau_c_se"] / fit["tau_c"]) if fit["tau_c"] else float("inf")
             entry.update({k: fit[k] for k in ("tau_c", "tau_c_se", "k_d", "k_d_se")},
-                         tau_c_relative_se=rel,
-                         determined=bool(fit["k_d"] > 2 * fit["k_d_se"] and rel < 0.5))
+                         tau_c_relative_se=rel, determined=determination(fit) is None)
         else:
             entry["determined"] = False
         entry["why_not"] = reg.get("skipped") or reg.get("verdict")

@@ -26,7 +26,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from peridynamics.solid import Solid  # noqa: E402
+from peridynamics.solid import Solid
 
 
 def stretch_by_layer(solid: Solid) -> list[dict]:

@@ -443,9 +443,12 @@ def test_erosim_law_says_why_a_law_is_not_determined(tmp_path, capsys):
     make_eroding_run(tmp_path, 50.0, 2.0e-4)  # tau never reaches tau_c
     assert cli_main(["law", str(tmp_path)]) == 0
     assert "no region: nothing has eroded" in capsys.readouterr().out
-    # the two criteria, each with its reason
+    # the three criteria, each with its reason
     assert "not above zero by two standard errors" in determination(
         {"k_d": 1e-5, "k_d_se": 1e-5, "tau_c": 1.0, "tau_c_se": 0.1})
     assert "not under half of tau_c" in determination(
         {"k_d": 1e-4, "k_d_se": 1e-5, "tau_c": 1.0, "tau_c_se": 0.6})
+    # a threshold below zero is an extrapolation: the region eroded at every stress reached
+    assert "not above zero: the region erodes at every stress" in determination(
+        {"k_d": 1e-4, "k_d_se": 1e-5, "tau_c": -2.0, "tau_c_se": 0.5})
     assert determination({"k_d": 1e-4, "k_d_se": 1e-5, "tau_c": 1.0, "tau_c_se": 0.4}) is None
