@@ -193,7 +193,7 @@ def plot(records: list[dict], path: Path) -> None:
         groups.setdefault(family(r), []).append(r)
     markers = {"first_broken_bond_s": "o", "first_detachment_s": "s"}
     for k, (name, rs) in enumerate(sorted(groups.items())):
-        colour = f"C{k}"
+        colour = plt.cm.tab20(k % 20)  # more series than the ten default colours
         count = Counter(r["case"]["cells_per_height"] for r in rs)
         placed: Counter = Counter()
         for r in rs:  # the same resolution's runs side by side, half a cell apart

@@ -415,7 +415,7 @@ def _root(parent, i):
 def unanchored(indptr, partner, bond, anchored, eroded):
     """Particles (not eroded) that no path of intact bonds joins to an anchored particle: the
     fragments a crack has cut off. One union-find pass over the bonds (serial: the joins do
-    not split into independent chunks), about 25 ms for 3.75 M bonds."""
+    not split into independent chunks)."""
     n = indptr.shape[0] - 1
     parent = np.arange(n)
     for i in range(n):
