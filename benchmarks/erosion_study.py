@@ -10,7 +10,7 @@ T0: the wall stresses of this box stay correlated for 3-5 T0); the wall time of 
 (the set-up left out) and the core-hours.
 
     .venv/bin/python benchmarks/erosion_study.py [RUN ...] [--output FILE] [--figure PNG]
-    .venv/bin/python benchmarks/erosion_study.py --law CASE [--report REPORT_JSON]
+    .venv/bin/python benchmarks/erosion_study.py --law CASE [CASE ...] [--report REPORT_JSON]
 
 A RUN is the work folder of ``benchmarks/bench_nonmatching.py`` (its ``window_steps_*``
 folders) or a coupled case folder (with ``history.h5``); records of earlier studies in FILE
@@ -20,9 +20,9 @@ first broken bond and the first detachment against the fluid's cells per height,
 kind of case (lattice, start, forcing layers, material), the thesis's values marked at its 96
 cells, and the intact stress ratio with its standard error.
 
-``--law CASE`` writes ``benchmarks/results/erosion_law.json`` instead: the erosion law of one
-coupled run (the chosen scene's) as ``erosim report`` fitted it (``CASE/report/report.json``
-unless ``--report``): per region tau_c and k_d with their standard errors, the time bins used
+``--law CASE ...`` writes ``benchmarks/results/erosion_law.json`` instead, one record per run
+(a run's record replaces the one of its name, the others are kept): its erosion law as ``erosim
+report`` fitted it (``CASE/report/report.json`` unless ``--report``): per region tau_c and k_d with their standard errors, the time bins used
 and whether the fit determines the law (k_d above zero by two standard errors, tau_c's relative
 standard error under 50 %), the run's milestones, its windows' wall time and core-hours, and
 the thesis's values.
@@ -145,8 +145,7 @@ def law(case: Path, report: Path) -> dict:
         wall_s = float(h["windows/timing"][:].sum())
     meta = json.loads((case / "erosim_case.json").read_text())
     ranks = int(meta.get("ranks", 1))
-    return {"what": "erosion law v_er = k_d (tau - tau_c) (thesis 5.11) of one coupled run, "
-                    "per region, as erosim report fitted it",
+    return {"name": case.name,
             "command": f"python benchmarks/erosion_study.py --law {case} --report {report}",
             "run": {k: run.get(k) for k in ("scene", "windows", "coupled_windows",
                                             "first_broken_bond_t_solid_s",
@@ -156,8 +155,20 @@ def law(case: Path, report: Path) -> dict:
                                             "bonds_broken")},
             "regions": regions,
             "determined": any(r["determined"] for r in regions),
-            "wall_s_windows": wall_s, "core_hours": wall_s * max(ranks, 2) / 3600.0,
-            "units": "tau_c: Pa, k_d: m^2 s/kg", "thesis": THESIS_LAW}
+            "wall_s_windows": wall_s, "core_hours": wall_s * max(ranks, 2) / 3600.0}
+
+
+def write_laws(new: list[dict], path: Path = LAW) -> dict:
+    """``path`` with the records of ``new`` in place of any of the same name (others kept)."""
+    old = json.loads(path.read_text()).get("records", []) if path.exists() else []
+    names = {r["name"] for r in new}
+    records = [r for r in old if r.get("name") not in names] + new
+    out = {"what": "erosion laws v_er = k_d (tau - tau_c) (thesis 5.11), one record per coupled "
+                   "run, per region, as erosim report fitted them",
+           "units": "tau_c: Pa, k_d: m^2 s/kg", "thesis": THESIS_LAW,
+           "determined": any(r["determined"] for r in records), "records": records}
+    path.write_text(json.dumps(out, indent=2) + "\n")
+    return out
 
 
 def family(r: dict) -> str:
@@ -241,20 +252,26 @@ def main() -> int:
     parser.add_argument("--output", type=Path, default=OUT)
     parser.add_argument("--figure", type=Path, default=None,
                         help="figure path (default: the output's name with .png)")
-    parser.add_argument("--law", type=Path, default=None, metavar="CASE",
-                        help="write the erosion law of this coupled case instead")
+    parser.add_argument("--law", type=Path, nargs="+", default=None, metavar="CASE",
+                        help="write the erosion laws of these coupled cases instead")
     parser.add_argument("--report", type=Path, default=None,
-                        help="with --law: the run's report.json (default CASE/report/)")
+                        help="with --law and one CASE: the run's report.json (default "
+                             "CASE/report/)")
     args = parser.parse_args()
     if args.law is not None:
-        report = args.report or args.law / "report" / "report.json"
-        if not report.exists():
-            raise SystemExit(f"{report}: no report; run erosim report {args.law} first")
-        out = law(args.law, report)
-        LAW.write_text(json.dumps(out, indent=2) + "\n")
-        for r in out["regions"]:
-            print(f"{r['region']}: determined {r['determined']}; {r.get('why_not') or ''}")
-        print(f"wrote {LAW}")
+        if args.report is not None and len(args.law) > 1:
+            raise SystemExit("--report names one run's report: give one CASE with it")
+        new = []
+        for case in args.law:
+            report = args.report or case / "report" / "report.json"
+            if not report.exists():
+                raise SystemExit(f"{report}: no report; run erosim report {case} first")
+            new.append(law(case, report))
+            for r in new[-1]["regions"]:
+                print(f"{case.name}, {r['region']}: determined {r['determined']}; "
+                      f"{r.get('why_not') or ''}")
+        out = write_laws(new)
+        print(f"wrote {LAW} ({len(out['records'])} records)")
         return 0
     old = json.loads(args.output.read_text()).get("records", []) if args.output.exists() else []
     figure = args.figure or args.output.with_suffix(".png")
