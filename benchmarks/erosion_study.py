@@ -11,6 +11,7 @@ T0: the wall stresses of this box stay correlated for 3-5 T0); the wall time of 
 
     .venv/bin/python benchmarks/erosion_study.py [RUN ...] [--output FILE] [--figure PNG]
     .venv/bin/python benchmarks/erosion_study.py --law CASE [CASE ...] [--report REPORT_JSON]
+    .venv/bin/python benchmarks/erosion_study.py --ladder CASE CASE ... [--name NAME]
 
 A RUN is the work folder of ``benchmarks/bench_nonmatching.py`` (its ``window_steps_*``
 folders) or a coupled case folder (with ``history.h5``); records of earlier studies in FILE
@@ -25,13 +26,16 @@ cells, and the intact stress ratio with its standard error.
 report`` fitted it (``CASE/report/report.json`` unless ``--report``): per region tau_c and k_d with their standard errors, the time bins used
 and whether the fit determines the law (k_d above zero by two standard errors, tau_c's relative
 standard error under 50 %), the run's milestones, its windows' wall time and core-hours, and
-the thesis's values.
+the thesis's values. ``--ladder CASE ...`` adds (or replaces, by ``--name``) a ladder record
+in the same file: one material's law from runs at several flow speeds, as ``erosim law CASE
+CASE ...`` fits it (:mod:`coupler.report.ladder`), with the runs' core-hours summed.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections import Counter
 from pathlib import Path
@@ -141,10 +145,7 @@ def law(case: Path, report: Path) -> dict:
             entry["determined"] = False
         entry["why_not"] = reg.get("skipped") or reg.get("verdict")
         regions.append(entry)
-    with h5py.File(case / "history.h5") as h:
-        wall_s = float(h["windows/timing"][:].sum())
-    meta = json.loads((case / "erosim_case.json").read_text())
-    ranks = int(meta.get("ranks", 1))
+    wall_s, core_hours = _core_hours(case)
     return {"name": case.name,
             "command": f"python benchmarks/erosion_study.py --law {case} --report {report}",
             "run": {k: run.get(k) for k in ("scene", "windows", "coupled_windows",
@@ -155,18 +156,50 @@ def law(case: Path, report: Path) -> dict:
                                             "bonds_broken")},
             "regions": regions,
             "determined": any(r["determined"] for r in regions),
-            "wall_s_windows": wall_s, "core_hours": wall_s * max(ranks, 2) / 3600.0}
+            "wall_s_windows": wall_s, "core_hours": core_hours}
 
 
-def write_laws(new: list[dict], path: Path = LAW) -> dict:
-    """``path`` with the records of ``new`` in place of any of the same name (others kept)."""
-    old = json.loads(path.read_text()).get("records", []) if path.exists() else []
+def _core_hours(case: Path) -> tuple[float, float]:
+    """The wall time of a run's windows [s] and its core-hours (at least 2 cores)."""
+    with h5py.File(case / "history.h5") as h:
+        wall_s = float(h["windows/timing"][:].sum())
+    ranks = int(json.loads((case / "erosim_case.json").read_text()).get("ranks", 1))
+    return wall_s, wall_s * max(ranks, 2) / 3600.0
+
+
+def ladder(cases: list[Path], name: str) -> dict:
+    """The ladder record of runs of one material at several flow speeds."""
+    from coupler.report.ladder import ladder_law
+
+    out = Path(os.path.commonpath([c.resolve() for c in cases])) / "law_ladder"
+    rec = ladder_law(cases, out)
+    costs = [_core_hours(c) for c in cases]
+    return {"name": name,
+            "command": "python benchmarks/erosion_study.py --ladder "
+                       + " ".join(map(str, cases)) + f" --name {name}",
+            "points": [{k: v for k, v in p.items() if k != "v_batches"} for p in rec["points"]],
+            "fit": rec["fit"], "determined": rec["determined"], "why_not": rec["why_not"],
+            "lines": rec["lines"], "span": rec["span"],
+            "wall_s_windows": sum(c[0] for c in costs),
+            "core_hours": sum(c[1] for c in costs)}
+
+
+def write_laws(new: list[dict], path: Path = LAW, ladders: list[dict] | None = None) -> dict:
+    """``path`` with the records of ``new`` (and the ladder records of ``ladders``) in place of
+    any of the same name (others kept)."""
+    previous = json.loads(path.read_text()) if path.exists() else {}
+    old = previous.get("records", [])
     names = {r["name"] for r in new}
     records = [r for r in old if r.get("name") not in names] + new
-    out = {"what": "erosion laws v_er = k_d (tau - tau_c) (thesis 5.11), one record per coupled "
-                   "run, per region, as erosim report fitted them",
+    ladders = ladders or []
+    names = {r["name"] for r in ladders}
+    ladders = [r for r in previous.get("ladders", []) if r["name"] not in names] + ladders
+    out = {"what": "erosion laws v_er = k_d (tau - tau_c) (thesis 5.11): one record per coupled "
+                   "run, per region, as erosim report fitted them; ladders: one material's "
+                   "law from runs at several flow speeds, as erosim law RUN RUN ... fits it",
            "units": "tau_c: Pa, k_d: m^2 s/kg", "thesis": THESIS_LAW,
-           "determined": any(r["determined"] for r in records), "records": records}
+           "determined": any(r["determined"] for r in records + ladders),
+           "records": records, "ladders": ladders}
     path.write_text(json.dumps(out, indent=2) + "\n")
     return out
 
@@ -257,7 +290,23 @@ def main() -> int:
     parser.add_argument("--report", type=Path, default=None,
                         help="with --law and one CASE: the run's report.json (default "
                              "CASE/report/)")
+    parser.add_argument("--ladder", type=Path, nargs="+", default=None, metavar="CASE",
+                        help="write the ladder law of these runs of one material at several "
+                             "flow speeds instead")
+    parser.add_argument("--name", default="ladder", help="with --ladder: the record's name")
     args = parser.parse_args()
+    if args.ladder is not None:
+        if len(args.ladder) < 2:
+            raise SystemExit("--ladder needs two runs or more (one per flow speed)")
+        try:
+            rec = ladder(args.ladder, args.name)
+        except ValueError as error:
+            raise SystemExit(str(error)) from None
+        for line in rec["lines"]:
+            print(line)
+        out = write_laws([], ladders=[rec])
+        print(f"wrote {LAW} ({len(out['ladders'])} ladder records)")
+        return 0
     if args.law is not None:
         if args.report is not None and len(args.law) > 1:
             raise SystemExit("--report names one run's report: give one CASE with it")

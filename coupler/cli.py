@@ -8,6 +8,7 @@ stats  DIR [--from T] [--to T] [--json F]  channel statistics, HDF5 + PNG (+ JSO
 save-state DIR [--time T] -o FILE    save a written flow state (.npz) to start other runs from
 report RUN_DIR [-o OUT]              the analyses of a coupled run (thesis ch. 5): PNG, JSON, Markdown
 law    RUN_DIR [--region R] [-o OUT] the run's erosion law: tau_c, k_d and their errors, a figure
+law    RUN_DIR RUN_DIR ... [-o OUT]  one material's law from runs at several flow speeds (a ladder)
 similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
 wall   SCENE -o DIR [--time T] [--restart]  the plate at rest: its stress over the top wall's
 bench  [--quick] [-o DIR]            speed against accuracy, stability maps, scaling: JSON + PNG
@@ -169,13 +170,36 @@ def _cmd_law(args: argparse.Namespace) -> int:
     from .report import parse_region
     from .report.law import run_law
 
+    if len(args.run_dir) > 1:
+        return _ladder(args)
     sectors = tuple(int(v) for v in args.sectors.split(","))
-    record = run_law(Path(args.run_dir), args.output,
+    record = run_law(Path(args.run_dir[0]), args.output,
                      regions=[parse_region(r) for r in args.region] or None, sectors=sectors)
     for line in record["lines"]:
         print(f"[erosim law] {line}")
     figure = f" and {record['figure']}" if record["figure"] else " (no region has bins to draw)"
     print(f"[erosim law] wrote {record['json']}{figure}")
+    return 0
+
+
+def _ladder(args: argparse.Namespace) -> int:
+    import os
+
+    from .report.ladder import ladder_law
+
+    if args.region or args.sectors != "100,30":
+        raise SystemExit("erosim law: --region and --sectors fit one run's bins; a ladder of "
+                         f"{len(args.run_dir)} runs takes each run's whole plate (give one run "
+                         "for its regions)")
+    out = (Path(args.output) if args.output else
+           Path(os.path.commonpath([os.path.abspath(r) for r in args.run_dir])) / "law_ladder")
+    try:
+        record = ladder_law(args.run_dir, out)
+    except ValueError as error:
+        raise SystemExit(f"erosim law: {error}") from None
+    for line in record["lines"]:
+        print(f"[erosim law] {line}")
+    print(f"[erosim law] wrote {record['json']} and {record['figure']}")
     return 0
 
 
@@ -199,9 +223,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _erosion_arguments(p: argparse.ArgumentParser, folder: str) -> None:
-    """The run folder, the output folder (default RUN_DIR/``folder``), regions and sectors."""
-    p.add_argument("run_dir", help="coupled case folder (history.h5; may still be running)")
+def _erosion_arguments(p: argparse.ArgumentParser, folder: str, several: bool = False) -> None:
+    """The run folder (``several``: one or more), the output folder (default
+    RUN_DIR/``folder``), regions and sectors."""
+    if several:
+        p.add_argument("run_dir", nargs="+",
+                       help="coupled case folder (history.h5; may still be running); several: "
+                       "runs of one material at several flow speeds, whose law is fitted "
+                       "across them (written to their common folder's law_ladder/)")
+    else:
+        p.add_argument("run_dir", help="coupled case folder (history.h5; may still be running)")
     p.add_argument("-o", "--output", default=None,
                    help=f"output folder (default RUN_DIR/{folder})")
     p.add_argument("--region", action="append", default=[], metavar="X0,X1,Y0,Y1",
@@ -290,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("law", help="the run's erosion law v_er = k_d (tau - tau_c): one line "
                        "per region, law.png and law.json")
-    _erosion_arguments(p, "law")
+    _erosion_arguments(p, "law", several=True)
     p.set_defaults(func=_cmd_law)
 
     p = sub.add_parser("bench", help="speed against accuracy, stability maps and scaling "

@@ -188,6 +188,18 @@ def make_run(case: Path, windows: int = 14) -> dict:
         _write_vector(proc / "0.5" / "U", velocity[cells])
         _write_scalar(proc / "0.5" / "p", np.zeros(len(cells)))
 
+    # the option's force record and the solver's log, one row a step: the plate carries
+    # 0.9 of the top wall's laminar stress 6 nu (5 % noise on each), G h their sum
+    steps = np.arange(1, 1501) * 1e-3
+    noise = np.random.default_rng(11).normal(0.0, 0.05, (2, steps.size))
+    tau_top, tau_plate = 6 * nu * (1 + noise[0]), 0.9 * 6 * nu * (1 + noise[1])
+    (case / "postProcessing" / "ibm").mkdir(parents=True)
+    np.savetxt(case / "postProcessing" / "ibm" / "forces.dat",
+               np.column_stack([steps, tau_plate * 0.5, 0 * steps, 0 * steps, 1e-6 + 0 * steps,
+                                100 + 0 * steps]), header="time Fx Fy Fz residual markers")
+    (case / "log.pimpleFoam").write_text("".join(
+        f"Time = {t:.6g}\n\nPressure gradient source: uncorrected Ubar = 1, pressure gradient "
+        f"= {g:.10g}\n" for t, g in zip(steps, tau_top + tau_plate, strict=True)))
     ref, anchored = _lattice(spacing)
     n = len(ref)
     top_z = ref[:, 2].max()
@@ -272,6 +284,18 @@ def test_report_of_a_synthetic_run_writes_every_output(tmp_path):
     assert flow["tau_mu"]["rigid"] == pytest.approx(6 * geometry["nu"], rel=1e-9)
     assert flow["tau_R"]["elastic"] == pytest.approx(0.0, abs=ROUND_OFF)
     assert flow["tau_w_ratio_elastic_rigid"] == pytest.approx(1.0, rel=1e-9)
+    # the key numbers' elastic over rigid stress is one, the per-step momentum balance's, over
+    # the coupled windows before the first detachment (fluid time 0.2-0.6: 400 steps), with
+    # its standard error: 0.9 within three of them. The error is the larger of batch means'
+    # and the ratio sampled every 0.05 T0 (8 samples of a ratio with 7 % noise a step: about
+    # 0.9 x 0.07 / sqrt(8) = 0.022)
+    walls = report["wall_stress_ratio"]
+    assert walls["window_T0"] == pytest.approx([0.2, 0.6], abs=1e-9)
+    assert walls["span"] == "the coupled windows before the first detachment"
+    assert 0.01 < walls["standard_error"] < 0.05
+    assert abs(walls["ratio"] - 0.9) < 3 * walls["standard_error"]
+    assert page.count("tau_w,elastic / tau_w,rigid") == 1
+    assert f"| {walls['ratio']:.3f} +- {walls['standard_error']:.3f} | 0.96 |" in page
     # the rigid wall's per-point shear is the same everywhere: 6 nu rho_f U0^2 [Pa]
     rigid = report["loads"]["rigid"]["tau_x"]
     assert rigid["std"] == pytest.approx(0.0, abs=1e-9)
@@ -334,17 +358,29 @@ def test_region_argument_is_checked():
         parse_region("1,2,3")
 
 
-def make_eroding_run(case: Path, tau_c: float, k_d: float, seed: int = 5) -> dict:
+def eroded_stress_time(t: float, tau0: float, slope: float, tau_c: float) -> float:
+    """int_0^t max(tau0 + slope s - tau_c, 0) ds [Pa s]."""
+    if slope == 0.0:
+        return max(tau0 - tau_c, 0.0) * t
+    t_on = max((tau_c - tau0) / slope, 0.0)
+    if t <= t_on:
+        return 0.0
+    return (tau0 - tau_c) * (t - t_on) + 0.5 * slope * (t**2 - t_on**2)
+
+
+def make_eroding_run(case: Path, tau_c: float, k_d: float, seed: int = 5, tau0: float = 1.0,
+                     slope: float = 0.02, solid: dict | None = None) -> dict:
     """A coupled history whose plate erodes by v = k_d (tau - tau_c), with the exposed
-    surface's loads recorded: tau(t) = 1 + 0.02 t Pa on every column (noise 0.05 Pa); column c
-    sheds its top particle whenever its depth d(t) + phi_c passes a layer (phi_c uniform in one
-    spacing, so the mean height over the columns is h_p - d(t))."""
+    surface's loads recorded: tau(t) = tau0 + slope t Pa on every column (noise 0.05 Pa), the
+    force on the plate their mean times its area; column c sheds its top particle whenever its
+    depth d(t) + phi_c passes a layer (phi_c uniform in one spacing, so the mean height over
+    the columns is h_p - d(t)). ``solid``: scene [solid] keys."""
     nx, ny, layers, anchored = 16, 8, 8, 2
     raw = {"scene": {"name": "eroding"},
            "domain": {"lx": 1.0, "ly": 0.5, "lz": 1.5, "nx": nx, "ny": ny, "nz": 24},
            "flow": {"reynolds_bulk": 100.0, "initial": "laminar"},
            "plate": {"enabled": True, "height": 0.5, "markers": "coupler"},
-           "coupling": {"enabled": True, "spinup_windows": 1}}
+           "coupling": {"enabled": True, "spinup_windows": 1}, "solid": solid or {}}
     scene = scene_from_dict(raw, check_files=False).values
     L0 = scene["units"]["length"]
     spacing = L0 / 16
@@ -364,6 +400,7 @@ def make_eroding_run(case: Path, tau_c: float, k_d: float, seed: int = 5) -> dic
                         "dx": 1 / 16},
               "n_surface": len(surface), "n_particles": len(ref)}
     history = History(case / "history.h5", static)
+    area = 1.0 * 0.5 * L0**2
     rng = np.random.default_rng(seed)
     phase = rng.uniform(0.0, spacing, len(surface))
     t_end, windows = 150.0, 151
@@ -371,7 +408,7 @@ def make_eroding_run(case: Path, tau_c: float, k_d: float, seed: int = 5) -> dic
     before = eroded.copy()
     for w in range(windows):
         t = t_end * (w - 1) / (windows - 2) if w else 0.0  # window 0: spin-up
-        depth = 0.02 * k_d / 2.0 * max(t - (tau_c - 1.0) / 0.02, 0.0) ** 2  # int v dt
+        depth = k_d * eroded_stress_time(t, tau0, slope, tau_c)  # int v dt
         shed = np.floor((depth + phase) / spacing).astype(int)  # layers gone per column
         for c, top in enumerate(surface):
             eroded[top - min(shed[c], layers) + 1:top + 1] = True
@@ -379,14 +416,14 @@ def make_eroding_run(case: Path, tau_c: float, k_d: float, seed: int = 5) -> dic
         before = eroded.copy()
         exposed_index = surface - np.minimum(shed, layers)
         exposed_index = np.where(shed < layers, exposed_index, -1)
-        tau = 1.0 + 0.02 * t + rng.normal(0.0, 0.05, len(surface))
+        tau = tau0 + slope * t + rng.normal(0.0, 0.05, len(surface))
         exposed_loads = np.zeros((len(surface), 3))
         exposed_loads[:, 0] = np.where(exposed_index >= 0, tau / spacing, 0.0)
         damage = eroded.astype(float)
         det = np.array([[w, t, p, *ref[p], tau[0] / spacing, 0.0, 0.0] for p in new])
         history.append({"index": w, "time": 0.1 * (w + 1), "time_s": t,
                         "duration": 0.1, "steps": 10, "coupled": int(w >= 1),
-                        "force": [0.004, 0.0, 0.0], "force_n": [0.01, 0.0, 0.0],
+                        "force": [0.004, 0.0, 0.0], "force_n": [tau.mean() * area, 0.0, 0.0],
                         "solid_load_n": [0.01, 0.0, 0.0], "eroded": int(eroded.sum()),
                         "bonds_broken": 0, "residual": 1e-4, "timing": [1.0, 0.1, 0.01, 0.01]},
                        np.where((exposed_index == surface)[:, None], exposed_loads, 0.0),
@@ -452,3 +489,48 @@ def test_erosim_law_says_why_a_law_is_not_determined(tmp_path, capsys):
     assert "not above zero: the region erodes at every stress" in determination(
         {"k_d": 1e-4, "k_d_se": 1e-5, "tau_c": -2.0, "tau_c_se": 0.5})
     assert determination({"k_d": 1e-4, "k_d_se": 1e-5, "tau_c": 1.0, "tau_c_se": 0.4}) is None
+
+
+def test_a_flow_speed_ladder_recovers_the_law_and_a_run_below_tau_c_bounds_it(tmp_path, capsys):
+    # four runs of one material under constant stresses 1.0, 1.5, 2.0, 2.5 Pa, eroding by
+    # v = k_d (tau - tau_c) with tau_c = 1.2 Pa: the first does not erode (it bounds tau_c from
+    # below), the other three give the line. The mean of 128 staggered columns follows
+    # h_p - v t to about 0.03 spacing (the slope to well under 1 %), the force's stress noise
+    # (0.05 Pa a column) averages to under 0.01 Pa over a window.
+    from coupler.report.ladder import ladder_law
+
+    tau_c, k_d = 1.2, 2.0e-4
+    runs = []
+    for k, tau in enumerate((1.0, 1.5, 2.0, 2.5)):
+        case = tmp_path / f"run{k}"
+        case.mkdir()
+        make_eroding_run(case, tau_c, k_d, seed=k, tau0=tau, slope=0.0)
+        runs.append(case)
+    record = ladder_law(runs, tmp_path / "ladder")
+    points, fit = record["points"], record["fit"]
+    assert [p["eroding"] for p in points] == [False, True, True, True]
+    for p, tau in zip(points[1:], (1.5, 2.0, 2.5), strict=True):
+        assert p["tau"] == pytest.approx(tau, abs=0.01)
+        assert p["v"] == pytest.approx(k_d * (tau - tau_c), rel=0.02)
+    assert record["determined"] and fit["bounded_by"] == [str(runs[0])]
+    assert fit["tau_c"] == pytest.approx(tau_c, rel=0.03)
+    assert fit["k_d"] == pytest.approx(k_d, rel=0.03)
+    assert abs(fit["tau_c"] - tau_c) < 3 * fit["tau_c_se"] + 1e-3
+    assert (tmp_path / "ladder" / "ladder.png").stat().st_size > 0
+    # the command: the runs' lines and the ladder's, into their common folder's law_ladder/
+    assert cli_main(["law", *map(str, runs)]) == 0
+    out = capsys.readouterr().out
+    assert "does not erode" in out and "ladder of 4 runs: tau_c = " in out
+    assert "; determined (thesis" in out
+    assert (tmp_path / "law_ladder" / "ladder.json").exists()
+
+
+def test_a_ladder_refuses_runs_of_two_materials(tmp_path):
+    from coupler.report.ladder import ladder_law
+
+    for k, energy in enumerate((1.0e-3, 2.0e-3)):
+        (tmp_path / f"run{k}").mkdir()
+        make_eroding_run(tmp_path / f"run{k}", 1.2, 2e-4, tau0=2.0, slope=0.0,
+                         solid={"fracture_energy": energy})
+    with pytest.raises(ValueError, match=r"\[solid\] fracture_energy is 0.001 in .* and 0.002"):
+        ladder_law([tmp_path / "run0", tmp_path / "run1"], tmp_path / "ladder")

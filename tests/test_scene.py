@@ -152,6 +152,11 @@ def _differences(a, b) -> dict[str, tuple]:
         ("channel_erosion_law_56.toml", "channel_erosion_law.toml",
          {"domain.nx", "domain.ny", "domain.nz", "flow.initial_state", "plate.solid_layers",
           "solid.fracture_energy"}),
+        # the law's flow-speed ladder: U0 alone, the damping stated in SI so it stays the
+        # material's (Phic would follow U0), each run as long as its erosion needs
+        *((f"channel_erosion_law_u{u}.toml", "channel_erosion_law.toml",
+           {"units.velocity", "solid.damping_number", "time.end_time"})
+          for u in ("045", "055", "060", "070")),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
          {"flow.initial", "flow.initial_state", "flow.noise_amplitude", "time.end_time",
           "time.initial_dt", "time.write_interval"}),
@@ -164,6 +169,14 @@ def test_a_shipped_variant_differs_from_its_base_in_the_keys_its_comments_name(v
                                                                                 keys):
     got = _differences(load_scene(SCENES / variant), load_scene(SCENES / base))
     assert set(got) == keys | {"scene.name", "scene.description"}
+
+
+def test_the_ladder_keeps_the_law_scene_s_material_in_si():
+    base = load_scene(SCENES / "channel_erosion_law.toml")["solid"]
+    for path in sorted(SCENES.glob("channel_erosion_law_u*.toml")):
+        scene = load_scene(path)
+        assert scene["solid"]["damping"] == pytest.approx(base["damping"], rel=1e-12), path
+        assert f"U0 = {scene['units']['velocity']:.2f} m/s" in path.read_text(), path
 
 
 def test_the_demo_is_the_reduced_erosion_scene_run_shorter():

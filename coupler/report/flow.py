@@ -39,6 +39,8 @@ from coupler.channel import (
     time_mean_moments,
     with_wall_stress,
 )
+from coupler.channel.budget import plate_stress_ratio
+from coupler.foam.errors import FoamError
 from coupler.foam.fields import FoamFileError, read_internal_field
 from coupler.foam.times import time_directories
 
@@ -46,7 +48,7 @@ from .data import RunData
 from .figures import save as _save
 
 __all__ = ["FlowResult", "Snapshot", "analyse_flow", "find_snapshots", "plot_flow",
-           "read_snapshot", "wall_units"]
+           "read_snapshot", "wall_stress_ratio", "wall_units"]
 
 
 @dataclass
@@ -236,6 +238,41 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
         notes.append("every flow snapshot was written before the solid started (rigid plate at "
                      "rest): the 'elastic' wall profile is that of the rigid IBM plate")
     return FlowResult(stats, snapshots, tau_mu, tau_r, tau_w, tau_force, samples, numbers)
+
+
+def wall_stress_ratio(run: RunData, notes: list[str]) -> dict | None:
+    """The elastic wall's stress over the rigid wall's, one way, with its standard error.
+
+    Per solver step the plate's streamwise force over its area, tau_plate, against the top
+    wall's stress G h - tau_plate (the fluid's momentum balance at the held bulk velocity:
+    :func:`coupler.channel.budget.plate_stress_ratio`), over the coupled windows before the
+    first detachment (the thesis's comparison of the intact plate, 0.96) or over every coupled
+    window of a run that has not eroded. None (with a note) without coupled windows, the
+    option's force record or the solver's log."""
+    coupled = np.flatnonzero(run.coupled > 0)
+    if not coupled.size:
+        notes.append("no coupled window: no elastic over rigid wall's stress")
+        return None
+    t_end = run.read("windows/time", np.s_[:run.n_windows])  # fluid time at each window's end
+    t_from = float(t_end[coupled[0] - 1]) if coupled[0] > 0 else 0.0
+    first = run.first_detachment
+    intact = first is not None and first > coupled[0]
+    t_to = float(t_end[first - 1]) if intact else float(t_end[-1])
+    if first is not None and not intact:
+        notes.append("the plate lost particles in its first coupled window: the elastic over "
+                     "rigid wall's stress is that of the eroding plate")
+    try:
+        r = plate_stress_ratio(run.run_dir, t_from, t_to)
+    except (FoamError, StatsError) as error:
+        notes.append(f"elastic over rigid wall's stress skipped: {error}")
+        return None
+    scale = run.scaling.stress
+    return {"ratio": r["ratio"], "standard_error": r["standard_error"],
+            "window_T0": r["window"], "steps": r["steps"],
+            "span": ("the coupled windows before the first detachment" if first is not None
+                     else "every coupled window (nothing detached)"),
+            "tau_plate_Pa": r["tau_plate"] * scale, "tau_top_Pa": r["tau_top"] * scale,
+            "integral_time_T0": r["integral_time"]}
 
 
 # ------------------------------------------------------------------------------ figures

@@ -31,7 +31,7 @@ from .erosion import (
     analyse_erosion,
     plot_erosion,
 )
-from .flow import analyse_flow, plot_flow
+from .flow import analyse_flow, plot_flow, wall_stress_ratio
 from .loads import analyse_loads, plot_loads
 
 __all__ = ["JSON_NAME", "MARKDOWN_NAME", "make_report"]
@@ -131,6 +131,7 @@ def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
             f"{int(run.eroded_count[-1])} eroded")
         figures: dict[str, Path | None] = {}
         flow = analyse_flow(run, notes)
+        walls = wall_stress_ratio(run, notes)
         if flow is not None:
             figures.update({f"flow_{k}": v for k, v in plot_flow(flow, out).items()})
         say("flow")
@@ -152,6 +153,7 @@ def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
         report = {
             "run": _run_numbers(run),
             "flow": None if flow is None else flow.numbers,
+            "wall_stress_ratio": walls,
             "loads": loads.numbers,
             "damage": damage.numbers,
             "erosion": erosion.numbers,
@@ -185,13 +187,15 @@ def markdown(r: dict[str, Any]) -> str:
              "heights); stresses in Pa."), ""]
 
     lines += ["## Key numbers", "", "| quantity | this run | thesis |", "|---|---|---|"]
-    if flow:
-        lines.append(f"| tau_w,elastic / tau_w,rigid (tau_mu + tau_R, {flow['n_snapshots']} "
-                     f"snapshot(s)) | {_fmt(flow['tau_w_ratio_elastic_rigid'], '.3f')} | 0.96 |")
-        lines.append(f"| tau_w elastic / rigid [Pa] | {_fmt(flow['tau_w_Pa']['elastic'])} / "
-                     f"{_fmt(flow['tau_w_Pa']['rigid'])} | |")
-        lines.append(f"| the same ratio with the elastic wall's tau_w from the force on the "
-                     f"plate | {_fmt(flow['tau_w_ratio_force_rigid'], '.3f')} | |")
+    walls = r.get("wall_stress_ratio")
+    if walls:
+        lines.append(f"| tau_w,elastic / tau_w,rigid: the plate's streamwise force over the top "
+                     f"wall's stress G h - tau_plate per solver step, {walls['span']} "
+                     f"({_fmt(walls['window_T0'][0], '.4g')}-{_fmt(walls['window_T0'][1], '.4g')}"
+                     f" T0) | {_fmt(walls['ratio'], '.3f')} +- "
+                     f"{_fmt(walls['standard_error'], '.3f')} | 0.96 |")
+        lines.append(f"| tau_w elastic / rigid [Pa] | {_fmt(walls['tau_plate_Pa'])} / "
+                     f"{_fmt(walls['tau_top_Pa'])} | |")
     e = loads["elastic"]["tau_x"]
     if e:
         lines.append(f"| mean tau_x at the elastic wall (loads, nearly intact plate) [Pa] | "
@@ -248,7 +252,10 @@ def markdown(r: dict[str, Any]) -> str:
                   f"{_fmt(flow['tau_mu']['rigid'], '.4g')}; tau_R at the elastic wall "
                   f"{_fmt(flow['tau_R']['elastic'], '.3g')} (rho_f U0^2 units); from the force "
                   f"on the plate {_fmt(flow['tau_w_elastic_from_force'], '.4g')}; from the mean "
-                  f"pressure gradient (both walls) {_fmt(flow['tau_w_pressure_gradient'], '.4g')}."),
+                  f"pressure gradient (both walls) {_fmt(flow['tau_w_pressure_gradient'], '.4g')}. "
+                  "The profiles' elastic over rigid tau_w (tau_mu + tau_R of these snapshots, "
+                  "no error: the key numbers' ratio is the one with its standard error) "
+                  f"{_fmt(flow['tau_w_ratio_elastic_rigid'], '.3f')}."),
                   ""]
         figure("flow_mean_velocity", "Mean streamwise velocity against the distance from either "
                "wall (thesis 5.2), against the rigid-rigid MKM channel in bulk units.")

@@ -1,0 +1,253 @@
+"""One material's erosion law from runs at several flow speeds (``erosim law RUN RUN ...``).
+
+As a laboratory erosion test run at several heads, each run of the ladder gives one point:
+the plate's mean erosion velocity v_er (the fall of its mean column height, thesis 5.10) over
+its eroding span, against the mean wall stress the flow puts on the plate over the same
+span (the streamwise force on the plate over its plan area: the bed shear stress, form drag
+of the eroded surface included). The law v_er = k_d (tau - tau_c) (2.1, 5.11) is the line
+through the runs that erode; a run that does not erode bounds tau_c from below.
+
+A single run's bins (:mod:`.erosion`) see one flow: their stresses differ only by the
+turbulence and the surface's evolution, so the line through them has little lever arm. A
+ladder changes the stress itself: the same non-dimensional flow under another velocity scale
+U0 (its stresses in SI scale with U0^2) over the same material in SI.
+
+The eroding span of a run begins when the mean depth passes :data:`SPAN_FROM` of the free
+plate's height (past the onset) and ends at the end of the run or when it passes
+:data:`SPAN_TO` (before the anchored layers shape the surface). v_er is the least-squares
+slope of the mean depth over the span; its standard error is that of the mean of the slopes
+of :data:`BATCHES` equal parts of the span (an erosion that speeds up or slows down within the
+span widens it). The stress's error is :func:`coupler.timeseries.mean_with_error`'s (the
+force's own integral time). The line is fitted with the points' errors (v's, and tau's through
+the slope: the effective variance), each standard error scaled up by sqrt(chi^2 / dof) when
+the points scatter more than their errors allow.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from coupler.timeseries import mean_with_error
+
+from .data import RunData, open_run
+from .erosion import THESIS_K_D, THESIS_TAU_C, determination
+from .figures import save
+
+__all__ = ["SPAN_FROM", "SPAN_TO", "erosion_point", "fit_ladder", "ladder_law"]
+
+#: The eroding span starts when the mean depth passes this share of the free plate's height.
+SPAN_FROM = 0.05
+#: ... and ends when it passes this share (or at the run's end).
+SPAN_TO = 0.6
+#: Parts of the span whose slopes give v_er's standard error.
+BATCHES = 4
+#: The material and grid a ladder's runs share: (section, key).
+SHARED = (("solid", "youngs_modulus"), ("solid", "density"), ("solid", "fracture_energy"),
+          ("solid", "damping"), ("solid", "horizon_ratio"), ("solid", "calibration"),
+          ("solid", "dynamics"), ("plate", "height"), ("plate", "solid_layers"),
+          ("domain", "nx"), ("domain", "ny"), ("domain", "nz"), ("units", "length"),
+          ("flow", "reynolds_bulk"))
+
+
+def _mean_depth(run: RunData) -> np.ndarray:
+    """The plate's mean depth of erosion [m] per window: h_p minus the mean column height."""
+    detached = run.detachment_window
+    depth = np.zeros(run.n_windows)
+    last, value = None, 0.0
+    for r, w in enumerate(run.window_index):
+        eroded = detached <= w
+        count = int(eroded.sum())
+        if count != last:  # the heights change only where particles left
+            value = run.plate_height - float(run.column_heights(eroded).mean())
+            last = count
+        depth[r] = value
+    return depth
+
+
+def _slope(t: np.ndarray, d: np.ndarray) -> float:
+    return float(np.polyfit(t, d, 1)[0])
+
+
+def erosion_point(run: RunData) -> dict[str, Any]:
+    """The run's point of the ladder: ``tau``, ``tau_se`` [Pa], ``v``, ``v_se`` [m/s] over
+    its eroding span (``span_s``, solid time; ``windows``), ``eroding`` (False: the mean
+    depth never passed :data:`SPAN_FROM` of the plate, ``tau`` is then the whole coupled
+    run's and bounds tau_c from below), and the run's U0 [m/s]."""
+    t = run.t_solid
+    depth = _mean_depth(run)
+    h_p = run.plate_height
+    tau_all = run.read("windows/force_n", np.s_[:run.n_windows, 0]) / run.area
+    out: dict[str, Any] = {"run": str(run.run_dir), "scene": run.scene["scene"]["name"],
+                           "velocity_m_s": float(run.scene["units"]["velocity"]),
+                           "t_solid_last_s": float(t[-1]), "depth_last_m": float(depth[-1]),
+                           "plate_height_m": float(h_p)}
+    start = np.flatnonzero(depth >= SPAN_FROM * h_p)
+    if start.size:
+        past = np.flatnonzero(depth >= SPAN_TO * h_p)
+        r1 = int(past[0]) if past.size else run.n_windows - 1
+        rows = np.arange(int(start[0]), r1 + 1)
+        out["eroding"] = True
+    else:
+        rows = np.flatnonzero(run.coupled > 0)
+        out["eroding"] = False
+    if rows.size < 4 * BATCHES:
+        out["skipped"] = (f"{rows.size} windows in the {'eroding ' if out['eroding'] else ''}"
+                          f"span, fewer than {4 * BATCHES}: run it longer")
+        return out
+    ts, ds = t[rows], depth[rows]
+    dt = float(np.median(np.diff(ts)))
+    grid = np.arange(ts[0], ts[-1], dt)
+    stress = mean_with_error(np.interp(grid, ts, tau_all[rows]), dt)
+    out.update(tau=stress["mean"], tau_se=stress["standard_error"],
+               tau_integral_time_s=stress["integral_time"],
+               span_s=[float(ts[0]), float(ts[-1])], windows=[int(run.window_index[rows[0]]),
+                                                             int(run.window_index[rows[-1]])])
+    if out["eroding"]:
+        parts = np.array_split(np.arange(rows.size), BATCHES)
+        slopes = [_slope(ts[p], ds[p]) for p in parts]
+        out.update(v=_slope(ts, ds), v_se=float(np.std(slopes, ddof=1) / math.sqrt(BATCHES)),
+                   v_batches=slopes)
+    else:
+        out.update(v=0.0, v_se=0.0)
+    return out
+
+
+def fit_ladder(tau: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
+               v_se: np.ndarray) -> dict[str, Any] | None:
+    """v = k_d (tau - tau_c) through points with errors in both (effective variance
+    v_se^2 + k_d^2 tau_se^2); None below 2 points. Keys as
+    :func:`.erosion.fit_erosion_law`'s, with ``chi2_dof`` (None with no degree of freedom)."""
+    tau, tau_se, v, v_se = (np.asarray(a, float) for a in (tau, tau_se, v, v_se))
+    n = tau.size
+    if n < 2 or np.ptp(tau) == 0:
+        return None
+    x = np.column_stack([np.ones(n), tau])
+    slope = np.polyfit(tau, v, 1)[0]
+    for _ in range(50):  # the weights depend on the slope: iterate to a fixed point
+        w = 1.0 / np.maximum(v_se**2 + slope**2 * tau_se**2, 1e-300)
+        cov = np.linalg.inv(x.T @ (w[:, None] * x))
+        a, b = cov @ (x.T @ (w * v))
+        if abs(b - slope) <= 1e-12 * abs(b):
+            break
+        slope = b
+    residual = v - (a + b * tau)
+    chi2 = float(np.sum(w * residual**2))
+    dof = n - 2
+    if dof > 0 and chi2 / dof > 1.0:
+        cov = cov * (chi2 / dof)
+    if b == 0:
+        return None
+    gradient = np.array([-1.0 / b, a / b**2])
+    return {"tau_c": float(-a / b),
+            "tau_c_se": math.sqrt(max(float(gradient @ cov @ gradient), 0.0)),
+            "k_d": float(b), "k_d_se": math.sqrt(max(float(cov[1, 1]), 0.0)), "n": int(n),
+            "intercept": float(a), "chi2_dof": chi2 / dof if dof > 0 else None}
+
+
+def _check_shared(runs: list[RunData]) -> None:
+    first = runs[0]
+    for run in runs[1:]:
+        for section, key in SHARED:
+            a = first.scene.get(section, {}).get(key)
+            b = run.scene.get(section, {}).get(key)
+            same = (math.isclose(a, b, rel_tol=1e-9) if isinstance(a, float)
+                    and isinstance(b, float) else a == b)
+            if not same:
+                raise ValueError(
+                    f"the runs of a ladder share their material and grid: [{section}] {key} "
+                    f"is {a!r} in {first.run_dir} and {b!r} in {run.run_dir} (a ladder changes "
+                    "the flow's velocity scale [units] velocity only)")
+
+
+def ladder_law(run_dirs: list[str | Path], out_dir: str | Path) -> dict[str, Any]:
+    """The ladder's law: each run's point, the fit, its determination, ``lines`` to print,
+    ``ladder.json`` and ``ladder.png`` in ``out_dir``."""
+    runs = [open_run(r) for r in run_dirs]
+    try:
+        _check_shared(runs)
+        points = [erosion_point(run) for run in runs]
+    finally:
+        for run in runs:
+            run.close()
+    usable = [p for p in points if "skipped" not in p]
+    eroding = [p for p in usable if p["eroding"]]
+    fit = None
+    if len(eroding) >= 2:
+        fit = fit_ladder(*(np.array([p[k] for p in eroding]) for k in ("tau", "tau_se", "v",
+                                                                       "v_se")))
+    lines = [_point_line(p) for p in points]
+    if fit is None:
+        why = f"{len(eroding)} of {len(points)} runs erode: a line needs 2"
+    else:
+        why = determination(fit)
+        bounds = [p for p in usable if not p["eroding"]]
+        fit["bounded_by"] = [p["run"] for p in bounds]
+        above = [p for p in bounds if p["tau"] > fit["tau_c"] + 2 * math.hypot(
+            fit["tau_c_se"], p["tau_se"])]
+        if above and why is None:
+            why = (f"{above[0]['run']} does not erode at tau = {above[0]['tau']:.3g} Pa, more "
+                   f"than two standard errors above tau_c = {fit['tau_c']:.3g} Pa")
+        fit["determined"] = why is None
+    values = "" if fit is None else (
+        f"tau_c = {fit['tau_c']:.3g} +- {fit['tau_c_se']:.2g} Pa, k_d = {fit['k_d']:.3g} +- "
+        f"{fit['k_d_se']:.2g} m^2 s/kg from {fit['n']} runs ("
+        + ("2 points: the errors are the points' alone, the line's shape untested"
+           if fit["chi2_dof"] is None else f"chi^2 / dof = {fit['chi2_dof']:.2g}") + "); ")
+    lines.append(f"ladder of {len(points)} runs: {values}"
+                 + ("determined" if why is None else f"not determined: {why}")
+                 + f" (thesis: tau_c = {THESIS_TAU_C[0]} +- {THESIS_TAU_C[1]} Pa, k_d = "
+                 f"{THESIS_K_D[0]:.3g} +- {THESIS_K_D[1]:.2g})")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    record = {"what": "the erosion law of one material from runs at several flow speeds",
+              "units": "tau: Pa, v: m/s, k_d: m^2 s/kg", "span": [SPAN_FROM, SPAN_TO],
+              "points": points, "fit": fit, "determined": why is None, "why_not": why,
+              "lines": lines, "thesis": {"tau_c_Pa": list(THESIS_TAU_C),
+                                         "k_d_m2s_per_kg": list(THESIS_K_D)}}
+    record["figure"] = str(_plot(points, fit, out))
+    record["json"] = str(out / "ladder.json")
+    (out / "ladder.json").write_text(json.dumps(record, indent=1, default=float) + "\n")
+    return record
+
+
+def _point_line(p: dict[str, Any]) -> str:
+    head = f"{p['run']} (U0 = {p['velocity_m_s']:g} m/s):"
+    if "skipped" in p:
+        return f"{head} {p['skipped']}"
+    stress = f"tau = {p['tau']:.3g} +- {p['tau_se']:.2g} Pa"
+    if not p["eroding"]:
+        return (f"{head} {stress}, does not erode in {p['t_solid_last_s']:.3g} s (mean depth "
+                f"{max(p['depth_last_m'], 0.0) * 1e3:.2g} mm, under {SPAN_FROM:.0%} of the plate)")
+    return (f"{head} {stress}, v_er = {p['v']:.3g} +- {p['v_se']:.2g} m/s over "
+            f"{p['span_s'][0]:.3g}-{p['span_s'][1]:.3g} s")
+
+
+def _plot(points: list[dict[str, Any]], fit: dict[str, Any] | None, out: Path) -> Path:
+    fig = Figure(figsize=(6.4, 4.4))
+    ax = fig.add_subplot()
+    shown = [p for p in points if "skipped" not in p]
+    for p in shown:
+        ax.errorbar(p["tau"], p["v"], xerr=2 * p["tau_se"], yerr=2 * p["v_se"],
+                    fmt="o" if p["eroding"] else "s", mfc=None if p["eroding"] else "none",
+                    color="C0", capsize=3)
+        ax.annotate(f"U0 = {p['velocity_m_s']:g}", (p["tau"], p["v"]), fontsize=7,
+                    xytext=(4, 4), textcoords="offset points")
+    taus = [p["tau"] for p in shown] or [THESIS_TAU_C[0]]
+    grid = np.linspace(0.0, max(max(taus) * 1.15, THESIS_TAU_C[0] * 1.5), 100)
+    if fit is not None:
+        ax.plot(grid, fit["k_d"] * np.clip(grid - fit["tau_c"], 0.0, None), "C0-",
+                label=f"fit: tau_c = {fit['tau_c']:.3g} Pa, k_d = {fit['k_d']:.3g}")
+    ax.plot(grid, THESIS_K_D[0] * np.clip(grid - THESIS_TAU_C[0], 0.0, None), "k--",
+            label="thesis (5.12)")
+    ax.set_xlabel("tau, the mean streamwise stress on the plate over its eroding span [Pa]")
+    ax.set_ylabel("v_er, the fall of the plate's mean height [m/s]")
+    ax.set_title("erosion law from a flow-speed ladder (error bars: 2 standard errors)",
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    return save(fig, out / "ladder.png")
