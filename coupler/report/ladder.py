@@ -38,6 +38,7 @@ from coupler.timeseries import mean_with_error
 from .data import RunData, open_run
 from .erosion import THESIS_K_D, THESIS_TAU_C, determination
 from .figures import save
+from .law import ratio_to
 
 __all__ = ["SPAN_FROM", "SPAN_TO", "erosion_point", "fit_ladder", "ladder_law"]
 
@@ -199,10 +200,16 @@ def ladder_law(run_dirs: list[str | Path], out_dir: str | Path) -> dict[str, Any
         f"{fit['k_d_se']:.2g} m^2 s/kg from {fit['n']} runs ("
         + ("2 points: the errors are the points' alone, the line's shape untested"
            if fit["chi2_dof"] is None else f"chi^2 / dof = {fit['chi2_dof']:.2g}") + "); ")
+    thesis = (f"thesis: tau_c = {THESIS_TAU_C[0]} +- {THESIS_TAU_C[1]} Pa, k_d = "
+              f"{THESIS_K_D[0]:.3g} +- {THESIS_K_D[1]:.2g}")
+    if fit is not None and why is None:
+        rt, rte = ratio_to(fit["tau_c"], fit["tau_c_se"], THESIS_TAU_C)
+        rk, rke = ratio_to(fit["k_d"], fit["k_d_se"], THESIS_K_D)
+        fit["ratio_to_thesis"] = {"tau_c": [rt, rte], "k_d": [rk, rke]}
+        thesis += f"; ratios {rt:.3g} +- {rte:.2g} and {rk:.3g} +- {rke:.2g}"
     lines.append(f"ladder of {len(points)} runs: {values}"
                  + ("determined" if why is None else f"not determined: {why}")
-                 + f" (thesis: tau_c = {THESIS_TAU_C[0]} +- {THESIS_TAU_C[1]} Pa, k_d = "
-                 f"{THESIS_K_D[0]:.3g} +- {THESIS_K_D[1]:.2g})")
+                 + f" ({thesis})")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     record = {"what": "the erosion law of one material from runs at several flow speeds",

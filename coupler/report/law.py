@@ -32,9 +32,9 @@ from .erosion import (
 )
 from .figures import save
 
-__all__ = ["law_line", "run_law"]
+__all__ = ["law_line", "ratio_to", "run_law"]
 
-def _ratio(value: float, error: float, reference: tuple[float, float]) -> tuple[float, float]:
+def ratio_to(value: float, error: float, reference: tuple[float, float]) -> tuple[float, float]:
     """value / reference and its standard error (independent errors, first order)."""
     r = value / reference[0]
     return r, abs(r) * math.hypot(error / value if value else math.inf,
@@ -53,8 +53,8 @@ def law_line(series: dict[str, Any]) -> str:
     why = determination(fit)
     if why is not None:
         return f"{head} {values}; not determined: {why}"
-    rt, rte = _ratio(fit["tau_c"], fit["tau_c_se"], THESIS_TAU_C)
-    rk, rke = _ratio(fit["k_d"], fit["k_d_se"], THESIS_K_D)
+    rt, rte = ratio_to(fit["tau_c"], fit["tau_c_se"], THESIS_TAU_C)
+    rk, rke = ratio_to(fit["k_d"], fit["k_d_se"], THESIS_K_D)
     return (f"{head} {values}; determined (thesis: tau_c = {THESIS_TAU_C[0]} +- "
             f"{THESIS_TAU_C[1]} Pa, k_d = {THESIS_K_D[0]:.3g} +- {THESIS_K_D[1]:.2g}; ratios "
             f"{rt:.3g} +- {rte:.2g} and {rk:.3g} +- {rke:.2g})")
