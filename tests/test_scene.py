@@ -157,6 +157,8 @@ def _differences(a, b) -> dict[str, tuple]:
         *((f"channel_erosion_law_u{u}.toml", "channel_erosion_law.toml",
            {"units.velocity", "solid.damping_number", "time.end_time"})
           for u in ("045", "055", "060", "070")),
+        ("channel_erosion_law_56_u070.toml", "channel_erosion_law_56.toml",
+         {"units.velocity", "solid.damping_number", "time.end_time"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
          {"flow.initial", "flow.initial_state", "flow.noise_amplitude", "time.end_time",
           "time.initial_dt", "time.write_interval"}),
@@ -173,7 +175,7 @@ def test_a_shipped_variant_differs_from_its_base_in_the_keys_its_comments_name(v
 
 def test_the_ladder_keeps_the_law_scene_s_material_in_si():
     base = load_scene(SCENES / "channel_erosion_law.toml")["solid"]
-    for path in sorted(SCENES.glob("channel_erosion_law_u*.toml")):
+    for path in sorted(SCENES.glob("channel_erosion_law_*u0*.toml")):
         scene = load_scene(path)
         assert scene["solid"]["damping"] == pytest.approx(base["damping"], rel=1e-12), path
         assert f"U0 = {scene['units']['velocity']:.2f} m/s" in path.read_text(), path
