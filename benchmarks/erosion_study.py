@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 from collections import Counter
 from pathlib import Path
@@ -173,6 +174,8 @@ def ladder(cases: list[Path], name: str) -> dict:
 
     out = Path(os.path.commonpath([c.resolve() for c in cases])) / "law_ladder"
     rec = ladder_law(cases, out)
+    figure = OUT.parent / f"erosion_ladder_{name}.png"
+    shutil.copyfile(rec["figure"], figure)
     costs = [_core_hours(c) for c in cases]
     return {"name": name,
             "command": "python benchmarks/erosion_study.py --ladder "
@@ -180,6 +183,7 @@ def ladder(cases: list[Path], name: str) -> dict:
             "points": [{k: v for k, v in p.items() if k != "v_batches"} for p in rec["points"]],
             "fit": rec["fit"], "determined": rec["determined"], "why_not": rec["why_not"],
             "lines": rec["lines"], "span": rec["span"],
+            "figure": str(figure.relative_to(ROOT)),
             "wall_s_windows": sum(c[0] for c in costs),
             "core_hours": sum(c[1] for c in costs)}
 
