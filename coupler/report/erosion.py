@@ -112,10 +112,12 @@ THESIS_K_D = (7.59e-5, 1.95e-5)
 """The thesis's erosion coefficient and its standard error [m^2 s/kg] (section 5.3)."""
 
 
-def determination(fit: dict[str, Any] | None) -> str | None:
+def determination(fit: dict[str, Any] | None,
+                  points: str = "the region erodes at every stress its bins") -> str | None:
     """None when ``fit`` determines the law, else why it does not (one clause): k_d above
     zero by two standard errors, tau_c above zero (a threshold among the stresses reached, not
-    an extrapolation below them) and its standard error under half of it."""
+    an extrapolation below them) and its standard error under half of it. ``points`` names
+    what the fit's points are (a run's bins, a ladder's runs) in the clause."""
     if fit is None:
         return "fewer than 3 time bins erode with a recorded stress"
     if not fit["k_d"] > 2.0 * fit["k_d_se"]:
@@ -123,7 +125,7 @@ def determination(fit: dict[str, Any] | None) -> str | None:
                 f"({fit['k_d_se']:.2g}): erosion here does not follow the stress")
     if not fit["tau_c"] > 0.0:
         return (f"tau_c = {fit['tau_c']:.3g} +- {fit['tau_c_se']:.2g} Pa is not above zero: "
-                "the region erodes at every stress its bins reached (no threshold among them)")
+                f"{points} reached (no threshold among them)")
     if not fit["tau_c_se"] < 0.5 * fit["tau_c"]:
         return (f"tau_c's standard error {fit['tau_c_se']:.2g} Pa is not under half of tau_c "
                 f"= {fit['tau_c']:.3g} Pa")

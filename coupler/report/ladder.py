@@ -186,7 +186,7 @@ def ladder_law(run_dirs: list[str | Path], out_dir: str | Path) -> dict[str, Any
     if fit is None:
         why = f"{len(eroding)} of {len(points)} runs erode: a line needs 2"
     else:
-        why = determination(fit)
+        why = determination(fit, "the plate erodes at every stress the runs")
         bounds = [p for p in usable if not p["eroding"]]
         fit["bounded_by"] = [p["run"] for p in bounds]
         above = [p for p in bounds if p["tau"] > fit["tau_c"] + 2 * math.hypot(
