@@ -156,7 +156,7 @@ def _differences(a, b) -> dict[str, tuple]:
         # material's (Phic would follow U0), each run as long as its erosion needs
         *((f"channel_erosion_law_u{u}.toml", "channel_erosion_law.toml",
            {"units.velocity", "solid.damping_number", "time.end_time"})
-          for u in ("045", "055", "060", "070")),
+          for u in ("035", "045", "055", "060", "070")),
         ("channel_erosion_law_56_u070.toml", "channel_erosion_law_56.toml",
          {"units.velocity", "solid.damping_number", "time.end_time"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
