@@ -523,6 +523,17 @@ def test_a_flow_speed_ladder_recovers_the_law_and_a_run_below_tau_c_bounds_it(tm
     assert "does not erode" in out and "ladder of 4 runs: tau_c = " in out
     assert "; determined (thesis" in out
     assert (tmp_path / "law_ladder" / "ladder.json").exists()
+    # the threshold lies between the stress of the run that holds and that of the lowest that
+    # erodes; a run that holds above the line's tau_c says the line does not reach down to it
+    assert fit["threshold_between_Pa"] == pytest.approx([1.0, 1.5], abs=0.01)
+    held = tmp_path / "held"
+    held.mkdir()
+    make_eroding_run(held, 1.6, k_d, seed=7, tau0=1.4, slope=0.0)  # holds at 1.4 Pa
+    record = ladder_law([held, *runs[1:]], tmp_path / "ladder_held")
+    assert not record["determined"]
+    assert "does not erode at tau = 1.4 Pa" in record["why_not"]
+    assert "not a line down to the threshold, which lies between 1.4 and 1.5 Pa" in (
+        record["why_not"])
 
 
 def test_a_ladder_refuses_runs_of_two_materials(tmp_path):

@@ -186,14 +186,21 @@ def ladder_law(run_dirs: list[str | Path], out_dir: str | Path) -> dict[str, Any
     if fit is None:
         why = f"{len(eroding)} of {len(points)} runs erode: a line needs 2"
     else:
-        why = determination(fit, "the plate erodes at every stress the runs")
+        why = determination(fit, "the eroding runs erode at every stress they")
         bounds = [p for p in usable if not p["eroding"]]
         fit["bounded_by"] = [p["run"] for p in bounds]
         above = [p for p in bounds if p["tau"] > fit["tau_c"] + 2 * math.hypot(
             fit["tau_c_se"], p["tau_se"])]
-        if above and why is None:
-            why = (f"{above[0]['run']} does not erode at tau = {above[0]['tau']:.3g} Pa, more "
-                   f"than two standard errors above tau_c = {fit['tau_c']:.3g} Pa")
+        if bounds:  # the threshold lies between the runs that hold and those that erode
+            fit["threshold_between_Pa"] = [max(p["tau"] for p in bounds),
+                                           min(p["tau"] for p in eroding)]
+        if above:
+            clause = (f"{above[0]['run']} does not erode at tau = {above[0]['tau']:.3g} Pa, "
+                      f"more than two standard errors above tau_c = {fit['tau_c']:.3g} Pa (the "
+                      "rate is not a line down to the threshold, which lies between "
+                      f"{fit['threshold_between_Pa'][0]:.3g} and "
+                      f"{fit['threshold_between_Pa'][1]:.3g} Pa)")
+            why = clause if why is None else f"{why}; {clause}"
         fit["determined"] = why is None
     values = "" if fit is None else (
         f"tau_c = {fit['tau_c']:.3g} +- {fit['tau_c_se']:.2g} Pa, k_d = {fit['k_d']:.3g} +- "
