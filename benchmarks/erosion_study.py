@@ -188,6 +188,29 @@ def ladder(cases: list[Path], name: str) -> dict:
             "core_hours": sum(c[1] for c in costs)}
 
 
+def ladder_table(rec: dict) -> str:
+    """A ladder record's points as a markdown table (docs/results.md takes it as printed)."""
+    from coupler.report.ladder import SPAN_FROM
+
+    def when(x: float | None) -> str:
+        return "-" if x is None else f"{x:.2f}"
+
+    header = ("| run | U0 [m/s] | first bond [s] | first detachment [s] | tau [Pa] | "
+              "v_er [1e-4 m/s] | eroding span [s] |")
+    rows = [header, "|---|---|---|---|---|---|---|"]
+    for p in rec["points"]:
+        if "skipped" in p:
+            rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | | | | | {p['skipped']} |")
+            continue
+        v = (f"{p['v'] * 1e4:.2f} +- {p['v_se'] * 1e4:.2f}" if p["eroding"]
+             else f"0 (under {100 * SPAN_FROM:g} % eroded in {p['t_solid_last_s']:.1f} s)")
+        span = f"{p['span_s'][0]:.1f}-{p['span_s'][1]:.1f}" if p["eroding"] else "-"
+        rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | {when(p['first_broken_bond_s'])} "
+                    f"| {when(p['first_detachment_s'])} | {p['tau']:.3f} +- {p['tau_se']:.3f} "
+                    f"| {v} | {span} |")
+    return "\n".join(rows)
+
+
 def write_laws(new: list[dict], path: Path = LAW, ladders: list[dict] | None = None) -> dict:
     """``path`` with the records of ``new`` (and the ladder records of ``ladders``) in place of
     any of the same name (others kept)."""
@@ -308,6 +331,7 @@ def main() -> int:
             raise SystemExit(str(error)) from None
         for line in rec["lines"]:
             print(line)
+        print(ladder_table(rec))
         out = write_laws([], ladders=[rec])
         print(f"wrote {LAW} ({len(out['ladders'])} ladder records)")
         return 0

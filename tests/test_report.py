@@ -509,6 +509,10 @@ def test_a_flow_speed_ladder_recovers_the_law_and_a_run_below_tau_c_bounds_it(tm
     record = ladder_law(runs, tmp_path / "ladder")
     points, fit = record["points"], record["fit"]
     assert [p["eroding"] for p in points] == [False, True, True, True]
+    # a run's onset: nothing detaches from the run that holds; the others lose particles
+    # before their mean depth passes the span's start
+    assert points[0]["first_detachment_s"] is None
+    assert all(p["first_detachment_s"] < p["span_s"][0] for p in points[1:])
     for p, tau in zip(points[1:], (1.5, 2.0, 2.5), strict=True):
         assert p["tau"] == pytest.approx(tau, abs=0.01)
         assert p["v"] == pytest.approx(k_d * (tau - tau_c), rel=0.02)

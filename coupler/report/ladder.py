@@ -75,11 +75,20 @@ def _slope(t: np.ndarray, d: np.ndarray) -> float:
     return float(np.polyfit(t, d, 1)[0])
 
 
+def _onset(run: RunData) -> dict[str, float | None]:
+    """Solid time [s] of the run's first broken bond and first detachment (None: not yet)."""
+    broken = np.flatnonzero(np.asarray(run.bonds_broken) > 0)
+    first = run.first_detachment
+    return {"first_broken_bond_s": float(run.t_solid[broken[0]]) if broken.size else None,
+            "first_detachment_s": float(run.t_solid[first]) if first is not None else None}
+
+
 def erosion_point(run: RunData) -> dict[str, Any]:
     """The run's point of the ladder: ``tau``, ``tau_se`` [Pa], ``v``, ``v_se`` [m/s] over
     its eroding span (``span_s``, solid time; ``windows``), ``eroding`` (False: the mean
     depth never passed :data:`SPAN_FROM` of the plate, ``tau`` is then the whole coupled
-    run's and bounds tau_c from below), and the run's U0 [m/s]."""
+    run's and bounds tau_c from below), the run's U0 [m/s] and its onset
+    (``first_broken_bond_s``, ``first_detachment_s``: solid time, None if not reached)."""
     t = run.t_solid
     depth = _mean_depth(run)
     h_p = run.plate_height
@@ -87,7 +96,7 @@ def erosion_point(run: RunData) -> dict[str, Any]:
     out: dict[str, Any] = {"run": str(run.run_dir), "scene": run.scene["scene"]["name"],
                            "velocity_m_s": float(run.scene["units"]["velocity"]),
                            "t_solid_last_s": float(t[-1]), "depth_last_m": float(depth[-1]),
-                           "plate_height_m": float(h_p)}
+                           "plate_height_m": float(h_p), **_onset(run)}
     start = np.flatnonzero(depth >= SPAN_FROM * h_p)
     if start.size:
         past = np.flatnonzero(depth >= SPAN_TO * h_p)
