@@ -195,18 +195,23 @@ def ladder_table(rec: dict) -> str:
     def when(x: float | None) -> str:
         return "-" if x is None else f"{x:.2f}"
 
-    header = ("| run | U0 [m/s] | first bond [s] | first detachment [s] | tau [Pa] | "
-              "v_er [1e-4 m/s] | eroding span [s] |")
-    rows = [header, "|---|---|---|---|---|---|---|"]
+    header = ("| run | U0 [m/s] | intact plate's tau [Pa] | first bond [s] | "
+              "first detachment [s] | eroding plate's tau [Pa] | v_er [1e-4 m/s] | "
+              "eroding span [s] |")
+    rows = [header, "|---|---|---|---|---|---|---|---|"]
     for p in rec["points"]:
         if "skipped" in p:
-            rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | | | | | {p['skipped']} |")
+            rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | | | | | | {p['skipped']} |")
             continue
         v = (f"{p['v'] * 1e4:.2f} +- {p['v_se'] * 1e4:.2f}" if p["eroding"]
              else f"0 (under {100 * SPAN_FROM:g} % eroded in {p['t_solid_last_s']:.1f} s)")
         span = f"{p['span_s'][0]:.1f}-{p['span_s'][1]:.1f}" if p["eroding"] else "-"
-        rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | {when(p['first_broken_bond_s'])} "
-                    f"| {when(p['first_detachment_s'])} | {p['tau']:.3f} +- {p['tau_se']:.3f} "
+        tau = f"{p['tau']:.3f} +- {p['tau_se']:.3f}" if p["eroding"] else "-"
+        intact = (f"{p['tau_intact']:.3f} +- {p['tau_intact_se']:.3f}" if "tau_intact" in p
+                  else "-")
+        rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | {intact} "
+                    f"| {when(p['first_broken_bond_s'])} "
+                    f"| {when(p['first_detachment_s'])} | {tau} "
                     f"| {v} | {span} |")
     return "\n".join(rows)
 

@@ -71,6 +71,12 @@ def _mean_depth(run: RunData) -> np.ndarray:
     return depth
 
 
+def _mean_stress(t: np.ndarray, tau: np.ndarray) -> dict[str, float]:
+    """:func:`mean_with_error` of a stress sampled per window, on a uniform grid in time."""
+    dt = float(np.median(np.diff(t)))
+    return mean_with_error(np.interp(np.arange(t[0], t[-1], dt), t, tau), dt)
+
+
 def _slope(t: np.ndarray, d: np.ndarray) -> float:
     return float(np.polyfit(t, d, 1)[0])
 
@@ -88,7 +94,9 @@ def erosion_point(run: RunData) -> dict[str, Any]:
     its eroding span (``span_s``, solid time; ``windows``), ``eroding`` (False: the mean
     depth never passed :data:`SPAN_FROM` of the plate, ``tau`` is then the whole coupled
     run's and bounds tau_c from below), the run's U0 [m/s] and its onset
-    (``first_broken_bond_s``, ``first_detachment_s``: solid time, None if not reached)."""
+    (``first_broken_bond_s``, ``first_detachment_s``: solid time, None if not reached;
+    ``tau_intact``, ``tau_intact_se``: the mean stress over the coupled windows before the
+    first detachment, the intact plate's, which the onset saw)."""
     t = run.t_solid
     depth = _mean_depth(run)
     h_p = run.plate_height
@@ -111,9 +119,13 @@ def erosion_point(run: RunData) -> dict[str, Any]:
                           f"span, fewer than {4 * BATCHES}: run it longer")
         return out
     ts, ds = t[rows], depth[rows]
-    dt = float(np.median(np.diff(ts)))
-    grid = np.arange(ts[0], ts[-1], dt)
-    stress = mean_with_error(np.interp(grid, ts, tau_all[rows]), dt)
+    stress = _mean_stress(ts, tau_all[rows])
+    first = run.first_detachment
+    intact = np.flatnonzero(run.coupled > 0)
+    intact = intact[intact < first] if first is not None else intact
+    if intact.size >= 4 * BATCHES:  # the intact plate's: the stress the onset saw
+        before = _mean_stress(t[intact], tau_all[intact])
+        out.update(tau_intact=before["mean"], tau_intact_se=before["standard_error"])
     out.update(tau=stress["mean"], tau_se=stress["standard_error"],
                tau_integral_time_s=stress["integral_time"],
                span_s=[float(ts[0]), float(ts[-1])], windows=[int(run.window_index[rows[0]]),
@@ -200,9 +212,10 @@ def ladder_law(run_dirs: list[str | Path], out_dir: str | Path) -> dict[str, Any
         fit["bounded_by"] = [p["run"] for p in bounds]
         above = [p for p in bounds if p["tau"] > fit["tau_c"] + 2 * math.hypot(
             fit["tau_c_se"], p["tau_se"])]
-        if bounds:  # the threshold lies between the runs that hold and those that erode
+        if bounds:  # the onset's threshold: between the stress that held and the lowest
+            # that started an erosion (the intact plate's, where the run has one)
             fit["threshold_between_Pa"] = [max(p["tau"] for p in bounds),
-                                           min(p["tau"] for p in eroding)]
+                                           min(p.get("tau_intact", p["tau"]) for p in eroding)]
         if above:
             clause = (f"{above[0]['run']} does not erode at tau = {above[0]['tau']:.3g} Pa, "
                       f"more than two standard errors above tau_c = {fit['tau_c']:.3g} Pa (the "
@@ -247,8 +260,11 @@ def _point_line(p: dict[str, Any]) -> str:
     if not p["eroding"]:
         return (f"{head} {stress}, does not erode in {p['t_solid_last_s']:.3g} s (mean depth "
                 f"{max(p['depth_last_m'], 0.0) * 1e3:.2g} mm, under {SPAN_FROM:.0%} of the plate)")
+    onset = (f"; the intact plate's tau = {p['tau_intact']:.3g} +- {p['tau_intact_se']:.2g} "
+             f"Pa, first detachment at {p['first_detachment_s']:.3g} s"
+             if "tau_intact" in p else "")
     return (f"{head} {stress}, v_er = {p['v']:.3g} +- {p['v_se']:.2g} m/s over "
-            f"{p['span_s'][0]:.3g}-{p['span_s'][1]:.3g} s")
+            f"{p['span_s'][0]:.3g}-{p['span_s'][1]:.3g} s{onset}")
 
 
 def _plot(points: list[dict[str, Any]], fit: dict[str, Any] | None, out: Path) -> Path:
