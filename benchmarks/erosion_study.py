@@ -106,6 +106,7 @@ def record(case: Path) -> dict:
                  "fracture_energy_J_m2": solid["fracture_energy"],
                  "damping": solid["damping"],
                  "damping_number": solid.get("damping_number"),
+                 "velocity_m_s": scene["units"]["velocity"],
                  "box_L0": [domain["lx"], domain["ly"]]},
         "coupling_began_T0": start_t0,
         "first_broken_bond_s": since_solid(course["first_broken_bond_T0"]),
@@ -249,6 +250,8 @@ def family(r: dict) -> str:
         parts.append(f"E = {c['youngs_modulus_Pa']:g} Pa")
     if c["youngs_modulus_Pa"] != 50.0 or c["fracture_energy_J_m2"] != 1.32e-3:
         parts.append(f"G0 = {c['fracture_energy_J_m2']:.3g}")
+    if c.get("velocity_m_s", 0.5) != 0.5:  # records before the ladder ran at 0.5 m/s
+        parts.append(f"U0 = {c['velocity_m_s']:g} m/s")
     if c.get("damping_number") is not None:
         parts.append(f"Phic = {c['damping_number']:g}")
     elif c["damping"] != 1000.0:
@@ -293,7 +296,7 @@ def plot(records: list[dict], path: Path) -> None:
     ax.plot([], [], "ks", mfc="none", label="first detachment (open)")
     ax.set_yscale("log")
     ax.set_xlabel("fluid cells per channel height")
-    ax.set_ylabel("time since the solid started [s] (L0 = 0.1 m, U0 = 0.5 m/s)")
+    ax.set_ylabel("time since the solid started [s] (L0 = 0.1 m, U0 = 0.5 m/s unless named)")
     ax.set_title("erosion onset against resolution")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.2, 0.93))
     bx.axhline(THESIS["stress_ratio_before_rupture"], color="k", ls=":",
@@ -363,7 +366,8 @@ def main() -> int:
         plot(old, figure)
         print(f"wrote {figure} ({len(old)} records)")
         return 0
-    new = [record(c) for c in cases(args.runs)]
+    new = [dict(record(c), command=f"python benchmarks/erosion_study.py {c}")
+           for c in cases(args.runs)]
     names = {r["name"] for r in new}
     records = [r for r in old if r["name"] not in names] + new
     out = {"what": "erosion-onset study: milestones in seconds since the solid started",
