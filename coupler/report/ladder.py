@@ -271,12 +271,18 @@ def _plot(points: list[dict[str, Any]], fit: dict[str, Any] | None, out: Path) -
     fig = Figure(figsize=(6.4, 4.4))
     ax = fig.add_subplot()
     shown = [p for p in points if "skipped" not in p]
+    labelled = False
     for p in shown:
         ax.errorbar(p["tau"], p["v"], xerr=2 * p["tau_se"], yerr=2 * p["v_se"],
                     fmt="o" if p["eroding"] else "s", mfc=None if p["eroding"] else "none",
                     color="C0", capsize=3)
         ax.annotate(f"U0 = {p['velocity_m_s']:g}", (p["tau"], p["v"]), fontsize=7,
                     xytext=(4, 4), textcoords="offset points")
+        if p["eroding"] and "tau_intact" in p:  # the stress that started this erosion
+            ax.plot([p["tau_intact"], p["tau"]], [p["v"], p["v"]], ":", color="0.5", lw=0.8)
+            ax.plot(p["tau_intact"], p["v"], "D", color="0.5", mfc="none", ms=4,
+                    label=None if labelled else "the intact plate's stress (the onset's)")
+            labelled = True
     taus = [p["tau"] for p in shown] or [THESIS_TAU_C[0]]
     grid = np.linspace(0.0, max(max(taus) * 1.15, THESIS_TAU_C[0] * 1.5), 100)
     if fit is not None:
