@@ -147,6 +147,10 @@ def test_the_stress_ratio_over_steps_is_the_balance_of_the_written_time(runs, re
     assert r["ratio"] == pytest.approx(expected, rel=1e-3)
     assert r["tau_plate"] == pytest.approx(b.plate_stress, rel=1e-3)
     assert r["standard_error"] < 1e-3 * r["ratio"]
+    # G h, the two walls' stresses together, is the balance's G times the fluid's height
+    g = r["pressure_gradient"]
+    assert g["g_h"] == pytest.approx(b.gradient * r["fluid_height"], rel=1e-3)
+    assert g["standard_error"] < 1e-3 * g["g_h"]
 
 
 @pytest.mark.parametrize("runs", ["top_layer", "slip_base"])

@@ -231,7 +231,9 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
                        forces: np.ndarray | None = None,
                        gradient: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
     """The plate's stress over the top wall's, tau_plate / tau_top, over t_from < t <= t_to
-    (default: to the end), with its standard error. ``with_base``: the plate's markers and
+    (default: to the end), with its standard error, and the statistics of G h, the two walls'
+    stresses together (``pressure_gradient``: its mean, standard deviation, integral time,
+    standard error and the averaging time for a standard error of 1.5 % of it). ``with_base``: the plate's markers and
     the fluid's drag on the wall under the plate together (the option's base drag record),
     the whole lower boundary, so that the top wall is the top wall alone; over the steps that
     record covers (``window`` says which: a run continued by an option that records it covers
@@ -302,6 +304,14 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     out["time_for_1_percent_error"] = float(
         2 * series["integral_time"] * (series["sd"] / (0.01 * out["ratio"])) ** 2)
     out["standard_error"] = max(out[f"standard_error_{batches}"], series["standard_error"])
+    # the sum of the two walls' stresses, G h: the reference that cannot wander from one wall
+    # to the other; how long a run its mean needs sets the cost of comparing through it
+    total = mean_with_error(np.interp(grid, t, g_at), sample)
+    out["pressure_gradient"] = {
+        "g_h": total["mean"], "sd": total["sd"], "integral_time": total["integral_time"],
+        "standard_error": total["standard_error"],
+        "time_for_1_5_percent_error": float(2 * total["integral_time"]
+                                            * (total["sd"] / (0.015 * total["mean"])) ** 2)}
     return out
 
 
@@ -343,6 +353,7 @@ def wall_budget(case: str | Path, t_from: float) -> dict:
     out = {"case": str(case), "averaged_from": t_from,
            "stress_ratio": {k: ratio[k] for k in ("ratio", "standard_error", "tau_plate",
                                                    "tau_top", "integral_time", "window")},
+           "pressure_gradient": ratio["pressure_gradient"],
            # per step the top wall's stress is G h - tau_plate: with a no-slip base under the
            # plate, the top wall and the bottom wall together (lower_stress_ratio: the top alone)
            "stress_ratio_top": "G h - tau_plate (top wall + bottom wall under the plate)",
@@ -382,6 +393,10 @@ def describe_wall_budget(out: dict) -> str:
         line += (f", lower boundary / top wall {lower['ratio']:.3f} +- "
                  f"{lower['standard_error']:.3f} per step over t = {lower['window'][0]:g}-"
                  f"{lower['window'][1]:g}")
+    g = out["pressure_gradient"]
+    line += (f"; G h = {g['g_h']:.5g} +- {g['standard_error']:.2g} (sd {g['sd'] / g['g_h']:.1%}, "
+             f"integral time {g['integral_time']:.2g}: 1.5 % needs "
+             f"{g['time_for_1_5_percent_error']:.3g})")
     if "snapshot_plate_over_top" in out:
         line += (f"; at {out['snapshots']} written times plate / top "
                  f"{out['snapshot_plate_over_top']:.3f} +- {out['snapshot_plate_over_top_se']:.3f}"
