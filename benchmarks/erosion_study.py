@@ -266,7 +266,7 @@ def plot(records: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8), width_ratios=(3, 2))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 6.2), width_ratios=(3, 2))
     groups: dict[str, list[dict]] = {}
     for r in records:
         groups.setdefault(family(r), []).append(r)
@@ -296,9 +296,11 @@ def plot(records: list[dict], path: Path) -> None:
     ax.plot([], [], "ks", mfc="none", label="first detachment (open)")
     ax.set_yscale("log")
     ax.set_xlabel("fluid cells per channel height")
-    ax.set_ylabel("time since the solid started [s] (L0 = 0.1 m, U0 = 0.5 m/s unless named)")
-    ax.set_title("erosion onset against resolution")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.2, 0.93))
+    ax.set_ylabel("time since the solid started [s]")
+    ax.set_title("erosion onset against resolution (L0 = 0.1 m, U0 = 0.5 m/s unless named)",
+                 fontsize=10)
+    fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7,
+               frameon=False)  # below the panels: no series hidden under it
     bx.axhline(THESIS["stress_ratio_before_rupture"], color="k", ls=":",
                label="thesis, elastic / rigid: 0.96")
     bx.axhline(1.0, color="0.6", lw=0.6)
@@ -308,7 +310,7 @@ def plot(records: list[dict], path: Path) -> None:
     bx.legend(fontsize=7)
     for a in (ax, bx):
         a.set_xticks(sorted({r["case"]["cells_per_height"] for r in records} | {96}))
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.2, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -327,13 +329,11 @@ def main() -> int:
                              "CASE/report/)")
     parser.add_argument("--ladder", type=Path, nargs="+", default=None, metavar="CASE",
                         help="write the ladder law of these runs of one material at several "
-                             "flow speeds instead")
+                             "flow speeds instead (one run: its point alone)")
     parser.add_argument("--name", default="ladder", help="with --ladder: the record's name")
     args = parser.parse_args()
     if args.ladder is not None:
-        if len(args.ladder) < 2:
-            raise SystemExit("--ladder needs two runs or more (one per flow speed)")
-        try:
+        try:  # one run: its rung alone (its point, no line), e.g. a rung on another grid
             rec = ladder(args.ladder, args.name)
         except ValueError as error:
             raise SystemExit(str(error)) from None
@@ -371,7 +371,10 @@ def main() -> int:
     names = {r["name"] for r in new}
     records = [r for r in old if r["name"] not in names] + new
     out = {"what": "erosion-onset study: milestones in seconds since the solid started",
-           "command": "python benchmarks/erosion_study.py " + " ".join(map(str, args.runs)),
+           "command": "python benchmarks/erosion_study.py RUN ...: adds (or replaces) the "
+                      "records of the RUNs, the others kept; a record names its own command "
+                      "since the flow-speed ladder's",
+           "last_command": "python benchmarks/erosion_study.py " + " ".join(map(str, args.runs)),
            "thesis": THESIS,
            "stress_ratio_note": "the plate's whole streamwise drag over the top wall's stress "
                                 "(G h = tau_plate + tau_top per step); standard errors over "
