@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import sys
 from collections import Counter
@@ -173,8 +172,7 @@ def ladder(cases: list[Path], name: str) -> dict:
     """The ladder record of runs of one material at several flow speeds."""
     from coupler.report.ladder import ladder_law
 
-    out = Path(os.path.commonpath([c.resolve() for c in cases])) / "law_ladder"
-    rec = ladder_law(cases, out)
+    rec = ladder_law(cases)
     figure = OUT.parent / f"erosion_ladder_{name}.png"
     shutil.copyfile(rec["figure"], figure)
     costs = [_core_hours(c) for c in cases]

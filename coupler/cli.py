@@ -183,18 +183,14 @@ def _cmd_law(args: argparse.Namespace) -> int:
 
 
 def _ladder(args: argparse.Namespace) -> int:
-    import os
-
     from .report.ladder import ladder_law
 
     if args.region or args.sectors != "100,30":
         raise SystemExit("erosim law: --region and --sectors fit one run's bins; a ladder of "
                          f"{len(args.run_dir)} runs takes each run's whole plate (give one run "
                          "for its regions)")
-    out = (Path(args.output) if args.output else
-           Path(os.path.commonpath([os.path.abspath(r) for r in args.run_dir])) / "law_ladder")
     try:
-        record = ladder_law(args.run_dir, out)
+        record = ladder_law(args.run_dir, args.output)
     except ValueError as error:
         raise SystemExit(f"erosim law: {error}") from None
     for line in record["lines"]:

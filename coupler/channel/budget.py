@@ -233,9 +233,10 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     """The plate's stress over the top wall's, tau_plate / tau_top, over t_from < t <= t_to
     (default: to the end), with its standard error, and the statistics of G h, the two walls'
     stresses together (``pressure_gradient``: its mean, standard deviation, integral time,
-    standard error and the averaging time for a standard error of 1.5 % of it). ``with_base``: the plate's markers and
-    the fluid's drag on the wall under the plate together (the option's base drag record),
-    the whole lower boundary, so that the top wall is the top wall alone; over the steps that
+    standard error and the averaging time for a standard error of 1.5 % of it).
+    ``with_base``: the plate's markers and the fluid's drag on the wall under the plate
+    together (the option's base drag record), the whole lower boundary, so that the top wall
+    is the top wall alone; over the steps that
     record covers (``window`` says which: a run continued by an option that records it covers
     its continuation only). ``forces``, ``gradient``: the option's record and the logs'
     pressure gradient series, already read (for several ratios of one case).
@@ -301,8 +302,7 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     out["integral_time"] = series["integral_time"]
     out["standard_error_autocorrelation"] = series["standard_error"]
     # averaging time for a standard error of 1 % of the ratio
-    out["time_for_1_percent_error"] = float(
-        2 * series["integral_time"] * (series["sd"] / (0.01 * out["ratio"])) ** 2)
+    out["time_for_1_percent_error"] = _averaging_time(series, 0.01, out["ratio"])
     out["standard_error"] = max(out[f"standard_error_{batches}"], series["standard_error"])
     # the sum of the two walls' stresses, G h: the reference that cannot wander from one wall
     # to the other; how long a run its mean needs sets the cost of comparing through it
@@ -310,9 +310,14 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     out["pressure_gradient"] = {
         "g_h": total["mean"], "sd": total["sd"], "integral_time": total["integral_time"],
         "standard_error": total["standard_error"],
-        "time_for_1_5_percent_error": float(2 * total["integral_time"]
-                                            * (total["sd"] / (0.015 * total["mean"])) ** 2)}
+        "time_for_1_5_percent_error": _averaging_time(total, 0.015, total["mean"])}
     return out
+
+
+def _averaging_time(series: dict, share: float, value: float) -> float:
+    """The averaging time for a standard error of ``share`` of ``value``, from a
+    :func:`~coupler.timeseries.mean_with_error` series: 2 T sd^2 / (share value)^2."""
+    return float(2 * series["integral_time"] * (series["sd"] / (share * value)) ** 2)
 
 
 #: the span of the blocks whose means :func:`wall_budget` lists [T0]

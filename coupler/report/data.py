@@ -153,6 +153,12 @@ class RunData:
         return lx * (self.cell if self.plane_strain else ly)
 
     @property
+    def plate_stress(self) -> np.ndarray:
+        """Per window the fluid's streamwise force on the plate over its area [Pa]: the bed
+        shear stress, form drag of an eroded surface included."""
+        return self.read("windows/force_n", np.s_[:self.n_windows, 0]) / self.area
+
+    @property
     def detachment_window(self) -> np.ndarray:
         """Per particle the window number of its detachment (max int64 if intact)."""
         out = np.full(len(self.reference), np.iinfo(np.int64).max)

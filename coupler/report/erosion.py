@@ -342,7 +342,7 @@ def analyse_erosion(run: RunData, notes: list[str], regions: list[Region] | None
         if "skipped" in series or "verdict" in series:
             reason = series.get("skipped") or series["verdict"]
             notes.append(f"erosion law for {region.label()}: {reason}")
-    force_tau = run.read("windows/force_n", np.s_[:n, 0]) / run.area
+    force_tau = run.plate_stress
     coupled = run.coupled
     result.numbers = {
         "sectors": list(grid), "sectors_requested": list(sectors),

@@ -269,8 +269,9 @@ def wall_stress_ratio(run: RunData, notes: list[str]) -> dict | None:
     scale = run.scaling.stress
     return {"ratio": r["ratio"], "standard_error": r["standard_error"],
             "window_T0": r["window"], "steps": r["steps"],
-            "span": ("the coupled windows before the first detachment" if first is not None
-                     else "every coupled window (nothing detached)"),
+            "span": ("the coupled windows before the first detachment" if intact
+                     else "every coupled window (nothing detached)" if first is None
+                     else "every coupled window (the plate eroding from the first)"),
             "tau_plate_Pa": r["tau_plate"] * scale, "tau_top_Pa": r["tau_top"] * scale,
             "integral_time_T0": r["integral_time"]}
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -100,7 +101,7 @@ def erosion_point(run: RunData) -> dict[str, Any]:
     t = run.t_solid
     depth = _mean_depth(run)
     h_p = run.plate_height
-    tau_all = run.read("windows/force_n", np.s_[:run.n_windows, 0]) / run.area
+    tau_all = run.plate_stress
     out: dict[str, Any] = {"run": str(run.run_dir), "scene": run.scene["scene"]["name"],
                            "velocity_m_s": float(run.scene["units"]["velocity"]),
                            "t_solid_last_s": float(t[-1]), "depth_last_m": float(depth[-1]),
@@ -187,9 +188,12 @@ def _check_shared(runs: list[RunData]) -> None:
                     "the flow's velocity scale [units] velocity only)")
 
 
-def ladder_law(run_dirs: list[str | Path], out_dir: str | Path) -> dict[str, Any]:
+def ladder_law(run_dirs: list[str | Path], out_dir: str | Path | None = None) -> dict[str, Any]:
     """The ladder's law: each run's point, the fit, its determination, ``lines`` to print,
-    ``ladder.json`` and ``ladder.png`` in ``out_dir``."""
+    ``ladder.json`` and ``ladder.png`` in ``out_dir`` (default: the runs' common folder's
+    ``law_ladder/``)."""
+    if out_dir is None:
+        out_dir = Path(os.path.commonpath([Path(r).resolve() for r in run_dirs])) / "law_ladder"
     runs = [open_run(r) for r in run_dirs]
     try:
         _check_shared(runs)
