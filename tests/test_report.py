@@ -549,3 +549,60 @@ def test_a_ladder_refuses_runs_of_two_materials(tmp_path):
                          solid={"fracture_energy": energy})
     with pytest.raises(ValueError, match=r"\[solid\] fracture_energy is 0.001 in .* and 0.002"):
         ladder_law([tmp_path / "run0", tmp_path / "run1"], tmp_path / "ladder")
+
+
+def test_the_law_without_a_threshold_is_the_weighted_line_through_the_origin():
+    # v = k tau through points with errors in v alone: the weighted least squares k =
+    # sum(w tau v) / sum(w tau^2), w = 1 / v_se^2, its variance 1 / sum(w tau^2); points on the
+    # line give chi^2 = 0, and scatter beyond the errors scales the error up by sqrt(chi^2/dof)
+    from coupler.report.ladder import fit_proportional
+
+    tau = np.array([1.0, 1.5, 2.0, 3.0])
+    v_se = np.array([1e-5, 2e-5, 1e-5, 4e-5])
+    fit = fit_proportional(tau, np.zeros(4), 2.5e-4 * tau, v_se)
+    assert fit["k"] == pytest.approx(2.5e-4, rel=1e-12) and fit["chi2_dof"] == pytest.approx(0)
+    w = 1.0 / v_se**2
+    assert fit["k_se"] == pytest.approx(1.0 / np.sqrt(np.sum(w * tau**2)), rel=1e-12)
+    v = 2.5e-4 * tau + np.array([3e-5, -3e-5, 3e-5, -3e-5])  # 3 se off at the first point
+    fit = fit_proportional(tau, np.zeros(4), v, v_se)
+    k = np.sum(w * tau * v) / np.sum(w * tau**2)
+    chi2 = np.sum(w * (v - k * tau) ** 2)
+    assert fit["k"] == pytest.approx(k, rel=1e-12)
+    assert fit["chi2_dof"] == pytest.approx(chi2 / 3, rel=1e-12) and chi2 / 3 > 1
+    assert fit["k_se"] == pytest.approx(np.sqrt(chi2 / 3 / np.sum(w * tau**2)), rel=1e-12)
+    # a stress error counts through the slope (effective variance): the error grows
+    wide = fit_proportional(tau, np.full(4, 0.2), 2.5e-4 * tau, v_se)
+    assert wide["k"] == pytest.approx(2.5e-4, rel=1e-12)
+    assert wide["k_se"] > 1.0 / np.sqrt(np.sum(w * tau**2))
+    assert fit_proportional(np.zeros(2), np.zeros(2), np.ones(2), np.ones(2)) is None
+
+
+def test_a_ladder_point_carries_its_rate_per_stress_and_the_damped_plates_creep_number(tmp_path):
+    # a damped plate's point: v / tau with its error, and kappa = (v / tau) c s0 dx, the rate
+    # over the creep scale 1 / (c s0 dx) (s0 of the run's PMB material, dx its spacing); a
+    # quasi-static plate has no creep scale
+    from coupler.report.damage import material_of
+    from coupler.report.data import open_run
+    from coupler.report.ladder import creep_scale, erosion_point
+
+    make_eroding_run(tmp_path, 1.2, 2e-4, tau0=2.0, slope=0.0, solid={"damping": 2.5e7})
+    run = open_run(tmp_path)
+    try:
+        p = erosion_point(run)
+        s0, dx = material_of(run).critical_stretch, run.spacing
+        assert creep_scale(run) == pytest.approx(1.0 / (2.5e7 * s0 * dx), rel=1e-12)
+    finally:
+        run.close()
+    assert p["rate_per_stress"] == pytest.approx(p["v"] / p["tau"], rel=1e-12)
+    assert p["v"] == pytest.approx(2e-4 * (2.0 - 1.2), rel=0.02)
+    assert p["creep_number"] == pytest.approx(p["v"] / p["tau"] * 2.5e7 * s0 * dx, rel=1e-12)
+    assert p["rate_per_stress_se"] > 0 and p["creep_number_se"] == pytest.approx(
+        p["rate_per_stress_se"] * 2.5e7 * s0 * dx, rel=1e-12)
+    (tmp_path / "qs").mkdir()
+    make_eroding_run(tmp_path / "qs", 1.2, 2e-4, tau0=2.0, slope=0.0,
+                     solid={"dynamics": "quasi-static", "damping": 0.0})
+    run = open_run(tmp_path / "qs")
+    try:
+        assert creep_scale(run) is None and "creep_number" not in erosion_point(run)
+    finally:
+        run.close()

@@ -21,6 +21,14 @@ span widens it). The stress's error is :func:`coupler.timeseries.mean_with_error
 force's own integral time). The line is fitted with the points' errors (v's, and tau's through
 the slope: the effective variance), each standard error scaled up by sqrt(chi^2 / dof) when
 the points scatter more than their errors allow.
+
+Beside the line, the law without a threshold, v = k tau, and the damped plate's creep scale
+1 / (c s0 dx). A damping c far above the plate's elastic rate (the law scene's: relaxation
+time c dx^2 / E of about 3 s, 15 T0) makes the surface creep: a particle under the stress tau
+moves at tau / (c dx) and breaks its bonds once it has moved s0 dx, so a layer dx leaves
+every c s0 dx^2 / tau and v = tau / (c s0 dx). Each point carries its rate per stress v / tau
+and the creep number kappa = (v / tau) c s0 dx: a kappa that stays the same across the rungs
+and under another c says the rate is the damping's, not the material's.
 """
 
 from __future__ import annotations
@@ -36,12 +44,14 @@ from matplotlib.figure import Figure
 
 from coupler.timeseries import mean_with_error
 
+from .damage import material_of
 from .data import RunData, open_run
 from .erosion import THESIS_K_D, THESIS_TAU_C, determination
 from .figures import save
 from .law import ratio_to
 
-__all__ = ["SPAN_FROM", "SPAN_TO", "erosion_point", "fit_ladder", "ladder_law"]
+__all__ = ["SPAN_FROM", "SPAN_TO", "creep_scale", "erosion_point", "fit_ladder",
+           "fit_proportional", "ladder_law"]
 
 #: The eroding span starts when the mean depth passes this share of the free plate's height.
 SPAN_FROM = 0.05
@@ -80,6 +90,21 @@ def _mean_stress(t: np.ndarray, tau: np.ndarray) -> dict[str, float]:
 
 def _slope(t: np.ndarray, d: np.ndarray) -> float:
     return float(np.polyfit(t, d, 1)[0])
+
+
+def creep_scale(run: RunData) -> float | None:
+    """1 / (c s0 dx) [m^2 s/kg]: the rate per stress at which a damped plate's surface creeps
+    off (see the module's doc); None for a quasi-static plate or one without damping."""
+    solid = run.scene["solid"]
+    if solid.get("dynamics", "inertial") != "inertial" or not solid.get("damping"):
+        return None
+    return 1.0 / (float(solid["damping"]) * material_of(run).critical_stretch * run.spacing)
+
+
+def _ratio(a: float, a_se: float, b: float, b_se: float) -> tuple[float, float]:
+    """a / b and its standard error (independent errors)."""
+    r = a / b
+    return r, abs(r) * math.hypot(a_se / a if a else 0.0, b_se / b)
 
 
 def _onset(run: RunData) -> dict[str, float | None]:
@@ -136,6 +161,12 @@ def erosion_point(run: RunData) -> dict[str, Any]:
         slopes = [_slope(ts[p], ds[p]) for p in parts]
         out.update(v=_slope(ts, ds), v_se=float(np.std(slopes, ddof=1) / math.sqrt(BATCHES)),
                    v_batches=slopes)
+        rate, rate_se = _ratio(out["v"], out["v_se"], out["tau"], out["tau_se"])
+        out.update(rate_per_stress=rate, rate_per_stress_se=rate_se)
+        creep = creep_scale(run)
+        if creep is not None:
+            out.update(creep_scale_m2s_per_kg=creep, creep_number=rate / creep,
+                       creep_number_se=rate_se / creep)
     else:
         out.update(v=0.0, v_se=0.0)
     return out
@@ -171,6 +202,52 @@ def fit_ladder(tau: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
             "tau_c_se": math.sqrt(max(float(gradient @ cov @ gradient), 0.0)),
             "k_d": float(b), "k_d_se": math.sqrt(max(float(cov[1, 1]), 0.0)), "n": int(n),
             "intercept": float(a), "chi2_dof": chi2 / dof if dof > 0 else None}
+
+
+def fit_proportional(tau: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
+                     v_se: np.ndarray) -> dict[str, Any] | None:
+    """v = k tau (no threshold) through points with errors in both (effective variance);
+    None without a positive stress. ``k``, ``k_se`` (scaled up by sqrt(chi^2 / dof) when the
+    points scatter more than their errors allow), ``n``, ``chi2_dof`` (None for one point)."""
+    tau, tau_se, v, v_se = (np.asarray(a, float) for a in (tau, tau_se, v, v_se))
+    if not np.any(tau > 0):
+        return None
+    k = float(np.sum(v * tau) / np.sum(tau * tau))
+    for _ in range(50):  # the weights depend on k: iterate to a fixed point
+        w = 1.0 / np.maximum(v_se**2 + k**2 * tau_se**2, 1e-300)
+        new = float(np.sum(w * tau * v) / np.sum(w * tau * tau))
+        done = abs(new - k) <= 1e-12 * abs(new)
+        k = new
+        if done:
+            break
+    w = 1.0 / np.maximum(v_se**2 + k**2 * tau_se**2, 1e-300)
+    variance = 1.0 / float(np.sum(w * tau * tau))
+    chi2 = float(np.sum(w * (v - k * tau) ** 2))
+    dof = tau.size - 1
+    if dof > 0 and chi2 / dof > 1.0:
+        variance *= chi2 / dof
+    return {"k": k, "k_se": math.sqrt(variance), "n": int(tau.size),
+            "chi2_dof": chi2 / dof if dof > 0 else None}
+
+
+def _proportional_line(points: list[dict[str, Any]]) -> tuple[dict[str, Any] | None, str | None]:
+    """The law without a threshold through the eroding points, with the creep number of its k,
+    and its line to print (None, None: nothing erodes)."""
+    eroding = [p for p in points if "skipped" not in p and p["eroding"]]
+    fit = fit_proportional(*(np.array([p[k] for p in eroding]) for k in ("tau", "tau_se", "v",
+                                                                         "v_se")))
+    if fit is None:
+        return None, None
+    line = (f"without a threshold, v_er = k tau: k = {fit['k']:.3g} +- {fit['k_se']:.2g} "
+            f"m^2 s/kg from {fit['n']} runs"
+            + ("" if fit["chi2_dof"] is None else f" (chi^2 / dof = {fit['chi2_dof']:.2g})"))
+    creep = eroding[0].get("creep_scale_m2s_per_kg")
+    if creep is not None:  # the runs of a ladder share c, s0 and dx
+        fit.update(creep_scale_m2s_per_kg=creep, creep_number=fit["k"] / creep,
+                   creep_number_se=fit["k_se"] / creep)
+        line += (f"; the damped plate's creep, 1 / (c s0 dx) = {creep:.3g}, times "
+                 f"kappa = {fit['creep_number']:.3g} +- {fit['creep_number_se']:.2g}")
+    return fit, line
 
 
 def _check_shared(runs: list[RunData]) -> None:
@@ -243,14 +320,18 @@ def ladder_law(run_dirs: list[str | Path], out_dir: str | Path | None = None) ->
     lines.append(f"ladder of {len(points)} runs: {values}"
                  + ("determined" if why is None else f"not determined: {why}")
                  + f" ({thesis})")
+    proportional, line = _proportional_line(points)
+    if line is not None:
+        lines.append(line)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     record = {"what": "the erosion law of one material from runs at several flow speeds",
               "units": "tau: Pa, v: m/s, k_d: m^2 s/kg", "span": [SPAN_FROM, SPAN_TO],
               "points": points, "fit": fit, "determined": why is None, "why_not": why,
+              "proportional": proportional,
               "lines": lines, "thesis": {"tau_c_Pa": list(THESIS_TAU_C),
                                          "k_d_m2s_per_kg": list(THESIS_K_D)}}
-    record["figure"] = str(_plot(points, fit, out))
+    record["figure"] = str(_plot(points, fit, proportional, out))
     record["json"] = str(out / "ladder.json")
     (out / "ladder.json").write_text(json.dumps(record, indent=1, default=float) + "\n")
     return record
@@ -267,11 +348,15 @@ def _point_line(p: dict[str, Any]) -> str:
     onset = (f"; the intact plate's tau = {p['tau_intact']:.3g} +- {p['tau_intact_se']:.2g} "
              f"Pa, first detachment at {p['first_detachment_s']:.3g} s"
              if "tau_intact" in p else "")
+    creep = (f", kappa = {p['creep_number']:.3g} +- {p['creep_number_se']:.2g}"
+             if "creep_number" in p else "")
     return (f"{head} {stress}, v_er = {p['v']:.3g} +- {p['v_se']:.2g} m/s over "
-            f"{p['span_s'][0]:.3g}-{p['span_s'][1]:.3g} s{onset}")
+            f"{p['span_s'][0]:.3g}-{p['span_s'][1]:.3g} s (v_er / tau = "
+            f"{p['rate_per_stress']:.3g} +- {p['rate_per_stress_se']:.2g}{creep}){onset}")
 
 
-def _plot(points: list[dict[str, Any]], fit: dict[str, Any] | None, out: Path) -> Path:
+def _plot(points: list[dict[str, Any]], fit: dict[str, Any] | None,
+          proportional: dict[str, Any] | None, out: Path) -> Path:
     fig = Figure(figsize=(6.4, 4.4))
     ax = fig.add_subplot()
     shown = [p for p in points if "skipped" not in p]
@@ -292,6 +377,9 @@ def _plot(points: list[dict[str, Any]], fit: dict[str, Any] | None, out: Path) -
     if fit is not None:
         ax.plot(grid, fit["k_d"] * np.clip(grid - fit["tau_c"], 0.0, None), "C0-",
                 label=f"fit: tau_c = {fit['tau_c']:.3g} Pa, k_d = {fit['k_d']:.3g}")
+    if proportional is not None:
+        ax.plot(grid, proportional["k"] * grid, "C1-.", lw=1.0,
+                label=f"without a threshold: k = {proportional['k']:.3g}")
     ax.plot(grid, THESIS_K_D[0] * np.clip(grid - THESIS_TAU_C[0], 0.0, None), "k--",
             label="thesis (5.12)")
     ax.set_xlabel("tau, the mean streamwise stress on the plate over its eroding span [Pa]")
