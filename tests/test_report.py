@@ -577,32 +577,22 @@ def test_the_law_without_a_threshold_is_the_weighted_line_through_the_origin():
     assert fit_proportional(np.zeros(2), np.zeros(2), np.ones(2), np.ones(2)) is None
 
 
-def test_a_ladder_point_carries_its_rate_per_stress_and_the_damped_plates_creep_number(tmp_path):
-    # a damped plate's point: v / tau with its error, and kappa = (v / tau) c s0 dx, the rate
-    # over the creep scale 1 / (c s0 dx) (s0 of the run's PMB material, dx its spacing); a
-    # quasi-static plate has no creep scale
-    from coupler.report.damage import material_of
+def test_a_ladder_point_carries_its_rate_per_stress(tmp_path):
+    # the eroding point's v / tau, its error from v's and tau's (independent), and the ladder's
+    # law without a threshold through its points
     from coupler.report.data import open_run
-    from coupler.report.ladder import creep_scale, erosion_point
+    from coupler.report.ladder import erosion_point, ladder_law
 
-    make_eroding_run(tmp_path, 1.2, 2e-4, tau0=2.0, slope=0.0, solid={"damping": 2.5e7})
+    make_eroding_run(tmp_path, 1.2, 2e-4, tau0=2.0, slope=0.0)
     run = open_run(tmp_path)
     try:
         p = erosion_point(run)
-        s0, dx = material_of(run).critical_stretch, run.spacing
-        assert creep_scale(run) == pytest.approx(1.0 / (2.5e7 * s0 * dx), rel=1e-12)
     finally:
         run.close()
-    assert p["rate_per_stress"] == pytest.approx(p["v"] / p["tau"], rel=1e-12)
     assert p["v"] == pytest.approx(2e-4 * (2.0 - 1.2), rel=0.02)
-    assert p["creep_number"] == pytest.approx(p["v"] / p["tau"] * 2.5e7 * s0 * dx, rel=1e-12)
-    assert p["rate_per_stress_se"] > 0 and p["creep_number_se"] == pytest.approx(
-        p["rate_per_stress_se"] * 2.5e7 * s0 * dx, rel=1e-12)
-    (tmp_path / "qs").mkdir()
-    make_eroding_run(tmp_path / "qs", 1.2, 2e-4, tau0=2.0, slope=0.0,
-                     solid={"dynamics": "quasi-static", "damping": 0.0})
-    run = open_run(tmp_path / "qs")
-    try:
-        assert creep_scale(run) is None and "creep_number" not in erosion_point(run)
-    finally:
-        run.close()
+    assert p["rate_per_stress"] == pytest.approx(p["v"] / p["tau"], rel=1e-12)
+    assert p["rate_per_stress_se"] == pytest.approx(p["rate_per_stress"] * np.hypot(
+        p["v_se"] / p["v"], p["tau_se"] / p["tau"]), rel=1e-12)
+    record = ladder_law([tmp_path], tmp_path / "ladder")
+    assert record["proportional"]["k"] == pytest.approx(p["rate_per_stress"], rel=1e-6)
+    assert record["lines"][-1].startswith("without a threshold, v_er = k tau: k = ")

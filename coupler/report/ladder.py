@@ -22,13 +22,9 @@ force's own integral time). The line is fitted with the points' errors (v's, and
 the slope: the effective variance), each standard error scaled up by sqrt(chi^2 / dof) when
 the points scatter more than their errors allow.
 
-Beside the line, the law without a threshold, v = k tau, and the damped plate's creep scale
-1 / (c s0 dx). A damping c far above the plate's elastic rate (the law scene's: relaxation
-time c dx^2 / E of about 3 s, 15 T0) makes the surface creep: a particle under the stress tau
-moves at tau / (c dx) and breaks its bonds once it has moved s0 dx, so a layer dx leaves
-every c s0 dx^2 / tau and v = tau / (c s0 dx). Each point carries its rate per stress v / tau
-and the creep number kappa = (v / tau) c s0 dx: a kappa that stays the same across the rungs
-and under another c says the rate is the damping's, not the material's.
+Beside the line, the law without a threshold, v = k tau, and each point's rate per stress
+v / tau: the damped PMB plate's rate, once it erodes, is nearly proportional to its stress
+(``benchmarks/creep_erosion.py`` shows the plate alone under a steady stress).
 """
 
 from __future__ import annotations
@@ -44,14 +40,13 @@ from matplotlib.figure import Figure
 
 from coupler.timeseries import mean_with_error
 
-from .damage import material_of
 from .data import RunData, open_run
 from .erosion import THESIS_K_D, THESIS_TAU_C, determination
 from .figures import save
 from .law import ratio_to
 
-__all__ = ["SPAN_FROM", "SPAN_TO", "creep_scale", "erosion_point", "fit_ladder",
-           "fit_proportional", "ladder_law"]
+__all__ = ["SPAN_FROM", "SPAN_TO", "erosion_point", "fit_ladder", "fit_proportional",
+           "ladder_law"]
 
 #: The eroding span starts when the mean depth passes this share of the free plate's height.
 SPAN_FROM = 0.05
@@ -90,15 +85,6 @@ def _mean_stress(t: np.ndarray, tau: np.ndarray) -> dict[str, float]:
 
 def _slope(t: np.ndarray, d: np.ndarray) -> float:
     return float(np.polyfit(t, d, 1)[0])
-
-
-def creep_scale(run: RunData) -> float | None:
-    """1 / (c s0 dx) [m^2 s/kg]: the rate per stress at which a damped plate's surface creeps
-    off (see the module's doc); None for a quasi-static plate or one without damping."""
-    solid = run.scene["solid"]
-    if solid.get("dynamics", "inertial") != "inertial" or not solid.get("damping"):
-        return None
-    return 1.0 / (float(solid["damping"]) * material_of(run).critical_stretch * run.spacing)
 
 
 def _ratio(a: float, a_se: float, b: float, b_se: float) -> tuple[float, float]:
@@ -163,10 +149,6 @@ def erosion_point(run: RunData) -> dict[str, Any]:
                    v_batches=slopes)
         rate, rate_se = _ratio(out["v"], out["v_se"], out["tau"], out["tau_se"])
         out.update(rate_per_stress=rate, rate_per_stress_se=rate_se)
-        creep = creep_scale(run)
-        if creep is not None:
-            out.update(creep_scale_m2s_per_kg=creep, creep_number=rate / creep,
-                       creep_number_se=rate_se / creep)
     else:
         out.update(v=0.0, v_se=0.0)
     return out
@@ -231,8 +213,8 @@ def fit_proportional(tau: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
 
 
 def _proportional_line(points: list[dict[str, Any]]) -> tuple[dict[str, Any] | None, str | None]:
-    """The law without a threshold through the eroding points, with the creep number of its k,
-    and its line to print (None, None: nothing erodes)."""
+    """The law without a threshold through the eroding points and its line to print (None,
+    None: nothing erodes)."""
     eroding = [p for p in points if "skipped" not in p and p["eroding"]]
     fit = fit_proportional(*(np.array([p[k] for p in eroding]) for k in ("tau", "tau_se", "v",
                                                                          "v_se")))
@@ -241,12 +223,6 @@ def _proportional_line(points: list[dict[str, Any]]) -> tuple[dict[str, Any] | N
     line = (f"without a threshold, v_er = k tau: k = {fit['k']:.3g} +- {fit['k_se']:.2g} "
             f"m^2 s/kg from {fit['n']} runs"
             + ("" if fit["chi2_dof"] is None else f" (chi^2 / dof = {fit['chi2_dof']:.2g})"))
-    creep = eroding[0].get("creep_scale_m2s_per_kg")
-    if creep is not None:  # the runs of a ladder share c, s0 and dx
-        fit.update(creep_scale_m2s_per_kg=creep, creep_number=fit["k"] / creep,
-                   creep_number_se=fit["k_se"] / creep)
-        line += (f"; the damped plate's creep, 1 / (c s0 dx) = {creep:.3g}, times "
-                 f"kappa = {fit['creep_number']:.3g} +- {fit['creep_number_se']:.2g}")
     return fit, line
 
 
@@ -348,11 +324,9 @@ def _point_line(p: dict[str, Any]) -> str:
     onset = (f"; the intact plate's tau = {p['tau_intact']:.3g} +- {p['tau_intact_se']:.2g} "
              f"Pa, first detachment at {p['first_detachment_s']:.3g} s"
              if "tau_intact" in p else "")
-    creep = (f", kappa = {p['creep_number']:.3g} +- {p['creep_number_se']:.2g}"
-             if "creep_number" in p else "")
     return (f"{head} {stress}, v_er = {p['v']:.3g} +- {p['v_se']:.2g} m/s over "
             f"{p['span_s'][0]:.3g}-{p['span_s'][1]:.3g} s (v_er / tau = "
-            f"{p['rate_per_stress']:.3g} +- {p['rate_per_stress_se']:.2g}{creep}){onset}")
+            f"{p['rate_per_stress']:.3g} +- {p['rate_per_stress_se']:.2g}){onset}")
 
 
 def _plot(points: list[dict[str, Any]], fit: dict[str, Any] | None,
