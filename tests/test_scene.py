@@ -151,12 +151,17 @@ def _differences(a, b) -> dict[str, tuple]:
          {"plate.solid_layers", "solid.fracture_energy", "time.end_time"}),
         ("channel_erosion_law_56.toml", "channel_erosion_law.toml",
          {"domain.nx", "domain.ny", "domain.nz", "flow.initial_state", "plate.solid_layers",
-          "solid.fracture_energy"}),
+          "solid.fracture_energy", "time.end_time"}),
+        # the damping halved; the material as a quasi-static plate (no damping, the wall fixed)
+        ("channel_erosion_law_c125.toml", "channel_erosion_law.toml",
+         {"solid.damping", "solid.damping_number", "time.end_time"}),
+        ("channel_erosion_law_quasi_static.toml", "channel_erosion_law_u035.toml",
+         {"solid.damping", "solid.dynamics", "coupling.wall_motion"}),
         # the law's flow-speed ladder: U0 alone, the damping stated in SI so it stays the
         # material's (Phic would follow U0), each run as long as its erosion needs
         *((f"channel_erosion_law_u{u}.toml", "channel_erosion_law.toml",
            {"units.velocity", "solid.damping_number", "time.end_time"})
-          for u in ("035", "045", "055", "060", "070")),
+          for u in ("035", "040", "045", "055", "060", "070")),
         ("channel_erosion_law_56_u070.toml", "channel_erosion_law_56.toml",
          {"units.velocity", "solid.damping_number", "time.end_time"}),
         ("channel_re4500_demo.toml", "channel_re4500_reduced.toml",
