@@ -111,6 +111,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                             "(the fluid's lattice); more gives a finer lattice than the fluid "
                             "grid (thesis: 12 under 0.125)", _positive_int,
                             "an integer >= height / dx"),
+        "walls": Key(str, "bottom", "where the plate lies: 'bottom' (on the bottom wall) or "
+                     "'both' (a rigid plate on each wall, the top one the bottom's mirror: a "
+                     "channel whose two walls are immersed, against the body-fitted channel "
+                     "of its fluid height through the mean pressure gradient G)",
+                     choices=("bottom", "both")),
         "velocity": Key(list, [0.0, 0.0, 0.0], "velocity of the rigid plate's markers [u, v, w] "
                         "(a translating plate gives Couette-Poiseuille flow)", items=_NUM,
                         length=(3,)),
@@ -370,9 +375,17 @@ def _check_consistency(scene: Scene, check_files: bool = True) -> None:
             raise SceneError(
                 f"[plate] height = {p['height']:g} is {layers:.4g} cells of dx = {dx:.6g}: "
                 "the plate must be a whole number of cells (particles sit at cell centres)")
-        if round(layers) > d["nz"] - 4:
+        plates = 2 if p["walls"] == "both" else 1
+        if plates * round(layers) > d["nz"] - 4:
             raise SceneError(f"[plate] height = {p['height']:g} leaves fewer than 4 fluid cells "
-                             f"above the plate (nz = {d['nz']})")
+                             f"{'between the plates' if plates == 2 else 'above the plate'} "
+                             f"(nz = {d['nz']})")
+        if p["walls"] == "both" and p["base"] != "no_slip":
+            raise SceneError(f"[plate] walls = 'both' takes the no-slip walls under both plates: "
+                             f"[plate] base = {p['base']!r} is for the bottom plate alone")
+        if p["walls"] == "both" and p["markers"] != "file":
+            raise SceneError("[plate] walls = 'both' is a rigid plate on each wall: it needs "
+                             "[plate] markers = 'file' (a coupled plate lies on the bottom wall)")
     s = scene["solid"]
     if s["dimension"] == "plane_stress":
         raise SceneError("[solid] dimension = 'plane_stress': expected '3d' or 'plane_strain' in "

@@ -273,3 +273,81 @@ def test_the_base_drag_is_read_from_the_files_that_have_it(tmp_path):
     (folder / "forces_2.dat").unlink()
     with pytest.raises(FoamError, match="base_Fx"):
         read_ibm_base_drag(tmp_path)
+
+
+# -- a rigid plate on each wall ([plate] walls = "both") ---------------------------------------
+LZ2 = 1.25  # two plates of h_p and a fluid height of 1
+
+
+def two_plate_scene(**plate):
+    return scene_from_dict({
+        "scene": {"name": "ibm-two-plates-laminar"},
+        "domain": {"lx": 0.25, "ly": 0.125, "lz": LZ2, "nx": 8, "ny": 4, "nz": 40},
+        "flow": {"reynolds_bulk": NU_RE, "initial": "laminar"},
+        "time": {"end_time": 30.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
+        "plate": {"enabled": True, "height": H_P, "iterations": 16, "walls": "both",
+                  "initial_guess": "previous", **plate},
+    })
+
+
+def test_two_plates_mirror_each_other_and_refuse_what_they_cannot_be(tmp_path):
+    from coupler.foam.case import fluid_top, plate_markers
+    from coupler.scene import SceneError
+
+    scene = two_plate_scene(interface_offset=0.2)
+    one = scene_from_dict({**scene.raw, "plate": {**scene.raw["plate"], "walls": "bottom"}})
+    both, bottom = plate_markers(scene), plate_markers(one)
+    n = len(bottom.positions)
+    assert len(both.positions) == 2 * n
+    # the top plate is the bottom one mirrored in the channel's middle, the surface offset
+    # included (moved up, into the top plate)
+    assert np.array_equal(both.positions[:n], bottom.positions)
+    mirrored = both.positions[n:].copy()
+    mirrored[:, 2] = LZ2 - mirrored[:, 2]
+    assert np.allclose(mirrored, bottom.positions, rtol=0, atol=1e-12)
+    assert fluid_top(scene) == pytest.approx(LZ2 - H_P) and fluid_top(one) == LZ2
+    write_case(scene, tmp_path)
+    info = __import__("json").loads((tmp_path / "erosim_case.json").read_text())
+    assert info["walls"] == {"bottom_z": H_P, "top_z": pytest.approx(LZ2 - H_P)}
+    with pytest.raises(SceneError, match=r"walls = 'both' .* needs \[plate\] markers = 'file'"):
+        two_plate_scene(markers="coupler")
+    with pytest.raises(SceneError, match=r"walls = 'both' takes the no-slip walls"):
+        two_plate_scene(base="slip")
+    with pytest.raises(SceneError, match="between the plates"):
+        scene_from_dict({**scene.raw, "domain": {**scene.raw["domain"], "lz": 0.34375,
+                                                  "nz": 11}})
+
+
+def test_two_plates_give_a_symmetric_poiseuille_flow_between_their_effective_walls(tmp_path):
+    # The steady laminar flow between two immersed plates: u = g / (2 nu) (z - z_w)(z_t - z)
+    # between effective walls z_w and z_t = lz - z_w, each within half a cell of its plate's
+    # top marker layer as the single plate's (test above), the profile within 2 % of the
+    # centreline velocity, symmetric about the middle to the solver's tolerance, and the
+    # markers' force balancing the driving pressure gradient over the fluid between them
+    # (the real walls at z = 0 and lz lie under the plates, in fluid at rest).
+    scene = two_plate_scene()
+    write_case(scene, tmp_path)
+    run_case(tmp_path, stream=None)
+    u, g, forces = final_state(tmp_path, scene)
+    dx = scene.cell_size
+    z, ux = profile(u, scene)
+    assert np.max(np.abs(ux - ux[::-1])) < 1e-4 * ux.max()
+    inside = (z >= H_P + dx) & (z <= LZ2 - H_P - dx)
+    # u = a (z - z_w)(lz - z_w - z): with s = z_w, u / a = (z - s)(lz - s - z) = z (lz - z) -
+    # s lz + s^2, so u / a - z (lz - z) = s^2 - s lz, one number
+    a = g / (2 * scene.nu)
+    c = float(np.mean(ux[inside] / a - z[inside] * (LZ2 - z[inside])))
+    z_w = (LZ2 - np.sqrt(LZ2**2 + 4 * c)) / 2
+    exact = a * (z - z_w) * (LZ2 - z_w - z)
+    u_c = a * ((LZ2 - 2 * z_w) / 2) ** 2
+    error = np.max(np.abs(ux[inside] - exact[inside])) / u_c
+    shift = (z_w - (H_P - dx / 2)) / dx
+    print(f"effective walls {z_w:.5f} and {LZ2 - z_w:.5f}: {shift:+.3f} dx from the top "
+          f"marker layers; profile error {error:.2e} of u_c")
+    assert error < 0.02 and abs(shift) < 0.5
+    d = scene["domain"]
+    area = d["lx"] * d["ly"]
+    driving = g * area * (LZ2 - 2 * H_P)  # meanVelocityForce on the fluid between the plates
+    imbalance = (forces[-1, 1] - driving) / driving
+    print(f"IBM force {forces[-1, 1]:.6g} vs driving {driving:.6g}: {imbalance:+.2e}")
+    assert abs(imbalance) < 5e-3

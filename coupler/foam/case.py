@@ -45,6 +45,7 @@ __all__ = [
     "TEMPLATE_DIR",
     "case_scene",
     "cell_centres",
+    "fluid_top",
     "initial_velocity",
     "load_state",
     "plate_markers",
@@ -106,7 +107,7 @@ def initial_velocity(scene: Scene) -> np.ndarray:
     ly = d["ly"]
     bottom = plate_top(scene)
     z = z - bottom  # from the bottom wall of the fluid (the plate's top)
-    lz = d["lz"] - bottom
+    lz = fluid_top(scene) - bottom
     u = np.zeros((x.size, 3))
     kind = f["initial"]
     if kind in ("thesis", "laminar"):
@@ -116,7 +117,7 @@ def initial_velocity(scene: Scene) -> np.ndarray:
     if kind == "thesis":
         u[:, 1] = f["perturbation_y"] * np.cos(np.pi * z / 2) * np.sin(2 * np.pi * y / ly)
         u[:, 2] = f["perturbation_z"] * np.sin(np.pi * z / 2) * np.cos(2 * np.pi * y / ly)
-    u[z < 0] = 0.0  # inside the plate
+    u[(z < 0) | (z > lz)] = 0.0  # inside the plate(s)
     if kind == "state":
         u = load_state(scene.resolve(f["initial_state"]), scene)["U"].astype(np.float64)
     if f["noise_amplitude"] > 0:
@@ -131,9 +132,17 @@ def plate_top(scene: Scene) -> float:
     return p["height"] if p["enabled"] else 0.0
 
 
+def fluid_top(scene: Scene) -> float:
+    """Height of the fluid's top wall: the top plate's lower face with ``[plate] walls =
+    'both'``, else the box's top."""
+    p, lz = scene["plate"], scene["domain"]["lz"]
+    return lz - p["height"] if p["enabled"] and p["walls"] == "both" else lz
+
+
 def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 0,
                   interior_holds: str = "all") -> Markers:
-    """Markers of a rigid plate: one per particle of the solid lattice in 0 <= z <= h_p.
+    """Markers of a rigid plate: one per particle of the solid lattice in 0 <= z <= h_p (and
+    their mirror images in lz - h_p <= z <= lz with ``[plate] walls = 'both'``).
 
     The particles sit at the centres of the cells that the plate fills (as in the thesis: the
     solid lattice has the fluid's spacing), each with the volume dx^3; the top layer's (the
@@ -159,6 +168,10 @@ def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 
         ((depth < layers) | interior).astype(np.int32)
     if interior_holds == "tangential":
         active[interior] = HOLDS_TANGENTIAL
+    if p["walls"] == "both":  # the top plate: the bottom one mirrored in the channel's middle
+        top = positions.copy()
+        top[:, 2] = d["lz"] - top[:, 2]
+        positions, active = np.vstack([positions, top]), np.concatenate([active, active])
     return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3, active)
 
 
@@ -243,7 +256,9 @@ def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
         u, p = data["U"], data["p"]
     d = scene["domain"]
     layers = round(plate_top(scene) / scene.cell_size)
-    above = {**d, "nz": d["nz"] - layers, "lz": d["lz"] - plate_top(scene)}
+    top_layers = round((d["lz"] - fluid_top(scene)) / scene.cell_size)
+    above = {**d, "nz": d["nz"] - layers - top_layers,
+             "lz": fluid_top(scene) - plate_top(scene)}
     for target, shift in ((d, 0), (above, layers)):
         if all(np.isclose(meta[k], target[k]) for k in ("nx", "ny", "nz", "lx", "ly", "lz")):
             break
@@ -256,9 +271,13 @@ def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
     per_layer = d["nx"] * d["ny"]
     u_full = np.zeros((scene.ncells, 3), dtype=u.dtype)
     p_full = np.zeros(scene.ncells, dtype=p.dtype)
-    u_full[shift * per_layer:] = u
-    p_full[shift * per_layer:] = p
+    top = top_layers if shift else 0  # the top plate's cells start at rest too
+    end = scene.ncells - top * per_layer
+    u_full[shift * per_layer:end] = u
+    p_full[shift * per_layer:end] = p
     p_full[:shift * per_layer] = np.tile(p[:per_layer], shift) if shift else p_full[:0]
+    if top:
+        p_full[end:] = np.tile(p[-per_layer:], top)
     return {"U": u_full, "p": p_full, "meta": meta}
 
 
@@ -319,7 +338,8 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
     else:
         write = {"writeControl": "adjustableRunTime", "writeInterval": t["write_interval"]}
     big = 10 * max(lx, ly, lz)
-    fluid_box = f"({-big:g} {-big:g} {plate_top(scene):.12g}) ({big:g} {big:g} {big:g})"
+    top = fluid_top(scene) if fluid_top(scene) < lz else big
+    fluid_box = f"({-big:g} {-big:g} {plate_top(scene):.12g}) ({big:g} {big:g} {top:.12g})"
     return {
         "system/controlDict": {
             "endTime": t["end_time"], "deltaT": t["initial_dt"], **write,
@@ -587,7 +607,7 @@ def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
         "reynolds_bulk": scene["flow"]["reynolds_bulk"],
         "nu": scene.nu,
         "bulk_velocity": 1.0,
-        "walls": {"bottom_z": plate_top(scene), "top_z": d["lz"]},
+        "walls": {"bottom_z": plate_top(scene), "top_z": fluid_top(scene)},
         "plate": ({**scene["plate"], "marker_file": MARKER_FILE,
                    "layers": round(scene["plate"]["height"] / scene.cell_size)}
                   if scene["plate"]["enabled"] else None),
