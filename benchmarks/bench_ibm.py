@@ -53,9 +53,10 @@ from coupler.channel.budget import (
 )
 from coupler.exchange.protocol import Forces, Hello, Kind, Markers, write_marker_file
 from coupler.exchange.transport import FileChannel, SocketListener
-from coupler.foam.case import MARKER_FILE, plate_markers, write_case
+from coupler.foam.case import MARKER_FILE, write_case
 from coupler.foam.fields import read_scalar_entry
 from coupler.foam.records import read_ibm_forces
+from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import foam_environment, run_case
 from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict

@@ -34,7 +34,8 @@ import numpy as np
 
 from coupler.channel.budget import momentum_balance, plate_layers
 from coupler.exchange.protocol import write_marker_file
-from coupler.foam.case import MARKER_FILE, plate_markers, write_case
+from coupler.foam.case import MARKER_FILE, write_case
+from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import run_case
 from coupler.scene import scene_from_dict
 

@@ -42,7 +42,8 @@ from coupler.exchange.protocol import (
     encode_frame,
 )
 from coupler.exchange.transport import SocketChannel, SocketListener
-from coupler.foam.case import plate_markers, write_case
+from coupler.foam.case import write_case
+from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import foam_environment
 from coupler.scene import scene_from_dict
 

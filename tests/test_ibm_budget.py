@@ -25,9 +25,10 @@ from coupler.channel.budget import (
     wall_shear_stresses,
 )
 from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, write_marker_file
-from coupler.foam.case import MARKER_FILE, plate_markers, write_case
+from coupler.foam.case import MARKER_FILE, write_case
 from coupler.foam.fields import read_internal_field
 from coupler.foam.records import read_ibm_base_drag
+from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
 from coupler.scene import scene_from_dict

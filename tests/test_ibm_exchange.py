@@ -25,8 +25,9 @@ from coupler.exchange.protocol import (
     ProtocolError,
     encode_frame,
 )
-from coupler.foam.case import plate_markers, write_case
+from coupler.foam.case import write_case
 from coupler.foam.records import IBM_TIMING_COLUMNS, read_ibm_base_drag, read_ibm_timings
+from coupler.foam.rigid_plate import plate_markers
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam

@@ -185,7 +185,7 @@ def test_non_uniform_mesh_near_markers_is_refused(tmp_path):
 
 
 def test_markers_sit_on_the_solid_lattice(tmp_path):
-    from coupler.foam.case import plate_markers
+    from coupler.foam.rigid_plate import plate_markers
 
     scene = plate_scene()
     m = plate_markers(scene)
@@ -291,7 +291,7 @@ def two_plate_scene(**plate):
 
 
 def test_two_plates_mirror_each_other_and_refuse_what_they_cannot_be(tmp_path):
-    from coupler.foam.case import fluid_top, plate_markers
+    from coupler.foam.rigid_plate import fluid_top, plate_markers
     from coupler.scene import SceneError
 
     scene = two_plate_scene(interface_offset=0.2)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from coupler.coupling.plate import plate_from_scene
-from coupler.foam.case import plate_markers
+from coupler.foam.rigid_plate import plate_markers
 from coupler.scene import scene_from_dict
 
 SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \

@@ -12,7 +12,7 @@ import pytest
 from coupler.coupling.loads import with_base_drag
 from coupler.coupling.plate import plate_from_scene
 from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, Markers
-from coupler.foam.case import plate_markers
+from coupler.foam.rigid_plate import plate_markers
 from coupler.scene import SceneError, scene_from_dict
 
 SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \

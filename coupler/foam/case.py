@@ -26,7 +26,8 @@ from PyFoam.Basics.DataStructures import Vector
 from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from coupler import __version__
-from coupler.exchange.protocol import HOLDS_TANGENTIAL, Markers, write_marker_file
+from coupler.exchange.protocol import write_marker_file
+from coupler.foam.rigid_plate import fluid_top, plate_markers, plate_top
 from coupler.foam.times import time_directories
 from coupler.scene import Scene, SceneError
 
@@ -45,11 +46,8 @@ __all__ = [
     "TEMPLATE_DIR",
     "case_scene",
     "cell_centres",
-    "fluid_top",
     "initial_velocity",
     "load_state",
-    "plate_markers",
-    "plate_top",
     "read_case_info",
     "save_state",
     "write_case",
@@ -124,55 +122,6 @@ def initial_velocity(scene: Scene) -> np.ndarray:
         rng = np.random.default_rng(f["noise_seed"])
         u += f["noise_amplitude"] * rng.uniform(-1.0, 1.0, size=u.shape)
     return u
-
-
-def plate_top(scene: Scene) -> float:
-    """Height of the plate's top (its outermost particle layer's upper cell face), 0 if none."""
-    p = scene["plate"]
-    return p["height"] if p["enabled"] else 0.0
-
-
-def fluid_top(scene: Scene) -> float:
-    """Height of the fluid's top wall: the top plate's lower face with ``[plate] walls =
-    'both'``, else the box's top."""
-    p, lz = scene["plate"], scene["domain"]["lz"]
-    return lz - p["height"] if p["enabled"] and p["walls"] == "both" else lz
-
-
-def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 0,
-                  interior_holds: str = "all") -> Markers:
-    """Markers of a rigid plate: one per particle of the solid lattice in 0 <= z <= h_p (and
-    their mirror images in lz - h_p <= z <= lz with ``[plate] walls = 'both'``).
-
-    The particles sit at the centres of the cells that the plate fills (as in the thesis: the
-    solid lattice has the fluid's spacing), each with the volume dx^3; the top layer's (the
-    surface the fluid sees) moved down by ``[plate] interface_offset`` cell widths, as a
-    coupled plate's surface markers. ``layers``: only the top ``layers`` marker layers
-    force the flow (the others are written inactive), as a coupled plate at rest forces its
-    ``[coupling] marker_layers``; None (the rigid plate of a scene): every layer.
-    ``interior_from`` > 0: the layers that many or more below the top one force too (a coupled
-    plate's ``[coupling] held_interior_from``), holding the tangential velocity only with
-    ``interior_holds = "tangential"`` (``held_interior_components``).
-    """
-    d, p = scene["domain"], scene["plate"]
-    dx = scene.cell_size
-    n_layers = round(p["height"] / dx)
-    k, j, i = np.meshgrid(np.arange(n_layers), np.arange(d["ny"]), np.arange(d["nx"]),
-                          indexing="ij")
-    surface = k.ravel() == n_layers - 1
-    positions = np.column_stack([(i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx,
-                                 (k.ravel() + 0.5 - p["interface_offset"] * surface) * dx])
-    depth = n_layers - 1 - k.ravel()  # layers above each marker
-    interior = (depth >= interior_from) if layers and interior_from > 0 else np.zeros(k.size, bool)
-    active = np.ones(k.size, np.int32) if not layers else \
-        ((depth < layers) | interior).astype(np.int32)
-    if interior_holds == "tangential":
-        active[interior] = HOLDS_TANGENTIAL
-    if p["walls"] == "both":  # the top plate: the bottom one mirrored in the channel's middle
-        top = positions.copy()
-        top[:, 2] = d["lz"] - top[:, 2]
-        positions, active = np.vstack([positions, top]), np.concatenate([active, active])
-    return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3, active)
 
 
 def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
