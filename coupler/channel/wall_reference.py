@@ -1,0 +1,91 @@
+"""The immersed wall against the body-fitted wall through the mean pressure gradient G.
+
+At a held bulk velocity the fluid between two walls needs the pressure gradient G whose force
+balances the walls' stresses together: G h = tau_bottom + tau_top (h the fluid's height). A
+channel whose two walls are immersed plates (``[plate] walls = 'both'``) and the body-fitted
+channel of the same fluid height, box, grid and bulk Re then compare their walls through one
+number each: G_immersed / G_body-fitted is the immersed walls' mean stress over the
+body-fitted walls'. Unlike the stress of one wall over the other's in one run, which wanders
+as the two walls exchange stress, each G is the sum over both walls.
+
+Each G comes from its run's solver logs (:func:`coupler.foam.records.pressure_gradient_series`,
+every step, joined over continued runs) with :func:`coupler.timeseries.mean_with_error`'s
+standard error on an even sampling; the two runs are independent, so the ratio's relative
+error is the two relative errors in quadrature.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from coupler.channel.errors import StatsError
+from coupler.channel.geometry import load_channel_geometry
+from coupler.foam.records import pressure_gradient_series
+from coupler.timeseries import mean_with_error
+
+__all__ = ["gradient_ratio", "gradient_statistics"]
+
+#: the standard error a ratio is sized for: 1.5 % (3 % at two standard errors)
+TARGET = 0.015
+
+
+def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = None,
+                        sample: float = 0.05) -> dict:
+    """G over t_from < t <= t_to (default: the run's end) of one run: ``mean``, ``sd``,
+    ``integral_time``, ``standard_error`` (absolute), ``relative_error``, ``span`` [T0],
+    ``fluid_height`` and ``time_for_target``: the averaging time [T0] for a standard error of
+    :data:`TARGET` of G (2 T_int sd^2 / (TARGET G)^2).
+
+    Raises
+    ------
+    StatsError
+        When the logs hold no steps in the span, or fewer than 4 samples of ``sample``.
+    """
+    case = Path(case)
+    geometry = load_channel_geometry(case)
+    t, g = pressure_gradient_series(case)
+    end = t[-1] if (t_to is None and t.size) else t_to
+    sel = (t > t_from + 1e-9) & (t <= (end if end is not None else -math.inf) + 1e-9)
+    if sel.sum() < 2:
+        raise StatsError(f"{case}: no solver steps with a pressure gradient in {t_from:g} < t"
+                         + (f" <= {end:g}" if end is not None else "") + ": run it longer")
+    t, g = t[sel], g[sel]
+    grid = np.arange(t[0], t[-1], sample)
+    if grid.size < 4:
+        raise StatsError(f"{case}: {t[0]:g} < t <= {t[-1]:g} holds {grid.size} samples of "
+                         f"{sample:g}; at least 4 are needed for an error")
+    series = mean_with_error(np.interp(grid, t, g), sample)
+    mean, sd = series["mean"], series["sd"]
+    return {"case": str(case), "span": [float(t[0]), float(t[-1])],
+            "fluid_height": float(geometry.top_z - geometry.bottom_z),
+            "mean": mean, "sd": sd, "integral_time": series["integral_time"],
+            "standard_error": series["standard_error"],
+            "relative_error": series["standard_error"] / abs(mean),
+            "time_for_target": float(2 * series["integral_time"] * (sd / (TARGET * mean)) ** 2)}
+
+
+def gradient_ratio(immersed: str | Path, body_fitted: str | Path, t_from: float,
+                   t_to: float | None = None) -> dict:
+    """G of the channel with immersed walls over G of the body-fitted channel (each from
+    ``t_from`` on): ``ratio``, ``standard_error``, and each run's :func:`gradient_statistics`
+    (``immersed``, ``body_fitted``).
+
+    Raises
+    ------
+    StatsError
+        When the two runs' fluid heights differ (the comparison holds the flow's height), or
+        as :func:`gradient_statistics`.
+    """
+    a = gradient_statistics(immersed, t_from, t_to)
+    b = gradient_statistics(body_fitted, t_from, t_to)
+    if not math.isclose(a["fluid_height"], b["fluid_height"], rel_tol=1e-9):
+        raise StatsError(f"{immersed} holds a fluid {a['fluid_height']:g} high between its "
+                         f"walls, {body_fitted} {b['fluid_height']:g}: compare channels of "
+                         "one fluid height")
+    ratio = a["mean"] / b["mean"]
+    return {"ratio": ratio,
+            "standard_error": abs(ratio) * math.hypot(a["relative_error"], b["relative_error"]),
+            "immersed": a, "body_fitted": b}

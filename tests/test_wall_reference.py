@@ -1,0 +1,71 @@
+"""The immersed walls against the body-fitted ones through G (coupler.channel.wall_reference),
+with the real pimpleFoam: laminar channels of one fluid height, where G is known."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coupler.channel.errors import StatsError
+from coupler.channel.wall_reference import gradient_ratio, gradient_statistics
+from coupler.foam.case import write_case
+from coupler.foam.run import run_case
+from coupler.scene import scene_from_dict
+
+pytestmark = pytest.mark.openfoam
+
+RE = 20.0
+H_P = 0.125
+
+
+def laminar(name: str, lz: float, nz: int, **plate) -> dict:
+    return {"scene": {"name": name},
+            "domain": {"lx": 0.25, "ly": 0.125, "lz": lz, "nx": 8, "ny": 4, "nz": nz},
+            "flow": {"reynolds_bulk": RE, "initial": "laminar"},
+            # the viscous decay time h^2 / (pi^2 nu) = 2: t = 30 leaves e^-15 of the start
+            "time": {"end_time": 30.0, "max_courant": 0.9, "max_dt": 0.05,
+                     "write_interval": 10.0},
+            "plate": plate}
+
+
+def test_g_compares_two_immersed_walls_with_the_body_fitted_ones(tmp_path):
+    # Fluid height 1 in both; 32 cells in it. The body-fitted channel's G is plane Poiseuille
+    # flow's 12 nu U_b / h^2. Between the two plates the flow is Poiseuille flow between their
+    # effective walls z_w and lz - z_w (tests/test_ibm_plate.py), with the bulk velocity held
+    # over the cells between the plates: G = 2 nu / <(z - z_w)(lz - z_w - z)> over those cells.
+    # The ratio of the two G's is that of the walls' stresses, and in steady flow G's error
+    # vanishes.
+    both = scene_from_dict(laminar("two-plates", 1.25, 40, enabled=True, height=H_P,
+                                   walls="both", iterations=16, initial_guess="previous"))
+    fitted = scene_from_dict(laminar("body-fitted", 1.0, 32))
+    for scene, name in ((both, "both"), (fitted, "fitted")):
+        write_case(scene, tmp_path / name)
+        run_case(tmp_path / name, stream=None)
+    nu = 1.0 / RE
+    rigid = gradient_statistics(tmp_path / "fitted", 20.0)
+    assert rigid["fluid_height"] == pytest.approx(1.0)
+    assert rigid["mean"] == pytest.approx(12 * nu, rel=3e-3)  # 0.2 % low: the wall's cell
+    assert rigid["relative_error"] < 1e-6 and rigid["span"][1] == pytest.approx(30.0)
+    out = gradient_ratio(tmp_path / "both", tmp_path / "fitted", 20.0)
+    assert out["immersed"]["fluid_height"] == pytest.approx(1.0)
+    assert out["ratio"] == pytest.approx(out["immersed"]["mean"] / rigid["mean"], rel=1e-12)
+    assert out["standard_error"] < 1e-6
+    # the effective walls measured in tests/test_ibm_plate.py: -0.033 dx from the top marker
+    # layers (dx = 1/32); G between them, the bulk velocity held over the 32 cells
+    dx = both.cell_size
+    z_w = H_P - dx / 2 - 0.033 * dx
+    z = H_P + (np.arange(32) + 0.5) * dx
+    expected = 2 * nu / np.mean((z - z_w) * (1.25 - z_w - z))
+    print(f"G ratio {out['ratio']:.6f}; G between the plates {out['immersed']['mean']:.6f}, "
+          f"from their effective walls {expected:.6f}")
+    assert out["immersed"]["mean"] == pytest.approx(expected, rel=2e-3)
+    # the walls' stress 9 % under the body-fitted walls': the effective walls lie half a cell
+    # below the plates' faces, so the flow is wider than the held bulk velocity's zone
+    assert out["ratio"] == pytest.approx(0.91, abs=0.005)
+    # a body-fitted channel of another fluid height is refused
+    write_case(scene_from_dict(laminar("taller", 1.125, 36)), tmp_path / "taller")
+    run_case(tmp_path / "taller", stream=None)
+    with pytest.raises(StatsError, match="compare channels of one fluid height"):
+        gradient_ratio(tmp_path / "both", tmp_path / "taller", 20.0)
+    with pytest.raises(StatsError, match="run it longer"):
+        gradient_statistics(tmp_path / "fitted", 40.0)
