@@ -347,3 +347,20 @@ def test_the_law_scenes_put_the_plate_on_the_fluid_s_lattice_at_one_strength():
         assert material.spacing == pytest.approx(scene["units"]["length"] / cells, rel=1e-12)
         assert material.critical_stretch == pytest.approx(0.0332, rel=2e-3), name
         assert 50.0 * material.critical_stretch / 3 == pytest.approx(0.553, rel=2e-3), name
+
+
+def test_the_wall_reference_pair_holds_one_fluid():
+    # benchmarks/wall_reference.py compares their G's: the same box, fluid height, grid, bulk
+    # Re and start; the immersed pair's plates are the reduced scenes' (height and forcing)
+    fitted = load_scene(SCENES / "channel_re4500_plate_box.toml")
+    plates = load_scene(SCENES / "channel_re4500_two_plates.toml")
+    reduced = load_scene(SCENES / "channel_erosion_reduced.toml")
+    h_p = plates["plate"]["height"]
+    assert not fitted["plate"]["enabled"] and plates["plate"]["walls"] == "both"
+    assert plates["domain"]["lz"] - 2 * h_p == pytest.approx(fitted["domain"]["lz"])
+    assert plates.cell_size == pytest.approx(fitted.cell_size)
+    for key in ("lx", "ly", "nx", "ny"):
+        assert plates["domain"][key] == fitted["domain"][key] == reduced["domain"][key]
+    assert (h_p, plates["plate"]["iterations"]) == (reduced["plate"]["height"],
+                                                   reduced["plate"]["iterations"])
+    assert plates["flow"] == fitted["flow"]

@@ -1,0 +1,122 @@
+"""The immersed wall against the body-fitted wall through G, in turbulent flow (issue: the
+immersed wall's reference).
+
+Two runs of one fluid (bulk Re 4500, the plate scenes' box 1.25 x 0.625 and fluid height 1, 40
+cells per height): ``channel_re4500_two_plates.toml``, a rigid immersed plate on each wall,
+and ``channel_re4500_plate_box.toml``, the body-fitted channel of the same fluid. Their mean
+pressure gradients' ratio is the immersed walls' stress over the body-fitted walls'
+(``coupler.channel.wall_reference``), with each G's standard error from its autocorrelation.
+
+Commands:
+
+- ``python benchmarks/wall_reference.py state``: writes the runs' start,
+  ``workflows/states/channel_re4500_above_plate.npz``, the 40 cell layers above the plate of
+  ``channel_re4500_plate_reduced.npz`` (the developed flow over the plate at rest), a state of
+  the fluid alone that both runs take.
+- ``erosim run workflows/scenes/channel_re4500_plate_box.toml -o runs/plate_box --np 2`` and
+  ``erosim run workflows/scenes/channel_re4500_two_plates.toml -o runs/two_plates --np 2``;
+  both continue from their latest written time when run again (in pieces).
+- ``python benchmarks/wall_reference.py compare runs/two_plates runs/plate_box --from 20``:
+  prints the ratio and writes the record ``--name`` (default ``plates_40``) into
+  ``benchmarks/results/wall_reference.json`` with each run's span, cost and command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from coupler.channel.wall_reference import TARGET, gradient_ratio
+from coupler.foam.records import solver_logs
+
+STATES = ROOT / "workflows" / "states"
+SOURCE = STATES / "channel_re4500_plate_reduced.npz"
+STATE = STATES / "channel_re4500_above_plate.npz"
+OUT = ROOT / "benchmarks" / "results" / "wall_reference.json"
+PLATE_LAYERS = 5  # the reduced plate: 0.125 in cells of 0.025
+
+
+def make_state(source: Path = SOURCE, out: Path = STATE) -> dict:
+    """The cell layers of ``source`` above its plate as a state of the fluid alone."""
+    with np.load(source) as data:
+        meta = json.loads(str(data["meta"]))
+        u, p = data["U"], data["p"]
+    per_layer = meta["nx"] * meta["ny"]
+    cut = PLATE_LAYERS * per_layer
+    dz = meta["lz"] / meta["nz"]
+    new = {**meta, "nz": meta["nz"] - PLATE_LAYERS, "lz": meta["lz"] - PLATE_LAYERS * dz,
+           "note": f"the {meta['nz'] - PLATE_LAYERS} cell layers above the plate of "
+                   f"{source.name}"}
+    np.savez_compressed(out, U=u[cut:], p=p[cut:], meta=json.dumps(new))
+    return new
+
+
+def _wall_seconds(case: Path) -> float:
+    """The solver's wall time over the case's logs (OpenFOAM's last ExecutionTime of each)."""
+    total = 0.0
+    for _, log in solver_logs(case):
+        last = 0.0
+        for line in log.read_text(errors="replace").splitlines():
+            if line.startswith("ExecutionTime"):
+                last = float(line.split()[2])
+        total += last
+    return total
+
+
+def compare(immersed: Path, body_fitted: Path, t_from: float, name: str, ranks: int) -> dict:
+    out = gradient_ratio(immersed, body_fitted, t_from)
+    record = {"ratio": out["ratio"], "standard_error": out["standard_error"],
+              "from_T0": t_from, "target_standard_error": TARGET, "runs": {}}
+    for key, case in (("immersed", immersed), ("body_fitted", body_fitted)):
+        stats = out[key]
+        info = json.loads((case / "erosim_case.json").read_text())
+        seconds = _wall_seconds(case)
+        record["runs"][key] = {
+            **stats, "scene": info.get("scene_file"),
+            "command": f"erosim run {info.get('scene_file')} -o {case} --np {ranks}",
+            "wall_s": seconds, "core_hours": seconds * ranks / 3600.0}
+        print(f"{key}: G = {stats['mean']:.5g} +- {stats['standard_error']:.2g} "
+              f"({100 * stats['relative_error']:.2f} %) over {stats['span'][0]:.4g}-"
+              f"{stats['span'][1]:.4g} T0; sd {100 * stats['sd'] / stats['mean']:.1f} %, "
+              f"integral time {stats['integral_time']:.3g} T0, {100 * TARGET:g} % in "
+              f"{stats['time_for_target']:.0f} T0; {seconds * ranks / 3600:.2f} core-hours")
+    print(f"G immersed / G body-fitted = {out['ratio']:.4f} +- {out['standard_error']:.4f}")
+    store = json.loads(OUT.read_text()) if OUT.is_file() else {
+        "what": "the immersed walls' stress over the body-fitted walls' through G",
+        "records": {}}
+    store["records"][name] = record
+    OUT.write_text(json.dumps(store, indent=1) + "\n")
+    print(f"wrote {OUT} ({name})")
+    return record
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="what", required=True)
+    sub.add_parser("state", help="write the runs' start state")
+    cmp_ = sub.add_parser("compare", help="G of the two runs, their ratio, the record")
+    cmp_.add_argument("immersed", type=Path)
+    cmp_.add_argument("body_fitted", type=Path)
+    cmp_.add_argument("--from", dest="t_from", type=float, default=20.0,
+                      help="T0 from which the averages start (default 20)")
+    cmp_.add_argument("--name", default="plates_40")
+    cmp_.add_argument("--np", dest="ranks", type=int, default=2, help="ranks the runs used")
+    args = ap.parse_args(argv)
+    if args.what == "state":
+        meta = make_state()
+        print(f"wrote {STATE}: {meta['nx']} x {meta['ny']} x {meta['nz']} cells, "
+              f"{meta['lx']} x {meta['ly']} x {meta['lz']}")
+        return 0
+    compare(args.immersed, args.body_fitted, args.t_from, args.name, args.ranks)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
