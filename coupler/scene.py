@@ -116,6 +116,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                      "channel whose two walls are immersed, against the body-fitted channel "
                      "of its fluid height through the mean pressure gradient G)",
                      choices=("bottom", "both")),
+        "forcing": Key(str, "every_layer", "which of a rigid plate's markers force the flow: "
+                       "'every_layer', or 'as_coupled' (as a coupled plate at rest forces: "
+                       "[coupling] marker_layers, held_interior_from and "
+                       "held_interior_components say which; the others are written inactive)",
+                       choices=("every_layer", "as_coupled")),
         "velocity": Key(list, [0.0, 0.0, 0.0], "velocity of the rigid plate's markers [u, v, w] "
                         "(a translating plate gives Couette-Poiseuille flow)", items=_NUM,
                         length=(3,)),

@@ -351,3 +351,30 @@ def test_two_plates_give_a_symmetric_poiseuille_flow_between_their_effective_wal
     imbalance = (forces[-1, 1] - driving) / driving
     print(f"IBM force {forces[-1, 1]:.6g} vs driving {driving:.6g}: {imbalance:+.2e}")
     assert abs(imbalance) < 5e-3
+
+
+def test_a_rigid_plate_forces_as_a_coupled_plate_at_rest_when_asked():
+    # [plate] forcing = "as_coupled": the layers [coupling] marker_layers and
+    # held_interior_from name force, on both plates; the others are written inactive
+    from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL
+    from coupler.foam.rigid_plate import scene_markers
+
+    n_layers = round(H_P / two_plate_scene().cell_size)  # 4
+    every = scene_markers(two_plate_scene())
+    assert np.all(every.active == HOLDS_ALL)
+
+    def depth_of(markers):  # layers above each marker in its own plate
+        z = markers.positions[:, 2] / two_plate_scene().cell_size
+        layer = np.floor(np.minimum(z, LZ2 / two_plate_scene().cell_size - z)).astype(int)
+        return n_layers - 1 - layer
+
+    top = scene_markers(two_plate_scene(forcing="as_coupled"))  # marker_layers = 1 by default
+    depth = depth_of(top)
+    assert np.array_equal(top.active != 0, depth == 0)
+    raw = two_plate_scene(forcing="as_coupled").raw
+    held = scene_markers(scene_from_dict({**raw, "coupling": {
+        "marker_layers": 1, "held_interior_from": 3, "held_interior_components": "tangential"}}))
+    depth = depth_of(held)
+    assert np.array_equal(held.active == HOLDS_ALL, depth == 0)
+    assert np.array_equal(held.active == HOLDS_TANGENTIAL, depth >= 3)
+    assert not np.any(held.active[(depth == 1) | (depth == 2)])

@@ -27,7 +27,7 @@ from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from coupler import __version__
 from coupler.exchange.protocol import write_marker_file
-from coupler.foam.rigid_plate import fluid_top, plate_markers, plate_top
+from coupler.foam.rigid_plate import fluid_top, plate_top, scene_markers
 from coupler.foam.times import time_directories
 from coupler.scene import Scene, SceneError
 
@@ -540,7 +540,7 @@ def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
         if base_changed:
             changed.append(f"0/U:boundaryField.bottomWall ([plate] base = {base!r})")
     if scene["plate"]["enabled"]:
-        write_marker_file(case_dir / MARKER_FILE, plate_markers(scene))
+        write_marker_file(case_dir / MARKER_FILE, scene_markers(scene))
     _write_scripts(case_dir)
     d = scene["domain"]
     if old and (any(old["mesh"][k] != d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz"))

@@ -13,7 +13,7 @@ import numpy as np
 from coupler.exchange.protocol import HOLDS_TANGENTIAL, Markers
 from coupler.scene import Scene
 
-__all__ = ["fluid_top", "plate_markers", "plate_top"]
+__all__ = ["fluid_top", "plate_markers", "plate_top", "scene_markers"]
 
 
 def plate_top(scene: Scene) -> float:
@@ -63,3 +63,14 @@ def plate_markers(scene: Scene, layers: int | None = None, interior_from: int = 
         top[:, 2] = d["lz"] - top[:, 2]
         positions, active = np.vstack([positions, top]), np.concatenate([active, active])
     return Markers(positions, np.asarray(p["velocity"], dtype=float), dx**3, active)
+
+
+def scene_markers(scene: Scene) -> Markers:
+    """The markers a rigid plate's case is written with: every layer forcing, or with
+    ``[plate] forcing = 'as_coupled'`` the layers a coupled plate at rest forces (``[coupling]
+    marker_layers``, ``held_interior_from``, ``held_interior_components``)."""
+    if scene["plate"]["forcing"] != "as_coupled":
+        return plate_markers(scene)
+    c = scene["coupling"]
+    return plate_markers(scene, c["marker_layers"] or None, c["held_interior_from"],
+                         c["held_interior_components"])
