@@ -180,7 +180,8 @@ def ladder(cases: list[Path], name: str) -> dict:
             "command": "python benchmarks/erosion_study.py --ladder "
                        + " ".join(map(str, cases)) + f" --name {name}",
             "points": [{k: v for k, v in p.items() if k != "v_batches"} for p in rec["points"]],
-            "fit": rec["fit"], "determined": rec["determined"], "why_not": rec["why_not"],
+            "fit": rec["fit"], "proportional": rec["proportional"],
+            "determined": rec["determined"], "why_not": rec["why_not"],
             "lines": rec["lines"], "span": rec["span"],
             "figure": str(figure.relative_to(ROOT)),
             "wall_s_windows": sum(c[0] for c in costs),
@@ -196,12 +197,14 @@ def ladder_table(rec: dict) -> str:
 
     header = ("| run | U0 [m/s] | intact plate's tau [Pa] | first bond [s] | "
               "first detachment [s] | eroding plate's tau [Pa] | v_er [1e-4 m/s] | "
-              "eroding span [s] |")
-    rows = [header, "|---|---|---|---|---|---|---|---|"]
+              "v_er / tau [1e-4 m^2 s/kg] | eroding span [s] |")
+    rows = [header, "|---|---|---|---|---|---|---|---|---|"]
     for p in rec["points"]:
         if "skipped" in p:
-            rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | | | | | | {p['skipped']} |")
+            rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | | | | | | | {p['skipped']} |")
             continue
+        rate = (f"{p['rate_per_stress'] * 1e4:.2f} +- {p['rate_per_stress_se'] * 1e4:.2f}"
+                if p["eroding"] else "-")
         v = (f"{p['v'] * 1e4:.2f} +- {p['v_se'] * 1e4:.2f}" if p["eroding"]
              else f"0 (under {100 * SPAN_FROM:g} % eroded in {p['t_solid_last_s']:.1f} s)")
         span = f"{p['span_s'][0]:.1f}-{p['span_s'][1]:.1f}" if p["eroding"] else "-"
@@ -211,7 +214,7 @@ def ladder_table(rec: dict) -> str:
         rows.append(f"| {p['run']} | {p['velocity_m_s']:g} | {intact} "
                     f"| {when(p['first_broken_bond_s'])} "
                     f"| {when(p['first_detachment_s'])} | {tau} "
-                    f"| {v} | {span} |")
+                    f"| {v} | {rate} | {span} |")
     return "\n".join(rows)
 
 
