@@ -30,10 +30,10 @@ H_P = 0.125
 LZ = 1.125
 
 
-def plate_scene(**plate):
+def plate_scene(lz=LZ, nz=36, name="ibm-plate-laminar", **plate):
     return scene_from_dict({
-        "scene": {"name": "ibm-plate-laminar"},
-        "domain": {"lx": 0.25, "ly": 0.125, "lz": LZ, "nx": 8, "ny": 4, "nz": 36},
+        "scene": {"name": name},
+        "domain": {"lx": 0.25, "ly": 0.125, "lz": lz, "nx": 8, "ny": 4, "nz": nz},
         "flow": {"reynolds_bulk": NU_RE, "initial": "laminar"},
         # Viscous decay time (lz - h_p)^2 / (pi^2 nu) = 2: t = 30 leaves e^-15 of the start.
         "time": {"end_time": 30.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
@@ -280,14 +280,7 @@ LZ2 = 1.25  # two plates of h_p and a fluid height of 1
 
 
 def two_plate_scene(**plate):
-    return scene_from_dict({
-        "scene": {"name": "ibm-two-plates-laminar"},
-        "domain": {"lx": 0.25, "ly": 0.125, "lz": LZ2, "nx": 8, "ny": 4, "nz": 40},
-        "flow": {"reynolds_bulk": NU_RE, "initial": "laminar"},
-        "time": {"end_time": 30.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
-        "plate": {"enabled": True, "height": H_P, "iterations": 16, "walls": "both",
-                  "initial_guess": "previous", **plate},
-    })
+    return plate_scene(LZ2, 40, "ibm-two-plates-laminar", walls="both", **plate)
 
 
 def test_two_plates_mirror_each_other_and_refuse_what_they_cannot_be(tmp_path):
