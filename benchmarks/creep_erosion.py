@@ -43,22 +43,22 @@ COLUMNS = 8
 LAYERS = 3
 
 
-def _solid_section(c: float, spacing: float, base_spacing: float) -> dict:
+def _solid_section(scene: dict, c: float, spacing: float) -> dict:
     """The law scene's [solid] with damping c, on a lattice of ``spacing`` with the same s0
     (G0 scales with the horizon, as ``channel_erosion_law_56.toml`` has it)."""
-    solid = dict(load_scene(SCENE).values["solid"])
+    base_spacing = (scene["plate"]["height"] * scene["units"]["length"]
+                    / scene["plate"]["solid_layers"])
+    solid = dict(scene["solid"])
     solid["damping"] = c
     solid["fracture_energy"] = solid["fracture_energy"] * spacing / base_spacing
     return solid
 
 
-def run_case(tau: float, c: float, spacing: float, layers: int, window: float,
+def run_case(scene: dict, tau: float, c: float, spacing: float, layers: int, window: float,
              t_max: float) -> dict:
-    """One plate under ``tau`` [Pa] with damping ``c``; ``layers`` free + 2 anchored."""
-    scene = load_scene(SCENE).values
-    base_spacing = scene["plate"]["height"] * scene["units"]["length"] / scene["plate"][
-        "solid_layers"]
-    solid_cfg = _solid_section(c, spacing, base_spacing)
+    """One plate of the law scene's material (``scene``: its values) under ``tau`` [Pa] with
+    damping ``c``; ``layers`` free + the scene's anchored ones."""
+    solid_cfg = _solid_section(scene, c, spacing)
     material = material_from(solid_cfg, spacing)
     anchored = int(solid_cfg["anchored_layers"])
     nz = layers + anchored
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for tau, c, dx, layers in cases:
         wall = time.perf_counter()
-        row = run_case(tau, c, dx, layers, window, args.t_max)
+        row = run_case(scene, tau, c, dx, layers, window, args.t_max)
         row["wall_s"] = time.perf_counter() - wall
         rows.append(row)
         v = row.get("v_m_s")

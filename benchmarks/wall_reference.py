@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -59,14 +60,12 @@ def make_state(source: Path = SOURCE, out: Path = STATE) -> dict:
 
 
 def _wall_seconds(case: Path) -> float:
-    """The solver's wall time over the case's logs (OpenFOAM's last ExecutionTime of each)."""
+    """The solver's wall time over the case's logs (OpenFOAM's last ClockTime of each)."""
     total = 0.0
     for _, log in solver_logs(case):
-        last = 0.0
-        for line in log.read_text(errors="replace").splitlines():
-            if line.startswith("ExecutionTime"):
-                last = float(line.split()[2])
-        total += last
+        clock = re.findall(r"^ExecutionTime = \S+ s\s+ClockTime = (\S+) s",
+                           log.read_text(errors="replace"), re.MULTILINE)
+        total += float(clock[-1]) if clock else 0.0
     return total
 
 

@@ -57,7 +57,8 @@ from coupler.foam.fields import read_internal_field, read_patch_field, read_scal
 from coupler.foam.records import pressure_gradient_series, read_ibm_base_drag, read_ibm_forces
 from coupler.foam.times import TIME_TOLERANCE, time_directories, time_directory
 
-__all__ = ["MomentumBalance", "PlateLayers", "describe_wall_budget", "marker_layer_forces",
+__all__ = ["MomentumBalance", "PlateLayers", "averaging_time", "describe_wall_budget",
+           "marker_layer_forces",
            "momentum_balance", "plate_layers", "plate_stress_ratio", "wall_budget",
            "wall_shear_stresses"]
 
@@ -302,7 +303,7 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     out["integral_time"] = series["integral_time"]
     out["standard_error_autocorrelation"] = series["standard_error"]
     # averaging time for a standard error of 1 % of the ratio
-    out["time_for_1_percent_error"] = _averaging_time(series, 0.01, out["ratio"])
+    out["time_for_1_percent_error"] = averaging_time(series, 0.01, out["ratio"])
     out["standard_error"] = max(out[f"standard_error_{batches}"], series["standard_error"])
     # the sum of the two walls' stresses, G h: the reference that cannot wander from one wall
     # to the other; how long a run its mean needs sets the cost of comparing through it
@@ -310,11 +311,11 @@ def plate_stress_ratio(case: str | Path, t_from: float, t_to: float | None = Non
     out["pressure_gradient"] = {
         "g_h": total["mean"], "sd": total["sd"], "integral_time": total["integral_time"],
         "standard_error": total["standard_error"],
-        "time_for_1_5_percent_error": _averaging_time(total, 0.015, total["mean"])}
+        "time_for_1_5_percent_error": averaging_time(total, 0.015, total["mean"])}
     return out
 
 
-def _averaging_time(series: dict, share: float, value: float) -> float:
+def averaging_time(series: dict, share: float, value: float) -> float:
     """The averaging time for a standard error of ``share`` of ``value``, from a
     :func:`~coupler.timeseries.mean_with_error` series: 2 T sd^2 / (share value)^2."""
     return float(2 * series["integral_time"] * (series["sd"] / (share * value)) ** 2)

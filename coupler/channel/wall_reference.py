@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coupler.channel.budget import averaging_time
 from coupler.channel.errors import StatsError
 from coupler.channel.geometry import load_channel_geometry
 from coupler.foam.records import pressure_gradient_series
@@ -47,24 +48,24 @@ def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = No
     case = Path(case)
     geometry = load_channel_geometry(case)
     t, g = pressure_gradient_series(case)
-    end = t[-1] if (t_to is None and t.size) else t_to
-    sel = (t > t_from + 1e-9) & (t <= (end if end is not None else -math.inf) + 1e-9)
+    end = (t[-1] if t.size else -math.inf) if t_to is None else t_to
+    sel = (t > t_from + 1e-9) & (t <= end + 1e-9)
     if sel.sum() < 2:
-        raise StatsError(f"{case}: no solver steps with a pressure gradient in {t_from:g} < t"
-                         + (f" <= {end:g}" if end is not None else "") + ": run it longer")
+        raise StatsError(f"{case}: no solver steps with a pressure gradient in {t_from:g} < t "
+                         f"<= {end:g}: run it longer")
     t, g = t[sel], g[sel]
     grid = np.arange(t[0], t[-1], sample)
     if grid.size < 4:
         raise StatsError(f"{case}: {t[0]:g} < t <= {t[-1]:g} holds {grid.size} samples of "
                          f"{sample:g}; at least 4 are needed for an error")
     series = mean_with_error(np.interp(grid, t, g), sample)
-    mean, sd = series["mean"], series["sd"]
+    mean = series["mean"]
     return {"case": str(case), "span": [float(t[0]), float(t[-1])],
             "fluid_height": float(geometry.top_z - geometry.bottom_z),
-            "mean": mean, "sd": sd, "integral_time": series["integral_time"],
+            "mean": mean, "sd": series["sd"], "integral_time": series["integral_time"],
             "standard_error": series["standard_error"],
             "relative_error": series["standard_error"] / abs(mean),
-            "time_for_target": float(2 * series["integral_time"] * (sd / (TARGET * mean)) ** 2)}
+            "time_for_target": averaging_time(series, TARGET, mean)}
 
 
 def gradient_ratio(immersed: str | Path, body_fitted: str | Path, t_from: float,

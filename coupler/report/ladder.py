@@ -87,12 +87,6 @@ def _slope(t: np.ndarray, d: np.ndarray) -> float:
     return float(np.polyfit(t, d, 1)[0])
 
 
-def _ratio(a: float, a_se: float, b: float, b_se: float) -> tuple[float, float]:
-    """a / b and its standard error (independent errors)."""
-    r = a / b
-    return r, abs(r) * math.hypot(a_se / a if a else 0.0, b_se / b)
-
-
 def _onset(run: RunData) -> dict[str, float | None]:
     """Solid time [s] of the run's first broken bond and first detachment (None: not yet)."""
     broken = np.flatnonzero(np.asarray(run.bonds_broken) > 0)
@@ -147,11 +141,33 @@ def erosion_point(run: RunData) -> dict[str, Any]:
         slopes = [_slope(ts[p], ds[p]) for p in parts]
         out.update(v=_slope(ts, ds), v_se=float(np.std(slopes, ddof=1) / math.sqrt(BATCHES)),
                    v_batches=slopes)
-        rate, rate_se = _ratio(out["v"], out["v_se"], out["tau"], out["tau_se"])
+        rate, rate_se = ratio_to(out["v"], out["v_se"], (out["tau"], out["tau_se"]))
         out.update(rate_per_stress=rate, rate_per_stress_se=rate_se)
     else:
         out.update(v=0.0, v_se=0.0)
     return out
+
+
+def _effective_variance_fit(x: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
+                            v_se: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Weighted least squares v = x @ coef, the weights 1 / (v_se^2 + slope^2 tau_se^2) with
+    the slope the last coefficient (the weights depend on it: iterated to a fixed point):
+    (coef, covariance scaled up by chi^2 / dof when the points scatter more than their errors
+    allow, chi^2, dof)."""
+    slope = np.linalg.lstsq(x, v, rcond=None)[0][-1]
+    for _ in range(50):
+        w = 1.0 / np.maximum(v_se**2 + slope**2 * tau_se**2, 1e-300)
+        cov = np.linalg.inv(x.T @ (w[:, None] * x))
+        coef = cov @ (x.T @ (w * v))
+        done = abs(coef[-1] - slope) <= 1e-12 * abs(coef[-1])
+        slope = coef[-1]
+        if done:
+            break
+    chi2 = float(np.sum(w * (v - x @ coef) ** 2))
+    dof = v.size - x.shape[1]
+    if dof > 0 and chi2 / dof > 1.0:
+        cov = cov * (chi2 / dof)
+    return coef, cov, chi2, dof
 
 
 def fit_ladder(tau: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
@@ -163,20 +179,8 @@ def fit_ladder(tau: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
     n = tau.size
     if n < 2 or np.ptp(tau) == 0:
         return None
-    x = np.column_stack([np.ones(n), tau])
-    slope = np.polyfit(tau, v, 1)[0]
-    for _ in range(50):  # the weights depend on the slope: iterate to a fixed point
-        w = 1.0 / np.maximum(v_se**2 + slope**2 * tau_se**2, 1e-300)
-        cov = np.linalg.inv(x.T @ (w[:, None] * x))
-        a, b = cov @ (x.T @ (w * v))
-        if abs(b - slope) <= 1e-12 * abs(b):
-            break
-        slope = b
-    residual = v - (a + b * tau)
-    chi2 = float(np.sum(w * residual**2))
-    dof = n - 2
-    if dof > 0 and chi2 / dof > 1.0:
-        cov = cov * (chi2 / dof)
+    (a, b), cov, chi2, dof = _effective_variance_fit(np.column_stack([np.ones(n), tau]),
+                                                     tau_se, v, v_se)
     if b == 0:
         return None
     gradient = np.array([-1.0 / b, a / b**2])
@@ -194,28 +198,15 @@ def fit_proportional(tau: np.ndarray, tau_se: np.ndarray, v: np.ndarray,
     tau, tau_se, v, v_se = (np.asarray(a, float) for a in (tau, tau_se, v, v_se))
     if not np.any(tau > 0):
         return None
-    k = float(np.sum(v * tau) / np.sum(tau * tau))
-    for _ in range(50):  # the weights depend on k: iterate to a fixed point
-        w = 1.0 / np.maximum(v_se**2 + k**2 * tau_se**2, 1e-300)
-        new = float(np.sum(w * tau * v) / np.sum(w * tau * tau))
-        done = abs(new - k) <= 1e-12 * abs(new)
-        k = new
-        if done:
-            break
-    w = 1.0 / np.maximum(v_se**2 + k**2 * tau_se**2, 1e-300)
-    variance = 1.0 / float(np.sum(w * tau * tau))
-    chi2 = float(np.sum(w * (v - k * tau) ** 2))
-    dof = tau.size - 1
-    if dof > 0 and chi2 / dof > 1.0:
-        variance *= chi2 / dof
-    return {"k": k, "k_se": math.sqrt(variance), "n": int(tau.size),
+    (k,), cov, chi2, dof = _effective_variance_fit(tau[:, None], tau_se, v, v_se)
+    return {"k": float(k), "k_se": math.sqrt(float(cov[0, 0])), "n": int(tau.size),
             "chi2_dof": chi2 / dof if dof > 0 else None}
 
 
-def _proportional_line(points: list[dict[str, Any]]) -> tuple[dict[str, Any] | None, str | None]:
+def _proportional_line(eroding: list[dict[str, Any]]) -> tuple[dict[str, Any] | None,
+                                                               str | None]:
     """The law without a threshold through the eroding points and its line to print (None,
     None: nothing erodes)."""
-    eroding = [p for p in points if "skipped" not in p and p["eroding"]]
     fit = fit_proportional(*(np.array([p[k] for p in eroding]) for k in ("tau", "tau_se", "v",
                                                                          "v_se")))
     if fit is None:
@@ -296,7 +287,7 @@ def ladder_law(run_dirs: list[str | Path], out_dir: str | Path | None = None) ->
     lines.append(f"ladder of {len(points)} runs: {values}"
                  + ("determined" if why is None else f"not determined: {why}")
                  + f" ({thesis})")
-    proportional, line = _proportional_line(points)
+    proportional, line = _proportional_line(eroding)
     if line is not None:
         lines.append(line)
     out = Path(out_dir)
