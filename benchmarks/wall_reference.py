@@ -18,7 +18,10 @@ Commands:
   both continue from their latest written time when run again (in pieces).
 - ``python benchmarks/wall_reference.py compare runs/two_plates runs/plate_box --from 20``:
   prints the ratio and writes the record ``--name`` (default ``plates_40``) into
-  ``benchmarks/results/wall_reference.json`` with each run's span, cost and command.
+  ``benchmarks/results/wall_reference.json`` with each run's span, cost and command, and,
+  where the immersed run kept 4 or more written times after ``--from``, the fluid's plane-mean
+  velocity per cell layer inside its plates (``interior_layers``).
+- ``python benchmarks/wall_reference.py layers RUN --from 20``: prints that last alone.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from coupler.channel.wall_reference import TARGET, gradient_ratio
+from coupler.channel.errors import StatsError
+from coupler.channel.wall_reference import TARGET, gradient_ratio, interior_layers
 from coupler.foam.records import solver_logs
 
 STATES = ROOT / "workflows" / "states"
@@ -87,6 +91,10 @@ def compare(immersed: Path, body_fitted: Path, t_from: float, name: str, ranks: 
               f"integral time {stats['integral_time']:.3g} T0, {100 * TARGET:g} % in "
               f"{stats['time_for_target']:.0f} T0; {seconds * ranks / 3600:.2f} core-hours")
     print(f"G immersed / G body-fitted = {out['ratio']:.4f} +- {out['standard_error']:.4f}")
+    try:
+        record["interior_layers"] = layers(immersed, t_from)
+    except StatsError as error:
+        print(f"no interior layers: {error}")
     store = json.loads(OUT.read_text()) if OUT.is_file() else {
         "what": "the immersed walls' stress over the body-fitted walls' through G",
         "records": {}}
@@ -94,6 +102,14 @@ def compare(immersed: Path, body_fitted: Path, t_from: float, name: str, ranks: 
     OUT.write_text(json.dumps(store, indent=1) + "\n")
     print(f"wrote {OUT} ({name})")
     return record
+
+
+def layers(case: Path, t_from: float) -> dict:
+    out = interior_layers(case, t_from)
+    print(f"{case}: plane-mean u / U_b inside the plates at {len(out['times'])} written times, "
+          "from the face down: " + ", ".join(
+              f"{m:+.4f} +- {e:.4f}" for m, e in zip(out["mean"], out["standard_error"])))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -107,11 +123,17 @@ def main(argv: list[str] | None = None) -> int:
                       help="T0 from which the averages start (default 20)")
     cmp_.add_argument("--name", default="plates_40")
     cmp_.add_argument("--np", dest="ranks", type=int, default=2, help="ranks the runs used")
+    lay = sub.add_parser("layers", help="the fluid inside a two-plate run's plates, per layer")
+    lay.add_argument("case", type=Path)
+    lay.add_argument("--from", dest="t_from", type=float, default=20.0)
     args = ap.parse_args(argv)
     if args.what == "state":
         meta = make_state()
         print(f"wrote {STATE}: {meta['nx']} x {meta['ny']} x {meta['nz']} cells, "
               f"{meta['lx']} x {meta['ly']} x {meta['lz']}")
+        return 0
+    if args.what == "layers":
+        layers(args.case, args.t_from)
         return 0
     compare(args.immersed, args.body_fitted, args.t_from, args.name, args.ranks)
     return 0

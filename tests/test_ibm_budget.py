@@ -205,7 +205,7 @@ def test_a_plate_forced_at_every_layer_holds_its_interior(every_layer, top_layer
     u = p.mean[: top + 1, 0][::-1]  # from the top marker layer down
     print("u / U_b from the top marker layer down:", " ".join(f"{v:+.2e}" for v in u))
     # The kernel's interpolation is zero at every marker layer, which forces the plane means
-    # to alternate below the surface, each layer (2 - sqrt 3) times the one above: the top
+    # to alternate below the surface, each layer (sqrt 3 - 2) times the one above: the top
     # marker's cell runs backwards (-0.042 U_b here), the next forwards (measured ratio
     # -0.246), the next backwards; deeper, the multidirect iterations' residual (4.5e-4 U_b
     # after 16) sets the level, not the kernel.

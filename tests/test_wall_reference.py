@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from coupler.channel.errors import StatsError
-from coupler.channel.wall_reference import gradient_ratio, gradient_statistics
+from coupler.channel.wall_reference import gradient_ratio, gradient_statistics, interior_layers
 from coupler.foam.case import write_case
 from coupler.foam.run import run_case
 from coupler.scene import scene_from_dict
@@ -24,7 +24,7 @@ def laminar(name: str, lz: float, nz: int, **plate) -> dict:
             "flow": {"reynolds_bulk": RE, "initial": "laminar"},
             # the viscous decay time h^2 / (pi^2 nu) = 2: t = 30 leaves e^-15 of the start
             "time": {"end_time": 30.0, "max_courant": 0.9, "max_dt": 0.05,
-                     "write_interval": 10.0},
+                     "write_interval": 5.0},
             "plate": plate}
 
 
@@ -62,6 +62,22 @@ def test_g_compares_two_immersed_walls_with_the_body_fitted_ones(tmp_path):
     # the walls' stress 9 % under the body-fitted walls': the effective walls lie half a cell
     # below the plates' faces, so the flow is wider than the held bulk velocity's zone
     assert out["ratio"] == pytest.approx(0.91, abs=0.005)
+    # inside the plates (every layer forced): the cell layer under each face runs backwards,
+    # -0.042 U_b as under the single plate of the same grid and step
+    # (benchmarks/results/interface_laminar.json, 32_0_co0.9 at offset 0), and each layer
+    # below carries about sqrt 3 - 2 = -0.27 times the one above (docs/physics.md, "The fluid
+    # inside the plate"); steady, so without error
+    inner = interior_layers(tmp_path / "both", 10.0)
+    u = np.array(inner["mean"])
+    print("interior u per layer, from the face down:", u)
+    assert inner["times"] == pytest.approx([15.0, 20.0, 25.0, 30.0]) and len(u) == 4
+    assert u[0] == pytest.approx(-0.042, rel=0.1)
+    assert u[1] / u[0] == pytest.approx(np.sqrt(3) - 2, abs=0.05)
+    assert max(inner["standard_error"]) < 1e-6
+    with pytest.raises(StatsError, match="no plate on each wall"):
+        interior_layers(tmp_path / "fitted", 10.0)
+    with pytest.raises(StatsError, match="at least 4"):
+        interior_layers(tmp_path / "both", 15.0)
     # a body-fitted channel of another fluid height is refused
     write_case(scene_from_dict(laminar("taller", 1.125, 36)), tmp_path / "taller")
     run_case(tmp_path / "taller", stream=None)

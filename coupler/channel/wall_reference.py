@@ -12,6 +12,10 @@ Each G comes from its run's solver logs (:func:`coupler.foam.records.pressure_gr
 every step, joined over continued runs) with :func:`coupler.timeseries.mean_with_error`'s
 standard error on an even sampling; the two runs are independent, so the ratio's relative
 error is the two relative errors in quadrature.
+
+Inside the plates, :func:`interior_layers` gives the fluid's plane-mean streamwise velocity
+per cell layer, counted from each plate's face down, both plates together, over the written
+times: the leak of a forcing that holds the plate's surface and leaves its interior free.
 """
 
 from __future__ import annotations
@@ -21,13 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.channel.budget import averaging_time
+from coupler.channel.budget import averaging_time, plate_layers
 from coupler.channel.errors import StatsError
 from coupler.channel.geometry import load_channel_geometry
 from coupler.foam.records import pressure_gradient_series
+from coupler.foam.times import time_directories
 from coupler.timeseries import mean_with_error
 
-__all__ = ["gradient_ratio", "gradient_statistics"]
+__all__ = ["gradient_ratio", "gradient_statistics", "interior_layers"]
 
 #: the standard error a ratio is sized for: 1.5 % (3 % at two standard errors)
 TARGET = 0.015
@@ -90,3 +95,42 @@ def gradient_ratio(immersed: str | Path, body_fitted: str | Path, t_from: float,
     return {"ratio": ratio,
             "standard_error": abs(ratio) * math.hypot(a["relative_error"], b["relative_error"]),
             "immersed": a, "body_fitted": b}
+
+
+def interior_layers(case: str | Path, t_from: float) -> dict:
+    """The plane-mean streamwise velocity of the fluid in each cell layer inside the plates of
+    a two-plate case, at its written times after ``t_from``: ``depth`` 0 is the layer under a
+    plate's face (the surface markers' cells), 1 the one below, ...; at each written time the
+    two plates' layers of one depth are averaged (the top plate is the bottom one's mirror),
+    then ``mean`` and ``standard_error`` over the written times
+    (:func:`coupler.timeseries.mean_with_error` with their spacing), in U_b; ``times`` the
+    written times used.
+
+    Raises
+    ------
+    StatsError
+        Without a plate on each wall, or with fewer than 4 written times after ``t_from``.
+    """
+    case = Path(case)
+    g = load_channel_geometry(case)
+    inside = round(g.bottom_z / g.dx)
+    if inside < 1 or round((g.lz - g.top_z) / g.dx) != inside:
+        raise StatsError(f"{case}: no plate on each wall (fluid between z = {g.bottom_z:g} and "
+                         f"{g.top_z:g} of 0 .. {g.lz:g}): interior_layers is for [plate] "
+                         "walls = 'both'")
+    times = [t for t, _ in time_directories(case) if t > t_from + 1e-9]
+    if len(times) < 4:
+        raise StatsError(f"{case}: {len(times)} written time(s) after t = {t_from:g}; at least "
+                         "4 are needed for an error (keep them: [time] purge_write = 0)")
+    per_time = []
+    for t in times:
+        u = plate_layers(case, t).mean[:, 0]
+        bottom = u[:inside][::-1]  # from the face down
+        top = u[g.nz - inside:]
+        per_time.append(0.5 * (bottom + top))
+    u = np.array(per_time)
+    spacing = float(np.mean(np.diff(times)))
+    stats = [mean_with_error(u[:, d], spacing) for d in range(inside)]
+    return {"case": str(case), "times": times, "depth": list(range(inside)),
+            "mean": [s["mean"] for s in stats],
+            "standard_error": [s["standard_error"] for s in stats]}
