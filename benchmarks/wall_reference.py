@@ -32,12 +32,11 @@ import re
 import sys
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from coupler.channel.errors import StatsError
+from coupler.channel.wall_pair import fluid_above_plate
 from coupler.channel.wall_reference import TARGET, gradient_ratio, interior_layers
 from coupler.foam.records import solver_logs
 
@@ -50,17 +49,7 @@ PLATE_LAYERS = 5  # the reduced plate: 0.125 in cells of 0.025
 
 def make_state(source: Path = SOURCE, out: Path = STATE) -> dict:
     """The cell layers of ``source`` above its plate as a state of the fluid alone."""
-    with np.load(source) as data:
-        meta = json.loads(str(data["meta"]))
-        u, p = data["U"], data["p"]
-    per_layer = meta["nx"] * meta["ny"]
-    cut = PLATE_LAYERS * per_layer
-    dz = meta["lz"] / meta["nz"]
-    new = {**meta, "nz": meta["nz"] - PLATE_LAYERS, "lz": meta["lz"] - PLATE_LAYERS * dz,
-           "note": f"the {meta['nz'] - PLATE_LAYERS} cell layers above the plate of "
-                   f"{source.name}"}
-    np.savez_compressed(out, U=u[cut:], p=p[cut:], meta=json.dumps(new))
-    return new
+    return fluid_above_plate(source, PLATE_LAYERS, out)
 
 
 def _wall_seconds(case: Path) -> float:

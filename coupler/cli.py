@@ -10,7 +10,8 @@ report RUN_DIR [-o OUT]              the analyses of a coupled run (thesis ch. 5
 law    RUN_DIR [--region R] [-o OUT] the run's erosion law: tau_c, k_d and their errors, a figure
 law    RUN_DIR RUN_DIR ... [-o OUT]  one material's law from runs at several flow speeds (a ladder)
 similar SCENE [--velocity U0] [-o F] similarity groups; a similar scene at another velocity
-wall   SCENE -o DIR [--time T] [--restart]  the plate at rest: its stress over the top wall's
+wall   SCENE -o DIR [--time T] [--restart]  the plate at rest: its stress over the top wall's, or
+       [--reference body-fitted]     over body-fitted walls' through G (two runs of its fluid)
 bench  [--quick] [-o DIR]            speed against accuracy, stability maps, scaling: JSON + PNG
 
 Each subcommand parses its arguments and calls the room that does the work: what ``run`` does
@@ -205,7 +206,14 @@ def _cmd_wall(args: argparse.Namespace) -> int:
     from .scene import load_scene
 
     scene = load_scene(args.scene)
-    check_wall(scene, Path(args.output), args.time, args.average_from, args.write_every,
+    if args.reference == "body-fitted":
+        from coupler.channel.wall_pair import check_wall_pair
+
+        check_wall_pair(scene, Path(args.output), args.time, args.average_from,
+                        args.write_every or 10.0, args.np or scene["parallel"]["ranks"],
+                        restart=args.restart)
+        return 0
+    check_wall(scene, Path(args.output), args.time, args.average_from, args.write_every or 1.5,
                args.np or scene["parallel"]["ranks"], restart=args.restart)
     return 0
 
@@ -262,8 +270,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="T0 to run (default 45: +- 0.03-0.07 on the ratio at 40 cells)")
     p.add_argument("--average-from", type=float, default=5.0,
                    help="T0 from which the averages start (default 5, from a developed state)")
-    p.add_argument("--write-every", type=float, default=1.5,
-                   help="T0 between written times (default 1.5)")
+    p.add_argument("--write-every", type=float, default=None,
+                   help="T0 between written times (default 1.5; 10 with --reference "
+                   "body-fitted)")
+    p.add_argument("--reference", choices=("top-wall", "body-fitted"), default="top-wall",
+                   help="what the plate's wall is compared with: the same run's rigid top wall "
+                   "(default; the two walls' stresses wander apart for tens of T0), or "
+                   "body-fitted walls through G: the scene's fluid between two such plates "
+                   "against the same fluid between body-fitted walls, two runs in DIR/"
+                   "two_plates and DIR/body_fitted (G's 1.5 %% takes several hundred T0)")
     p.add_argument("--np", type=int, default=None, help="MPI ranks (default: [parallel] ranks)")
     p.add_argument("--restart", action="store_true",
                    help="continue the wall run in DIR from its latest checkpoint to a longer "

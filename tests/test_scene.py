@@ -349,6 +349,37 @@ def test_the_law_scenes_put_the_plate_on_the_fluid_s_lattice_at_one_strength():
         assert 50.0 * material.critical_stretch / 3 == pytest.approx(0.553, rel=2e-3), name
 
 
+def test_the_shipped_wall_pair_is_what_erosim_wall_derives_from_the_coupled_scenes(tmp_path):
+    # erosim wall --reference body-fitted on the law's scene runs the shipped pair's two
+    # channels: the same box, grid, fluid, plate forcing and start
+    from coupler.channel.wall_pair import pair_scenes
+
+    law = load_scene(SCENES / "channel_erosion_law.toml")
+    plates, fitted = pair_scenes(law, 700.0, 10.0, tmp_path / "fluid.npz")
+    shipped = {"plates": load_scene(SCENES / "channel_re4500_two_plates_as_coupled.toml"),
+               "fitted": load_scene(SCENES / "channel_re4500_plate_box.toml")}
+    for derived, name in ((plates, "plates"), (fitted, "fitted")):
+        assert derived["domain"] == shipped[name]["domain"], name
+        assert derived["flow"]["reynolds_bulk"] == shipped[name]["flow"]["reynolds_bulk"]
+        for key in ("max_courant", "max_dt", "initial_dt"):
+            assert derived["time"][key] == shipped[name]["time"][key], key
+    keys = ("enabled", "height", "walls", "forcing", "iterations", "predictor",
+            "initial_guess", "markers", "interface_offset", "base")
+    assert {k: plates["plate"][k] for k in keys} == \
+        {k: shipped["plates"]["plate"][k] for k in keys}
+    assert not fitted["plate"]["enabled"] and plates["plate"]["forcing"] == "as_coupled"
+    for key in ("marker_layers", "held_interior_from", "held_interior_components"):
+        assert plates["coupling"][key] == law["coupling"][key] == \
+            shipped["plates"]["coupling"][key]
+    with np.load(tmp_path / "fluid.npz") as cut, \
+            np.load(shipped["fitted"].resolve(shipped["fitted"]["flow"]["initial_state"])) as ref:
+        assert np.array_equal(cut["U"], ref["U"]) and np.array_equal(cut["p"], ref["p"])
+    with pytest.raises(SceneError, match="needs a plate"):
+        pair_scenes(fitted, 10.0, 1.0, tmp_path / "x.npz")
+    with pytest.raises(SceneError, match="derived from a scene with its plate on the bottom"):
+        pair_scenes(plates, 10.0, 1.0, tmp_path / "x.npz")
+
+
 def test_the_wall_reference_pair_holds_one_fluid():
     # benchmarks/wall_reference.py compares their G's: the same box, fluid height, grid, bulk
     # Re and start; the immersed pair's plates are the reduced scenes' (height and forcing)

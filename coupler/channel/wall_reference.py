@@ -76,8 +76,9 @@ def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = No
 def gradient_ratio(immersed: str | Path, body_fitted: str | Path, t_from: float,
                    t_to: float | None = None) -> dict:
     """G of the channel with immersed walls over G of the body-fitted channel (each from
-    ``t_from`` on): ``ratio``, ``standard_error``, and each run's :func:`gradient_statistics`
-    (``immersed``, ``body_fitted``).
+    ``t_from`` on): ``ratio``, ``standard_error``, ``time_for_target`` (the averaging time of
+    each run [T0] that gives the ratio a standard error of :data:`TARGET`), and each run's
+    :func:`gradient_statistics` (``immersed``, ``body_fitted``).
 
     Raises
     ------
@@ -92,8 +93,11 @@ def gradient_ratio(immersed: str | Path, body_fitted: str | Path, t_from: float,
                          f"walls, {body_fitted} {b['fluid_height']:g}: compare channels of "
                          "one fluid height")
     ratio = a["mean"] / b["mean"]
+    # each relative variance is time_for_target TARGET^2 / T: both runs averaged over the sum
+    # of their two times give the ratio TARGET
     return {"ratio": ratio,
             "standard_error": abs(ratio) * math.hypot(a["relative_error"], b["relative_error"]),
+            "time_for_target": a["time_for_target"] + b["time_for_target"],
             "immersed": a, "body_fitted": b}
 
 
