@@ -104,12 +104,12 @@ def mapping_cost(raw: dict, repeats: int = 20) -> dict:
     for k in range(repeats):
         eroded[plate.free[k]] = True
         markers = plate.markers(ref, ref, eroded, 2, 0.0, 1)
-        plate.loads(rng.normal(size=(plate.n_markers, 3)), markers, True)
+        plate.loads(rng.normal(size=(plate.n_markers, 3)), markers, eroded, True)
     per_window = (time.perf_counter() - t0) / repeats
     t0 = time.perf_counter()
     for _ in range(repeats):  # the weights kept (no particle eroded in the window)
         markers = plate.markers(ref, ref, eroded, 2, 0.0, 1)
-        plate.loads(rng.normal(size=(plate.n_markers, 3)), markers, True)
+        plate.loads(rng.normal(size=(plate.n_markers, 3)), markers, eroded, True)
     kept = (time.perf_counter() - t0) / repeats
     bonds = build_bonds(plate.body, plate.material)
     return {"particles": int(plate.body.n_particles), "markers": int(plate.n_markers),

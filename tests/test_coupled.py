@@ -341,7 +341,15 @@ def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path,
 
 
 def test_a_scheme_is_found_by_its_name_and_by_its_earlier_name():
-    assert scheme_named("serial-explicit") is scheme_named("serial") is serial_explicit
-    assert scheme_named("parallel-explicit") is scheme_named("parallel") is parallel_explicit
+    # the scene maps the earlier names to the schemes' names, which name the recipes
+    for earlier, name, scheme in (("serial", "serial-explicit", serial_explicit),
+                                  ("parallel", "parallel-explicit", parallel_explicit)):
+        for given in (earlier, name):
+            assert raw_scene_scheme(given) == name
+        assert scheme_named(name) is scheme
     with pytest.raises(ValueError, match="serial-explicit, parallel-explicit"):
         scheme_named("implicit")
+
+
+def raw_scene_scheme(name: str) -> str:
+    return scene_from_dict(raw_scene(coupling={"scheme": name}))["coupling"]["scheme"]

@@ -61,7 +61,7 @@ def test_marker_forces_reach_the_particles_with_their_total_force_and_torque(rat
     force = rng.normal(size=(plate.n_markers, 3))
     if plate.plane_strain:
         force[:, 1] = 0.0  # a plane-strain plate takes no spanwise force
-    loads = plate.loads(force, markers)
+    loads = plate.loads(force, markers, eroded)
     scaling = plate.scaling
     marker_force = scaling.load_to_solid(force, markers.volumes) * \
         (markers.volumes * scaling.length**3)[:, None]  # [N], fluid axes
@@ -101,7 +101,7 @@ def test_the_base_walls_drag_joins_the_active_markers_loads(ratio):
     scaling = plate.scaling
 
     def total(marker_force):
-        loads = plate.loads(marker_force, markers)
+        loads = plate.loads(marker_force, markers, eroded)
         return plate.to_fluid_axes(loads * plate.particle_volume[:, None]).sum(axis=0)
 
     newton = scaling.load_to_solid(np.ones((1, 3)), markers.volumes[:1])[0, 0] * \
@@ -154,13 +154,13 @@ def test_the_added_mass_correction_sees_the_markers_motion_only(ratio, dimension
     if plate.plane_strain:
         before[:, 2] = after[:, 2] = 0.0
     start = plate.markers(ref, before, eroded, 1, 0.0, layers)
-    seen_before = plate.seen_velocities(before, start)
+    seen_before = plate.seen_velocities(before, start, eroded)
     moved = plate.markers(ref, after, eroded, 1, 0.0, layers)
-    seen = plate.seen_velocities(after, moved) - seen_before
+    seen = plate.seen_velocities(after, moved, eroded) - seen_before
     change = moved.velocities - start.velocities
     # the fluid gives an inactive marker no force
-    reaction = plate.loads(np.where(moved.active[:, None] > 0, -change, 0.0), moved)
-    loaded = plate.loaded_particles(moved.active)  # the rows the correction changes
+    reaction = plate.loads(np.where(moved.active[:, None] > 0, -change, 0.0), moved, eroded)
+    loaded = plate.loaded_particles(moved.active, eroded)  # the rows the correction changes
     assert np.all(reaction[np.setdiff1d(np.arange(len(ref)), loaded)] == 0.0)
     reaction, seen = reaction[loaded], seen[loaded]
     # one factor for every particle and component: the load scale over the velocity scale
@@ -266,7 +266,7 @@ def test_a_pocket_of_eroded_particles_moves_the_markers_to_the_new_surface(dimen
     if plate.plane_strain:
         force[:, 1] = 0.0
     force[~active] = 0.0  # the fluid does not force inactive markers
-    loads = plate.loads(force, markers)
+    loads = plate.loads(force, markers, eroded)
     assert not loads[eroded].any()
     scaling = plate.scaling
     marker_force = scaling.load_to_solid(force, markers.volumes) * \

@@ -42,7 +42,7 @@ import shutil
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -129,9 +129,10 @@ class CouplerState:
         assert self.pending_duration is not None
         return self.pending_loads, self.pending_duration, self.pending_added
 
-    def hold(self, loads: np.ndarray, duration: float, added: np.ndarray | None) -> None:
-        """Keep loads for the solid's next window."""
-        self.pending_loads, self.pending_duration, self.pending_added = loads, duration, added
+    def holding(self, loads: np.ndarray, duration: float,
+                added: np.ndarray | None) -> CouplerState:
+        """This state keeping ``loads`` for the solid's next window."""
+        return replace(self, pending_loads=loads, pending_duration=duration, pending_added=added)
 
 
 CHECKPOINT_FIELDS = {

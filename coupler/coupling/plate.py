@@ -42,7 +42,6 @@ class Plate:
     lattice: PlateLattice | None = None
     interface_offset: float = 0.0  # surface markers moved down (into the plate), in dx
     mapping: MarkerMapping | None = field(default=None, repr=False)
-    _eroded: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def spacing(self) -> float:
@@ -140,13 +139,13 @@ class Plate:
         one at rest at its reference position); those not at the surface (``layers``; None: all
         at intact particles) nor in the held interior (``interior_from``) are switched off;
         ``interior_holds = "tangential"``: the held interior's markers hold the tangential
-        velocity only (their active flag ``HOLDS_TANGENTIAL``).
+        velocity only (their active flag ``HOLDS_TANGENTIAL``). The same ``eroded`` flags
+        carry the loads back (:meth:`loads`).
         """
-        self._eroded = np.array(eroded, bool)
         if self.mapping is None:
             free = self.free
             positions, velocities = positions[free], velocities[free]  # copies
-            gone = self._eroded[free]
+            gone = np.asarray(eroded, bool)[free]
             # a detached particle forces nothing, and the solid lets it fly on: its switched-off
             # marker waits at the particle's rest place, inside the fluid's box
             positions[gone] = self.body.reference_positions[free[gone]]
@@ -169,11 +168,13 @@ class Plate:
             active[interior] = HOLDS_TANGENTIAL
         return Markers(x, v, volume, active, window_steps=window_steps, time=time)
 
-    def loads(self, marker_force: np.ndarray, markers: Markers,
+    def loads(self, marker_force: np.ndarray, markers: Markers, eroded: np.ndarray,
               remove_mean_normal: bool = False) -> np.ndarray:
         """Loads b [N/m^3] on every particle (anchored: 0) from the fluid's marker forces.
 
-        Each active marker's load f* F / dV goes to the particles by the mapping's weights,
+        ``markers`` and ``eroded``: the markers the fluid had and the eroded flags they were
+        made from (:meth:`markers`). Each active marker's load f* F / dV goes to the particles
+        by the mapping's weights,
         b_p = (V_m / V_p) sum_m W_mp b_m, so that sum_p b_p V_p = sum_m b_m V_m (matching
         lattice: each marker's load is its particle's).
 
@@ -193,13 +194,14 @@ class Plate:
             b[self.free] = self.to_solid_axes(f)
             return b
         return self.mapping.volume_ratio * self.mapping.to_particles(
-            self.to_solid_axes(f), self._eroded_now(), active)
+            self.to_solid_axes(f), eroded, active)
 
-    def seen_velocities(self, velocities: np.ndarray, markers: Markers) -> np.ndarray:
+    def seen_velocities(self, velocities: np.ndarray, markers: Markers,
+                        eroded: np.ndarray) -> np.ndarray:
         """Per particle [m/s], the velocity of the markers that load it, as the fluid saw it.
 
-        ``velocities``: the particles' (SI), from which ``markers`` (made by :meth:`markers`)
-        took theirs. The fluid reacts to the markers' motion, and a marker moves with the
+        ``velocities``: the particles' (SI), from which ``markers`` (made by :meth:`markers`
+        with the flags ``eroded``) took theirs. The fluid reacts to the markers' motion, and a marker moves with the
         weighted mean of its particles, so a motion within a fluid cell (a mode of the finer
         lattice) is not seen at all. The reaction reaches the particles through the loads'
         weights, so the particle's seen velocity is the same share of the active markers'
@@ -211,20 +213,14 @@ class Plate:
             return velocities
         seen = self.to_solid_axes(self.scaling.velocity_to_solid(markers.velocities))
         return self.mapping.volume_ratio * self.mapping.to_particles(
-            seen, self._eroded_now(), markers.active.astype(bool))
+            seen, eroded, markers.active.astype(bool))
 
-    def loaded_particles(self, active: np.ndarray) -> np.ndarray:
-        """Indices of the particles that the ``active`` markers load (the added-mass
-        correction's particles)."""
+    def loaded_particles(self, active: np.ndarray, eroded: np.ndarray) -> np.ndarray:
+        """Indices of the particles that the ``active`` markers (made with the flags
+        ``eroded``) load: the added-mass correction's particles."""
         if self.mapping is None:
             return np.asarray(self.free)[np.asarray(active, bool)]
-        return self.mapping.loaded(active, self._eroded_now())
-
-    def _eroded_now(self) -> np.ndarray:
-        """The eroded flags of the last markers made (their weights carry the loads back)."""
-        if self._eroded is None:
-            return np.zeros(self.body.n_particles, bool)
-        return self._eroded
+        return self.mapping.loaded(active, eroded)
 
 
 def plate_from_scene(scene: Scene) -> Plate:

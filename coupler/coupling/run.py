@@ -47,10 +47,9 @@ from coupler.coupling.checkpoint import (
     write_checkpoint,
     write_failure_advice,
 )
-from coupler.coupling.checks import CoupledInstability, WindowChecks, window_problem
+from coupler.coupling.checks import CoupledInstability, WindowChecks
 from coupler.coupling.fluid import FluidFinished, FluidPeer
 from coupler.coupling.history import TIMING
-from coupler.coupling.loads import added_mass_correction
 from coupler.coupling.plate import plate_from_scene
 from coupler.coupling.recorder import WindowRecorder
 from coupler.coupling.schemes import Coupling, WindowClock, plate_at_rest, scheme_named
@@ -62,10 +61,7 @@ from coupler.memory import keep_freed_memory
 from coupler.scene import Scene
 from peridynamics.material import lattice_offsets
 
-# CoupledInstability, latest_checkpoint, added_mass_correction and window_problem are
-# re-exported here for the code that imports them from this module.
-__all__ = ["CoupledInstability", "CoupledRun", "RunSummary", "WriteFailure",
-           "added_mass_correction", "latest_checkpoint", "window_problem"]
+__all__ = ["CoupledRun", "RunSummary"]
 
 
 @dataclass
@@ -112,6 +108,8 @@ class CoupledRun:
         if restart and self.restart_window is None:
             raise FileNotFoundError(f"{self.case}: no complete checkpoint to restart from")
         self.coupling: Coupling | None = None
+        self.memory: CouplerState | None = None  # the coupler's, from window to window
+        self.state: State | None = None  # the solid's last
         self.recorder: WindowRecorder | None = None
         self.checks = WindowChecks(self.plate, self.scene["solid"], self._say,
                                    coupling=self.settings, plate_base=self.scene["plate"]["base"])
@@ -120,7 +118,7 @@ class CoupledRun:
     @property
     def window(self) -> int:
         """Windows done (the next window's number)."""
-        return self.coupling.memory.window if self.coupling is not None else 0
+        return self.memory.window if self.memory is not None else 0
 
     def start(self) -> None:
         """Launch or attach to both solvers and read the solid's initial state."""
@@ -143,10 +141,10 @@ class CoupledRun:
         family = len(lattice_offsets(self.plate.material.horizon_ratio,
                                      self.plate.material.dimension))
         solid.max_payload = State.payload_bytes(n, n * family)  # every bond at most
-        self.coupling = Coupling(self.plate, self.settings, fluid, solid, memory)
+        self.coupling, self.memory = Coupling(self.plate, self.settings, fluid, solid), memory
         solid.start()
         fluid.start()
-        self.coupling.state = solid.advance(np.zeros((n, 3)), 0.0)
+        self.state = solid.advance(np.zeros((n, 3)), 0.0)
         try:
             self.recorder = WindowRecorder(self.case, self.scene, self.plate, restart_window=w)
         except OSError as exc:
@@ -154,16 +152,18 @@ class CoupledRun:
 
     def step_window(self) -> Forces:
         """One coupling window of the scheme; returns the fluid's forces."""
-        c, clock = self.coupling, WindowClock()
-        assert c is not None and c.state is not None and self.recorder is not None
-        window, previous = c.memory.window, c.state
+        clock = WindowClock()
+        assert self.coupling is not None and self.state is not None and self.recorder is not None
+        window, previous = self.memory.window, self.state
         coupled = window >= self.settings["spinup_windows"]
-        forces, loads = (self.scheme if coupled else plate_at_rest)(c, clock)
-        self.checks(window, forces, c.state, previous, coupled)
-        c.remember_motion(previous)
+        done = (self.scheme if coupled else plate_at_rest)(self.coupling, self.memory,
+                                                            previous, clock)
+        forces, loads = done.forces, done.loads
+        self.checks(window, forces, done.state, previous, coupled)
+        self.state, self.memory = done.state, done.memory
         timing = clock.total()
         try:
-            detached = self.recorder.append(window, forces, loads, c.state, previous, coupled,
+            detached = self.recorder.append(window, forces, loads, self.state, previous, coupled,
                                             timing)
             written = time.perf_counter() - clock.start - timing.sum()
             self.recorder.add_coupler_time(written)  # the row's own writing is the coupler's
@@ -171,15 +171,15 @@ class CoupledRun:
             raise WriteFailure.from_os_error(exc, self.case / "history.h5") from None
         timing[TIMING.coupler] += written
         self._count(forces, coupled, timing, detached)
-        c.memory.window += 1
-        if c.memory.window % self.settings["checkpoint_every"] == 0:
+        self.memory.window += 1
+        if self.memory.window % self.settings["checkpoint_every"] == 0:
             self.checkpoint(forces.time)
         return forces
 
     def _count(self, forces: Forces, coupled: bool, timing: np.ndarray,
                detached: np.ndarray) -> None:
-        assert self.coupling is not None and self.coupling.state is not None
-        s, state = self.summary, self.coupling.state
+        assert self.state is not None
+        s, state = self.summary, self.state
         if len(detached) and s.first_detachment_window is None:
             s.first_detachment_window = self.window
         s.windows += 1
@@ -196,11 +196,10 @@ class CoupledRun:
         WriteFailure
             If a file of the checkpoint cannot be written (none is then taken for complete).
         """
-        c = self.coupling
-        assert c is not None and c.state is not None
-        c.memory.checks = self.checks.memory()
-        write_checkpoint(self.case, c.memory, fluid_time, int(c.state.eroded.sum()),
-                         c.solid.save)
+        assert self.coupling is not None and self.memory is not None and self.state is not None
+        self.memory.checks = self.checks.memory()
+        write_checkpoint(self.case, self.memory, fluid_time, int(self.state.eroded.sum()),
+                         self.coupling.solid.save)
 
     def close(self) -> None:
         """Stop whatever still runs (the solid first); keep every file."""
@@ -275,7 +274,7 @@ class CoupledRun:
                 return "end time"
             self._progress(forces, end_time, wall0)
             if self.settings["stop_when_eroded_through"] and not forces.final:
-                through = self.plate.eroded_through(c.state.eroded)
+                through = self.plate.eroded_through(self.state.eroded)
                 if len(through):
                     self._say(f"the plate is eroded through in {len(through)} column(s) at "
                               f"t = {forces.time:.5g} T0: stopping ([coupling] "
