@@ -7,7 +7,7 @@ Parts (JSON in ``benchmarks/results/ibm.json``, figures beside it):
   thesis's 12/108) against the same mesh without it, for the predictor variants and iteration
   counts; the runs alternate so that machine noise hits both alike.
 - ``exchange``: round trip MARKERS -> FORCES for 1e5 markers between the Python coupler and the
-  C++ channel (``ibmExchangeEcho``, the option's own protocol code without a flow solve).
+  C++ link (``ibmExchangeEcho``, the option's own protocol code without a flow solve).
 - ``multidirect``: laminar plate at Re 20: no-slip residual and momentum imbalance against the
   number of multidirect iterations.
 - ``turbulent``: bulk Re 4500, reduced box of the rigid-channel benchmark with a 5-cell plate,
@@ -46,19 +46,19 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.channel.budget import (
-    describe_wall_budget,
-    plate_stress_ratio,
-    wall_budget,
-)
 from coupler.exchange.protocol import Forces, Hello, Kind, Markers, write_marker_file
-from coupler.exchange.transport import FileChannel, SocketListener
+from coupler.exchange.transport import FileLink, SocketListener
 from coupler.foam.case import MARKER_FILE, write_case
 from coupler.foam.fields import read_scalar_entry
 from coupler.foam.records import read_ibm_forces
 from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import foam_environment, run_case
 from coupler.foam.times import time_directories
+from coupler.immersed_wall.budget import (
+    describe_wall_budget,
+    plate_stress_ratio,
+    wall_budget,
+)
 from coupler.scene import scene_from_dict
 from coupler.timeseries import mean_with_error
 
@@ -151,30 +151,30 @@ def part_exchange(n: int = 100_000, repeats: int = 40) -> dict:
                 listener = SocketListener(Path(tmp) / "x.sock", timeout=30)
                 proc = subprocess.Popen([echo, str(Path(tmp) / "x.sock")], env=env,
                                         stdout=log, stderr=subprocess.STDOUT)
-                channel = listener.accept(alive=lambda p=proc: p.poll() is None)
+                link = listener.accept(alive=lambda p=proc: p.poll() is None)
             else:
-                channel = FileChannel(Path(tmp) / "ex", timeout=30)
+                link = FileLink(Path(tmp) / "ex", timeout=30)
                 proc = subprocess.Popen([echo, "-file", str(Path(tmp) / "ex")], env=env,
                                         stdout=log, stderr=subprocess.STDOUT)
-            channel.receive()
-            channel.send(Kind.HELLO, Hello(3, 1, 0.0, "bench").encode())
+            link.receive()
+            link.send(Kind.HELLO, Hello(3, 1, 0.0, "bench").encode())
             times = []
             for _ in range(repeats):
                 t0 = time.perf_counter()
-                channel.send(Kind.MARKERS, markers.parts())
-                kind, payload = channel.receive()
+                link.send(Kind.MARKERS, markers.parts())
+                kind, payload = link.receive()
                 forces = Forces.decode(payload)
                 times.append(time.perf_counter() - t0)
                 assert kind == Kind.FORCES and len(forces.forces) == n
             np.testing.assert_array_equal(forces.forces, markers.velocities)  # echoed exactly
             try:
-                channel.send(Kind.STOP)
-                channel.receive()
+                link.send(Kind.STOP)
+                link.receive()
             except Exception:
                 print((Path(tmp) / "echo.log").read_text()[-3000:])
                 raise
             proc.wait(30)
-            channel.close()
+            link.close()
             log.close()
             out[transport] = {"median_ms": 1e3 * statistics.median(times),
                               "min_ms": 1e3 * min(times), "max_ms": 1e3 * max(times)}

@@ -4,7 +4,7 @@ the analytic wall's, per grid and per forcing (real pimpleFoam, laminar channel 
 The plate (h_p = 0.125, a whole number of cells) lies under a channel of height 1 at bulk
 velocity 1, so a wall at the plate's top face h_p carries tau = 6 nu U_b / H exactly. The
 plate's stress is what holds the fluid back below it, (F_plate + tau_bottom A) / A, from the
-box's momentum balance (``coupler.channel.budget``, closed to 1e-10 in every run). For each
+box's momentum balance (``coupler.immersed_wall.budget``, closed to 1e-10 in every run). For each
 number of cells per height and each forcing (``--marker-layers``: 1 = the top layer, as a
 coupled plate at rest with ``[coupling] marker_layers = 1``; 0 = every layer, the rigid plate
 of a scene), the offset is found by the secant method from 0 and -0.5 until the stress is
@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.channel.budget import momentum_balance, plate_layers
 from coupler.exchange.protocol import write_marker_file
 from coupler.foam.case import MARKER_FILE, write_case
 from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import run_case
+from coupler.immersed_wall.budget import momentum_balance, plate_layers
 from coupler.scene import scene_from_dict
 
 ROOT = Path(__file__).resolve().parent.parent

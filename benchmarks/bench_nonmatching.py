@@ -51,12 +51,12 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from coupler.channel.budget import plate_stress_ratio
 from coupler.channel.errors import StatsError
 from coupler.coupling import CoupledRun
 from coupler.coupling.history import TIMING
 from coupler.coupling.plate import plate_from_scene
 from coupler.foam.case import resample_state, write_case
+from coupler.immersed_wall.budget import plate_stress_ratio
 from coupler.scene import scene_from_dict
 from peridynamics.neighbours import build_bonds
 
@@ -243,7 +243,7 @@ def summarise(case: Path, spinup: int) -> dict:
             np.abs(solid_load[:, :2] - force[:, :2]).max() / scale),
         "course": course,
         # the plate's whole streamwise drag (form drag included) over the rigid top wall's
-        # stress: G h = tau_plate + tau_top per step (coupler.channel.budget)
+        # stress: G h = tau_plate + tau_top per step (coupler.immersed_wall.budget)
         "stress_ratio": stress_ratios(case, spans),
     }
 

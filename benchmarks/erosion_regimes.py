@@ -15,7 +15,7 @@ detachment and the time from it to 1000 eroded (solid time); eroded particles ag
 time; the depth of the first 100 detached (solid layers below the surface); the surface's
 undulation (rms of the top layer's wall-normal displacement, in solid spacings; its largest
 and its last); the lower boundary's stress over the top wall's with its standard error
-(:func:`coupler.channel.budget.plate_stress_ratio`, over the coupled steps); the 99.9th
+(:func:`coupler.immersed_wall.budget.plate_stress_ratio`, over the coupled steps); the 99.9th
 percentile of the surface shear stress (``erosim report``); wall time per window and
 core-hours. Each record is written to ``benchmarks/results/erosion_regimes.json`` as its run
 ends (records of other regimes kept), with the thesis's milestones beside them.
@@ -81,7 +81,7 @@ def regime_scene(regime: str, cells: str, solid_time: float, work: Path) -> Path
 
 def measure(run: Path) -> dict:
     """The run's record from its history, its report and its fluid records."""
-    from coupler.channel.budget import plate_stress_ratio
+    from coupler.immersed_wall.budget import plate_stress_ratio
 
     report = json.loads((run / "report" / "report.json").read_text())
     r = report["run"]

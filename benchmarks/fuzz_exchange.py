@@ -4,12 +4,12 @@ Every frame is a mutation of a valid frame of the end's protocol (truncation, bi
 payload length, a random kind or version, a huge or negative count, NaN/Inf or absurd numbers in
 the arrays, trailing bytes, or garbage), written to a real Unix socket after the handshake:
 
-- ``coupler``: the coupler's :class:`~coupler.exchange.transport.Channel` expecting FORCES,
+- ``coupler``: the coupler's :class:`~coupler.exchange.transport.Link` expecting FORCES,
   STATE or HELLO from a hostile peer process (one long-lived process connecting once per frame);
 - ``solid``: the real solid server (``python -m coupler.coupling.solid_process``) of the
   ``coupled_laminar_shear`` case receiving LOADS, SAVE and STOP; a process serves frames until
   one ends it;
-- ``echo``: ``ibmExchangeEcho``, the option's receive without a flow solve (couplerChannel and
+- ``echo``: ``ibmExchangeEcho``, the option's receive without a flow solve (couplerLink and
   markersReceiver, the code the option runs), receiving MARKERS and STOP; one start per frame;
 - ``fluid``: real ``pimpleFoam`` with the option in coupler mode, one start per frame (slower,
   so fewer frames).
@@ -65,7 +65,7 @@ from coupler.exchange.protocol import (
     State,
     encode_frame,
 )
-from coupler.exchange.transport import SocketChannel, SocketListener
+from coupler.exchange.transport import SocketLink, SocketListener
 from coupler.foam.case import write_case
 from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import foam_environment, prepare_fluid
@@ -214,7 +214,7 @@ def coupler_templates(rng: np.random.Generator) -> list[tuple[Template, str, Cal
 
 
 def fuzz_coupler(count: int, rng: np.random.Generator, budget: float, scratch: Path) -> dict:
-    tally = Tally("coupler", "Channel.expect(kind, decode) on a SocketChannel; max_payload = the "
+    tally = Tally("coupler", "Link.expect(kind, decode) on a SocketLink; max_payload = the "
                   "valid payload's size; hostile peer: a python process writing raw bytes")
     listener = SocketListener(scratch / "coupler" / "x.sock", timeout=10)
     peer = subprocess.Popen([sys.executable, "-c", PEER], stdin=subprocess.PIPE,
@@ -230,13 +230,13 @@ def fuzz_coupler(count: int, rng: np.random.Generator, budget: float, scratch: P
             assert peer.stdin is not None and peer.stdout is not None
             peer.stdin.write(f"{listener.path} {data.hex() or '-'} {then}\n")
             peer.stdin.flush()
-            channel = listener.accept(peer=role, timeout=10)
+            link = listener.accept(peer=role, timeout=10)
             peer.stdout.readline()
-            channel.max_payload = len(template.payload)
+            link.max_payload = len(template.payload)
             start = time.monotonic()
             detail = ""
             try:
-                channel.expect(template.kind, decode, timeout=TIMEOUT["coupler"])
+                link.expect(template.kind, decode, timeout=TIMEOUT["coupler"])
                 outcome = "accepted"
             except PeerError as exc:
                 outcome, detail = "refused", str(exc)
@@ -251,7 +251,7 @@ def fuzz_coupler(count: int, rng: np.random.Generator, budget: float, scratch: P
                 outcome, detail = "crash", f"{type(exc).__name__}: {exc}"
             if time.monotonic() - start > TIMEOUT["coupler"] + MARGIN:
                 outcome = "hang"
-            channel.close()
+            link.close()
             tally.add(mutation, outcome, data, detail)
     finally:
         assert peer.stdin is not None
@@ -269,11 +269,11 @@ def _messages(log: str, end: str) -> int:
     return log.count("FOAM FATAL ERROR")
 
 
-def _answer(channel: SocketChannel, wait: float) -> tuple[str, object]:
+def _answer(link: SocketLink, wait: float) -> tuple[str, object]:
     """The solver's next frame: ('frame', (kind, payload)), ('error', text), ('closed', text)
     or ('silent', text) when nothing came within ``wait``."""
     try:
-        return "frame", channel.receive(timeout=wait)
+        return "frame", link.receive(timeout=wait)
     except PeerError as exc:
         return "error", str(exc)
     except ProtocolError as exc:
@@ -331,7 +331,7 @@ def fuzz_solid(count: int, rng: np.random.Generator, budget: float, scratch: Pat
     (work / "checkpoints").mkdir()
     address = case / "exchange" / "solid.sock"
     proc: subprocess.Popen | None = None
-    channel: SocketChannel | None = None
+    link: SocketLink | None = None
     listener = SocketListener(address, timeout=30)
     log_path = work / "log.solid"
     templates: list[Template] = []
@@ -345,20 +345,20 @@ def fuzz_solid(count: int, rng: np.random.Generator, budget: float, scratch: Pat
                     [sys.executable, "-m", "coupler.coupling.solid_process", str(case)],
                     cwd=work, stdout=log, stderr=subprocess.STDOUT, env=foam_environment())
                 log.close()
-                channel = listener.accept(peer="solid", alive=lambda p=proc: p.poll() is None)
-                channel.expect(Kind.HELLO, Hello.decode)
-                channel.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "fuzz").encode())
+                link = listener.accept(peer="solid", alive=lambda p=proc: p.poll() is None)
+                link.expect(Kind.HELLO, Hello.decode)
+                link.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "fuzz").encode())
                 if not templates:
                     n = int(log_path.read_text().split("[solid] ")[1].split()[0])
                     templates = solid_templates(n, rng)
-            assert channel is not None
+            assert link is not None
             template = templates[int(rng.integers(0, len(templates)))]
             mutation, data = mutate(rng, template)
             while data[8:12] == struct.pack("<I", Kind.SAVE) and _save_escapes(data):
                 mutation, data = mutate(rng, template)
             then = then_for(rng, mutation)
-            _send(channel, data, then)
-            answer, what = _answer(channel, TIMEOUT["solid"] + MARGIN)
+            _send(link, data, then)
+            answer, what = _answer(link, TIMEOUT["solid"] + MARGIN)
             if answer == "frame" and then == "hold":
                 kind = what[0]  # type: ignore[index]
                 tally.add(mutation, "accepted", data)
@@ -366,7 +366,7 @@ def fuzz_solid(count: int, rng: np.random.Generator, budget: float, scratch: Pat
                     outcome, detail = _ended(proc, log_path, "solid", answer)
                     if outcome != "accepted":
                         tally.add(mutation, outcome, data, detail)
-                    channel.close()
+                    link.close()
                     proc = None
                 continue
             if answer == "silent":
@@ -378,14 +378,14 @@ def fuzz_solid(count: int, rng: np.random.Generator, budget: float, scratch: Pat
                 if answer == "frame" and outcome == "ended":
                     outcome = "accepted"  # answered, then ended at the fuzz's close: both fine
             tally.add(mutation, outcome, data, detail)
-            channel.close()
+            link.close()
             proc = None
     finally:
         if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait()
-        if channel is not None:
-            channel.close()
+        if link is not None:
+            link.close()
         listener.close()
     return tally.result()
 
@@ -414,26 +414,26 @@ def fluid_templates(rng: np.random.Generator) -> list[Template]:
         [Template(Kind.STOP, b"", counted=False)]
 
 
-def _send(channel: SocketChannel, data: bytes, then: str) -> None:
+def _send(link: SocketLink, data: bytes, then: str) -> None:
     """Put a mutated frame on the wire; ``then == "close"`` ends our side after it (a peer
     that has gone already is part of the game)."""
     try:
-        channel.sock.sendall(data)
+        link.sock.sendall(data)
         if then == "close":
-            channel.sock.shutdown(socket.SHUT_WR)
+            link.sock.shutdown(socket.SHUT_WR)
     except OSError:
         pass
 
 
 def _serve_fluid_frame(tally: Tally, end: str, rng: np.random.Generator,
-                       templates: list[Template], channel: SocketChannel,
+                       templates: list[Template], link: SocketLink,
                        proc: subprocess.Popen, log_path: Path) -> None:
     """After the handshake: one mutated frame, then what the fluid does with it."""
     template = templates[int(rng.integers(0, len(templates)))]
     mutation, data = mutate(rng, template)
     then = then_for(rng, mutation)
-    _send(channel, data, then)
-    answer, what = _answer(channel, TIMEOUT[end] + MARGIN)
+    _send(link, data, then)
+    answer, what = _answer(link, TIMEOUT[end] + MARGIN)
     if answer == "silent":
         proc.kill()
         proc.wait()
@@ -441,8 +441,8 @@ def _serve_fluid_frame(tally: Tally, end: str, rng: np.random.Generator,
         return
     if answer == "frame" and what[0] == Kind.FORCES and then == "hold":  # type: ignore[index]
         try:  # accepted: end it as the coupler would
-            channel.send(Kind.STOP)
-            while channel.receive(timeout=TIMEOUT[end] + MARGIN)[0] == Kind.FORCES:
+            link.send(Kind.STOP)
+            while link.receive(timeout=TIMEOUT[end] + MARGIN)[0] == Kind.FORCES:
                 pass
         except ProtocolError:
             pass
@@ -471,13 +471,13 @@ def fuzz_echo(count: int, rng: np.random.Generator, budget: float, scratch: Path
                                          str(max_markers), "-timeout", str(TIMEOUT["echo"])],
                                         stdout=log, stderr=subprocess.STDOUT,
                                         env=foam_environment())
-            channel = listener.accept(peer="fluid", alive=lambda p=proc: p.poll() is None)
-            channel.expect(Kind.HELLO, Hello.decode)
-            channel.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "fuzz").encode())
+            link = listener.accept(peer="fluid", alive=lambda p=proc: p.poll() is None)
+            link.expect(Kind.HELLO, Hello.decode)
+            link.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "fuzz").encode())
             try:
-                _serve_fluid_frame(tally, "echo", rng, templates, channel, proc, log_path)
+                _serve_fluid_frame(tally, "echo", rng, templates, link, proc, log_path)
             finally:
-                channel.close()
+                link.close()
                 if proc.poll() is None:
                     proc.kill()
                     proc.wait()
@@ -503,8 +503,8 @@ def fuzz_fluid(count: int, rng: np.random.Generator, budget: float, scratch: Pat
         fluid = FluidPeer(case)
         try:
             fluid.start()
-            assert fluid.channel is not None and fluid.proc is not None
-            _serve_fluid_frame(tally, "fluid", rng, templates, fluid.channel,  # type: ignore
+            assert fluid.link is not None and fluid.proc is not None
+            _serve_fluid_frame(tally, "fluid", rng, templates, fluid.link,  # type: ignore
                                fluid.proc, case / "log.pimpleFoam")
         finally:
             fluid.close()

@@ -5,7 +5,7 @@ Two runs of one fluid (bulk Re 4500, the plate scenes' box 1.25 x 0.625 and flui
 cells per height): ``channel_re4500_two_plates.toml``, a rigid immersed plate on each wall,
 and ``channel_re4500_plate_box.toml``, the body-fitted channel of the same fluid. Their mean
 pressure gradients' ratio is the immersed walls' stress over the body-fitted walls'
-(``coupler.channel.wall_reference``), with each G's standard error from its autocorrelation.
+(``coupler.immersed_wall.gradient``), with each G's standard error from its autocorrelation.
 
 Commands:
 
@@ -36,9 +36,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from coupler.channel.errors import StatsError
-from coupler.channel.wall_pair import fluid_above_plate
-from coupler.channel.wall_reference import TARGET, gradient_ratio, interior_layers
 from coupler.foam.records import solver_logs
+from coupler.immersed_wall.gradient import TARGET, gradient_ratio, interior_layers
+from coupler.immersed_wall.pair import fluid_above_plate
 
 STATES = ROOT / "workflows" / "states"
 SOURCE = STATES / "channel_re4500_plate_reduced.npz"

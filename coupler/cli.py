@@ -201,13 +201,13 @@ def _ladder(args: argparse.Namespace) -> int:
 
 
 def _cmd_wall(args: argparse.Namespace) -> int:
-    from coupler.channel.wall_check import check_wall
+    from coupler.immersed_wall.at_rest import check_wall
 
     from .scene import load_scene
 
     scene = load_scene(args.scene)
     if args.reference == "body-fitted":
-        from coupler.channel.wall_pair import check_wall_pair
+        from coupler.immersed_wall.pair import check_wall_pair
 
         check_wall_pair(scene, Path(args.output), args.time, args.average_from,
                         args.write_every or 10.0, args.np or scene["parallel"]["ranks"],

@@ -26,7 +26,7 @@ from coupler.exchange.protocol import (
     State,
     encode_frame,
 )
-from coupler.exchange.transport import FileChannel, SocketListener
+from coupler.exchange.transport import FileLink, SocketListener
 
 TIMEOUT = 3.0  # s: each receive's limit in these tests; every case must end well inside it
 
@@ -66,17 +66,17 @@ def socket_peer(tmp_path, data: bytes, then: str = "close"):
     listener = SocketListener(tmp_path / "exchange" / "solid.sock", timeout=TIMEOUT)
     proc = subprocess.Popen([sys.executable, "-c", PEER, str(listener.path), data.hex(), then],
                             stdout=subprocess.PIPE, text=True)
-    channel = listener.accept(peer="solid", alive=lambda: proc.poll() is None)
-    return listener, channel, proc
+    link = listener.accept(peer="solid", alive=lambda: proc.poll() is None)
+    return listener, link, proc
 
 
-def receive_error(channel, expect=None) -> tuple[str, float]:
+def receive_error(link, expect=None) -> tuple[str, float]:
     t0 = time.monotonic()
     with pytest.raises(ProtocolError) as err:
         if expect is None:
-            channel.receive()
+            link.receive()
         else:
-            channel.expect(*expect)
+            link.expect(*expect)
     return str(err.value), time.monotonic() - t0
 
 
@@ -97,12 +97,12 @@ HOSTILE = {
 @pytest.mark.parametrize("case", sorted(HOSTILE))
 def test_a_hostile_frame_on_the_socket_ends_with_one_clear_error(tmp_path, case):
     data, then, words = HOSTILE[case]
-    listener, channel, proc = socket_peer(tmp_path, data, then)
-    channel.max_payload = 1 << 20  # this receiver expects at most 1 MiB
+    listener, link, proc = socket_peer(tmp_path, data, then)
+    link.max_payload = 1 << 20  # this receiver expects at most 1 MiB
     try:
-        message, waited = receive_error(channel)
+        message, waited = receive_error(link)
     finally:
-        channel.close()
+        link.close()
         listener.close()
     for word in words:
         assert word in message, message
@@ -115,23 +115,23 @@ def test_a_hostile_frame_on_the_socket_ends_with_one_clear_error(tmp_path, case)
 
 def test_counts_that_do_not_match_the_payload_are_refused_naming_the_frame(tmp_path):
     data = state_payload(5, claimed=10)
-    listener, channel, proc = socket_peer(tmp_path, header(Kind.STATE, len(data)) + data,
+    listener, link, proc = socket_peer(tmp_path, header(Kind.STATE, len(data)) + data,
                                           "listen")
     try:
-        message, _ = receive_error(channel, (Kind.STATE, State.decode))
+        message, _ = receive_error(link, (Kind.STATE, State.decode))
     finally:
-        channel.close()
+        link.close()
         listener.close()
     assert "STATE from the solid" in message and "too short" in message, message
     assert proc.communicate(timeout=10)[0].strip() == str(int(Kind.ERROR))
 
 
 def test_an_unexpected_kind_is_refused_naming_both(tmp_path):
-    listener, channel, proc = socket_peer(tmp_path, header(Kind.BYE, 0), "listen")
+    listener, link, proc = socket_peer(tmp_path, header(Kind.BYE, 0), "listen")
     try:
-        message, _ = receive_error(channel, (Kind.STATE, State.decode))
+        message, _ = receive_error(link, (Kind.STATE, State.decode))
     finally:
-        channel.close()
+        link.close()
         listener.close()
     assert message == "expected STATE from the solid, received BYE"
     proc.communicate(timeout=10)
@@ -147,23 +147,23 @@ def test_a_stopped_peer_times_out_and_one_that_comes_back_in_time_is_heard(tmp_p
         listener = SocketListener(tmp_path / f"x{release}" / "solid.sock", timeout=TIMEOUT)
         proc = subprocess.Popen([sys.executable, "-c", PEER, str(listener.path), frame.hex(),
                                  "late"])
-        channel = listener.accept(peer="solid")
+        link = listener.accept(peer="solid")
         time.sleep(0.3)
         os.kill(proc.pid, signal.SIGSTOP)
         try:
             if release:
                 os.kill(proc.pid, signal.SIGCONT)
-                state = channel.expect(Kind.STATE, State.decode)
+                state = link.expect(Kind.STATE, State.decode)
                 assert len(state.positions) == 4
             else:
-                message, waited = receive_error(channel)
+                message, waited = receive_error(link)
                 assert message == f"no frame header from the solid within {TIMEOUT:g} s"
                 assert TIMEOUT - 0.5 < waited < TIMEOUT + 1.0
         finally:
             os.kill(proc.pid, signal.SIGCONT)
             proc.kill()
             proc.wait()
-            channel.close()
+            link.close()
             listener.close()
 
 
@@ -179,15 +179,15 @@ def test_a_hostile_frame_file_ends_with_one_clear_error(tmp_path, case):
     data = {"length that lies": header(Kind.STATE, 1000) + b"\0" * 100,
             "unknown kind": header(99, 0),
             "oversized": header(Kind.STATE, 1 << 30) + b"\0" * (2 << 20)}[case]
-    channel = FileChannel(tmp_path / "exchange", me="coupler", peer="solid", timeout=TIMEOUT)
-    channel.max_payload = 1 << 20
-    write_frame_as_peer(channel.dir, "solid_to_coupler.0.frame", data)
-    message, waited = receive_error(channel)
+    link = FileLink(tmp_path / "exchange", me="coupler", peer="solid", timeout=TIMEOUT)
+    link.max_payload = 1 << 20
+    write_frame_as_peer(link.dir, "solid_to_coupler.0.frame", data)
+    message, waited = receive_error(link)
     assert "solid_to_coupler.0.frame from the solid" in message, message
     assert waited < 1.0
     assert {"length that lies": "its header says 1000", "unknown kind": "unknown message kind",
             "oversized": "this receiver expects"}[case] in message
-    answer = channel.dir / "coupler_to_solid.0.frame"  # the coupler's ERROR for the peer
+    answer = link.dir / "coupler_to_solid.0.frame"  # the coupler's ERROR for the peer
     assert answer.read_bytes()[8:12] == struct.pack("<I", Kind.ERROR)
 
 
@@ -195,8 +195,8 @@ def test_exchange_files_and_sockets_are_owner_only(tmp_path):
     folder = tmp_path / "exchange"
     folder.mkdir(mode=0o755)
     folder.chmod(0o755)  # a folder that was there, open to others
-    channel = FileChannel(folder, me="coupler", peer="solid", timeout=TIMEOUT)
-    channel.send(Kind.STOP)
+    link = FileLink(folder, me="coupler", peer="solid", timeout=TIMEOUT)
+    link.send(Kind.STOP)
     for path in (folder, folder / "coupler.pid", folder / "coupler_to_solid.0.frame"):
         assert stat.S_IMODE(path.stat().st_mode) & 0o077 == 0, (path, oct(path.stat().st_mode))
     listener = SocketListener(tmp_path / "sock" / "fluid.sock", timeout=TIMEOUT)
@@ -209,12 +209,12 @@ def test_exchange_files_and_sockets_are_owner_only(tmp_path):
 
 def test_a_frame_within_the_limit_still_passes(tmp_path):
     payload = state_payload(1000)
-    listener, channel, proc = socket_peer(tmp_path, encode_frame(Kind.STATE, payload))
-    channel.max_payload = len(payload)  # exactly what is expected
+    listener, link, proc = socket_peer(tmp_path, encode_frame(Kind.STATE, payload))
+    link.max_payload = len(payload)  # exactly what is expected
     try:
-        state = channel.expect(Kind.STATE, State.decode)
+        state = link.expect(Kind.STATE, State.decode)
     finally:
-        channel.close()
+        link.close()
         listener.close()
         proc.wait(10)
     assert state.positions.shape == (1000, 3)

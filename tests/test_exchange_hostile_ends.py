@@ -41,7 +41,7 @@ from coupler.exchange.protocol import (
     State,
     encode_frame,
 )
-from coupler.exchange.transport import SocketChannel, SocketListener
+from coupler.exchange.transport import SocketLink, SocketListener
 from coupler.foam.case import write_case
 from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import foam_environment
@@ -66,10 +66,10 @@ def crashed(log: str) -> list[str]:
     return [s for s in signs if s in log]
 
 
-def answer_of(channel: SocketChannel) -> str:
+def answer_of(link: SocketLink) -> str:
     """What the solver told the coupler when it gave up: its ERROR text, or 'closed'."""
     try:
-        kind, _ = channel.receive(timeout=ENDED_WITHIN)
+        kind, _ = link.receive(timeout=ENDED_WITHIN)
     except PeerError as exc:
         return str(exc)
     except ProtocolError as exc:
@@ -173,8 +173,8 @@ FLUID_CASES = sorted(fluid_frames(Markers(np.zeros((8, 3)), 0.0, 1.0)))
 
 def assert_fluid_refused(fluid: FluidPeer, case: Path, words: list[str], sent_at: float) -> str:
     """The fluid gave up: ERROR to the coupler (or closed), exit 1 in time, one clear message."""
-    assert fluid.channel is not None
-    answer = answer_of(fluid.channel)  # type: ignore[arg-type]
+    assert fluid.link is not None
+    answer = answer_of(fluid.link)  # type: ignore[arg-type]
     code = fluid.wait(ENDED_WITHIN)
     waited = time.monotonic() - sent_at
     log = (case / "log.pimpleFoam").read_text(errors="replace")
@@ -194,8 +194,8 @@ def test_the_fluid_refuses_a_hostile_frame_with_one_clear_message(tmp_path, name
     fluid, markers = start_fluid(tmp_path)
     with fluid:
         data, then, words = fluid_frames(markers)[name]
-        assert fluid.channel is not None
-        sock = fluid.channel.sock  # type: ignore[attr-defined]
+        assert fluid.link is not None
+        sock = fluid.link.sock  # type: ignore[attr-defined]
         sent_at = time.monotonic()
         sock.sendall(data)
         if then == "close":
@@ -215,9 +215,9 @@ def test_the_fluid_refuses_more_markers_than_its_first_window(tmp_path):
         n = len(markers.positions)
         more = Markers(np.vstack([markers.positions, markers.positions[:1]]), 0.0, 1e-3,
                        window_steps=2)
-        assert fluid.channel is not None
+        assert fluid.link is not None
         sent_at = time.monotonic()
-        fluid.channel.sock.sendall(encode_frame(Kind.MARKERS, more.encode()))  # type: ignore
+        fluid.link.sock.sendall(encode_frame(Kind.MARKERS, more.encode()))  # type: ignore
         assert_fluid_refused(fluid, tmp_path, [
             f"MARKERS frame 3 from the coupler announces {len(more.encode())} payload bytes",
             f"({n} markers, as many as the first window's)"], sent_at)
@@ -227,8 +227,8 @@ def test_the_fluid_refuses_a_trickled_frame_at_its_timeout(tmp_path):
     # One byte every 0.4 s: each wait is short, the frame as a whole exceeds the timeout.
     fluid, markers = start_fluid(tmp_path)
     with fluid:
-        assert fluid.channel is not None
-        sock = fluid.channel.sock  # type: ignore[attr-defined]
+        assert fluid.link is not None
+        sock = fluid.link.sock  # type: ignore[attr-defined]
         frame = encode_frame(Kind.MARKERS, markers.encode())
         stop = threading.Event()
 
@@ -282,9 +282,9 @@ def test_a_refusal_on_the_master_rank_ends_every_rank(tmp_path):
     fluid, markers = start_fluid(tmp_path, nranks=2)
     with fluid:
         assert fluid.hello is not None and fluid.hello.ranks == 2
-        assert fluid.channel is not None
+        assert fluid.link is not None
         sent_at = time.monotonic()
-        fluid.channel.sock.sendall(  # type: ignore[attr-defined]
+        fluid.link.sock.sendall(  # type: ignore[attr-defined]
             encode_frame(Kind.MARKERS, markers_payload(markers, position=(3, 1, np.nan))))
         assert_fluid_refused(fluid, tmp_path, [("the position of marker 3 has the component "
                                                "nan")], sent_at)
@@ -338,9 +338,9 @@ class SolidServer:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "coupler.coupling.solid_process", str(case)],
                 stdout=log, stderr=subprocess.STDOUT, env=foam_environment())
-        self.channel = self.listener.accept(peer="solid", alive=lambda: self.proc.poll() is None)
-        self.hello = Hello.decode(self.channel.expect(Kind.HELLO))  # type: ignore[arg-type]
-        self.channel.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "test").encode())
+        self.link = self.listener.accept(peer="solid", alive=lambda: self.proc.poll() is None)
+        self.hello = Hello.decode(self.link.expect(Kind.HELLO))  # type: ignore[arg-type]
+        self.link.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "test").encode())
         self.n = int(self.log.read_text().split("[solid] ")[1].split()[0])
 
     def loads(self, n: int | None = None, duration: float = 0.01, added: bool = True) -> Loads:
@@ -351,7 +351,7 @@ class SolidServer:
         return Loads(duration, b, rho)
 
     def close(self) -> None:
-        self.channel.close()
+        self.link.close()
         self.listener.close()
         if self.proc.poll() is None:
             self.proc.kill()
@@ -433,7 +433,7 @@ SOLID_CASES = ["truncated", "length that lies", "payload of 2 GB", "count that l
 
 
 def assert_solid_refused(server: SolidServer, words: list[str], sent_at: float) -> str:
-    answer = answer_of(server.channel)
+    answer = answer_of(server.link)
     code = server.proc.wait(ENDED_WITHIN)
     log = server.log.read_text(errors="replace")
     assert code == 1, (code, log)
@@ -453,9 +453,9 @@ def test_the_solid_refuses_a_hostile_frame_with_one_clear_message(tmp_path, name
     with SolidServer(tmp_path) as server:
         data, then, words = solid_frames(server)[name]
         sent_at = time.monotonic()
-        server.channel.sock.sendall(data)
+        server.link.sock.sendall(data)
         if then == "close":
-            server.channel.sock.shutdown(socket.SHUT_WR)
+            server.link.sock.shutdown(socket.SHUT_WR)
         answer = assert_solid_refused(server, words, sent_at)
         if then == "stall":  # a refused frame: ERROR first (a timeout just ends, and closes)
             assert answer != "closed" and words[-1] in answer, answer
@@ -466,14 +466,14 @@ def test_the_solid_refuses_a_hostile_frame_with_one_clear_message(tmp_path, name
 def test_a_checkpoint_the_solid_cannot_write_is_an_error_and_keeps_the_earlier_ones(tmp_path):
     with SolidServer(tmp_path / "case") as server:
         earlier = tmp_path / "solid_10.h5"
-        server.channel.send(Kind.SAVE, str(earlier).encode())
-        assert server.channel.expect(Kind.SAVE) == b""
+        server.link.send(Kind.SAVE, str(earlier).encode())
+        assert server.link.expect(Kind.SAVE) == b""
         before = earlier.read_bytes()
         blocked = tmp_path / "not_a_folder"
         blocked.write_text("a file where the checkpoint folder should be")
         target = blocked / "solid_20.h5"
         sent_at = time.monotonic()
-        server.channel.send(Kind.SAVE, str(target).encode())
+        server.link.send(Kind.SAVE, str(target).encode())
         answer = assert_solid_refused(server, [f"cannot write the checkpoint {target}: "],
                                       sent_at)
         assert answer.startswith(f"the solid reported an error: solid: cannot write the "
@@ -487,9 +487,9 @@ def test_a_solid_whose_coupler_comes_back_within_the_timeout_goes_on(tmp_path):
     with SolidServer(tmp_path) as server:
         time.sleep(TIMEOUT / 2)
         loads = server.loads()
-        server.channel.send(Kind.LOADS, loads.parts())
-        state = server.channel.expect(Kind.STATE, State.decode)
+        server.link.send(Kind.LOADS, loads.parts())
+        state = server.link.expect(Kind.STATE, State.decode)
         assert state.positions.shape == (server.n, 3) and np.isfinite(state.positions).all()
-        server.channel.send(Kind.STOP)
-        assert server.channel.receive(timeout=10)[0] == Kind.BYE
+        server.link.send(Kind.STOP)
+        assert server.link.receive(timeout=10)[0] == Kind.BYE
         assert server.proc.wait(10) == 0

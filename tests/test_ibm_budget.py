@@ -2,7 +2,7 @@
 
 A rigid plate of 6 cell layers (h_p = 0.1875, 32 cells per channel height) under laminar
 channel flow at Re 20, steady. The box's x-momentum balance G V_fluid = F_plate + (tau_top +
-tau_bottom) A with OpenFOAM's own wall shear stresses (coupler.channel.budget), the velocity in
+tau_bottom) A with OpenFOAM's own wall shear stresses (coupler.immersed_wall.budget), the velocity in
 the plate's cell layers, and the interface offset that puts the effective wall on the plate's
 top face, with the solver's momentum solve started from the previous U (``[plate]
 initial_guess = "previous"``). Five runs of about 15 s each: the plate forcing its top layer only (as a coupled
@@ -17,13 +17,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.channel.budget import (
-    marker_layer_forces,
-    momentum_balance,
-    plate_layers,
-    plate_stress_ratio,
-    wall_shear_stresses,
-)
 from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, write_marker_file
 from coupler.foam.case import MARKER_FILE, write_case
 from coupler.foam.fields import read_internal_field
@@ -31,6 +24,13 @@ from coupler.foam.records import read_ibm_base_drag
 from coupler.foam.rigid_plate import plate_markers
 from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
+from coupler.immersed_wall.budget import (
+    marker_layer_forces,
+    momentum_balance,
+    plate_layers,
+    plate_stress_ratio,
+    wall_shear_stresses,
+)
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam

@@ -202,11 +202,11 @@ def _log(case):
 def test_malformed_frame_ends_both_sides_with_a_message(tmp_path):
     _, fluid = _fault_case(tmp_path)
     with fluid:
-        kind, _ = fluid.channel.receive(timeout=20)
+        kind, _ = fluid.link.receive(timeout=20)
         assert kind == Kind.HELLO
-        fluid.channel.sock.sendall(b"GARBAGE!" * 3)
+        fluid.link.sock.sendall(b"GARBAGE!" * 3)
         with pytest.raises(PeerError, match="magic 'ERSM'"):
-            fluid.channel.receive(timeout=20)
+            fluid.link.receive(timeout=20)
         assert fluid.wait(30) != 0
     assert "without the magic 'ERSM'" in _log(tmp_path)
 
@@ -214,11 +214,11 @@ def test_malformed_frame_ends_both_sides_with_a_message(tmp_path):
 def test_wrong_protocol_version_ends_both_sides_with_a_message(tmp_path):
     _, fluid = _fault_case(tmp_path)
     with fluid:
-        fluid.channel.receive(timeout=20)
+        fluid.link.receive(timeout=20)
         hello = Hello(Hello.ROLE_COUPLER, 1, 0.0, "old coupler").encode()
-        fluid.channel.sock.sendall(encode_frame(Kind.HELLO, hello, version=PROTOCOL_VERSION + 1))
+        fluid.link.sock.sendall(encode_frame(Kind.HELLO, hello, version=PROTOCOL_VERSION + 1))
         with pytest.raises(PeerError, match=f"version {PROTOCOL_VERSION + 1}"):
-            fluid.channel.receive(timeout=20)
+            fluid.link.receive(timeout=20)
         assert fluid.wait(30) != 0
     assert (f"protocol version mismatch: the peer speaks version {PROTOCOL_VERSION + 1}"
             in _log(tmp_path))
@@ -228,8 +228,8 @@ def test_vanished_coupler_ends_the_fluid_with_a_message(tmp_path):
     _, fluid = _fault_case(tmp_path)
     with fluid:
         fluid.handshake()
-        fluid.channel.sock.shutdown(socket.SHUT_RDWR)
-        fluid.channel.close()
+        fluid.link.sock.shutdown(socket.SHUT_RDWR)
+        fluid.link.close()
         assert fluid.wait(30) != 0
     assert "the coupler closed the connection" in _log(tmp_path)
 

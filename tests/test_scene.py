@@ -352,7 +352,7 @@ def test_the_law_scenes_put_the_plate_on_the_fluid_s_lattice_at_one_strength():
 def test_the_shipped_wall_pair_is_what_erosim_wall_derives_from_the_coupled_scenes(tmp_path):
     # erosim wall --reference body-fitted on the law's scene runs the shipped pair's two
     # channels: the same box, grid, fluid, plate forcing and start
-    from coupler.channel.wall_pair import pair_scenes
+    from coupler.immersed_wall.pair import pair_scenes
 
     law = load_scene(SCENES / "channel_erosion_law.toml")
     plates, fitted = pair_scenes(law, 700.0, 10.0, tmp_path / "fluid.npz")

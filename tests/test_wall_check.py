@@ -1,4 +1,4 @@
-"""``erosim wall`` (coupler.channel.wall_check): a coupled scene's plate held at rest for the
+"""``erosim wall`` (coupler.immersed_wall.at_rest): a coupled scene's plate held at rest for the
 whole run, and the budget of its wall, with the real solvers on the small laminar scene."""
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ import h5py
 import numpy as np
 import pytest
 
-from coupler.channel.budget import momentum_balance
-from coupler.channel.wall_check import wall_scene
 from coupler.foam.times import time_directories
+from coupler.immersed_wall.at_rest import wall_scene
+from coupler.immersed_wall.budget import momentum_balance
 from coupler.scene import SceneError, load_scene
 
 pytestmark = pytest.mark.openfoam

@@ -1,4 +1,4 @@
-"""The immersed walls against the body-fitted ones through G (coupler.channel.wall_reference),
+"""The immersed walls against the body-fitted ones through G (coupler.immersed_wall.gradient),
 with the real pimpleFoam: laminar channels of one fluid height, where G is known."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from coupler.channel.errors import StatsError
-from coupler.channel.wall_pair import check_wall_pair
-from coupler.channel.wall_reference import gradient_ratio, gradient_statistics, interior_layers
 from coupler.foam.case import case_scene, write_case
 from coupler.foam.run import run_case
+from coupler.immersed_wall.gradient import gradient_ratio, gradient_statistics, interior_layers
+from coupler.immersed_wall.pair import check_wall_pair
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam

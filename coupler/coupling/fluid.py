@@ -3,7 +3,7 @@
 :class:`FluidPeer` starts (or attaches to) pimpleFoam for a case whose option reads its markers
 from the coupler, performs the HELLO handshake, and then trades MARKERS for FORCES once per
 coupling window. All quantities are the fluid's non-dimensional ones; unit conversion is the
-caller's (``coupler.scaling``). The channel, the handshake and the end are a
+caller's (``coupler.scaling``). The link, the handshake and the end are a
 :class:`~coupler.coupling.peers.Peer`'s; the fluid's own part is its launch (the one fluid
 start of ``coupler.foam.run``) and its end (STOP, or SIGTERM when the coupler gives up).
 """
@@ -77,8 +77,8 @@ class FluidPeer(Peer):
     # -- one coupling window ------------------------------------------------------------------
     def send_markers(self, markers: Markers) -> None:
         """Markers for the next window (``markers.window_steps`` fluid steps)."""
-        assert self.channel is not None
-        self.channel.send(Kind.MARKERS, markers.parts())
+        assert self.link is not None
+        self.link.send(Kind.MARKERS, markers.parts())
 
     def receive_forces(self) -> Forces:
         """The window-averaged forces of the fluid on the markers."""
@@ -86,19 +86,19 @@ class FluidPeer(Peer):
         if kind == Kind.BYE:
             raise FluidFinished("the fluid reached its end time")
         if kind != Kind.FORCES:
-            assert self.channel is not None
-            self.channel.fail(f"expected FORCES from the fluid, received {kind.name}")
+            assert self.link is not None
+            self.link.fail(f"expected FORCES from the fluid, received {kind.name}")
         return Forces.decode(payload)
 
     # -- the end ------------------------------------------------------------------------------
     def stop(self, wait: float = 120.0) -> int:
         """Ask the fluid to write and end, wait for it, and return its exit code."""
-        if self.channel is not None:
+        if self.link is not None:
             try:
-                self.channel.send(Kind.STOP)
-                kind, _ = self.channel.receive(timeout=wait)
+                self.link.send(Kind.STOP)
+                kind, _ = self.link.receive(timeout=wait)
                 while kind == Kind.FORCES:
-                    kind, _ = self.channel.receive(timeout=wait)
+                    kind, _ = self.link.receive(timeout=wait)
             except ProtocolError:
                 pass
         return self.wait(wait)
@@ -123,7 +123,7 @@ class FluidPeer(Peer):
                 self.proc.kill()
 
     def close(self) -> None:
-        """End everything: the solver (if still running), the channel, the socket."""
+        """End everything: the solver (if still running), the link, the socket."""
         super().close()
         if self.launch and self.nranks > 1:
             finish_fluid(self.case)  # the checkpoints' fields, for --restart and stats

@@ -1,18 +1,18 @@
-"""A solver process seen from the coupler: its channel, its launch, the handshake, its end.
+"""A solver process seen from the coupler: its link, its launch, the handshake, its end.
 
-The coupler is the listening side of every channel. For each peer (the fluid, the solid) it
+The coupler is the listening side of every link. For each peer (the fluid, the solid) it
 
-1. opens the channel: a Unix socket it listens on, or a folder of frame files;
+1. opens the link: a Unix socket it listens on, or a folder of frame files;
 2. launches the solver (or, attached, waits for a job script's solver to connect);
 3. receives the peer's HELLO and answers with its own;
 4. trades frames; a failed receive names the peer and, if the launched solver has exited
    (it is given a few seconds to, once its connection closed), appends the tail of its log and
    the likely cause the tail shows (a file it could not write, the operating system's words:
    "No space left on device", "Read-only file system", ...);
-5. closes: asks the solver to end, closes the channel, and makes sure the solver has ended.
+5. closes: asks the solver to end, closes the link, and makes sure the solver has ended.
 
 :class:`Peer` holds this sequence; :class:`~coupler.coupling.fluid.FluidPeer` and
-:class:`~coupler.coupling.solid.SolidPeer` say where each channel lives, how each solver is
+:class:`~coupler.coupling.solid.SolidPeer` say where each link lives, how each solver is
 launched and how each is asked to end.
 """
 
@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import IO, NoReturn, Self
 
 from coupler.exchange.protocol import Hello, Kind, PeerError, ProtocolError
-from coupler.exchange.transport import Channel, FileChannel, SocketListener
+from coupler.exchange.transport import FileLink, Link, SocketListener
 
 __all__ = ["Peer", "likely_cause"]
 
@@ -63,7 +63,7 @@ class Peer:
     """
 
     role = "peer"
-    """The peer's name on the channel (``fluid``, ``solid``)."""
+    """The peer's name on the link (``fluid``, ``solid``)."""
     log_name = "log"
     """The launched solver's log, in the case folder."""
     hint_lines = 10
@@ -75,7 +75,7 @@ class Peer:
         self.launch = launch
         self.timeout = float(exchange["timeout"])
         self.proc: subprocess.Popen[bytes] | None = None
-        self.channel: Channel | None = None
+        self.link: Link | None = None
         self.hello: Hello | None = None
         self._listener: SocketListener | None = None
         self._log: IO[str] | None = None
@@ -101,39 +101,39 @@ class Peer:
         return f"the {self.role} exited ({code}); {log}"
 
     def request_end(self) -> None:
-        """Ask the solver to end (before the channel closes); nothing by default."""
+        """Ask the solver to end (before the link closes); nothing by default."""
 
     # -- life cycle ---------------------------------------------------------------------------
     def start(self) -> Hello:
-        """Open the channel, launch the solver, and shake hands; returns the peer's HELLO."""
+        """Open the link, launch the solver, and shake hands; returns the peer's HELLO."""
         self.connect()
         return self.handshake()
 
-    def connect(self) -> Channel:
-        """Open the channel and launch the solver (if launching); wait for it to connect."""
+    def connect(self) -> Link:
+        """Open the link and launch the solver (if launching); wait for it to connect."""
         if self.exchange["transport"] == "socket":
             self._listener = SocketListener(self.socket_path(), self.timeout)
         else:
-            self.channel = FileChannel(self.frame_directory(), me="coupler", peer=self.role,
+            self.link = FileLink(self.frame_directory(), me="coupler", peer=self.role,
                                        timeout=self.timeout)
         if self.launch:
             self._launch()
         if self._listener is not None:
             alive = self.alive if self.proc is not None else None
             try:
-                self.channel = self._listener.accept(peer=self.role, alive=alive)
+                self.link = self._listener.accept(peer=self.role, alive=alive)
             except ProtocolError as exc:
                 self._raise_with_log(exc)
-        assert self.channel is not None
+        assert self.link is not None
         if self.max_payload is not None:
-            self.channel.max_payload = self.max_payload
-        return self.channel
+            self.link.max_payload = self.max_payload
+        return self.link
 
     def handshake(self) -> Hello:
         """Receive the peer's HELLO and answer with the coupler's."""
         self.hello = Hello.decode(self.expect(Kind.HELLO))
-        assert self.channel is not None
-        self.channel.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "erosim").encode())
+        assert self.link is not None
+        self.link.send(Kind.HELLO, Hello(Hello.ROLE_COUPLER, 1, 0.0, "erosim").encode())
         return self.hello
 
     def alive(self) -> bool:
@@ -143,9 +143,9 @@ class Peer:
     # -- frames -------------------------------------------------------------------------------
     def receive(self, timeout: float | None = None) -> tuple[Kind, bytes]:
         """The next frame; a failure says so with the solver's log tail if it has exited."""
-        assert self.channel is not None
+        assert self.link is not None
         try:
-            return self.channel.receive(timeout)
+            return self.link.receive(timeout)
         except ProtocolError as exc:
             self._raise_with_log(exc)
 
@@ -153,8 +153,8 @@ class Peer:
         """The payload of the next frame, which must be ``kind``; else ERROR to the peer."""
         got, payload = self.receive()
         if got != kind:
-            assert self.channel is not None
-            self.channel.fail(f"expected {kind.name} from the {self.role}, received {got.name}")
+            assert self.link is not None
+            self.link.fail(f"expected {kind.name} from the {self.role}, received {got.name}")
         return payload
 
     def log_hint(self) -> str:
@@ -189,13 +189,13 @@ class Peer:
 
     # -- the end ------------------------------------------------------------------------------
     def close(self) -> None:
-        """Ask the solver to end, close the channel, make sure the solver ended; keep files.
+        """Ask the solver to end, close the link, make sure the solver ended; keep files.
 
-        A launched solver that has not ended 10 s after the channel closed is killed.
+        A launched solver that has not ended 10 s after the link closed is killed.
         """
         self.request_end()
-        if self.channel is not None:
-            self.channel.close()
+        if self.link is not None:
+            self.link.close()
         if self.proc is not None:
             try:
                 self.proc.wait(10)

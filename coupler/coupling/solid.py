@@ -70,8 +70,8 @@ class SolidPeer(Peer):
     def send_loads(self, loads: np.ndarray, duration_s: float,
                    added_density: np.ndarray | None = None) -> None:
         """Loads b [N/m^3] for the next ``duration_s`` [s] (and the added density [kg/m^3])."""
-        assert self.channel is not None
-        self.channel.send(Kind.LOADS, Loads(duration_s, loads, added_density).parts())
+        assert self.link is not None
+        self.link.send(Kind.LOADS, Loads(duration_s, loads, added_density).parts())
 
     def receive_state(self) -> State:
         """The solid's state at the end of the window it was given."""
@@ -91,9 +91,9 @@ class SolidPeer(Peer):
         WriteFailure
             If the solid answers ERROR (it could not write the file) or ends instead.
         """
-        assert self.channel is not None
+        assert self.link is not None
         try:
-            self.channel.send(Kind.SAVE, str(path.resolve()).encode())
+            self.link.send(Kind.SAVE, str(path.resolve()).encode())
             self.expect(Kind.SAVE)
         except ProtocolError as exc:
             raise WriteFailure(path, f"the solid process did not write it: {exc}") from None
@@ -101,10 +101,10 @@ class SolidPeer(Peer):
     # -- the end ------------------------------------------------------------------------------
     def request_end(self) -> None:
         """STOP; the solid answers at once unless it is inside a window (10 s at most)."""
-        if self.channel is None:
+        if self.link is None:
             return
         try:
-            self.channel.send(Kind.STOP)
-            self.channel.receive(timeout=10)
+            self.link.send(Kind.STOP)
+            self.link.receive(timeout=10)
         except (ProtocolError, OSError):
             pass

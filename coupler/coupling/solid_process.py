@@ -13,7 +13,7 @@ What the coupler sends is checked before the solid touches it; anything wrong is
 ERROR naming the frame, and the process exits 1 with the same message:
 
 - a frame longer than the largest the solid takes (LOADS with the added density for its
-  particles; a SAVE path) is refused before it is read (``Channel.max_payload``);
+  particles; a SAVE path) is refused before it is read (``Link.max_payload``);
 - a LOADS whose payload does not decode, whose particle count is not the solid's, whose loads,
   added density or duration are NaN or Inf (or negative, for the density and the duration), or
   whose duration exceeds :data:`LONGEST_WINDOWS` of the case's longest window;
@@ -38,7 +38,7 @@ import numpy as np
 
 from coupler.coupling.plate import Plate, plate_from_scene
 from coupler.exchange.protocol import Hello, Kind, Loads, ProtocolError, State
-from coupler.exchange.transport import Channel, FileChannel, SocketChannel
+from coupler.exchange.transport import FileLink, Link, SocketLink
 from coupler.foam.case import case_scene
 from coupler.memory import keep_freed_memory
 from peridynamics.build import solid_from
@@ -62,11 +62,11 @@ def build_solid(plate: Plate, scene_solid: dict) -> Solid:
     return solid_from(plate.body, plate.material, scene_solid)
 
 
-def connect(case: Path, exchange: dict) -> Channel:
-    """Connect to the coupler's solid channel, retrying until the exchange timeout."""
+def connect(case: Path, exchange: dict) -> Link:
+    """Connect to the coupler's solid link, retrying until the exchange timeout."""
     timeout = float(exchange["timeout"])
     if exchange["transport"] == "file":
-        return FileChannel(case / exchange["directory"] / "solid", me="solid", peer="coupler",
+        return FileLink(case / exchange["directory"] / "solid", me="solid", peer="coupler",
                            timeout=timeout)
     path = case / Path(exchange["address"]).parent / "solid.sock"
     deadline = time.monotonic() + timeout
@@ -74,7 +74,7 @@ def connect(case: Path, exchange: dict) -> Channel:
         sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
             sock.connect(str(path))
-            return SocketChannel(sock, peer="coupler", timeout=timeout, me="solid")
+            return SocketLink(sock, peer="coupler", timeout=timeout, me="solid")
         except OSError:
             sock.close()
             if time.monotonic() > deadline:
@@ -172,14 +172,14 @@ def loads_problem(loads: Loads, n_particles: int, longest_window: float | None) 
     return None
 
 
-def _save_path(channel: Channel, payload: bytes) -> Path:
+def _save_path(link: Link, payload: bytes) -> Path:
     """The checkpoint path of a SAVE payload; refused when empty, not UTF-8 or with NUL."""
     try:
         text = payload.decode()
     except UnicodeDecodeError:
-        channel.fail("SAVE from the coupler: the checkpoint path is not UTF-8")
+        link.fail("SAVE from the coupler: the checkpoint path is not UTF-8")
     if not text or "\0" in text:
-        channel.fail(f"SAVE from the coupler: {'a NUL byte in' if text else 'an empty'} "
+        link.fail(f"SAVE from the coupler: {'a NUL byte in' if text else 'an empty'} "
                      "checkpoint path")
     return Path(text)
 
@@ -208,26 +208,26 @@ def _save(solid: Solid, path: Path) -> str | None:
     return None
 
 
-def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -> int:
+def serve(solid: Solid, link: Link, longest_window: float | None = None) -> int:
     """Answer the coupler until STOP; returns the exit code.
 
     ``longest_window`` [s]: the case's longest coupling window, which bounds a LOADS duration
     (:data:`LONGEST_WINDOWS` of them); None: not bounded.
     """
-    channel.max_payload = max(loads_payload_bytes(solid.n_particles), SAVE_PATH_BYTES)
-    channel.send(Kind.HELLO, Hello(Hello.ROLE_SOLID, 1, solid.time, "peridynamics").encode())
-    channel.expect(Kind.HELLO, Hello.decode)
+    link.max_payload = max(loads_payload_bytes(solid.n_particles), SAVE_PATH_BYTES)
+    link.send(Kind.HELLO, Hello(Hello.ROLE_SOLID, 1, solid.time, "peridynamics").encode())
+    link.expect(Kind.HELLO, Hello.decode)
     broken = BrokenBonds(solid)
     while True:
-        kind, payload = channel.receive()
+        kind, payload = link.receive()
         if kind == Kind.LOADS:
             try:
                 loads = Loads.decode(payload)
             except ProtocolError as exc:
-                channel.fail(f"LOADS from the coupler: {exc}")
+                link.fail(f"LOADS from the coupler: {exc}")
             problem = loads_problem(loads, solid.n_particles, longest_window)
             if problem is not None:
-                channel.fail(problem)
+                link.fail(problem)
             try:
                 substeps = 0
                 if loads.duration > 0:  # duration 0: the state as it is (see the module)
@@ -236,22 +236,22 @@ def serve(solid: Solid, channel: Channel, longest_window: float | None = None) -
                     solid.set_loads(loads.loads)
                     substeps = solid.advance(loads.duration)
             except (InstabilityError, QuasiStaticError, ValueError) as exc:
-                channel.fail(str(exc))  # the channel says "solid: " before it
-            channel.send(Kind.STATE, _state(solid, substeps, broken.since_last()).parts())
+                link.fail(str(exc))  # the link says "solid: " before it
+            link.send(Kind.STATE, _state(solid, substeps, broken.since_last()).parts())
         elif kind == Kind.SAVE:
-            path = _save_path(channel, payload)
+            path = _save_path(link, payload)
             problem = _save(solid, Path(path))
             if problem is not None:
-                channel.fail(f"cannot write the checkpoint {path}: {problem}")
-            channel.send(Kind.SAVE)
+                link.fail(f"cannot write the checkpoint {path}: {problem}")
+            link.send(Kind.SAVE)
         elif kind == Kind.STOP:
             if payload:
-                channel.fail(f"STOP from the coupler carries {len(payload)} payload bytes; "
+                link.fail(f"STOP from the coupler carries {len(payload)} payload bytes; "
                              "STOP is empty")
-            channel.send(Kind.BYE)
+            link.send(Kind.BYE)
             return 0
         else:
-            channel.fail(f"the solid does not take {kind.name}")
+            link.fail(f"the solid does not take {kind.name}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -271,8 +271,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         longest_window = plate.scaling.time_to_solid(
             scene["coupling"]["window_steps"] * scene["time"]["max_dt"])
-        with connect(case, scene["exchange"]) as channel:
-            return serve(solid, channel, longest_window)
+        with connect(case, scene["exchange"]) as link:
+            return serve(solid, link, longest_window)
     except ProtocolError as exc:
         print(f"[solid] {exc}", file=sys.stderr)
         return 1

@@ -1,7 +1,7 @@
 """The erosim exchange protocol, version 2: frames and the messages they carry.
 
 The wire format is written down once in ``openfoam_case/src/immersedBoundaryForce/PROTOCOL.md``,
-next to its C++ implementation (``couplerChannel.C``: frames; ``couplerMessages.C``: payloads);
+next to its C++ implementation (``couplerLink.C``: frames; ``couplerMessages.C``: payloads);
 this module is the Python end. A frame is
 a 24-byte little-endian header (magic ``ERSM``, version, kind, reserved, payload length) and its
 payload. Transports (socket, file buffers) are in :mod:`coupler.exchange.transport`.
@@ -40,7 +40,7 @@ MAGIC = b"ERSM"
 PROTOCOL_VERSION = 3  # 2: STATE carries the solid's energies; 3: FORCES the base drag
 HEADER = struct.Struct("<4sIIIQ")
 MAX_PAYLOAD = 1 << 31
-"""The protocol's largest payload [bytes]; a channel may expect less (``Channel.max_payload``)."""
+"""The protocol's largest payload [bytes]; a link may expect less (``Link.max_payload``)."""
 
 
 #: A marker's active flag (PROTOCOL.md): it holds its whole velocity ...

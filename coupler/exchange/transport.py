@@ -5,8 +5,8 @@ itself mode 0600. File buffers are for file systems shared between machines: eac
 file ``<dir>/<from>_to_<to>.<seq>.frame`` (mode 0600, in a 0700 folder), written as ``.tmp`` and
 renamed. Every receive has a timeout; a closed peer, a vanished peer process, a timeout or a
 malformed frame raises :class:`~coupler.exchange.protocol.ProtocolError` with a message that
-names the peer and the frame. A channel refuses a payload longer than it expects
-(:attr:`Channel.max_payload`) before reading it, so a peer cannot make it allocate without bound.
+names the peer and the frame. A link refuses a payload longer than it expects
+(:attr:`Link.max_payload`) before reading it, so a peer cannot make it allocate without bound.
 """
 
 from __future__ import annotations
@@ -30,13 +30,13 @@ from coupler.exchange.protocol import (
     encode_frame,
 )
 
-__all__ = ["Channel", "FileChannel", "SocketChannel", "SocketListener"]
+__all__ = ["FileLink", "Link", "SocketLink", "SocketListener"]
 
 T = TypeVar("T")
 
 
-class Channel:
-    """One end of a frame channel."""
+class Link:
+    """One end of a frame link."""
 
     peer = "peer"
     me = "coupler"
@@ -94,7 +94,7 @@ class Channel:
         self.close()
 
 
-class SocketChannel(Channel):
+class SocketLink(Link):
     """A connected Unix domain socket."""
 
     def __init__(self, sock: socket.socket, peer: str = "fluid", timeout: float = 600.0,
@@ -178,7 +178,7 @@ class SocketListener:
         self.sock.listen(4)
 
     def accept(self, peer: str = "fluid", timeout: float | None = None,
-               alive: callable | None = None) -> SocketChannel:  # type: ignore[valid-type]
+               alive: callable | None = None) -> SocketLink:  # type: ignore[valid-type]
         """Wait for the peer to connect; ``alive()`` returning False stops waiting."""
         deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
         self.sock.settimeout(0.2)
@@ -195,14 +195,14 @@ class SocketListener:
         conn.settimeout(None)
         for option in (socket.SO_SNDBUF, socket.SO_RCVBUF):
             conn.setsockopt(socket.SOL_SOCKET, option, 8 << 20)
-        return SocketChannel(conn, peer=peer, timeout=self.timeout)
+        return SocketLink(conn, peer=peer, timeout=self.timeout)
 
     def close(self) -> None:
         self.sock.close()
         self.path.unlink(missing_ok=True)
 
 
-class FileChannel(Channel):
+class FileLink(Link):
     """Frames as files in a shared folder.
 
     Parameters

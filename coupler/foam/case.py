@@ -73,7 +73,7 @@ OWNED_ENTRIES: dict[str, list[str]] = {
 _TEMPLATE_FILES = [*OWNED_ENTRIES, "system/fvSchemes", "constant/turbulenceProperties"]
 MARKER_FILE = "constant/ibmMarkers"
 #: OpenFOAM's wall shear stress on both walls, computed and written at the written times only
-#: (no cost between them): ``<time>/wallShearStress``, read by :mod:`coupler.channel.budget`.
+#: (no cost between them): ``<time>/wallShearStress``, read by :mod:`coupler.immersed_wall.budget`.
 WALL_SHEAR_STRESS = {"type": "wallShearStress", "libs": ['"libfieldFunctionObjects.so"'],
                      "patches": ["bottomWall", "topWall"], "executeControl": "writeTime",
                      "writeControl": "writeTime", "log": "no"}

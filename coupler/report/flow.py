@@ -39,10 +39,10 @@ from coupler.channel import (
     time_mean_moments,
     with_wall_stress,
 )
-from coupler.channel.budget import plate_stress_ratio
 from coupler.foam.errors import FoamError
 from coupler.foam.fields import FoamFileError, read_internal_field
 from coupler.foam.times import time_directories
+from coupler.immersed_wall.budget import plate_stress_ratio
 
 from .data import RunData
 from .figures import save as _save
@@ -245,7 +245,7 @@ def wall_stress_ratio(run: RunData, notes: list[str]) -> dict | None:
 
     Per solver step the plate's streamwise force over its area, tau_plate, against the top
     wall's stress G h - tau_plate (the fluid's momentum balance at the held bulk velocity:
-    :func:`coupler.channel.budget.plate_stress_ratio`), over the coupled windows before the
+    :func:`coupler.immersed_wall.budget.plate_stress_ratio`), over the coupled windows before the
     first detachment (the thesis's comparison of the intact plate, 0.96) or over every coupled
     window of a run that has not eroded. None (with a note) without coupled windows, the
     option's force record or the solver's log."""

@@ -6,7 +6,7 @@ Description
     immersedBoundaryForce option (HELLO), then answers every MARKERS frame with a
     FORCES frame of the same size, until STOP. Used by benchmarks/bench_ibm.py to
     time the exchange round trip of the project's two real implementations
-    (couplerChannel.C and couplerMessages.C here, coupler/exchange/transport.py
+    (couplerLink.C and couplerMessages.C here, coupler/exchange/transport.py
     and protocol.py there) without a flow solve, and by benchmarks/fuzz_exchange.py
     to fuzz the option's receive: the frames, payloads and the receive of MARKERS
     or STOP (markersReceiver, with its bound on the markers) are those of the
@@ -21,7 +21,7 @@ Usage
     -timeout S      seconds to wait for the coupler (default 60)
 \*---------------------------------------------------------------------------*/
 
-#include "couplerChannel.H"
+#include "couplerLink.H"
 #include "couplerMessages.H"
 #include "dictionary.H"
 #include "IOstreams.H"
@@ -76,25 +76,25 @@ int main(int argc, char* argv[])
         return 1;
     }
     dict.set("timeout", timeout);
-    autoPtr<ibm::couplerChannel> channel(ibm::couplerChannel::New(dict));
+    autoPtr<ibm::couplerLink> link(ibm::couplerLink::New(dict));
     ibm::markersReceiver receiver
     (
         maxMarkers,
         "the ibmExchangeEcho -maxMarkers bound"
     );
-    receiver.bound(channel());
+    receiver.bound(link());
 
     ibm::helloMessage hello;
     hello.role = ibm::helloMessage::roleFluid;
     hello.ranks = 1;
     hello.time = 0.0;
     hello.name = "ibmExchangeEcho";
-    channel->send(ibm::HELLO, hello.encode());
+    link->send(ibm::HELLO, hello.encode());
     std::vector<char> payload;
-    const uint32_t kind = channel->receive(payload);
+    const uint32_t kind = link->receive(payload);
     if (kind != ibm::HELLO)
     {
-        channel->fail
+        link->fail
         (
             std::string("expected HELLO from the coupler, received ") + ibm::kindName(kind)
         );
@@ -102,7 +102,7 @@ int main(int argc, char* argv[])
 
     label windows = 0;
     ibm::markersMessage markers;
-    while (receiver.receive(channel(), markers))
+    while (receiver.receive(link(), markers))
     {
         // Echo the velocities as forces
         ibm::forcesMessage forces;
@@ -114,10 +114,10 @@ int main(int argc, char* argv[])
         forces.residual = 0.0;
         forces.baseDrag = Zero;
         forces.forces.transfer(markers.velocities);
-        channel->send(ibm::FORCES, forces.encode());
+        link->send(ibm::FORCES, forces.encode());
         ++windows;
     }
-    channel->send(ibm::BYE, std::vector<char>());
+    link->send(ibm::BYE, std::vector<char>());
     Info<< "ibmExchangeEcho: " << windows << " windows" << endl;
     return 0;
 }

@@ -322,9 +322,9 @@ Foam::ibm::markersReceiver::markersReceiver
 {}
 
 
-void Foam::ibm::markersReceiver::bound(couplerChannel& channel) const
+void Foam::ibm::markersReceiver::bound(couplerLink& link) const
 {
-    channel.setMaxPayload
+    link.setMaxPayload
     (
         markersMessage::payloadSize(uint64_t(maxMarkers_)),
         std::to_string(maxMarkers_) + " markers, " + reason_
@@ -334,19 +334,19 @@ void Foam::ibm::markersReceiver::bound(couplerChannel& channel) const
 
 bool Foam::ibm::markersReceiver::receive
 (
-    couplerChannel& channel,
+    couplerLink& link,
     markersMessage& markers
 )
 {
     std::vector<char> payload;
-    const uint32_t kind = channel.receive(payload);
+    const uint32_t kind = link.receive(payload);
     if (kind == STOP)
     {
         if (!payload.empty())
         {
-            channel.fail
+            link.fail
             (
-                "STOP " + channel.lastFrame() + " carries " + std::to_string(payload.size())
+                "STOP " + link.lastFrame() + " carries " + std::to_string(payload.size())
               + " payload bytes; STOP is empty"
             );
         }
@@ -354,10 +354,10 @@ bool Foam::ibm::markersReceiver::receive
     }
     if (kind != MARKERS)
     {
-        channel.fail
+        link.fail
         (
             std::string("expected MARKERS or STOP from the coupler, received ")
-          + kindName(kind) + " (" + channel.lastFrame() + ")"
+          + kindName(kind) + " (" + link.lastFrame() + ")"
         );
     }
     try
@@ -373,7 +373,7 @@ bool Foam::ibm::markersReceiver::receive
     }
     catch (const payloadError& refused)
     {
-        channel.fail(channel.lastFrame() + ": " + refused.what());
+        link.fail(link.lastFrame() + ": " + refused.what());
     }
     if (first_ && markers.positions.size())
     {
@@ -381,7 +381,7 @@ bool Foam::ibm::markersReceiver::receive
         first_ = false;
         maxMarkers_ = markers.positions.size();
         reason_ = "as many as the first window's";
-        bound(channel);
+        bound(link);
     }
     return true;
 }

@@ -22,11 +22,11 @@ Description
     encode() for what it sends, decode() for what it receives. A payload that
     does not decode (the wrong size, a count that does not match it, more markers
     than expected, a NaN or Inf) throws a payloadError naming the message; the
-    receiver turns it into its channel's refusal (ERROR to the peer, then a
+    receiver turns it into its link's refusal (ERROR to the peer, then a
     FatalError). markersReceiver is that receiver for the markers: the one
     receive of MARKERS or STOP, with the bound on the number of markers, shared
     by the immersedBoundaryForce option and the ibmExchangeEcho utility, so both
-    receive exactly alike. couplerChannel carries the encoded bytes in frames.
+    receive exactly alike. couplerLink carries the encoded bytes in frames.
 
 SourceFiles
     couplerMessages.C
@@ -40,7 +40,7 @@ SourceFiles
 #include "scalarField.H"
 #include "labelList.H"
 #include "boundBox.H"
-#include "couplerChannel.H"
+#include "couplerLink.H"
 
 #include <cstdint>
 #include <stdexcept>
@@ -211,12 +211,12 @@ public:
 \*---------------------------------------------------------------------------*/
 
 //- The fluid's receive of the next window's markers: MARKERS or STOP, nothing
-//  else. It bounds the markers it accepts (and with them the payload its channel
+//  else. It bounds the markers it accepts (and with them the payload its link
 //  reads): at first by what the receiver can hold (the option: 8 markers per
 //  mesh cell), from the first MARKERS with markers on by that window's count,
 //  since the coupler's marker set keeps its size. Markers must lie in region,
 //  be slower than markersMessage::maxSpeed along every axis and have volumes
-//  from 0 to maxVolume. Anything else is refused through the channel: ERROR to
+//  from 0 to maxVolume. Anything else is refused through the link: ERROR to
 //  the coupler, then a FatalError naming the frame.
 class markersReceiver
 {
@@ -247,12 +247,12 @@ public:
         const scalar maxVolume = GREAT
     );
 
-    //- Bound the channel's payloads by the markers accepted (before HELLO)
-    void bound(couplerChannel& channel) const;
+    //- Bound the link's payloads by the markers accepted (before HELLO)
+    void bound(couplerLink& link) const;
 
     //- Receive the next frame: true with the markers for MARKERS, false for
     //  STOP (an empty frame); any other frame is refused
-    bool receive(couplerChannel& channel, markersMessage& markers);
+    bool receive(couplerLink& link, markersMessage& markers);
 };
 
 

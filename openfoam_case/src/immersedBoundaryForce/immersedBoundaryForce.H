@@ -48,7 +48,7 @@ Description
 
     Markers come from a file (a MARKERS payload of the exchange protocol; a rigid or
     translating body) or from the erosim coupler each coupling window (socket or
-    file buffers, see couplerChannel.H and PROTOCOL.md). Markers move with their
+    file buffers, see couplerLink.H and PROTOCOL.md). Markers move with their
     velocity during a window. Window-averaged marker forces go back to the coupler;
     every step the total force and the no-slip residual are written to
     postProcessing/<name>/forces.dat (ibm::markerWindow), with the master's wall
@@ -108,7 +108,7 @@ Usage
         initialGuess | predicted or previous (step 4)       | no       | predicted
         baseWalls    | wall patches under the body          | no       | ()
         log          | a line per step in the solver's log  | no       | no
-        coupling     | channel dictionary                   | coupler  |
+        coupling     | link dictionary                      | coupler  |
     \endtable
 
 SourceFiles
@@ -117,7 +117,7 @@ SourceFiles
     stepTimers.H        (wall-clock seconds of the option's parts)
     deltaStencil.C      (uniform lattice, stencils, interpolation, spreading)
     stencilOperator.C   (the momentum operator on the stencil cells)
-    couplerChannel.C    (frames over a socket or file buffers)
+    couplerLink.C    (frames over a socket or file buffers)
     couplerMessages.C   (HELLO, MARKERS, FORCES payloads)
 
 \*---------------------------------------------------------------------------*/

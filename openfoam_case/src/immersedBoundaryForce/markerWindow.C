@@ -92,7 +92,7 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
             sendForces(false, t - dt);
         }
         markersMessage markers;
-        if (receiver_->receive(channel_(), markers))
+        if (receiver_->receive(link_(), markers))
         {
             setMarkers(markers);
         }
@@ -101,7 +101,7 @@ void Foam::ibm::markerWindow::exchange(const bool withForces)
             stop = 1;
         }
         timers_.lap(stepTimers::exchange, exchangeStart);
-        timers_.add(stepTimers::wait, channel_->takeWaited());
+        timers_.add(stepTimers::wait, link_->takeWaited());
     }
     const double scatterStart = stepTimers::now();
     shareStop(stop);
@@ -139,7 +139,7 @@ void Foam::ibm::markerWindow::sendForces(const bool final, const scalar time)
     forces.residual = windowResidual_;
     forces.baseDrag = windowBaseDrag_/max(windowTime_, VSMALL);
     forces.forces.transfer(mean);
-    channel_->send(FORCES, forces.encode());
+    link_->send(FORCES, forces.encode());
 }
 
 
@@ -164,7 +164,7 @@ Foam::ibm::markerWindow::markerWindow(const word& name, const fvMesh& mesh)
 
 Foam::ibm::markerWindow::~markerWindow()
 {
-    if (Pstream::master() && channel_.valid() && coupled_)
+    if (Pstream::master() && link_.valid() && coupled_)
     {
         // Close the last step; send its window if complete, then say goodbye
         if (stepForce_.size() == windowForce_.size() && lastTimeIndex_ >= 0)
@@ -175,11 +175,11 @@ Foam::ibm::markerWindow::~markerWindow()
                 sendForces(true, mesh_.time().value());
             }
         }
-        channel_->send(BYE, std::vector<char>());
+        link_->send(BYE, std::vector<char>());
     }
-    else if (Pstream::master() && channel_.valid())
+    else if (Pstream::master() && link_.valid())
     {
-        channel_->send(BYE, std::vector<char>());
+        link_->send(BYE, std::vector<char>());
     }
 }
 
@@ -230,7 +230,7 @@ void Foam::ibm::markerWindow::connect(const dictionary& coupling)
     const boundBox region(meshBox.min() - meshBox.span(), meshBox.max() + meshBox.span());
     if (Pstream::master())
     {
-        channel_ = couplerChannel::New(coupling);
+        link_ = couplerLink::New(coupling);
         receiver_.reset
         (
             new markersReceiver
@@ -241,23 +241,23 @@ void Foam::ibm::markerWindow::connect(const dictionary& coupling)
                 meshVolume
             )
         );
-        receiver_->bound(channel_());
+        receiver_->bound(link_());
         helloMessage hello;
         hello.role = helloMessage::roleFluid;
         hello.ranks = Pstream::nProcs();
         hello.time = mesh_.time().value();
         hello.name = std::string(name_);
-        channel_->send(HELLO, hello.encode());
+        link_->send(HELLO, hello.encode());
         std::vector<char> reply;
-        const uint32_t kind = channel_->receive(reply);
+        const uint32_t kind = link_->receive(reply);
         if (kind != HELLO)
         {
-            channel_->fail
+            link_->fail
             (
                 std::string("expected HELLO from the coupler, received ") + kindName(kind)
             );
         }
-        channel_->takeWaited();  // the steps' record times the exchanges of windows only
+        link_->takeWaited();  // the steps' record times the exchanges of windows only
     }
 }
 
@@ -351,7 +351,7 @@ Foam::vector Foam::ibm::markerWindow::recordStep
         os  << tab << baseDrag.x() << tab << baseDrag.y() << tab << baseDrag.z() << endl;
     }
     timers_.clear();
-    if (Pstream::master() && !channel_.valid() && mesh_.time().writeTime())
+    if (Pstream::master() && !link_.valid() && mesh_.time().writeTime())
     {
         // every marker's force of this step (every rank holds them all), for markers from
         // a file: a coupled fluid sends them to the coupler every window instead

@@ -15,7 +15,7 @@ Description
       - the window sums: the time integral of each marker's force on the body,
         of the fluid's drag on the walls under the body (the option's
         baseWalls) and the largest no-slip residual over the window's steps;
-      - the exchange with the coupler (master rank, couplerChannel): HELLO at
+      - the exchange with the coupler (master rank, couplerLink): HELLO at
         the start; at the end of every window FORCES (the window mean), then
         MARKERS for the next window or STOP (write and end after this step);
         at the end of the run the last window (if complete) and BYE. The other
@@ -55,7 +55,7 @@ SourceFiles
 
 #include "fvMesh.H"
 #include "OFstream.H"
-#include "couplerChannel.H"
+#include "couplerLink.H"
 #include "couplerMessages.H"
 #include "stepTimers.H"
 
@@ -130,7 +130,7 @@ class markerWindow
         vector stepBaseDrag_, windowBaseDrag_;
 
         //- Exchange with the coupler (master only)
-        autoPtr<couplerChannel> channel_;
+        autoPtr<couplerLink> link_;
 
         //- The receive of MARKERS or STOP, with its bound on the markers
         //  (master only)
@@ -191,7 +191,7 @@ public:
             //  the case) on the master and send them to all ranks
             void readMarkerFile(const fileName& markerFile);
 
-            //- Connect to the coupler (coupling dictionary, see couplerChannel.H)
+            //- Connect to the coupler (coupling dictionary, see couplerLink.H)
             //  and exchange HELLO; the markers come with the first step. The
             //  first window may bring at most 8 markers per mesh cell (a body
             //  of particles half the cell size filling the whole domain), every

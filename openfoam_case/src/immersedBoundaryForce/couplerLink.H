@@ -2,7 +2,7 @@
   erosim: exchange with the Python coupler (see PROTOCOL.md in this folder)
 -------------------------------------------------------------------------------
 Class
-    Foam::ibm::couplerChannel
+    Foam::ibm::couplerLink
 
 Description
     The fluid's end of erosim's versioned binary exchange protocol: frames with a
@@ -31,12 +31,12 @@ Description
     \endverbatim
 
 SourceFiles
-    couplerChannel.C
+    couplerLink.C
 
 \*---------------------------------------------------------------------------*/
 
-#ifndef couplerChannel_H
-#define couplerChannel_H
+#ifndef couplerLink_H
+#define couplerLink_H
 
 #include "dictionary.H"
 #include "fileName.H"
@@ -75,10 +75,10 @@ const char* kindName(uint32_t kind);
 
 
 /*---------------------------------------------------------------------------*\
-                       Class couplerChannel Declaration
+                       Class couplerLink Declaration
 \*---------------------------------------------------------------------------*/
 
-class couplerChannel
+class couplerLink
 {
 protected:
 
@@ -112,12 +112,12 @@ protected:
 
 public:
 
-    couplerChannel(scalar timeout);
+    couplerLink(scalar timeout);
 
-    virtual ~couplerChannel() = default;
+    virtual ~couplerLink() = default;
 
     //- Select "socket" or "file" from the dictionary
-    static autoPtr<couplerChannel> New(const dictionary& dict);
+    static autoPtr<couplerLink> New(const dictionary& dict);
 
     //- Send one frame
     void send(uint32_t kind, const std::vector<char>& payload);
@@ -157,7 +157,7 @@ public:
 //- Unix domain socket client
 class socketChannel
 :
-    public couplerChannel
+    public couplerLink
 {
     int fd_;
     fileName address_;
@@ -176,7 +176,7 @@ public:
 //- File-buffer transport: one file per frame, written atomically
 class fileChannel
 :
-    public couplerChannel
+    public couplerLink
 {
     fileName dir_;
     std::vector<char> inbox_;

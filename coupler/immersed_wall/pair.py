@@ -12,7 +12,7 @@ scene's fluid (its box, grid, fluid height lz - h_p, bulk Re and time step):
 - ``body_fitted``: the same fluid between two body-fitted walls.
 
 :func:`check_wall_pair` runs both and gives G between the plates over G between the
-body-fitted walls (:func:`coupler.channel.wall_reference.gradient_ratio`): the immersed
+body-fitted walls (:func:`coupler.immersed_wall.gradient.gradient_ratio`): the immersed
 walls' mean stress over the body-fitted walls', which does not wander as one wall's stress over
 the other's does in one run. Both start from the scene's initial state cut to its fluid
 (:func:`fluid_above_plate`).
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from coupler.channel.errors import StatsError
-from coupler.channel.wall_reference import gradient_ratio, interior_layers
+from coupler.immersed_wall.gradient import gradient_ratio, interior_layers
 from coupler.scene import Scene, SceneError, scene_from_dict
 
 __all__ = ["check_wall_pair", "fluid_above_plate", "pair_scenes"]
@@ -75,7 +75,7 @@ def pair_scenes(scene: Scene, duration: float, write_every: float,
                 fluid_state: Path) -> tuple[Scene, Scene]:
     """The two-plate channel and the body-fitted channel of ``scene``'s fluid, each to
     ``duration``, written every ``write_every`` (the two-plate channel keeps every written
-    time: :func:`~coupler.channel.wall_reference.interior_layers` averages over them).
+    time: :func:`~coupler.immersed_wall.gradient.interior_layers` averages over them).
     ``fluid_state``: where the scene's start is written, cut to its fluid, if it needs cutting.
 
     Raises

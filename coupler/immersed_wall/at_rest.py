@@ -6,7 +6,7 @@ boundary"): a user who changes a scene's grid, its forcing layers (``[coupling] 
 wall with this before a coupled run. The scene's fluid runs for ``duration`` time units with the
 plate at rest (a coupled scene: all of it its spin-up, the solid never released; a rigid plate:
 the case as it is), writing about every ``write_every`` time units, and then
-:func:`coupler.channel.budget.wall_budget` from ``average_from`` on gives the plate's stress
+:func:`coupler.immersed_wall.budget.wall_budget` from ``average_from`` on gives the plate's stress
 over the same run's rigid top wall (per step and at the written times, with standard errors),
 the whole lower boundary's (plate and bottom wall), the bottom wall's share and the plate's
 interior flow per cell layer. A rigid wall would give 1: the run's top wall is the reference.
@@ -20,7 +20,7 @@ import json
 import math
 from pathlib import Path
 
-from coupler.channel.budget import describe_wall_budget, wall_budget
+from coupler.immersed_wall.budget import describe_wall_budget, wall_budget
 from coupler.scene import Scene, SceneError, scene_from_dict
 
 __all__ = ["check_wall", "wall_scene"]
@@ -63,7 +63,7 @@ def wall_scene(scene: Scene, duration: float, write_every: float) -> Scene:
 def check_wall(scene: Scene, case: Path, duration: float, average_from: float,
                write_every: float, nranks: int, restart: bool = False, say=print) -> dict:
     """Run :func:`wall_scene` in ``case`` and return (and write to ``case/wall.json``) its
-    :func:`~coupler.channel.budget.wall_budget` from ``average_from`` on. ``restart``: continue
+    :func:`~coupler.immersed_wall.budget.wall_budget` from ``average_from`` on. ``restart``: continue
     the wall run in ``case`` from its latest checkpoint to the (longer) ``duration``, for a
     longer average.
 

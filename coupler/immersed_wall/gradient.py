@@ -25,11 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from coupler.channel.budget import averaging_time, plate_layers
 from coupler.channel.errors import StatsError
 from coupler.channel.geometry import load_channel_geometry
 from coupler.foam.records import pressure_gradient_series
 from coupler.foam.times import time_directories
+from coupler.immersed_wall.budget import averaging_time, plate_layers
 from coupler.timeseries import mean_with_error
 
 __all__ = ["gradient_ratio", "gradient_statistics", "interior_layers"]

@@ -2,7 +2,7 @@
   erosim: exchange with the Python coupler (see PROTOCOL.md in this folder)
 \*---------------------------------------------------------------------------*/
 
-#include "couplerChannel.H"
+#include "couplerLink.H"
 #include "error.H"
 #include "OSspecific.H"
 #include "IFstream.H"
@@ -59,9 +59,9 @@ const char* Foam::ibm::kindName(uint32_t kind)
 }
 
 
-// * * * * * * * * * * * * * * * couplerChannel * * * * * * * * * * * * * * //
+// * * * * * * * * * * * * * * * couplerLink * * * * * * * * * * * * * * //
 
-Foam::ibm::couplerChannel::couplerChannel(scalar timeout)
+Foam::ibm::couplerLink::couplerLink(scalar timeout)
 :
     timeout_(timeout),
     nSent_(0),
@@ -74,7 +74,7 @@ Foam::ibm::couplerChannel::couplerChannel(scalar timeout)
 {}
 
 
-Foam::autoPtr<Foam::ibm::couplerChannel> Foam::ibm::couplerChannel::New
+Foam::autoPtr<Foam::ibm::couplerLink> Foam::ibm::couplerLink::New
 (
     const dictionary& dict
 )
@@ -89,14 +89,14 @@ Foam::autoPtr<Foam::ibm::couplerChannel> Foam::ibm::couplerChannel::New
     }
     if (transport == "socket")
     {
-        return autoPtr<couplerChannel>
+        return autoPtr<couplerLink>
         (
             new socketChannel(dict.get<fileName>("address").expand(), timeout)
         );
     }
     if (transport == "file")
     {
-        return autoPtr<couplerChannel>
+        return autoPtr<couplerLink>
         (
             new fileChannel(dict.get<fileName>("directory").expand(), timeout)
         );
@@ -108,14 +108,14 @@ Foam::autoPtr<Foam::ibm::couplerChannel> Foam::ibm::couplerChannel::New
 }
 
 
-double Foam::ibm::couplerChannel::timeLeft() const
+double Foam::ibm::couplerLink::timeLeft() const
 {
     const double left = deadline_ - now();
     return left > 0 ? left : 0;
 }
 
 
-void Foam::ibm::couplerChannel::setMaxPayload
+void Foam::ibm::couplerLink::setMaxPayload
 (
     uint64_t bytes,
     const std::string& reason
@@ -126,13 +126,13 @@ void Foam::ibm::couplerChannel::setMaxPayload
 }
 
 
-std::string Foam::ibm::couplerChannel::lastFrame() const
+std::string Foam::ibm::couplerLink::lastFrame() const
 {
     return "frame " + std::to_string(nReceived_) + " from the coupler";
 }
 
 
-void Foam::ibm::couplerChannel::send
+void Foam::ibm::couplerLink::send
 (
     uint32_t kind,
     const std::vector<char>& payload
@@ -151,7 +151,7 @@ void Foam::ibm::couplerChannel::send
 }
 
 
-uint32_t Foam::ibm::couplerChannel::receive(std::vector<char>& payload)
+uint32_t Foam::ibm::couplerLink::receive(std::vector<char>& payload)
 {
     // One deadline for the whole frame: a peer that trickles bytes, or announces more
     // than it sends, times out like one that sends nothing
@@ -217,7 +217,7 @@ uint32_t Foam::ibm::couplerChannel::receive(std::vector<char>& payload)
 }
 
 
-void Foam::ibm::couplerChannel::fail(const std::string& message)
+void Foam::ibm::couplerLink::fail(const std::string& message)
 {
     if (usable_)
     {
@@ -236,7 +236,7 @@ void Foam::ibm::couplerChannel::fail(const std::string& message)
 
 Foam::ibm::socketChannel::socketChannel(const fileName& address, scalar timeout)
 :
-    couplerChannel(timeout),
+    couplerLink(timeout),
     fd_(-1),
     address_(address)
 {
@@ -381,7 +381,7 @@ void Foam::ibm::socketChannel::readExact(char* buf, size_t n, const char* what)
 
 Foam::ibm::fileChannel::fileChannel(const fileName& dir, scalar timeout)
 :
-    couplerChannel(timeout),
+    couplerLink(timeout),
     dir_(dir),
     inPos_(0)
 {
