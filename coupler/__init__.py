@@ -1,4 +1,5 @@
-"""erosim's coupler: scenes, OpenFOAM cases and runs, statistics, and (later) the coupling loop.
+"""erosim's coupler: scenes, OpenFOAM cases and runs, the coupled run of the fluid and the solid,
+the immersed wall's checks, channel statistics, reports and benchmarks.
 
 The fluid speaks non-dimensional units, the solid SI; every conversion lives in
 ``coupler.scaling``.

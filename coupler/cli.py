@@ -16,7 +16,7 @@ bench  [--quick] [-o DIR]            speed against accuracy, stability maps, sca
 
 Each subcommand parses its arguments and calls the room that does the work: what ``run`` does
 with the case on disk (write, update, continue, a restart's changes) is
-:func:`coupler.coupling.restart.prepare_case`; unit conversions are :mod:`coupler.scaling`'s.
+:func:`coupler.foam.prepare.prepare_case`; unit conversions are :mod:`coupler.scaling`'s.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def _cmd_case(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from coupler.coupling.restart import prepare_case
+    from coupler.foam.prepare import prepare_case
     from coupler.foam.run import run_case
 
     from .scene import load_scene
@@ -221,9 +221,13 @@ def _cmd_wall(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
+    record = Path(args.channel_record) if args.channel_record else None
+    if record is not None and not record.is_file():
+        raise SystemExit(f"erosim bench: --channel-record {record}: no such file (the rigid "
+                         "channel's record, written by benchmarks/bench_channel.py)")
     run_bench(Path(args.output), quick=args.quick,
               parts=args.parts.split(",") if args.parts else None,
-              work=Path(args.work) if args.work else None)
+              work=Path(args.work) if args.work else None, channel_record=record)
     return 0
 
 
@@ -344,6 +348,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run only these parts (default all; see coupler.bench.PARTS)")
     p.add_argument("--work", default=None,
                    help="keep the cases in this folder (default: a temporary one, removed)")
+    p.add_argument("--channel-record", default=None, metavar="FILE",
+                   help="the turbulent rigid channel's record (benchmarks/results/"
+                   "channel_re4500.json, from benchmarks/bench_channel.py): drawn as one point "
+                   "beside the resolution part's laminar ones")
     p.set_defaults(func=_cmd_bench)
     return parser
 

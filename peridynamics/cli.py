@@ -22,7 +22,7 @@ from .body import Body
 from .build import material_from, solid_from
 from .scene import load_scene
 from .solid import InstabilityError, Solid
-from .state import ParticleWriter, load_state, save_state
+from .output import ParticleWriter, load_state, save_state
 
 __all__ = ["build_solid", "main"]
 

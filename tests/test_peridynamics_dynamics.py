@@ -8,7 +8,7 @@ import pytest
 from peridynamics.body import Body
 from peridynamics.cases import measure_stability_limit, thesis_material
 from peridynamics.solid import InstabilityError, Solid
-from peridynamics.state import load_state, save_state
+from peridynamics.output import load_state, save_state
 
 
 def _periodic(shape, mat):

@@ -10,6 +10,7 @@ cells, MPI), :mod:`.coupling` (window length and scheme, density ratio), :mod:`.
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import sys
@@ -24,12 +25,13 @@ from .analysis import fit_power_law, pareto_front, recommend, run_outcome
 __all__ = ["PARTS", "fit_power_law", "pareto_front", "recommend", "run_bench", "run_outcome"]
 
 
-def _parts() -> list[tuple[str, Callable[..., dict[str, Any]], bool]]:
+def _parts(channel_record: Path | None = None
+           ) -> list[tuple[str, Callable[..., dict[str, Any]], bool]]:
     """(name, function, needs a work folder) in the order they run."""
     from . import cost, coupling, fluid, solid
 
     return [
-        ("resolution", fluid.resolution, True),
+        ("resolution", functools.partial(fluid.resolution, channel_record=channel_record), True),
         ("multidirect", fluid.multidirect, True),
         ("window", coupling.window_length, True),
         ("solid_step", solid.solid_step, False),
@@ -51,10 +53,13 @@ PARTS = ("resolution", "multidirect", "window", "solid_step", "horizon", "stabil
 
 
 def run_bench(output: Path, quick: bool = False, parts: list[str] | None = None,
-              work: Path | None = None, stream: TextIO = sys.stdout) -> dict[str, Any]:
+              work: Path | None = None, stream: TextIO = sys.stdout,
+              channel_record: Path | None = None) -> dict[str, Any]:
     """Run the benchmark parts, write ``bench.json``, the PNGs and ``summary.md`` in ``output``.
 
-    ``work`` holds the cases (a temporary folder, removed at the end, by default).
+    ``work`` holds the cases (a temporary folder, removed at the end, by default);
+    ``channel_record``: the turbulent rigid channel's record (``benchmarks/bench_channel.py``'s
+    JSON), drawn as one point beside the resolution part's laminar ones.
     """
     from .report import write_outputs
 
@@ -63,7 +68,7 @@ def run_bench(output: Path, quick: bool = False, parts: list[str] | None = None,
     keep = work is not None
     work = Path(work) if work else Path(tempfile.mkdtemp(prefix="erosim-bench-"))
     work.mkdir(parents=True, exist_ok=True)
-    chosen = [p for p in _parts() if parts is None or p[0] in parts]
+    chosen = [p for p in _parts(channel_record) if parts is None or p[0] in parts]
     unknown = set(parts or []) - set(PARTS)
     if unknown:
         raise ValueError(f"--parts: unknown {sorted(unknown)}; expected some of {PARTS}")

@@ -18,7 +18,7 @@ import numpy as np
 from coupler.foam.case import write_case
 from coupler.foam.fields import read_internal_field, read_scalar_entry
 from coupler.foam.records import read_ibm_forces
-from coupler.foam.run import FoamError, prepare_mesh, project_root, run_case
+from coupler.foam.run import FoamError, prepare_mesh, run_case
 from coupler.foam.times import time_directories
 
 from ..scene import Scene, scene_from_dict
@@ -117,9 +117,11 @@ def plate_errors(case: Path, scene: Scene) -> dict[str, float]:
             "pressure_gradient": float(g)}
 
 
-def resolution(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any]:
-    """Cells per channel height against the analytic laminar profile; the turbulent rigid
-    channel against the DNS from the existing benchmark (one point, not rerun)."""
+def resolution(out: Path, quick: bool, say: Say, work: Path,
+               channel_record: Path | None = None) -> dict[str, Any]:
+    """Cells per channel height against the analytic laminar profile; with ``channel_record``
+    (``benchmarks/bench_channel.py``'s JSON) the turbulent rigid channel against the DNS as
+    one point beside them (not rerun)."""
     ns = (16, 32, 64) if quick else (16, 24, 32, 48, 64, 96)
     points = []
     for n in ns:
@@ -130,7 +132,7 @@ def resolution(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any]:
                        "error": err["profile_error"], "label": f"{n}", **run, **err})
         say(f"resolution: {n} cells per height: profile error {err['profile_error']:.2e} of "
             f"u_c, {run['cost']:.3g} core-s per T0")
-    turbulent = _turbulent_point()
+    turbulent = _turbulent_point(channel_record) if channel_record is not None else None
     fig, axes = charts.figure(2)
     front = charts.pareto_chart(axes[0], points, "series", "label",
                                 "cost [core-s per T0 = h_c/U_b]",
@@ -141,7 +143,7 @@ def resolution(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any]:
         ax = axes[1]
         ax.scatter([turbulent["cost"]], [turbulent["error"]], marker="s", color="tab:purple",
                    s=50, label="rigid channel Re_b 4500, 40 cells per h_c\n"
-                   "(benchmarks/results/channel_re4500.json, not rerun)")
+                   f"({channel_record.name}, not rerun)")
         ax.axhline(0.05, color="k", ls=":", lw=1, label="aim 5 %")
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -158,13 +160,17 @@ def resolution(out: Path, quick: bool, say: Say, work: Path) -> dict[str, Any]:
             "pareto": [points[i]["label"] for i in front], "turbulent_reference": turbulent}
 
 
-def _turbulent_point() -> dict[str, Any] | None:
-    path = project_root() / "benchmarks" / "results" / "channel_re4500.json"
-    if not path.exists():
-        return None
-    data = json.loads(path.read_text())
+def _turbulent_point(path: Path) -> dict[str, Any]:
+    """The turbulent rigid channel's cost and error from its record.
+
+    Raises
+    ------
+    FileNotFoundError
+        Without the record.
+    """
+    data = json.loads(Path(path).read_text())
     t0, t1 = data["simulated_time"]
-    return {"source": str(path.relative_to(project_root())), "cells_per_height": data["grid"][2],
+    return {"source": str(path), "cells_per_height": data["grid"][2],
             "cells": data["cells"], "ranks": data["ranks"],
             "cost": data["wall_time_log_s"] * data["ranks"] / (t1 - t0),
             "error": data["mean_profile_with_u_tau_from_G"]["u_plus_max_rel_dev_bottom"],

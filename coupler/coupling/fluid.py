@@ -127,4 +127,3 @@ class FluidPeer(Peer):
         super().close()
         if self.launch and self.nranks > 1:
             finish_fluid(self.case)  # the checkpoints' fields, for --restart and stats
-"""The fluid peer's earlier name."""

@@ -75,7 +75,7 @@ def check_wall(scene: Scene, case: Path, duration: float, average_from: float,
     if not 0 <= average_from < duration:
         raise SceneError(f"erosim wall: --average-from {average_from:g}: expected in "
                          f"[0, {duration:g}) (the run's time)")
-    from coupler.coupling.restart import prepare_case
+    from coupler.foam.prepare import prepare_case
     from coupler.foam.run import run_case
 
     held = wall_scene(scene, duration, write_every)
