@@ -40,6 +40,7 @@ import h5py
 import numpy as np
 import tomli_w
 
+from coupler import thesis
 from coupler.coupling.history import coupling_start_time, time_since_coupling
 from coupler.scaling import Scaling
 from coupler.scene import load_scene
@@ -53,8 +54,9 @@ REGIMES = {
     "Phic = 30": {"damping_number": 30.0, "damping_scheme": "split"},
 }
 #: the thesis's course (its chapter 5, 96 cells per height, Table 4.1 in the 3 x 1.5 box)
-THESIS = {"continuous_damage_from_s": 2.4, "first_rupture_s": 4.72,
-          "eroded_by_12_95_s": 48210}
+THESIS = {"continuous_damage_from_s": thesis.FIRST_BROKEN_BOND_S,
+          "first_rupture_s": thesis.FIRST_DETACHMENT_S,
+          "eroded_by_12_95_s": thesis.ERODED_BY_END[0]}
 OUTPUT = ROOT / "benchmarks" / "results" / "erosion_regimes.json"
 SAMPLE_TIMES = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0)
 

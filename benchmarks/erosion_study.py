@@ -45,16 +45,19 @@ import h5py
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_nonmatching import summarise
 
+from coupler import thesis
 from coupler.report.erosion import determination
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "results" / "erosion_study.json"
 
 #: The thesis's Table 4.1 scene: milestones in seconds since the solid started (its 5.9).
-THESIS = {"first_broken_bond_s": 2.4, "first_detachment_s": 4.72,
-          "first_detachment_to_1000_eroded_s": 2.7, "stress_ratio_before_rupture": 0.96,
-          "where": "at the surface, two erosion channels", "cells_per_height": 96,
-          "solid_layers": "12 + 2"}
+THESIS = {"first_broken_bond_s": thesis.FIRST_BROKEN_BOND_S,
+          "first_detachment_s": thesis.FIRST_DETACHMENT_S,
+          "first_detachment_to_1000_eroded_s": thesis.DETACHMENT_TO_1000_ERODED_S,
+          "stress_ratio_before_rupture": thesis.STRESS_RATIO_BEFORE_RUPTURE,
+          "where": thesis.WHERE_IT_ERODES, "cells_per_height": thesis.CELLS_PER_HEIGHT,
+          "solid_layers": thesis.SOLID_LAYERS}
 
 
 def cases(paths: list[Path]) -> list[Path]:
@@ -124,8 +127,9 @@ def record(case: Path) -> dict:
 
 LAW = ROOT / "benchmarks" / "results" / "erosion_law.json"
 #: The thesis's law (its eq. 5.12) and shear strength (5.8).
-THESIS_LAW = {"tau_c_Pa": 1.84, "tau_c_se_Pa": 0.34, "k_d_m2s_per_kg": 7.59e-5,
-              "k_d_se_m2s_per_kg": 1.95e-5, "tau_star_Pa": 1.716}
+THESIS_LAW = {"tau_c_Pa": thesis.TAU_C[0], "tau_c_se_Pa": thesis.TAU_C[1],
+              "k_d_m2s_per_kg": thesis.K_D[0], "k_d_se_m2s_per_kg": thesis.K_D[1],
+              "tau_star_Pa": thesis.SHEAR_STRENGTH_PA}
 
 
 def law(case: Path, report: Path) -> dict:
@@ -303,7 +307,7 @@ def plot(records: list[dict], path: Path) -> None:
     fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7,
                frameon=False)  # below the panels: no series hidden under it
     bx.axhline(THESIS["stress_ratio_before_rupture"], color="k", ls=":",
-               label="thesis, elastic / rigid: 0.96")
+               label=f"thesis, elastic / rigid: {thesis.STRESS_RATIO_BEFORE_RUPTURE}")
     bx.axhline(1.0, color="0.6", lw=0.6)
     bx.set_xlabel("fluid cells per channel height")
     bx.set_ylabel("plate drag / rigid top wall's stress, intact")

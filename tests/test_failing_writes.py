@@ -36,8 +36,8 @@ from coupler.coupling.checkpoint import (
     write_checkpoint,
 )
 from coupler.coupling.history import History
-from coupler.foam.prepare import apply_restart_changes
 from coupler.foam.case import write_case
+from coupler.foam.prepare import apply_restart_changes
 from coupler.scene import scene_from_dict
 from peridynamics.body import Body
 from peridynamics.material import PMBMaterial

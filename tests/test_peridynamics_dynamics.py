@@ -7,8 +7,8 @@ import pytest
 
 from peridynamics.body import Body
 from peridynamics.cases import measure_stability_limit, thesis_material
-from peridynamics.solid import InstabilityError, Solid
 from peridynamics.output import load_state, save_state
+from peridynamics.solid import InstabilityError, Solid
 
 
 def _periodic(shape, mat):

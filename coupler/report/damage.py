@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from coupler import thesis
 from coupler.coupling.history import BROKEN_BOND, DETACHMENT
 from peridynamics.material import PMBMaterial
 
@@ -211,8 +212,9 @@ def analyse_damage(run: RunData, notes: list[str],
         "youngs_modulus_Pa": material.youngs_modulus,
         "shear_modulus_Pa": material.shear_modulus,
         "shear_strength_Pa": shear_strength(material.youngs_modulus, s0),
-        "shear_strength_formula": "tau* = E s0 / 3 (the thesis's 1.716 Pa for its material)",
-        "thesis_shear_strength_Pa": 1.716,
+        "shear_strength_formula": f"tau* = E s0 / 3 (the thesis's {thesis.SHEAR_STRENGTH_PA} Pa "
+                                  "for its material)",
+        "thesis_shear_strength_Pa": thesis.SHEAR_STRENGTH_PA,
     }
     if first_particle is not None:
         row = _first_detachment_row(run)

@@ -32,6 +32,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from coupler import thesis
 from coupler.coupling.history import DETACHMENT
 from coupler.scaling import load_to_stress
 
@@ -106,10 +107,10 @@ def sector_heights(column_heights: np.ndarray, sectors: tuple[int, int]) -> np.n
     return total / count
 
 
-THESIS_TAU_C = (1.84, 0.34)
-"""The thesis's critical shear stress and its standard error [Pa] (section 5.3)."""
-THESIS_K_D = (7.59e-5, 1.95e-5)
-"""The thesis's erosion coefficient and its standard error [m^2 s/kg] (section 5.3)."""
+THESIS_TAU_C = thesis.TAU_C
+"""The thesis's critical shear stress and its standard error [Pa] (:mod:`coupler.thesis`)."""
+THESIS_K_D = thesis.K_D
+"""The thesis's erosion coefficient and its standard error [m^2 s/kg]."""
 
 
 def determination(fit: dict[str, Any] | None,

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from coupler import thesis
 from coupler.channel import (
     KAPPA,
     LOG_LAW_B,
@@ -221,7 +222,7 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
         "tau_w_pressure_gradient": None if gradient is None else gradient * geometry.half_height,
         "re_tau": {"elastic": stats.walls["bottom"].re_tau, "rigid": stats.walls["top"].re_tau},
         "units": "tau: rho_f U0^2 (non-dimensional) unless _Pa",
-        "thesis_tau_w_ratio": 0.96,
+        "thesis_tau_w_ratio": thesis.STRESS_RATIO_BEFORE_RUPTURE,
     }
     if len(snapshots) < 10:
         notes.append(f"flow statistics from {len(snapshots)} snapshot(s) only (fields are "
@@ -233,7 +234,8 @@ def analyse_flow(run: RunData, notes: list[str]) -> FlowResult | None:
                      f"elastic wall at z = {geometry.bottom_z:g} L0 is the original surface of an "
                      f"eroding plate ({int(run.eroded_count[-1])} particles gone by the end), so "
                      "tau_R there is the rough, eroded wall's and the tau_w ratio is not the "
-                     "thesis's pre-rupture 0.96 comparison; the force-based ratio is the steadier")
+                     f"thesis's pre-rupture {thesis.STRESS_RATIO_BEFORE_RUPTURE} comparison; the "
+                     "force-based ratio is the steadier")
     if numbers["snapshots_before_coupling"] == len(snapshots):
         notes.append("every flow snapshot was written before the solid started (rigid plate at "
                      "rest): the 'elastic' wall profile is that of the rigid IBM plate")
@@ -344,7 +346,7 @@ def plot_flow(flow: FlowResult, out: Path) -> dict[str, Path]:
     ax.set_xlabel("distance from the elastic wall z / h_c [-]")
     ax.set_ylabel("shear stress / tau_w,rigid [-]")
     ax.set_title(f"tau_w,elastic / tau_w,rigid = {flow.numbers['tau_w_ratio_elastic_rigid']:.3f}"
-                 " (thesis 0.96)")
+                 f" (thesis {thesis.STRESS_RATIO_BEFORE_RUPTURE})")
     ax.legend(fontsize=8)
     paths["shear_stress"] = _save(fig, out / "flow_shear_stress.png")
 

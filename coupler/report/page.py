@@ -15,6 +15,8 @@ matplotlib.use("Agg")
 
 import numpy as np
 
+from coupler import thesis
+
 from .damage import (
     analyse_damage,
     plot_bonds,
@@ -193,7 +195,7 @@ def markdown(r: dict[str, Any]) -> str:
                      f"wall's stress G h - tau_plate per solver step, {walls['span']} "
                      f"({_fmt(walls['window_T0'][0], '.4g')}-{_fmt(walls['window_T0'][1], '.4g')}"
                      f" T0) | {_fmt(walls['ratio'], '.3f')} +- "
-                     f"{_fmt(walls['standard_error'], '.3f')} | 0.96 |")
+                     f"{_fmt(walls['standard_error'], '.3f')} | {thesis.STRESS_RATIO_BEFORE_RUPTURE} |")
         lines.append(f"| tau_w elastic / rigid [Pa] | {_fmt(walls['tau_plate_Pa'])} / "
                      f"{_fmt(walls['tau_top_Pa'])} | |")
     e = loads["elastic"]["tau_x"]
@@ -204,22 +206,26 @@ def markdown(r: dict[str, Any]) -> str:
                      f"{_fmt(e['fraction_negative'], '.2%')} | 'some' |")
     if loads.get("tau_x_p99.9_ratio_elastic_rigid") is not None:
         lines.append(f"| 99.9th percentile of tau_x, elastic / rigid | "
-                     f"{_fmt(loads['tau_x_p99.9_ratio_elastic_rigid'], '.2f')} | about 2 |")
+                     f"{_fmt(loads['tau_x_p99.9_ratio_elastic_rigid'], '.2f')} | about "
+                     f"{thesis.PEAK_STRESS_RATIO:g} |")
     lines.append(f"| first broken bond / first detachment [s] | "
                  f"{_fmt(run['first_broken_bond_t_solid_s'], '.3g')} / "
-                 f"{_fmt(run['first_detachment_t_solid_s'], '.3g')} | - / 4.72 |")
+                 f"{_fmt(run['first_detachment_t_solid_s'], '.3g')} | about "
+                 f"{thesis.FIRST_BROKEN_BOND_S} / {thesis.FIRST_DETACHMENT_S} |")
     if "t_1000_eroded_after_first_s" in run:
         lines.append(f"| time from the first detachment to 1000 eroded [s] | "
-                     f"{_fmt(run['t_1000_eroded_after_first_s'], '.3g')} | 2.7 |")
+                     f"{_fmt(run['t_1000_eroded_after_first_s'], '.3g')} | "
+                     f"{thesis.DETACHMENT_TO_1000_ERODED_S} |")
     eb = dmg.get("early_bonds")
     if eb and "most_broken_xz_angle_deg" in eb:
         lines.append(f"| first broken bonds (x-z plane): most broken direction, broken "
                      f"per direction over the mean | {_fmt(eb['most_broken_xz_angle_deg'])}"
                      f" deg, {_fmt(eb['most_broken_over_mean_direction'], '.2f')} | "
                      "diagonal to the flow: shear fracture |")
-    lines.append(f"| critical stretch s0 | {_fmt(dmg['critical_stretch_s0'], '.4f')} | 0.1028 |")
+    lines.append(f"| critical stretch s0 | {_fmt(dmg['critical_stretch_s0'], '.4f')} | "
+                 f"{thesis.CRITICAL_STRETCH} |")
     lines.append(f"| shear strength tau* = E s0 / 3 [Pa] | {_fmt(dmg['shear_strength_Pa'], '.3f')}"
-                 " | 1.716 |")
+                 f" | {thesis.SHEAR_STRENGTH_PA} |")
     if eb:
         lines.append(f"| tau* from the broken bonds: E s_u / 3, G theta_u [Pa] | "
                      f"{_fmt(eb['shear_strength_from_median_stretch_Pa'], '.3f')}, "
@@ -297,7 +303,8 @@ def markdown(r: dict[str, Any]) -> str:
                   f"{_fmt(eb['median_stretch'], '.4f')} = {_fmt(eb['median_stretch_over_s0'], '.2f')}"
                   f" s0, median angular deformation {_fmt(eb['median_angle_rad'], '.3f')} rad. "
                   f"Shear strength (5.8): tau* = E s0 / 3 = {_fmt(dmg['shear_strength_Pa'], '.3f')}"
-                  f" Pa (the combination that gives the thesis's 1.716 Pa for its material); "
+                  f" Pa (the combination that gives the thesis's {thesis.SHEAR_STRENGTH_PA} Pa for "
+                  "its material); "
                   f"from the measured median stretch {_fmt(eb['shear_strength_from_median_stretch_Pa'], '.3f')}"
                   f" Pa, G theta_u = {_fmt(eb['shear_strength_G_theta_Pa'], '.3f')} Pa."), ""]
 
