@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -176,10 +177,26 @@ def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
 # ---------------------------------------------------------------------------- markdown
 
 def markdown(r: dict[str, Any]) -> str:
-    """The report page from the JSON."""
-    run, flow, loads, dmg, ero = r["run"], r["flow"], r["loads"], r["damage"], r["erosion"]
-    fig = r["figures"]
-    lines = [f"# Erosion report: {run['scene']}", "",
+    """The report page from the JSON: the run, its key numbers, then one section per analysis
+    with its figures, and what the run lacked."""
+    lines = _run_intro(r["run"]) + _key_numbers(r)
+    for section in (_flow_section, _loads_section, _damage_section, _erosion_section):
+        lines += section(r)
+    return "\n".join(lines + _missing_section(r))
+
+
+def _figures(figures: dict[str, str]) -> Callable[[str, str], list[str]]:
+    """A figure's lines on the page (none for a figure the report did not draw)."""
+
+    def figure(key: str, caption: str) -> list[str]:
+        return [f"![{key}]({figures[key]})", "", caption, ""] if key in figures else []
+
+    return figure
+
+
+def _run_intro(run: dict[str, Any]) -> list[str]:
+    """The page's title and the run in one paragraph."""
+    return [f"# Erosion report: {run['scene']}", "",
              (f"Run `{run['run_dir']}`: {run['windows']} coupling windows in the history "
              f"({run['spinup_windows']} spin-up, {run['coupled_windows']} coupled; a run in "
              f"progress may have written more since), t = {_fmt(run['t_solid_last_s'], '.4g')} s "
@@ -188,6 +205,11 @@ def markdown(r: dict[str, Any]) -> str:
              "from the start of the solid (the thesis's t = 0); lengths x, y in L0 (channel "
              "heights); stresses in Pa."), ""]
 
+
+def _key_numbers(r: dict[str, Any]) -> list[str]:
+    """The key numbers' table: this run against the thesis."""
+    run, loads, dmg, ero = r["run"], r["loads"], r["damage"], r["erosion"]
+    lines: list[str] = []
     lines += ["## Key numbers", "", "| quantity | this run | thesis |", "|---|---|---|"]
     walls = r.get("wall_stress_ratio")
     if walls:
@@ -240,11 +262,14 @@ def markdown(r: dict[str, Any]) -> str:
                          f"({_fmt(fit['k_d'])} +- {_fmt(fit['k_d_se'], '.2g')}); "
                          f"{_fmt(fit['k_er'])} | {THESIS_K_D[0]:.3g} +- {THESIS_K_D[1]:.3g} |")
     lines.append("")
+    return lines
 
-    def figure(key: str, caption: str) -> None:
-        if key in fig:
-            lines.extend([f"![{key}]({fig[key]})", "", caption, ""])
 
+def _flow_section(r: dict[str, Any]) -> list[str]:
+    """The flow's statistics and figures."""
+    figure = _figures(r["figures"])
+    lines: list[str] = []
+    flow = r["flow"]
     lines += ["## Flow", ""]
     if flow:
         times = ", ".join(_fmt(t, ".4g") for t in flow["snapshot_times_s"])
@@ -263,18 +288,25 @@ def markdown(r: dict[str, Any]) -> str:
                   "no error: the key numbers' ratio is the one with its standard error) "
                   f"{_fmt(flow['tau_w_ratio_elastic_rigid'], '.3f')}."),
                   ""]
-        figure("flow_mean_velocity", "Mean streamwise velocity against the distance from either "
+        lines += figure("flow_mean_velocity", "Mean streamwise velocity against the distance from either "
                "wall (thesis 5.2), against the rigid-rigid MKM channel in bulk units.")
-        figure("flow_u_plus", "u+ against z+ at the elastic and the rigid wall with tau_w = "
+        lines += figure("flow_u_plus", "u+ against z+ at the elastic and the rigid wall with tau_w = "
                "tau_mu + tau_R (5.3-5.5), the law of the wall and MKM (thesis 5.3).")
-        figure("flow_shear_stress", "Viscous, Reynolds and total shear stress across the channel "
+        lines += figure("flow_shear_stress", "Viscous, Reynolds and total shear stress across the channel "
                "over the rigid wall's tau_w; the dotted line is the momentum balance between the "
                "two walls' stresses (thesis 5.4).")
-        figure("flow_rms", "rms velocity fluctuations in wall units from each wall, MKM dotted "
+        lines += figure("flow_rms", "rms velocity fluctuations in wall units from each wall, MKM dotted "
                "(thesis 5.5).")
     else:
         lines += ["No flow statistics (see Missing).", ""]
+    return lines
 
+
+def _loads_section(r: dict[str, Any]) -> list[str]:
+    """The wall stresses' statistics and figure."""
+    figure = _figures(r["figures"])
+    lines: list[str] = []
+    loads = r["loads"]
     lines += ["## Loads", ""]
     sp, sb = loads["elastic_span"], loads["elastic_before_detachment_span"]
     lines += [(f"Elastic wall: tau = b dx (5.7) of the intact top-layer particles, in the "
@@ -283,18 +315,26 @@ def markdown(r: dict[str, Any]) -> str:
               f"and in the {loads['elastic_before_detachment_windows']} (windows "
               f"{sb['windows'][0]}-{sb['windows'][1]}); rigid wall: the top wall's nu dU/dn "
               "and p - <p> at every wall point of the flow snapshots."), ""]
-    figure("loads", "PDFs (top) and CDFs (bottom) of the wall stresses in x, y and normal (into "
+    lines += figure("loads", "PDFs (top) and CDFs (bottom) of the wall stresses in x, y and normal (into "
            "the wall); dashed: means (thesis 5.6). The elastic wall's normal load has its plate "
            "mean removed by the coupler.")
+    return lines
 
+
+def _damage_section(r: dict[str, Any]) -> list[str]:
+    """The solid's damage: figures and the early broken bonds."""
+    figure = _figures(r["figures"])
+    lines: list[str] = []
+    dmg = r["damage"]
+    eb = dmg.get("early_bonds")
     lines += ["## Solid damage", ""]
-    figure("damage_maps", "Damage of the highest intact particle of every column (top row) and "
+    lines += figure("damage_maps", "Damage of the highest intact particle of every column (top row) and "
            "an x-z section through the first detached particle (bottom row); grey: eroded "
            "(thesis 5.7, 5.10).")
-    figure("damage_eroded", "Eroded particles and broken bonds against time (thesis 5.11).")
-    figure("damage_first_particle", "Loads on the first particle to detach and its damage "
+    lines += figure("damage_eroded", "Eroded particles and broken bonds against time (thesis 5.11).")
+    lines += figure("damage_first_particle", "Loads on the first particle to detach and its damage "
            "(thesis 5.8).")
-    figure("damage_bonds", "Left: relative positions of the broken bonds of top-layer particles "
+    lines += figure("damage_bonds", "Left: relative positions of the broken bonds of top-layer particles "
            "in the x-z plane before the first detachment, at rest (o) and at breaking (x), seen "
            "from either end (thesis 5.9). Right: broken bonds per lattice direction against the "
            "bond's angle in the x-z plane.")
@@ -307,7 +347,14 @@ def markdown(r: dict[str, Any]) -> str:
                   "its material); "
                   f"from the measured median stretch {_fmt(eb['shear_strength_from_median_stretch_Pa'], '.3f')}"
                   f" Pa, G theta_u = {_fmt(eb['shear_strength_G_theta_Pa'], '.3f')} Pa."), ""]
+    return lines
 
+
+def _erosion_section(r: dict[str, Any]) -> list[str]:
+    """Erosion by sectors and the law of each region."""
+    figure = _figures(r["figures"])
+    lines: list[str] = []
+    ero = r["erosion"]
     lines += ["## Erosion", ""]
     lines += [(f"{ero['sectors'][0]} x {ero['sectors'][1]} sectors (asked "
               f"{ero['sectors_requested'][0]} x {ero['sectors_requested'][1]}, lattice "
@@ -316,15 +363,15 @@ def markdown(r: dict[str, Any]) -> str:
               f"{_fmt(ero['plate_height_m'] * 1e3, '.3g')} mm, mean depth "
               f"{_fmt(ero['mean_depth_m'] * 1e3, '.3g')} mm, {ero['eroded_sectors_last']} sectors "
               f"eroded. Regions in {ero['region_units']}."), ""]
-    figure("erosion_sectors", "Erosion depth per sector at the last window, with the regions "
+    lines += figure("erosion_sectors", "Erosion depth per sector at the last window, with the regions "
            "of the erosion law (thesis 5.14, 5.16a).")
-    figure("erosion_stress_depth", "Sector mean stresses against the sector height at the "
+    lines += figure("erosion_stress_depth", "Sector mean stresses against the sector height at the "
            "damage-map times, and the load of each detaching particle against its height "
            "(thesis 5.15).")
-    figure("erosion_wall_shear", "Mean, minimum and maximum streamwise wall shear stress of the "
+    lines += figure("erosion_wall_shear", "Mean, minimum and maximum streamwise wall shear stress of the "
            "intact top layer against time, the total force on the plate over its area, and the "
            "rigid wall's tau_w (thesis 5.12).")
-    figure("erosion_regions", "Per region: mean, minimum and maximum sector height against time "
+    lines += figure("erosion_regions", "Per region: mean, minimum and maximum sector height against time "
            "(thesis 5.16b); erosion velocity of each time bin against the region's mean wall "
            "shear stress with the fitted law v_er = k_d (tau - tau_c) and the thesis's "
            "(thesis 5.17).")
@@ -338,9 +385,14 @@ def markdown(r: dict[str, Any]) -> str:
                      f"sectors, depth {_fmt(reg.get('depth_last_m', 0) * 1e3, '.3g')} mm): "
                      f"{text}")
     lines.append("")
+    return lines
 
+
+def _missing_section(r: dict[str, Any]) -> list[str]:
+    """What the run lacked, and where the numbers are."""
+    lines: list[str] = []
     lines += ["## Missing or approximate", ""]
     lines += [f"- {n}" for n in r["missing"]] or ["- nothing"]
     lines += ["", (f"Written by `erosim report` in {_fmt(r['report_seconds'], '.1f')} s; numbers in "
               f"`{JSON_NAME}`."), ""]
-    return "\n".join(lines)
+    return lines
