@@ -152,51 +152,14 @@ def analyse_damage(run: RunData, notes: list[str],
         rows = sorted({int(np.argmin(np.abs(run.t_solid - t))) for t in times})
     else:
         rows = _default_map_rows(run)
-    det = run.detachments
     first_particle = None
-    if len(det):
+    if len(run.detachments):
         first_particle = int(_first_detachment_row(run)[DETACHMENT.particle])
     else:
         notes.append("no detachments yet: first-particle history skipped")
-    maps: dict[int, np.ndarray] = {}
-    first_damage = np.zeros(run.n_windows) if first_particle is not None else None
-    surface_damage = np.zeros(run.n_windows)
-    keep = set(rows)
-    for positions, block in run.blocks("damage"):
-        for position, row in zip(positions, block, strict=True):
-            if position in keep:
-                maps[int(position)] = row.astype(np.float32)
-            if first_damage is not None:
-                first_damage[position] = float(row[first_particle])
-            surface_damage[position] = float(np.mean(row[run.surface], dtype=np.float64))
-
-    first_loads = None
-    if first_particle is not None:
-        where = np.flatnonzero(run.surface == first_particle)
-        if where.size:
-            first_loads = np.zeros((run.n_windows, 3))
-            for positions, block in run.blocks("surface_loads"):
-                first_loads[positions] = run.to_fluid(block[:, where[0], :].astype(np.float64))
-        else:
-            notes.append("the first particle to detach is not in the top layer: the history "
-                         "keeps its load only at detachment")
-
-    # the first bonds to break: before the first detachment, at the surface particles
-    limit = None if run.first_detachment is None else int(run.window_index[run.first_detachment])
-    in_surface = np.zeros(len(run.reference), bool)
-    in_surface[run.surface] = True
-    xi_all, eta_all, n_total = [], [], 0
-    for block in run.bond_blocks():
-        n_total += len(block)
-        if limit is not None:
-            block = block[block[:, BROKEN_BOND.window] < limit]
-        i, j = block[:, BROKEN_BOND.i].astype(np.int64), block[:, BROKEN_BOND.j].astype(np.int64)
-        block = block[in_surface[i] | in_surface[j]]
-        i, j = block[:, BROKEN_BOND.i].astype(np.int64), block[:, BROKEN_BOND.j].astype(np.int64)
-        xi_all.append(_periodic(run.reference[j] - run.reference[i], run))
-        eta_all.append(block[:, BROKEN_BOND.vector])
-    xi = np.concatenate(xi_all) if xi_all else np.zeros((0, 3))
-    eta = np.concatenate(eta_all) if eta_all else np.zeros((0, 3))
+    maps, first_damage, surface_damage = _damage_histories(run, rows, first_particle)
+    first_loads = _first_particle_loads(run, first_particle, notes)
+    xi, eta, n_total, limit = _early_broken_bonds(run)
     if not n_total:
         notes.append("no broken bonds yet: bond orientations and the measured shear strength "
                      "skipped")
@@ -223,25 +186,7 @@ def analyse_damage(run: RunData, notes: list[str],
             "position_m": row[DETACHMENT.position].tolist(),
             "load_N_per_m3": row[DETACHMENT.load].tolist()}
     if len(xi):
-        stretch, angle = bond_kinematics(xi, eta)
-        in_plane = np.abs(xi[:, 1]) < 0.5 * run.spacing
-        orientation = np.degrees(np.arctan2(xi[:, 2], xi[:, 0])) % 180.0
-        diagonal = in_plane & (np.abs(xi[:, 0]) > 1e-12) & (np.abs(xi[:, 2]) > 1e-12)
-        s_u, theta_u = float(np.median(stretch)), float(np.median(angle))
-        numbers["early_bonds"] = {
-            "selection": ("bonds with a top-layer particle broken before the first detachment"
-                          if limit is not None else "bonds with a top-layer particle"),
-            "n": len(xi),
-            "median_stretch": s_u, "mean_stretch": float(stretch.mean()),
-            "median_stretch_over_s0": s_u / s0,
-            "median_angle_rad": theta_u,
-            "in_xz_plane": int(in_plane.sum()),
-            "fraction_diagonal_in_xz_plane": float(diagonal.sum() / max(in_plane.sum(), 1)),
-            **_orientation_numbers(orientation[in_plane], run.scene["solid"]["horizon_ratio"]),
-            "shear_strength_from_median_stretch_Pa": shear_strength(material.youngs_modulus,
-                                                                     s_u),
-            "shear_strength_G_theta_Pa": material.shear_modulus * theta_u,
-        }
+        numbers["early_bonds"] = _early_bond_numbers(run, xi, eta, limit, material)
     first_mean = run.first_detachment
     numbers["top_layer_mean_damage_last"] = float(surface_damage[-1])
     if first_mean is not None:
@@ -252,6 +197,88 @@ def analyse_damage(run: RunData, notes: list[str],
         section_iy = int(iy[first_particle])
     return DamageResult(rows, [maps[r] for r in rows], section_iy, first_particle, first_damage,
                         first_loads, surface_damage, xi, eta, limit, numbers)
+
+
+def _damage_histories(run: RunData, rows: list[int], first_particle: int | None
+                      ) -> tuple[dict[int, np.ndarray], np.ndarray | None, np.ndarray]:
+    """One pass over the damage rows: the maps of ``rows``, the first particle's damage per
+    window (None without one) and the top layer's mean damage per window."""
+    maps: dict[int, np.ndarray] = {}
+    first_damage = np.zeros(run.n_windows) if first_particle is not None else None
+    surface_damage = np.zeros(run.n_windows)
+    keep = set(rows)
+    for positions, block in run.blocks("damage"):
+        for position, row in zip(positions, block, strict=True):
+            if position in keep:
+                maps[int(position)] = row.astype(np.float32)
+            if first_damage is not None:
+                first_damage[position] = float(row[first_particle])
+            surface_damage[position] = float(np.mean(row[run.surface], dtype=np.float64))
+    return maps, first_damage, surface_damage
+
+
+def _first_particle_loads(run: RunData, first_particle: int | None,
+                          notes: list[str]) -> np.ndarray | None:
+    """The loads on the first particle to detach per window (fluid axes), where the history
+    keeps them: for a top-layer particle."""
+    if first_particle is None:
+        return None
+    where = np.flatnonzero(run.surface == first_particle)
+    if not where.size:
+        notes.append("the first particle to detach is not in the top layer: the history "
+                     "keeps its load only at detachment")
+        return None
+    first_loads = np.zeros((run.n_windows, 3))
+    for positions, block in run.blocks("surface_loads"):
+        first_loads[positions] = run.to_fluid(block[:, where[0], :].astype(np.float64))
+    return first_loads
+
+
+def _early_broken_bonds(run: RunData) -> tuple[np.ndarray, np.ndarray, int, int | None]:
+    """The first bonds to break, those of the top layer's particles before the first
+    detachment: (reference bonds xi, deformed bonds at breaking eta, bonds broken in all, the
+    first detachment's window or None)."""
+    limit = None if run.first_detachment is None else int(run.window_index[run.first_detachment])
+    in_surface = np.zeros(len(run.reference), bool)
+    in_surface[run.surface] = True
+    xi_all, eta_all, n_total = [], [], 0
+    for block in run.bond_blocks():
+        n_total += len(block)
+        if limit is not None:
+            block = block[block[:, BROKEN_BOND.window] < limit]
+        i, j = block[:, BROKEN_BOND.i].astype(np.int64), block[:, BROKEN_BOND.j].astype(np.int64)
+        block = block[in_surface[i] | in_surface[j]]
+        i, j = block[:, BROKEN_BOND.i].astype(np.int64), block[:, BROKEN_BOND.j].astype(np.int64)
+        xi_all.append(_periodic(run.reference[j] - run.reference[i], run))
+        eta_all.append(block[:, BROKEN_BOND.vector])
+    xi = np.concatenate(xi_all) if xi_all else np.zeros((0, 3))
+    eta = np.concatenate(eta_all) if eta_all else np.zeros((0, 3))
+    return xi, eta, n_total, limit
+
+
+def _early_bond_numbers(run: RunData, xi: np.ndarray, eta: np.ndarray, limit: int | None,
+                        material: PMBMaterial) -> dict[str, Any]:
+    """The early broken bonds' stretch and angle at breaking, their directions, and the shear
+    strength they give."""
+    s0 = material.critical_stretch
+    stretch, angle = bond_kinematics(xi, eta)
+    in_plane = np.abs(xi[:, 1]) < 0.5 * run.spacing
+    orientation = np.degrees(np.arctan2(xi[:, 2], xi[:, 0])) % 180.0
+    diagonal = in_plane & (np.abs(xi[:, 0]) > 1e-12) & (np.abs(xi[:, 2]) > 1e-12)
+    s_u, theta_u = float(np.median(stretch)), float(np.median(angle))
+    return {
+        "selection": ("bonds with a top-layer particle broken before the first detachment"
+                      if limit is not None else "bonds with a top-layer particle"),
+        "n": len(xi),
+        "median_stretch": s_u, "mean_stretch": float(stretch.mean()),
+        "median_stretch_over_s0": s_u / s0,
+        "median_angle_rad": theta_u,
+        "in_xz_plane": int(in_plane.sum()),
+        "fraction_diagonal_in_xz_plane": float(diagonal.sum() / max(in_plane.sum(), 1)),
+        **_orientation_numbers(orientation[in_plane], run.scene["solid"]["horizon_ratio"]),
+        "shear_strength_from_median_stretch_Pa": shear_strength(material.youngs_modulus, s_u),
+        "shear_strength_G_theta_Pa": material.shear_modulus * theta_u,
+    }
 
 
 # ------------------------------------------------------------------------------ figures

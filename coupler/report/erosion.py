@@ -372,6 +372,12 @@ def analyse_erosion(run: RunData, notes: list[str], regions: list[Region] | None
 def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: Path,
                  rigid_tau: float | None) -> dict[str, Path]:
     """Sector map with regions, stresses against depth, wall shear against time, regions."""
+    return {**_plot_sectors(run, result, out), **_plot_stress_depth(run, result, map_rows, out),
+            **_plot_wall_shear(run, result, out, rigid_tau), **_plot_regions(result, out)}
+
+
+def _plot_sectors(run: RunData, result: ErosionResult, out: Path) -> dict[str, Path]:
+    """The erosion depth per sector at the last window, with the regions."""
     paths = {}
     lx, ly, _ = run.lengths_l0
     hp = run.plate_height
@@ -393,6 +399,13 @@ def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: 
     if result.regions:
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18))
     paths["sectors"] = save(fig, out / "erosion_sectors.png")
+    return paths
+
+
+def _plot_stress_depth(run: RunData, result: ErosionResult, map_rows: list[int], out: Path) -> dict[str, Path]:
+    """The sectors' stresses against their height, and each detaching particle's."""
+    paths = {}
+    hp = run.plate_height
 
     fig = Figure(figsize=(11, 3.9))
     axes = fig.subplots(1, 3, sharey=True)
@@ -418,6 +431,13 @@ def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: 
     axes[0].set_ylabel("sector height / particle top z [mm]")
     axes[0].legend(fontsize=6)
     paths["stress_depth"] = save(fig, out / "erosion_stress_depth.png")
+    return paths
+
+
+def _plot_wall_shear(run: RunData, result: ErosionResult, out: Path,
+                     rigid_tau: float | None) -> dict[str, Path]:
+    """The top layer's wall shear stress against time, with the force on the plate."""
+    paths = {}
 
     fig = Figure(figsize=(6.4, 4.2))
     ax = fig.subplots()
@@ -435,6 +455,12 @@ def plot_erosion(run: RunData, result: ErosionResult, map_rows: list[int], out: 
     ax.set_ylabel("streamwise wall shear stress tau_x [Pa]")
     ax.legend(fontsize=7)
     paths["wall_shear"] = save(fig, out / "erosion_wall_shear.png")
+    return paths
+
+
+def _plot_regions(result: ErosionResult, out: Path) -> dict[str, Path]:
+    """Per region: its height against time and its erosion velocity against its stress."""
+    paths = {}
 
     fitted = [s for s in result.region_series if "h_mean" in s]
     if fitted:
