@@ -20,9 +20,9 @@ import numpy as np
 
 from .body import Body
 from .build import material_from, solid_from
+from .output import ParticleWriter, load_state, save_state
 from .scene import load_scene
 from .solid import InstabilityError, Solid
-from .output import ParticleWriter, load_state, save_state
 
 __all__ = ["build_solid", "main"]
 

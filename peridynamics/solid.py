@@ -29,9 +29,10 @@ import numpy as np
 from . import kernels as K
 from .body import Body
 from .damping_split import SplitDamping
-from .integrators import INTEGRATORS, take_step
+from .integrators import take_step
 from .material import PMBMaterial
 from .neighbours import build_bonds
+from .options import BOND_KERNELS, DAMPING_SCHEMES, check_options
 from .quasi_static import QuasiStatic
 from .restart import RESTART_ARRAYS, RESTART_OPTIONS, RESTART_SCALARS, read_state, write_state
 from .stability import critical_time_step, instability_message, lattice_max_frequency
@@ -39,13 +40,6 @@ from .stencil import StencilBonds
 
 __all__ = ["BOND_KERNELS", "DAMPING_SCHEMES", "RESTART_ARRAYS", "RESTART_OPTIONS", "RESTART_SCALARS",
            "InstabilityError", "Solid"]
-
-#: the bond passes a solid can run (``Solid(bond_kernel=...)``)
-BOND_KERNELS = ("stencil", "csr")
-#: how the damping is integrated (``Solid(damping_scheme=...)``)
-DAMPING_SCHEMES = ("explicit", "split")
-#: how the solid moves (``Solid(dynamics=...)``): in time, or from equilibrium to equilibrium
-DYNAMICS = ("inertial", "quasi-static")
 
 class InstabilityError(RuntimeError):
     """The explicit integration blew up (NaN or energy growth)."""
@@ -119,26 +113,8 @@ class Solid:
         quasi_static_iterations: int = 50,
         quasi_static_rounds: int = 100,
     ) -> None:
-        if not math.isclose(body.spacing, material.spacing, rel_tol=1e-12):
-            raise ValueError(
-                f"material.spacing = {material.spacing} differs from body.spacing = {body.spacing}"
-            )
-        if integrator not in INTEGRATORS:
-            raise ValueError(f"integrator = {integrator!r}: expected one of {tuple(INTEGRATORS)}")
-        for name, value in (("damping", damping), ("background_damping", background_damping)):
-            if not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} = {value!r}: expected >= 0 in kg/(m^3 s)")
-        if not 0.0 < safety_factor <= 1.0:
-            raise ValueError(f"safety_factor = {safety_factor!r}: expected 0 < value <= 1")
-        if bond_kernel not in BOND_KERNELS:
-            raise ValueError(f"bond_kernel = {bond_kernel!r}: expected one of {BOND_KERNELS}")
-        if damping_scheme not in DAMPING_SCHEMES:
-            raise ValueError(f"damping_scheme = {damping_scheme!r}: expected one of "
-                             f"{DAMPING_SCHEMES}")
-        if dynamics not in DYNAMICS:
-            raise ValueError(f"dynamics = {dynamics!r}: expected one of {DYNAMICS}")
-        if int(check_interval) < 1:
-            raise ValueError(f"check_interval = {check_interval!r}: expected >= 1")
+        check_options(body, material, integrator, damping, background_damping, safety_factor,
+                      bond_kernel, damping_scheme, dynamics, check_interval)
         self.body = body
         self.material = material
         self.integrator = integrator
@@ -151,7 +127,24 @@ class Solid:
         self.safety_factor = float(safety_factor)
         self.energy_growth_limit = float(energy_growth_limit)
         self.check_interval = int(check_interval)
+        self.bond_kernel = bond_kernel
 
+        self._build_bonds(threads)
+        self._allocate_state(body.n_particles)
+        self._build_families()
+        self.split_damping = SplitDamping(self) if damping_scheme == "split" else None
+        self.quasi_static = None if dynamics == "inertial" else QuasiStatic(self)
+        self._choose_time_step(time_step, force_time_step)
+        self.step_count = 0
+        self.time = 0.0
+        self.bonds_broken = 0
+        self._pending_anchor = 0.0
+        self._anchors_move = False
+        self.set_state()
+
+    def _build_bonds(self, threads: int | None) -> None:
+        """The particles' volumes, the bond lists and the threads that update them."""
+        body, material = self.body, self.material
         n = body.n_particles
         self.volume = (
             np.full(n, material.particle_volume) if body.volume is None else body.volume.copy()
@@ -165,15 +158,18 @@ class Solid:
             raise ValueError(f"threads = {threads!r}: expected 1..{numba.config.NUMBA_NUM_THREADS}")
         self.threads = int(threads)
         self._cbeta = material.micromodulus * self.bonds.beta
-        self.reference_positions = body.reference_positions
-        self.anchored = body.anchored.copy()
+
+    def _allocate_state(self, n: int) -> None:
+        """The state's arrays at rest: displacement, velocity, forces, loads, flags, scratch."""
+        self.reference_positions = self.body.reference_positions
+        self.anchored = self.body.anchored.copy()
         self.eroded = np.zeros(n, dtype=bool)
         self.free = ~self.anchored
         z = lambda: np.zeros((n, 3))
         self.displacement, self.velocity, self.acceleration = z(), z(), z()
         self.force, self.damping_force, self.load = z(), z(), z()
         self.prescribed_velocity = z()
-        self.inertia = np.full(n, float(material.density))  # rho_s + added mass [kg/m^3]
+        self.inertia = np.full(n, float(self.material.density))  # rho_s + added mass [kg/m^3]
         self._vsum, self._du_prev, self._dv_prev, self._work = z(), z(), z(), z()
         self._nchunk = len(self.bonds.chunk_start) - 1
         self._chunk_energy = np.zeros(self._nchunk)
@@ -181,30 +177,36 @@ class Solid:
         self._chunk_released = np.zeros(self._nchunk)
         self.fracture_energy_released = 0.0
         self._ke = np.zeros(n)
+
+    def _build_families(self) -> None:
+        """Each particle's family volume (intact and at rest), its damage, and the stencil pass
+        over the bonds."""
+        n, b = self.body.n_particles, self.bonds
         self.family_volume = np.zeros(n)
-        b = self.bonds
         K.intact_family_volume(self.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta,
                                self.family_volume)
         if (self.family_volume <= 0).any():
             p = int(np.argmax(self.family_volume <= 0))
-            raise ValueError(f"particle {p} at lattice site {body.lattice_index[p]} has no bond")
+            raise ValueError(f"particle {p} at lattice site {self.body.lattice_index[p]} has no "
+                             "bond")
         self.intact_volume = self.family_volume.copy()
         self.damage = np.zeros(n)
-        self.bond_kernel = bond_kernel
         self._stencil = None
-        if bond_kernel == "stencil":
-            self._stencil = StencilBonds(body, self.bonds, material.horizon_ratio,
-                                         material.spacing, self._cbeta, self.volume)
+        if self.bond_kernel == "stencil":
+            self._stencil = StencilBonds(self.body, self.bonds, self.material.horizon_ratio,
+                                         self.material.spacing, self._cbeta, self.volume)
         self._touched = np.zeros(0, dtype=np.int64)
         self._new_breaks = 0
         #: with the stencil pass, a list that collects the CSR indices of the bonds each pass
         #: breaks once a driver sets it to ``[]`` (``None``: not kept)
         self.break_log: list[np.ndarray] | None = None
-        self.split_damping = SplitDamping(self) if damping_scheme == "split" else None
-        self.quasi_static = None if dynamics == "inertial" else QuasiStatic(self)
 
+    def _choose_time_step(self, time_step: float | None, force_time_step: bool) -> None:
+        """The critical step of the lattice and the integrator, and the step taken: the given
+        one (refused above the critical one unless forced) or the safety factor of it."""
+        material = self.material
         self.omega_max = lattice_max_frequency(material)
-        self.critical_time_step = critical_time_step(self.omega_max, integrator,
+        self.critical_time_step = critical_time_step(self.omega_max, self.integrator,
                                                      self.damping_rate)
         default = self.safety_factor * self.critical_time_step
         self.time_step = default if time_step is None else float(time_step)
@@ -213,17 +215,11 @@ class Solid:
         if self.time_step > self.critical_time_step and not force_time_step:
             raise ValueError(
                 f"time_step = {self.time_step:.6g} s exceeds the critical step "
-                f"{self.critical_time_step:.6g} s of {integrator} on this lattice "
+                f"{self.critical_time_step:.6g} s of {self.integrator} on this lattice "
                 f"(default {default:.6g} s = {self.safety_factor} x critical; thesis estimate "
                 f"|xi|_min/sqrt(E/rho_s) = {material.thesis_time_step():.6g} s); "
                 "pass force_time_step=True to run it anyway"
             )
-        self.step_count = 0
-        self.time = 0.0
-        self.bonds_broken = 0
-        self._pending_anchor = 0.0
-        self._anchors_move = False
-        self.set_state()
 
     # -- the step --------------------------------------------------------------------------------
     def step(self, dt: float | None = None) -> None:
