@@ -162,31 +162,9 @@ def stability(output: Path) -> None:
     )
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--shape", type=int, nargs=3, default=[288, 144, 14])
-    parser.add_argument("--repeats", type=int, default=10)
-    parser.add_argument("--rounds", type=int, default=5,
-                        help="alternating rounds of the CSR/stencil comparison")
-    parser.add_argument(
-        "--stability", action="store_true", help="measure the stability limits instead"
-    )
-    parser.add_argument(
-        "--output", default=str(Path(__file__).parent / "results" / "peridynamics.json")
-    )
-    args = parser.parse_args()
-    if args.stability:
-        stability(Path(__file__).parent / "results" / "peridynamics_stability.json")
-        return
-    mat = thesis_material(2)
-    body = Body.box(args.shape, mat.spacing, periodic=(True, True, False), anchored_layers=2)
-    n = body.n_particles
-
-    build_bonds(Body.box((8, 8, 8), mat.spacing), mat)  # compile outside the timing
-    t_build, _ = best_of(lambda: build_bonds(body, mat), 3)
-    bonds = build_bonds(body, mat)
-    nbond = bonds.n_bonds
-
+def kernel_timing(bonds, mat, n: int, repeats: int) -> tuple[float, float, float, float]:
+    """The bond-force kernel on random small displacements: (best and median seconds per
+    pass, the numpy reference's seconds, their largest relative difference)."""
     rng = np.random.default_rng(0)
     u = 1e-3 * mat.critical_stretch * mat.spacing * rng.standard_normal((n, 3))
     vol = np.full(n, mat.particle_volume)
@@ -219,12 +197,16 @@ def main() -> None:
         )
 
     kernel()
-    t_kernel, t_kernel_med = best_of(kernel, args.repeats)
+    t_kernel, t_kernel_med = best_of(kernel, repeats)
 
     t_numpy, agreement = numpy_reference(bonds, u, vol, cb, mat, force)
+    return t_kernel, t_kernel_med, t_numpy, agreement
 
-    comparison = kernel_comparison(body, mat, max(2, args.repeats // 2), args.rounds)
 
+def step_timing(body, mat, repeats: int) -> dict:
+    """A whole Verlet step of the solid with the thesis's damping and without: seconds per
+    step (best, median), the set-up's seconds and the critical step."""
+    n = body.n_particles
     t0 = time.perf_counter()
     solid = Solid(body, mat, damping=THESIS["damping"])
     t_setup = time.perf_counter() - t0
@@ -232,10 +214,43 @@ def main() -> None:
     loads[body.layer(-1), 0] = 0.5 / mat.spacing
     solid.set_loads(loads)
     solid.step()
-    t_step, t_step_med = best_of(solid.step, args.repeats)
+    t_step, t_step_med = best_of(solid.step, repeats)
     solid_nodamp = Solid(body, mat)
     solid_nodamp.step()
-    t_step_nd, _ = best_of(solid_nodamp.step, args.repeats)
+    t_step_nd, _ = best_of(solid_nodamp.step, repeats)
+    return {"setup": t_setup, "step": t_step, "step_median": t_step_med,
+            "step_no_damping": t_step_nd, "critical_time_step": solid.critical_time_step}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--shape", type=int, nargs=3, default=[288, 144, 14])
+    parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--rounds", type=int, default=5,
+                        help="alternating rounds of the CSR/stencil comparison")
+    parser.add_argument(
+        "--stability", action="store_true", help="measure the stability limits instead"
+    )
+    parser.add_argument(
+        "--output", default=str(Path(__file__).parent / "results" / "peridynamics.json")
+    )
+    args = parser.parse_args()
+    if args.stability:
+        stability(Path(__file__).parent / "results" / "peridynamics_stability.json")
+        return
+    mat = thesis_material(2)
+    body = Body.box(args.shape, mat.spacing, periodic=(True, True, False), anchored_layers=2)
+    n = body.n_particles
+
+    build_bonds(Body.box((8, 8, 8), mat.spacing), mat)  # compile outside the timing
+    t_build, _ = best_of(lambda: build_bonds(body, mat), 3)
+    bonds = build_bonds(body, mat)
+    nbond = bonds.n_bonds
+
+    kernel_time, kernel_median, numpy_time, agreement = kernel_timing(bonds, mat, n,
+                                                                      args.repeats)
+    comparison = kernel_comparison(body, mat, max(2, args.repeats // 2), args.rounds)
+    steps = step_timing(body, mat, args.repeats)
 
     result = {
         "case": f"thesis plate {args.shape[0]} x {args.shape[1]} x {args.shape[2]}, m = 2, "
@@ -254,19 +269,19 @@ def main() -> None:
         "bonds": nbond,
         "bytes_per_bond": bonds.bytes_per_bond,
         "neighbour_build_s": t_build,
-        "bond_force_kernel_s": t_kernel,
-        "bond_force_kernel_median_s": t_kernel_med,
-        "bond_updates_per_s": nbond / t_kernel,
-        "numpy_reference_s": t_numpy,
-        "numpy_bond_updates_per_s": nbond / t_numpy,
-        "speedup_over_numpy": t_numpy / t_kernel,
+        "bond_force_kernel_s": kernel_time,
+        "bond_force_kernel_median_s": kernel_median,
+        "bond_updates_per_s": nbond / kernel_time,
+        "numpy_reference_s": numpy_time,
+        "numpy_bond_updates_per_s": nbond / numpy_time,
+        "speedup_over_numpy": numpy_time / kernel_time,
         "numpy_agreement_max_rel": agreement,
-        "solid_setup_s": t_setup,
-        "verlet_step_s": t_step,
-        "verlet_step_median_s": t_step_med,
-        "verlet_step_bond_updates_per_s": nbond / t_step,
-        "verlet_step_no_damping_s": t_step_nd,
-        "critical_time_step_s": solid.critical_time_step,
+        "solid_setup_s": steps["setup"],
+        "verlet_step_s": steps["step"],
+        "verlet_step_median_s": steps["step_median"],
+        "verlet_step_bond_updates_per_s": nbond / steps["step"],
+        "verlet_step_no_damping_s": steps["step_no_damping"],
+        "critical_time_step_s": steps["critical_time_step"],
         "thesis_time_step_s": mat.thesis_time_step(),
         "bond_kernels": comparison,
     }
