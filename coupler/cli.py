@@ -250,13 +250,8 @@ def _erosion_arguments(p: argparse.ArgumentParser, folder: str, several: bool = 
                    help="sectors in x, y (default 100,30; at most one per particle column)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="erosim", description="Turbulent-flow wall erosion: OpenFOAM DNS, immersed "
-        "boundary, bond-based peridynamics.")
-    parser.add_argument("--version", action="version", version=f"erosim {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _parser_case(sub: argparse._SubParsersAction) -> None:
+    """``erosim case``: write or update a scene's case."""
     p = sub.add_parser("case", help="write or update the OpenFOAM case of a scene")
     p.add_argument("scene", help="scene TOML file (see workflows/scenes/)")
     p.add_argument("-o", "--output", required=True, help="case folder")
@@ -265,6 +260,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="rewrite the initial fields in 0/ even if they exist")
     p.set_defaults(func=_cmd_case)
 
+
+def _parser_wall(sub: argparse._SubParsersAction) -> None:
+    """``erosim wall``: the plate at rest against a rigid wall."""
     p = sub.add_parser("wall", help="the scene's plate at rest under its flow: its stress over "
                        "the top wall's with standard errors, the bottom wall's share, the "
                        "interior's flow (wall.json); check the IBM wall of a new grid or forcing")
@@ -289,6 +287,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "--time (a longer average)")
     p.set_defaults(func=_cmd_wall)
 
+
+def _parser_run(sub: argparse._SubParsersAction) -> None:
+    """``erosim run``: write the case if needed and run it."""
     p = sub.add_parser("run", help="write the case if needed and run it")
     p.add_argument("scene", help="scene TOML file")
     p.add_argument("-o", "--output", required=True, help="case folder")
@@ -304,6 +305,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "(they are started by a job script, see workflows/run_coupled.sh)")
     p.set_defaults(func=_cmd_run)
 
+
+def _parser_similar(sub: argparse._SubParsersAction) -> None:
+    """``erosim similar``: similarity groups and a similar scene."""
     p = sub.add_parser("similar", help="similarity groups of a scene; a similar scene at "
                        "another velocity")
     p.add_argument("scene", help="scene TOML file")
@@ -311,6 +315,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default=None, help="write the similar scene here")
     p.set_defaults(func=_cmd_similar)
 
+
+def _parser_stats(sub: argparse._SubParsersAction) -> None:
+    """``erosim stats``: channel statistics of a run."""
     p = sub.add_parser("stats", help="channel statistics of a run (HDF5 and PNG)")
     p.add_argument("case", help="case folder")
     p.add_argument("--from", dest="t_from", type=float, default=None,
@@ -322,23 +329,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p.set_defaults(func=_cmd_stats)
 
+
+def _parser_save_state(sub: argparse._SubParsersAction) -> None:
+    """``erosim save-state``: a written flow state as .npz."""
     p = sub.add_parser("save-state", help="save a written flow state as .npz")
     p.add_argument("case", help="case folder")
     p.add_argument("--time", default=None, help="time folder name (default: the latest)")
     p.add_argument("-o", "--output", required=True, help=".npz file to write")
     p.set_defaults(func=_cmd_save_state)
 
+
+def _parser_report(sub: argparse._SubParsersAction) -> None:
+    """``erosim report``: the analyses of a coupled run."""
     p = sub.add_parser("report", help="analyses of a coupled run: figures, JSON, report.md")
     _erosion_arguments(p, "report")
     p.add_argument("--times", default=None, metavar="T1,T2,...",
                    help="times [s] since the solid started for the damage maps")
     p.set_defaults(func=_cmd_report)
 
+
+def _parser_law(sub: argparse._SubParsersAction) -> None:
+    """``erosim law``: the erosion law of one run or of a ladder."""
     p = sub.add_parser("law", help="the run's erosion law v_er = k_d (tau - tau_c): one line "
                        "per region, law.png and law.json")
     _erosion_arguments(p, "law", several=True)
     p.set_defaults(func=_cmd_law)
 
+
+def _parser_bench(sub: argparse._SubParsersAction) -> None:
+    """``erosim bench``: speed against accuracy, stability maps, scaling."""
     p = sub.add_parser("bench", help="speed against accuracy, stability maps and scaling "
                        "(JSON, PNG, summary.md)")
     p.add_argument("--quick", action="store_true",
@@ -353,6 +372,17 @@ def build_parser() -> argparse.ArgumentParser:
                    "channel_re4500.json, from benchmarks/bench_channel.py): drawn as one point "
                    "beside the resolution part's laminar ones")
     p.set_defaults(func=_cmd_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="erosim", description="Turbulent-flow wall erosion: OpenFOAM DNS, immersed "
+        "boundary, bond-based peridynamics.")
+    parser.add_argument("--version", action="version", version=f"erosim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_parser_case, _parser_wall, _parser_run, _parser_similar, _parser_stats,
+                _parser_save_state, _parser_report, _parser_law, _parser_bench):
+        add(sub)
     return parser
 
 
