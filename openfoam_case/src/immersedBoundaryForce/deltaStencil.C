@@ -121,11 +121,35 @@ void Foam::ibm::deltaStencil::checkLattice
     }
     const boundBox region(lo, hi);
 
-    // Every cell whose centre is in the region must be a cube of one size
+    // Every cell whose centre is in the region must be a cube of one size; the lattice
+    // from the whole box: dx = span/n is exact to the written points' precision, where a
+    // single cell's size carries their round-off into every index
+    scalar hMin = GREAT;
+    const DynamicList<label> cells(uniformCells(region, hMin));
+    for (direction d = 0; d < 3; ++d)
+    {
+        nCells_[d] = label(std::floor(meshBox.span()[d]/hMin + 0.5));
+    }
+    dx_ = meshBox.span().x()/nCells_.x();
+    indexCells(cells);
+    checkedBox_ = boundBox(lo + vector::one*margin/3, hi - vector::one*margin/3);
+    Info<< name_ << ": uniform cubic mesh near the markers, dx = " << dx_
+        << ", lattice " << nCells_ << endl;
+}
+
+
+Foam::DynamicList<Foam::label> Foam::ibm::deltaStencil::uniformCells
+(
+    const boundBox& region,
+    scalar& hMin
+) const
+{
+    // The cells whose centre is in the region, each refused unless a cube, all of one size
+    // (hMin, over every rank)
     const vectorField& C = mesh_.C().primitiveField();
     const labelListList& cellPoints = mesh_.cellPoints();
     DynamicList<label> cells;
-    scalar hMin = GREAT, hMax = 0;
+    scalar hMax = 0;
     label bad = -1;
     vector badSize(Zero);
     forAll(C, celli)
@@ -163,15 +187,14 @@ void Foam::ibm::deltaStencil::checkLattice
             << "; use a uniform blockMesh with cubic cells (erosim case does)."
             << exit(FatalError);
     }
-    // The lattice from the whole box: dx = span/n is exact to the written points' precision,
-    // where a single cell's size carries their round-off into every index
-    for (direction d = 0; d < 3; ++d)
-    {
-        nCells_[d] = label(std::floor(meshBox.span()[d]/hMin + 0.5));
-    }
-    dx_ = meshBox.span().x()/nCells_.x();
+    return cells;
+}
 
+
+void Foam::ibm::deltaStencil::indexCells(const labelUList& cells)
+{
     // Lattice indices of the region's cells
+    const vectorField& C = mesh_.C().primitiveField();
     Vector<label> lo_(labelMax, labelMax, labelMax), hi_(-1, -1, -1);
     List<Vector<label>> ijk(cells.size());
     forAll(cells, i)
@@ -204,9 +227,6 @@ void Foam::ibm::deltaStencil::checkLattice
         const Vector<label> r(ijk[i] - boxMin_);
         localIndex_[r.x() + boxSize_.x()*(r.y() + boxSize_.y()*r.z())] = cells[i];
     }
-    checkedBox_ = boundBox(lo + vector::one*margin/3, hi - vector::one*margin/3);
-    Info<< name_ << ": uniform cubic mesh near the markers, dx = " << dx_
-        << ", lattice " << nCells_ << endl;
 }
 
 

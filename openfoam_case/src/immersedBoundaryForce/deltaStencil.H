@@ -115,6 +115,13 @@ class deltaStencil
             return stencilStart_.empty() ? 0 : stencilStart_.size() - 1;
         }
 
+        //- The cells whose centres lie in region, refused unless cubes of one size;
+        //  hMin: the smallest cell size (over every rank)
+        DynamicList<label> uniformCells(const boundBox& region, scalar& hMin) const;
+
+        //- The lattice indices of cells, and the local index of the box they span
+        void indexCells(const labelUList& cells);
+
         //- No copy
         deltaStencil(const deltaStencil&) = delete;
         void operator=(const deltaStencil&) = delete;

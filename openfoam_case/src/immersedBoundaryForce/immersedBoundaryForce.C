@@ -94,24 +94,58 @@ void Foam::fv::immersedBoundaryForce::constrain
     timers.startCall();
     markers_.beginStep();
 
-    const label nM = markers_.size();
     const label nActive = markers_.nActive();
     if (nActive == 0)
     {
         return;
     }
-    const vectorField& Um = markers_.velocities();
-    const scalarField& dVm = markers_.volumes();
-    const labelList& active = markers_.active();
-
     volVectorField& U = const_cast<volVectorField&>(eqn.psi());
     const scalar dt = mesh_.time().deltaTValue();
     const vector drag(baseDrag(U));  // the step's start (the last step's solution)
 
-    // 1. predicted velocity without the IBM force (u* of 3.32): in U itself after the
-    //    predictor's solve (which starts from the previous U), else a field of its own
+    // 1. predicted velocity without the IBM force (u* of 3.32)
     double lap = ibm::stepTimers::now();
     vectorField Uprevious, Ujacobi;
+    vectorField& Ustar = predict(eqn, Uprevious, Ujacobi);
+    lap = timers.lap(ibm::stepTimers::predictor, lap);
+
+    vectorField X(markers_.positions());
+    stencil_.wrapPeriodic(X);
+    stencil_.checkLattice(X, markers_.active());
+    stencil_.build(X, markers_.active());
+    lap = timers.lap(ibm::stepTimers::stencil, lap);
+
+    // 2. multidirect iterations (3.37-3.40)
+    vectorField du(stencil_.cells().size(), Zero);
+    vectorField Fm(markers_.size(), Zero);
+    const scalar residual = multidirect(Ustar, dt, du, Fm);
+    lap = timers.lap(ibm::stepTimers::iterations, lap);
+
+    // 3. the source that makes the implicit predictor give u* + du exactly, the solver's
+    //    initial guess, and the reaction on the body per marker
+    const vectorField rowSum(addSource(eqn, du));
+    leaveGuess(U, Uprevious, Ujacobi);
+    const vectorField force(reaction(Fm, rowSum, dt));
+    timers.lap(ibm::stepTimers::source, lap);
+    const vector total(markers_.recordStep(force, residual, nActive, drag));
+    if (log_)
+    {
+        Info<< name_ << ": " << nActive << " markers, force on body " << total
+            << ", no-slip residual " << residual << endl;
+    }
+}
+
+
+Foam::vectorField& Foam::fv::immersedBoundaryForce::predict
+(
+    fvMatrix<vector>& eqn,
+    vectorField& Uprevious,
+    vectorField& Ujacobi
+) const
+{
+    // in U itself after the predictor's solve (which starts from the previous U, kept in
+    // Uprevious unless the guess is the prediction), else one Jacobi sweep in Ujacobi
+    volVectorField& U = const_cast<volVectorField&>(eqn.psi());
     const volScalarField& p = mesh_.lookupObject<volScalarField>("p");
     if (exactPredictor_)
     {
@@ -121,28 +155,29 @@ void Foam::fv::immersedBoundaryForce::constrain
         }
         fvVectorMatrix predictor(eqn);
         solve(predictor == -fvc::grad(p));
+        return U.primitiveFieldRef();
     }
-    else
-    {
-        const scalarField rA(1.0/eqn.A()().primitiveField());
-        Ujacobi = (eqn.H()().primitiveField() - fvc::grad(p)().primitiveField())*rA;
-    }
-    vectorField& Ustar = exactPredictor_ ? U.primitiveFieldRef() : Ujacobi;
+    const scalarField rA(1.0/eqn.A()().primitiveField());
+    Ujacobi = (eqn.H()().primitiveField() - fvc::grad(p)().primitiveField())*rA;
+    return Ujacobi;
+}
 
-    lap = timers.lap(ibm::stepTimers::predictor, lap);
 
-    vectorField X(markers_.positions());
-    stencil_.wrapPeriodic(X);
-    stencil_.checkLattice(X, active);
-    stencil_.build(X, active);
+Foam::scalar Foam::fv::immersedBoundaryForce::multidirect
+(
+    vectorField& Ustar,
+    const scalar dt,
+    vectorField& du,
+    vectorField& Fm
+)
+{
+    // F_l = (U_l - U_l*)/dt, u* += dt f, on the stencil cells (f is zero elsewhere); returns
+    // the no-slip residual after them (0 unless computed)
+    const vectorField& Um = markers_.velocities();
+    const scalarField& dVm = markers_.volumes();
+    const labelList& active = markers_.active();
     const labelList& cells = stencil_.cells();
-    lap = timers.lap(ibm::stepTimers::stencil, lap);
-
-    // 2. multidirect iterations (3.37-3.40): F_l = (U_l - U_l*)/dt, u* += dt f, on
-    //    the stencil cells (f is zero elsewhere)
-    vectorField du(cells.size(), Zero);
-    vectorField Fm(nM, Zero);
-    vectorField dF(nM, Zero);
+    vectorField dF(markers_.size(), Zero);
     for (label s = 0; s < nIterations_; ++s)
     {
         const vectorField Ul(stencil_.interpolate(Ustar));
@@ -171,12 +206,19 @@ void Foam::fv::immersedBoundaryForce::constrain
             }
         }
     }
+    return residual;
+}
 
-    lap = timers.lap(ibm::stepTimers::iterations, lap);
 
-    // 3. the source that makes the implicit predictor give u* + du exactly: A du / V
-    //    (with the matrix's own coupling across cyclic and processor patches), and
-    //    the row sums A 1 / V that weigh each marker's share of it
+Foam::vectorField Foam::fv::immersedBoundaryForce::addSource
+(
+    fvMatrix<vector>& eqn,
+    const vectorField& du
+)
+{
+    // A du / V (with the matrix's own coupling across cyclic and processor patches) into
+    // the equation's source; returns the row sums A 1 / V that weigh each marker's share
+    const labelList& cells = stencil_.cells();
     const vectorField source(operator_.apply(eqn, cells, du));
     const labelList& rows = operator_.rows();
     const scalarField& V = mesh_.V().field();
@@ -184,10 +226,19 @@ void Foam::fv::immersedBoundaryForce::constrain
     {
         eqn.source()[rows[r]] += V[rows[r]]*source[r];
     }
-    const vectorField rowSum(operator_.rowSums(eqn, cells));
+    return operator_.rowSums(eqn, cells);
+}
 
-    // The initial guess of the solver's own momentum predictor: u* + du, its answer
-    // up to the solver's tolerance (predicted), or the previous U
+
+void Foam::fv::immersedBoundaryForce::leaveGuess
+(
+    volVectorField& U,
+    const vectorField& Uprevious,
+    const vectorField& Ujacobi
+) const
+{
+    // The initial guess of the solver's own momentum predictor: u* + du, its answer up to
+    // the solver's tolerance (predicted), or the previous U
     if (predictedGuess_)
     {
         if (!exactPredictor_)
@@ -201,23 +252,27 @@ void Foam::fv::immersedBoundaryForce::constrain
         U.primitiveFieldRef() = Uprevious;
         U.correctBoundaryConditions();
     }
+}
 
-    // Reaction: the force of the fluid on the body, per marker. Marker l adds
-    // dt F_l dV_l w_lc / dx^3 to du_c, whose share of sum(A du) is that times the
-    // row sum (A 1)_c V_c, with V_c = dx^3 (for backward time stepping about 1.5/dt).
+
+Foam::vectorField Foam::fv::immersedBoundaryForce::reaction
+(
+    const vectorField& Fm,
+    const vectorField& rowSum,
+    const scalar dt
+) const
+{
+    // The force of the fluid on the body, per marker. Marker l adds dt F_l dV_l w_lc / dx^3
+    // to du_c, whose share of sum(A du) is that times the row sum (A 1)_c V_c, with
+    // V_c = dx^3 (for backward time stepping about 1.5/dt).
+    const scalarField& dVm = markers_.volumes();
     const vectorField rowSumAtMarker(stencil_.interpolateFromStencilCells(rowSum));
-    vectorField force(nM);
+    vectorField force(Fm.size());
     forAll(force, l)
     {
         force[l] = -dt*dVm[l]*cmptMultiply(Fm[l], rowSumAtMarker[l]);
     }
-    timers.lap(ibm::stepTimers::source, lap);
-    const vector total(markers_.recordStep(force, residual, nActive, drag));
-    if (log_)
-    {
-        Info<< name_ << ": " << nActive << " markers, force on body " << total
-            << ", no-slip residual " << residual << endl;
-    }
+    return force;
 }
 
 

@@ -191,6 +191,44 @@ class immersedBoundaryForce
         //  all ranks (per unit density)
         vector baseDrag(const volVectorField& U) const;
 
+        //- Step 1: u* without the IBM force, in U after a momentum solve (the previous U
+        //  kept in Uprevious for the guess) or one Jacobi sweep in Ujacobi; returns u*
+        vectorField& predict
+        (
+            fvMatrix<vector>& eqn,
+            vectorField& Uprevious,
+            vectorField& Ujacobi
+        ) const;
+
+        //- Step 2: the multidirect iterations on u* (3.37-3.40), summing the stencil
+        //  cells' du and the markers' F; returns the no-slip residual (0 unless computed)
+        scalar multidirect
+        (
+            vectorField& Ustar,
+            const scalar dt,
+            vectorField& du,
+            vectorField& Fm
+        );
+
+        //- Step 3: the source A du / V into the equation; returns the row sums A 1 / V
+        vectorField addSource(fvMatrix<vector>& eqn, const vectorField& du);
+
+        //- The solver's initial guess left in U (u* + du, or the previous U)
+        void leaveGuess
+        (
+            volVectorField& U,
+            const vectorField& Uprevious,
+            const vectorField& Ujacobi
+        ) const;
+
+        //- The force of the fluid on the body per marker
+        vectorField reaction
+        (
+            const vectorField& Fm,
+            const vectorField& rowSum,
+            const scalar dt
+        ) const;
+
         //- No copy
         immersedBoundaryForce(const immersedBoundaryForce&) = delete;
         void operator=(const immersedBoundaryForce&) = delete;
