@@ -238,7 +238,7 @@ def _u_plus_comparison(run_dir: Path, dx: float, nu: float, tau_plate: float, ta
     """u+(z+) at the IBM wall against the same run's rigid top wall, for z+ <= 30.
 
     The IBM wall sits ``wall_below_top_marker`` dx below the top marker layer (z = h_p - dx/2;
-    the laminar fit of tests/test_ibm_plate.py), u_tau from each wall's own stress (the plate's
+    the laminar fit of tests/openfoam_case/test_ibm_plate.py), u_tau from each wall's own stress (the plate's
     force, the momentum balance for the top). The IBM side is interpolated onto the top wall's
     z+; points below the first fluid cell above the plate are left out (no extrapolation).
     """

@@ -7,7 +7,8 @@ import ast
 import subprocess
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import ROOT
+
 MAX_LINES = 600  # "no file over about 600 lines" (the project's style)
 README_LINES = 250  # README is the entry point; the rest lives in docs/
 
@@ -35,6 +36,41 @@ def test_no_source_file_is_over_600_lines():
     long = {str(p.relative_to(ROOT)): n for p in tracked("*.py", "*.C", "*.H", "*.sh")
             if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert long == {}
+
+
+MAX_FUNCTION_LINES = 100  # a function reads in one screenful; numba kernels are exempt
+
+
+def python_functions(path: Path) -> list[tuple[str, int]]:
+    """(name, lines) of every function of a Python file not compiled by numba."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            if any("jit" in ast.unparse(d) for d in node.decorator_list):
+                continue
+            out.append((node.name, node.end_lineno - node.lineno + 1))
+    return out
+
+
+def cpp_functions(path: Path) -> list[tuple[int, int]]:
+    """(first line, lines) of every function body of a C++ file in the house's layout: a body
+    opens with "{" and closes with "}" at the line's start."""
+    out, start = [], None
+    for k, line in enumerate(path.read_text().splitlines(), 1):
+        if line == "{":
+            start = k
+        elif line == "}" and start is not None:
+            out.append((start, k - start + 1))
+            start = None
+    return out
+
+
+def test_no_function_is_over_100_lines():
+    long = [f"{p.relative_to(ROOT)}: {name} ({n} lines)" for p in tracked("*.py")
+            for name, n in python_functions(p) if n > MAX_FUNCTION_LINES]
+    long += [f"{p.relative_to(ROOT)}:{first} ({n} lines)" for p in tracked("*.C")
+             for first, n in cpp_functions(p) if n > MAX_FUNCTION_LINES]
+    assert long == []
 
 
 def test_the_readme_is_an_entry_point():

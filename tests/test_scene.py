@@ -8,14 +8,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
 from coupler.foam.case import cell_centres, initial_velocity, read_case_info, write_case
 from coupler.foam.fields import read_internal_field
 from coupler.scene import SCHEMA, SceneError, load_scene, scene_from_dict
 from coupler.scene_doc import DOC, REGENERATE, scene_doc
 from peridynamics.scene import SOLID_KEYS
-
-SCENES = Path(__file__).resolve().parent.parent / "workflows" / "scenes"
 
 
 def test_every_shipped_scene_validates():

@@ -1,6 +1,6 @@
 """The analysis behind the benchmark charts: Pareto fronts, power-law fits, outcome classes.
 
-Pure numpy, no solver: these are the parts ``tests/test_bench.py`` checks on known data.
+Pure numpy, no solver: these are the parts ``tests/bench/test_bench.py`` checks on known data.
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ from .analysis import fit_power_law, run_outcome
 __all__ = ["cell_scaling", "courant_map", "mpi_ranks", "multidirect", "resolution"]
 
 Say = Callable[[str], None]
-RE = 20.0  # the laminar IBM plate of tests/test_ibm_plate.py
+RE = 20.0  # the laminar IBM plate of tests/openfoam_case/test_ibm_plate.py
 H_P = 0.125
 LZ = 1.125
 _RE_EXEC = re.compile(r"^ExecutionTime = (\S+) s", re.MULTILINE)
@@ -36,7 +36,7 @@ _RE_EXEC = re.compile(r"^ExecutionTime = (\S+) s", re.MULTILINE)
 
 def plate_scene(n: int, iterations: int = 16, end_time: float = 30.0, max_courant: float = 0.9,
                 max_dt: float = 0.05, reynolds: float = RE, initial: str = "laminar") -> Scene:
-    """The laminar IBM plate channel (tests/test_ibm_plate.py) at ``n`` cells per channel
+    """The laminar IBM plate channel (tests/openfoam_case/test_ibm_plate.py) at ``n`` cells per channel
     height, 4 cells long and 1 wide (the flow is x- and y-invariant)."""
     if round(H_P * n) != H_P * n:
         raise ValueError(f"n = {n}: the plate height {H_P} must be a whole number of cells")
@@ -96,7 +96,7 @@ def _final(case: Path, scene: Scene) -> tuple[np.ndarray, float, np.ndarray]:
 def plate_errors(case: Path, scene: Scene) -> dict[str, float]:
     """Profile error against the parabola on the fitted effective wall (of u_c), the wall's
     shift from the top marker layer (dx), the no-slip residual (U_b) and the momentum balance
-    (IBM force + wall shear against the driving force), as tests/test_ibm_plate.py."""
+    (IBM force + wall shear against the driving force), as tests/openfoam_case/test_ibm_plate.py."""
     u, g, forces = _final(case, scene)
     d = scene["domain"]
     dx, nu, area = scene.cell_size, scene.nu, d["lx"] * d["ly"]
@@ -155,7 +155,7 @@ def resolution(out: Path, quick: bool, say: Say, work: Path,
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     charts.save(fig, out / "speed_resolution.png")
-    return {"case": "laminar IBM plate channel (tests/test_ibm_plate.py), 4 x 1 x 1.125 n "
+    return {"case": "laminar IBM plate channel (tests/openfoam_case/test_ibm_plate.py), 4 x 1 x 1.125 n "
             "cells, 16 multidirect iterations, t = 30 T0", "points": points,
             "pareto": [points[i]["label"] for i in front], "turbulent_reference": turbulent}
 

@@ -12,18 +12,18 @@ per residual check, the last pressure corrector to relTol 0, "corrected" Laplaci
 solver's momentum predictor started from the previous U: the option's ``initialGuess
 previous``); the test sets them in the case's dictionaries by hand, as a user may, so that it
 checks the code and not the template's settings (which benchmarks/bench_solver_settings.py and
-tests/test_ibm_initial_guess.py check).
+tests/openfoam_case/test_ibm_initial_guess.py check).
 """
 
 from __future__ import annotations
 
 import subprocess
-import tomllib
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+from conftest import DATA, SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.foam.case import write_case
@@ -32,9 +32,8 @@ from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENE = ROOT / "workflows" / "scenes" / "coupled_laminar_shear.toml"
-REFERENCE = Path(__file__).resolve().parent / "data" / "coupled_laminar_reference.npz"
+SCENE = SCENES / "coupled_laminar_shear.toml"
+REFERENCE = DATA / "coupled_laminar_reference.npz"
 WINDOW_FIELDS = ["index", "time", "time_s", "duration", "steps", "coupled", "force", "force_n",
                  "solid_load_n", "eroded", "bonds_broken", "residual"]
 ARRAYS = ["surface_loads", "surface_displacement", "damage", "exposed_particle", "exposed_loads"]
@@ -56,9 +55,8 @@ def pin_earlier_settings(case: Path) -> None:
 
 @pytest.mark.parametrize("scheme", ["serial-explicit", "parallel-explicit"])
 def test_coupled_laminar_history_equals_the_reference(tmp_path, scheme):
-    raw = tomllib.loads(SCENE.read_text())
-    raw["time"]["end_time"] = 3.0
-    raw["coupling"].update(scheme=scheme, spinup_windows=2, checkpoint_every=100)
+    raw = shipped_raw(SCENE.name, time={"end_time": 3.0},
+                      coupling={"scheme": scheme, "spinup_windows": 2, "checkpoint_every": 100})
     write_case(scene_from_dict(raw), tmp_path)
     pin_earlier_settings(tmp_path)
     summary = CoupledRun(tmp_path, stream=None).run()

@@ -15,11 +15,11 @@ F_x and 2.5-5x in F_z over the six windows after it).
 from __future__ import annotations
 
 import io
-from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import latest_checkpoint
@@ -28,8 +28,7 @@ from coupler.scene import load_scene
 
 pytestmark = pytest.mark.openfoam
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "channel_erosion_reduced.toml"
+SCENE = SCENES / "channel_erosion_reduced.toml"
 HISTORY = ("windows/force", "windows/time", "windows/duration", "windows/solid_load_n",
            "windows/residual", "surface_loads", "surface_displacement", "damage")
 

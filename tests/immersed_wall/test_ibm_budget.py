@@ -57,7 +57,7 @@ def plate_scene(offset: float = 0.0, base: str = "no_slip"):
         # solver's own momentum solve from the previous U, which converges each step afresh.
         # Started from u* + du ("predicted", the default) the step keeps the option's predictor
         # solve's residual (below the U tolerance) and the budget closes to 2.6e-5 only
-        # (tests/test_ibm_initial_guess.py: the same step to the solver's tolerance).
+        # (tests/openfoam_case/test_ibm_initial_guess.py: the same step to the solver's tolerance).
         "plate": {"enabled": True, "height": H_P, "iterations": 16, "interface_offset": offset,
                   "initial_guess": "previous", "base": base},
     })

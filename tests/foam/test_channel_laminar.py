@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
 from coupler.foam.case import cell_centres, write_case
 from coupler.foam.fields import read_internal_field, read_scalar_entry
@@ -20,7 +21,6 @@ from coupler.scene import load_scene
 
 pytestmark = pytest.mark.openfoam
 
-SCENES = Path(__file__).resolve().parent.parent / "workflows" / "scenes"
 
 
 @pytest.fixture(scope="module")

@@ -5,22 +5,19 @@ rigid plate's markers forcing only its top layers as a coupled plate at rest doe
 
 from __future__ import annotations
 
-import tomllib
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling.plate import plate_from_scene
 from coupler.foam.rigid_plate import plate_markers
 from coupler.scene import scene_from_dict
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 
 
 def coupled_raw(offset: float | None = None, dimension: str = "plane_strain") -> dict:
-    raw = tomllib.loads(SCENE.read_text())
+    raw = shipped_raw(SCENE.name)
     if offset is not None:
         raw["plate"]["interface_offset"] = offset
     if dimension == "3d":

@@ -11,6 +11,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES
 
 from coupler.foam.times import time_directories
 from coupler.immersed_wall.at_rest import wall_scene
@@ -19,8 +20,7 @@ from coupler.scene import SceneError, load_scene
 
 pytestmark = pytest.mark.openfoam
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 
 
 def test_the_wall_scene_never_releases_the_plate_and_writes_as_asked():

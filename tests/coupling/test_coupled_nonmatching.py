@@ -5,7 +5,7 @@ The plate is 10 fluid cells thick (0.3125 L0) over a box of 10 cells in x (3D: 5
 20 and 24 solid layers are 1, 2 and 2.4 particles per cell (2.4: the thesis's lattice under a
 40-cell channel).
 
-The static deflection. tests/test_coupled.py checks the matching plate against tau_w h_p / G.
+The static deflection. tests/coupling/test_coupled.py checks the matching plate against tau_w h_p / G.
 Two things keep a finer lattice from converging to it: the lattice's own shear modulus (the
 continuum calibration at m = 2 gives the bond sums of a regular lattice 1.036 G in plane strain,
 1.074 G in 3D, whatever the spacing) and the load's depth (the fluid's force on a surface
@@ -19,12 +19,12 @@ the layers grow.
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import latest_checkpoint
@@ -35,8 +35,7 @@ from peridynamics.material import lattice_offsets, partial_volume_factor
 
 pytestmark = pytest.mark.openfoam
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 LAYERS = {1: 10, 2: 20, 2.4: 24}
 CELLS = 10
 DX = 0.03125
@@ -56,7 +55,7 @@ def lattice_shear_ratio(horizon_ratio: float, dimension: str) -> float:
 
 
 def raw_scene(ratio: float, dimension: str = "plane_strain", **overrides) -> dict:
-    raw = tomllib.loads(SCENE.read_text())
+    raw = shipped_raw(SCENE.name)
     raw["domain"].update(lx=10 * DX, nx=10)
     raw["plate"].update(height=CELLS * DX, solid_layers=LAYERS[ratio])
     if dimension == "3d":  # 5 x 5 cells: 12 x 12 particles at 2.4 per cell
@@ -94,7 +93,7 @@ def test_a_plate_finer_than_the_fluid_reaches_the_static_shear_deflection(tmp_pa
     print(f"\n{dimension}, {LAYERS[ratio]} layers ({ratio} per cell): top displacement "
           f"{u_top:.5e} m; against tau_w h_p / G {u_top / expected - 1:+.2%}, against "
           f"tau_w (h_p - dx/2) / G_lattice (G_lattice = {shear:.3f} G) {u_top / model - 1:+.2%}")
-    if ratio == 1:  # the matching plate: within 5 % of tau_w h_p / G, as tests/test_coupled.py
+    if ratio == 1:  # the matching plate: within 5 % of tau_w h_p / G, as tests/coupling/test_coupled.py
         assert u_top == pytest.approx(expected, rel=0.05)
     else:  # within 5 % of the fine lattice's limit (module docstring); measured in
         # docs/coupling.md

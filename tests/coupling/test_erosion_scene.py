@@ -10,24 +10,22 @@ Its long runs are benchmarks; here only its set-up and its first windows.
 from __future__ import annotations
 
 import math
-import tomllib
-from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.plate import plate_from_scene
 from coupler.foam.case import load_state, write_case
 from coupler.scene import scene_from_dict
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "channel_erosion_reduced.toml"
+SCENE = SCENES / "channel_erosion_reduced.toml"
 
 
 def _raw() -> dict:
-    return tomllib.loads(SCENE.read_text())
+    return shipped_raw(SCENE.name)
 
 
 def test_the_reduced_scene_has_the_thesis_material_on_the_thesis_lattice():

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling.checks import GrowthWatch, undamaged_kinetic_energy, window_problem
 from coupler.exchange.protocol import Forces, State
@@ -75,14 +76,12 @@ def test_a_collapsing_fluid_step_is_caught():
 
 
 def _plate(name: str):
-    import tomllib
-    from pathlib import Path
 
     from coupler.coupling.plate import plate_from_scene
     from coupler.scene import scene_from_dict
 
-    path = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / name
-    return plate_from_scene(scene_from_dict(tomllib.loads(path.read_text()), source=path))
+    path = SCENES / name
+    return plate_from_scene(scene_from_dict(shipped_raw(name), source=path))
 
 
 @pytest.mark.parametrize("scene", ["channel_erosion_reduced.toml", "coupled_laminar_shear.toml"])

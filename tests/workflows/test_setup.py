@@ -7,8 +7,9 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
-SCRIPT = Path(__file__).resolve().parent.parent / "workflows" / "deb_src_entry.sh"
+SCRIPT = ROOT / "workflows" / "deb_src_entry.sh"
 
 
 def entry(tmp_path: Path, files: dict[str, str]) -> subprocess.CompletedProcess:

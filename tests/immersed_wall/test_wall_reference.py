@@ -36,7 +36,7 @@ def test_g_compares_two_immersed_walls_with_the_body_fitted_ones(tmp_path):
     # plate, 32 cells in it): the two runs of its fluid, between two such plates and between
     # body-fitted walls. The body-fitted channel's G is plane Poiseuille flow's 12 nu U_b / h^2.
     # Between the two plates the flow is Poiseuille flow between their effective walls z_w and
-    # lz - z_w (tests/test_ibm_plate.py), with the bulk velocity held over the cells between
+    # lz - z_w (tests/openfoam_case/test_ibm_plate.py), with the bulk velocity held over the cells between
     # the plates: G = 2 nu / <(z - z_w)(lz - z_w - z)> over those cells. The ratio of the two
     # G's is that of the walls' stresses, and in steady flow G's error vanishes.
     scene = scene_from_dict(laminar("one-plate", 1.125, 36, enabled=True, height=H_P,
@@ -58,7 +58,7 @@ def test_g_compares_two_immersed_walls_with_the_body_fitted_ones(tmp_path):
     assert out["immersed"]["fluid_height"] == pytest.approx(1.0)
     assert out["ratio"] == pytest.approx(out["immersed"]["mean"] / rigid["mean"], rel=1e-12)
     assert out["standard_error"] < 1e-6
-    # the effective walls measured in tests/test_ibm_plate.py: -0.033 dx from the top marker
+    # the effective walls measured in tests/openfoam_case/test_ibm_plate.py: -0.033 dx from the top marker
     # layers (dx = 1/32); G between them, the bulk velocity held over the 32 cells
     dx = both.cell_size
     z_w = H_P - dx / 2 - 0.033 * dx

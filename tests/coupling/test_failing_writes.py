@@ -16,7 +16,6 @@ import subprocess
 import sys
 import threading
 import time
-import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,6 +24,7 @@ import h5py
 import numpy as np
 import pytest
 import tomli_w
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import (
@@ -43,18 +43,14 @@ from peridynamics.body import Body
 from peridynamics.material import PMBMaterial
 from peridynamics.solid import Solid
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 #: Every dataset of a history that gets one row per window.
 PER_WINDOW = ["surface_loads", "surface_displacement", "damage", "exposed_particle",
               "exposed_loads"]
 
 
 def raw_scene(**overrides: dict) -> dict:
-    raw = tomllib.loads(SCENE.read_text())
-    for section, values in overrides.items():
-        raw.setdefault(section, {}).update(values)
-    return raw
+    return shipped_raw(SCENE.name, **overrides)
 
 
 def _mount(*args: str) -> None:

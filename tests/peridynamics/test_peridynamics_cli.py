@@ -7,11 +7,12 @@ import h5py
 import meshio
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from peridynamics.cli import main
 from peridynamics.scene import SceneError, load_scene, validate_scene
 
-SCENE = Path(__file__).resolve().parents[1] / "peridynamics" / "scenes" / "plate_shear.toml"
+SCENE = ROOT / "peridynamics" / "scenes" / "plate_shear.toml"
 
 
 def test_plate_shear_scene_runs_and_writes_paraview_and_restart_files(tmp_path, capsys):
@@ -60,7 +61,7 @@ def test_plate_shear_scene_runs_and_writes_paraview_and_restart_files(tmp_path, 
         ({"material": {"youngs_modulus": -5}}, r"\[solid\] youngs_modulus = -5"),  # old layout
     ],
 )
-def test_bad_scene_keys_are_named(scene, pattern):
+def test_bad_solid_scene_keys_are_named(scene, pattern):
     with pytest.raises(SceneError, match=pattern):
         validate_scene(scene)
 

@@ -4,10 +4,10 @@
 from __future__ import annotations
 
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling.loads import with_base_drag
 from coupler.coupling.plate import plate_from_scene
@@ -15,8 +15,7 @@ from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, Markers
 from coupler.foam.rigid_plate import plate_markers
 from coupler.scene import SceneError, scene_from_dict
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 # 10 cells along x, a plate 5 cells thick: 5, 10 and 12 layers are ratios 1, 2 and 2.4
 RATIOS = {1: 5, 2: 10, 2.4: 12}
 # round-off of sums over ~1e3 terms of O(1) values, with a margin
@@ -24,7 +23,7 @@ ROUND_OFF = 1e-12
 
 
 def raw_scene(layers: int | None, dimension: str = "plane_strain") -> dict:
-    raw = tomllib.loads(SCENE.read_text())
+    raw = shipped_raw(SCENE.name)
     raw["domain"].update(lx=0.3125, nx=10, nz=40)
     raw["plate"]["height"] = 0.15625
     if layers is not None:

@@ -6,28 +6,26 @@ latest complete checkpoint as the coupler's Python decides it. The small laminar
 from __future__ import annotations
 
 import subprocess
-import tomllib
 from pathlib import Path
 
 import h5py
 import pytest
 import tomli_w
+from conftest import ROOT, SCENES, shipped_raw
 
 from coupler.coupling.checkpoint import latest_checkpoint
 
 pytestmark = pytest.mark.openfoam
 
-ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "workflows" / "run_coupled.sh"
-SCENE = ROOT / "workflows" / "scenes" / "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 #: Seconds a run of the script may take here (a few seconds on two idle cores).
 RUN_LIMIT = 300
 
 
 def scene_file(folder: Path, name: str, end_time: float) -> Path:
-    raw = tomllib.loads(SCENE.read_text())
-    raw["time"]["end_time"] = end_time
-    raw["coupling"]["checkpoint_every"] = 5
+    raw = shipped_raw(SCENE.name, time={"end_time": end_time},
+                      coupling={"checkpoint_every": 5})
     path = folder / name
     path.write_text(tomli_w.dumps(raw))
     return path

@@ -19,13 +19,13 @@ import subprocess
 import sys
 import threading
 import time
-import tomllib
 from pathlib import Path
 from typing import Self
 
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling.fluid import FluidPeer
 from coupler.exchange.protocol import (
@@ -51,8 +51,7 @@ pytestmark = pytest.mark.openfoam
 
 TIMEOUT = 3.0  # s: the solvers' exchange timeout in these tests
 ENDED_WITHIN = TIMEOUT + 15.0  # s: a refusal ends the solver within this (start-up and load)
-ROOT = Path(__file__).resolve().parent.parent
-SOLID_SCENE = ROOT / "workflows" / "scenes" / "coupled_laminar_shear.toml"
+SOLID_SCENE = SCENES / "coupled_laminar_shear.toml"
 
 
 def header(kind: int, length: int, magic: bytes = MAGIC) -> bytes:
@@ -326,7 +325,7 @@ class SolidServer:
     """The real solid process of a small coupled case, and the test as its coupler."""
 
     def __init__(self, case: Path, timeout: float = TIMEOUT) -> None:
-        raw = tomllib.loads(SOLID_SCENE.read_text())
+        raw = shipped_raw(SOLID_SCENE.name)
         raw["exchange"] = {"timeout": timeout}
         scene = scene_from_dict(raw)
         write_case(scene, case)

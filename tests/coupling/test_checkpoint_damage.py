@@ -12,12 +12,12 @@ import io
 import shutil
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import checkpoint_info, latest_checkpoint
@@ -27,16 +27,13 @@ from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
-    raw = tomllib.loads(SCENE.read_text())
-    raw["coupling"]["checkpoint_every"] = 5
-    raw["time"]["end_time"] = 5000.0
-    raw["parallel"] = {"ranks": 2}
+    raw = shipped_raw(SCENE.name, coupling={"checkpoint_every": 5}, time={"end_time": 5000.0},
+                      parallel={"ranks": 2})
     case = tmp_path_factory.mktemp("damage") / "case"
     write_case(scene_from_dict(raw), case, nranks=2)
     CoupledRun(case, nranks=2, stream=None).run(max_windows=12)

@@ -38,7 +38,7 @@ def plate_scene(lz=LZ, nz=36, name="ibm-plate-laminar", **plate):
         # Viscous decay time (lz - h_p)^2 / (pi^2 nu) = 2: t = 30 leaves e^-15 of the start.
         "time": {"end_time": 30.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
         # the momentum balance to 1e-6 in the steady state: the solver's own momentum solve
-        # from the previous U (tests/test_ibm_budget.py says why)
+        # from the previous U (tests/immersed_wall/test_ibm_budget.py says why)
         "plate": {"enabled": True, "height": H_P, "iterations": 16,
                   "initial_guess": "previous", **plate},
     })

@@ -8,13 +8,13 @@ import signal
 import subprocess
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 import tomli_w
+from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import latest_checkpoint
@@ -24,15 +24,11 @@ from coupler.scene import SceneError, scene_from_dict
 
 pytestmark = pytest.mark.openfoam
 
-SCENE = Path(__file__).resolve().parent.parent / "workflows" / "scenes" / \
-    "coupled_laminar_shear.toml"
+SCENE = SCENES / "coupled_laminar_shear.toml"
 
 
 def raw_scene(**overrides) -> dict:
-    raw = tomllib.loads(SCENE.read_text())
-    for section, values in overrides.items():
-        raw.setdefault(section, {}).update(values)
-    return raw
+    return shipped_raw(SCENE.name, **overrides)
 
 
 @pytest.fixture(scope="module")
