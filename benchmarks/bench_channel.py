@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from coupler.channel import run_stats
-from coupler.foam.case import save_state, write_case
+from coupler.foam.case import write_case
+from coupler.foam.flow_state import save_state
 from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
 from coupler.scene import load_scene

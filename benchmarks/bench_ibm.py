@@ -302,7 +302,7 @@ def part_turbulent(run_dir: Path, end_time: float, nranks: int,
     and start from the shipped state resampled onto the channel above the plate.
     """
     from coupler.channel import run_stats
-    from coupler.foam.case import resample_state
+    from coupler.foam.flow_state import resample_state
 
     n = cells_per_height
     raw = _box({"iterations": 3, "predictor": "solve", "interface_offset": interface_offset})

@@ -55,7 +55,8 @@ from coupler.channel.errors import StatsError
 from coupler.coupling import CoupledRun
 from coupler.coupling.history import TIMING
 from coupler.coupling.plate import plate_from_scene
-from coupler.foam.case import resample_state, write_case
+from coupler.foam.case import write_case
+from coupler.foam.flow_state import resample_state
 from coupler.immersed_wall.budget import plate_stress_ratio
 from coupler.scene import scene_from_dict
 from peridynamics.neighbours import build_bonds

@@ -144,7 +144,7 @@ def _cmd_stats(args: argparse.Namespace) -> int:
 
 
 def _cmd_save_state(args: argparse.Namespace) -> int:
-    from coupler.foam.case import save_state
+    from coupler.foam.flow_state import save_state
     from coupler.foam.times import time_directories
 
     case = Path(args.case)

@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 from conftest import SCENES
 
-from coupler.foam.case import cell_centres, initial_velocity, read_case_info, write_case
+from coupler.foam.case import write_case
+from coupler.foam.case_info import read_case_info
 from coupler.foam.fields import read_internal_field
+from coupler.foam.flow_state import cell_centres, initial_velocity
 from coupler.scene import SCHEMA, SceneError, load_scene, scene_from_dict
 from coupler.scene_doc import DOC, REGENERATE, scene_doc
 from peridynamics.scene import SOLID_KEYS

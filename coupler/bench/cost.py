@@ -103,7 +103,7 @@ def mesh_raw(mesh: str, work: Path) -> dict[str, Any]:
     elif mesh != "reduced":
         raise ValueError(f"mesh {mesh!r}: expected reduced, fine or thesis")
     if mesh != "reduced":
-        from coupler.foam.case import resample_state
+        from coupler.foam.flow_state import resample_state
 
         d, height = raw["domain"], raw["plate"]["height"]
         state = work / f"initial_{mesh}.npz"
@@ -126,7 +126,7 @@ def _configured(base: dict[str, Any], name: str, steps: int, work: Path) -> dict
         raw["coupling"]["enabled"] = False
         raw["plate"]["markers"] = "file"
     if name == "bare":
-        from coupler.foam.case import resample_state
+        from coupler.foam.flow_state import resample_state
 
         raw["plate"]["enabled"] = False
         d = raw["domain"]

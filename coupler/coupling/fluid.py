@@ -15,7 +15,7 @@ from pathlib import Path
 
 from coupler.coupling.peers import Peer
 from coupler.exchange.protocol import Forces, Kind, Markers, ProtocolError
-from coupler.foam.case import read_case_info
+from coupler.foam.case_info import read_case_info
 from coupler.foam.run import (
     FoamError,
     finish_fluid,

@@ -55,7 +55,7 @@ from coupler.coupling.recorder import WindowRecorder
 from coupler.coupling.schemes import Coupling, WindowClock, plate_at_rest, scheme_named
 from coupler.coupling.solid import SolidPeer
 from coupler.exchange.protocol import Forces, ProtocolError, State
-from coupler.foam.case import case_scene
+from coupler.foam.case_info import case_scene
 from coupler.foam.run import finish_fluid
 from coupler.memory import keep_freed_memory
 from coupler.scene import Scene

@@ -39,7 +39,7 @@ import numpy as np
 from coupler.coupling.plate import Plate, plate_from_scene
 from coupler.exchange.protocol import Hello, Kind, Loads, ProtocolError, State
 from coupler.exchange.transport import FileLink, Link, SocketLink
-from coupler.foam.case import case_scene
+from coupler.foam.case_info import case_scene
 from coupler.memory import keep_freed_memory
 from peridynamics.build import solid_from
 from peridynamics.quasi_static import QuasiStaticError

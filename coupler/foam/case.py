@@ -27,6 +27,11 @@ from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 
 from coupler import __version__
 from coupler.exchange.protocol import write_marker_file
+from coupler.foam.case_info import CASE_INFO
+from coupler.foam.flow_state import (
+    initial_velocity,
+    load_state,
+)
 from coupler.foam.rigid_plate import fluid_top, plate_top, scene_markers
 from coupler.foam.times import time_directories
 from coupler.scene import Scene, SceneError
@@ -41,20 +46,12 @@ class ExactVector(Vector):
                               for v in self.vals) + ")"
 
 __all__ = [
-    "CASE_INFO",
     "OWNED_ENTRIES",
     "TEMPLATE_DIR",
-    "case_scene",
-    "cell_centres",
-    "initial_velocity",
-    "load_state",
-    "read_case_info",
-    "save_state",
     "write_case",
 ]
 
 TEMPLATE_DIR = Path(__file__).resolve().parents[2] / "openfoam_case" / "template"
-CASE_INFO = "erosim_case.json"
 
 #: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
 OWNED_ENTRIES: dict[str, list[str]] = {
@@ -83,151 +80,6 @@ IBM_LIBRARY = "libimmersedBoundaryForce.so"
 #: step, the pressure gradient and the time (from the folder's name) as the run held them.
 CHECKPOINT_PRECISION = 17
 _DELETE = object()  # an owned entry that must not be there
-
-
-def cell_centres(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cell-centre coordinates (x, y, z), each of shape (ncells,), in blockMesh order."""
-    d = scene["domain"]
-    dx = scene.cell_size
-    k, j, i = np.meshgrid(np.arange(d["nz"]), np.arange(d["ny"]), np.arange(d["nx"]), indexing="ij")
-    return ((i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx, (k.ravel() + 0.5) * dx)
-
-
-def initial_velocity(scene: Scene) -> np.ndarray:
-    """The initial velocity field, shape (ncells, 3).
-
-    ``thesis`` is eq. 4.18 with z from the bottom wall and L_z the fluid height:
-    u = 6 z (L_z - z) / L_z^2 (bulk velocity 1; the thesis's form for L_z = 1),
-    v = A_y cos(pi z / 2) sin(2 pi y / L_y), w = A_z sin(pi z / 2) cos(2 pi y / L_y).
-    """
-    f, d = scene["flow"], scene["domain"]
-    x, y, z = cell_centres(scene)
-    ly = d["ly"]
-    bottom = plate_top(scene)
-    z = z - bottom  # from the bottom wall of the fluid (the plate's top)
-    lz = fluid_top(scene) - bottom
-    u = np.zeros((x.size, 3))
-    kind = f["initial"]
-    if kind in ("thesis", "laminar"):
-        u[:, 0] = 6.0 * z * (lz - z) / lz**2
-    elif kind == "uniform":
-        u[:, 0] = 1.0
-    if kind == "thesis":
-        u[:, 1] = f["perturbation_y"] * np.cos(np.pi * z / 2) * np.sin(2 * np.pi * y / ly)
-        u[:, 2] = f["perturbation_z"] * np.sin(np.pi * z / 2) * np.cos(2 * np.pi * y / ly)
-    u[(z < 0) | (z > lz)] = 0.0  # inside the plate(s)
-    if kind == "state":
-        u = load_state(scene.resolve(f["initial_state"]), scene)["U"].astype(np.float64)
-    if f["noise_amplitude"] > 0:
-        rng = np.random.default_rng(f["noise_seed"])
-        u += f["noise_amplitude"] * rng.uniform(-1.0, 1.0, size=u.shape)
-    return u
-
-
-def save_state(case_dir: Path, time_name: str, path: Path) -> dict[str, Any]:
-    """Save the velocity and pressure of one written time of a case as a compressed .npz."""
-    from coupler.foam.fields import read_internal_field
-
-    info = read_case_info(case_dir)
-    mesh = info["mesh"]
-    n = mesh["nx"] * mesh["ny"] * mesh["nz"]
-    u = read_internal_field(case_dir / time_name / "U", n)
-    p = read_internal_field(case_dir / time_name / "p", n)
-    meta = {**mesh, "reynolds_bulk": info["reynolds_bulk"], "time": float(time_name)}
-    np.savez_compressed(path, U=u.astype(np.float32), p=p.astype(np.float32),
-                        meta=json.dumps(meta))
-    return meta
-
-
-def resample_state(path: Path, out: Path, nx: int, ny: int, nz: int,
-                   lx: float, ly: float, lz: float) -> dict[str, Any]:
-    """Write the state at ``path`` resampled onto another uniform channel mesh as ``out``.
-
-    For starting a run on a finer (or other) grid from turbulence: the box is mapped by its
-    fractions (x / lx, y / ly, z / lz; a box of another size is stretched), the velocity is
-    interpolated trilinearly, periodic in x and y and zero at the walls z = 0 and lz, and
-    rescaled to the original bulk velocity; the pressure is interpolated the same way. The
-    field is not divergence-free on the new mesh: the solver's first pressure step projects it.
-    """
-    with np.load(path) as data:
-        meta = json.loads(str(data["meta"]))
-        u, p = data["U"].astype(np.float64), data["p"].astype(np.float64)
-    sx, sy, sz = meta["nx"], meta["ny"], meta["nz"]
-    u = u.reshape(sz, sy, sx, 3)
-    p = p.reshape(sz, sy, sx)
-
-    def along(n_src: int, n_dst: int, periodic: bool) -> tuple[np.ndarray, np.ndarray,
-                                                               np.ndarray]:
-        x = (np.arange(n_dst) + 0.5) / n_dst * n_src - 0.5  # source cell-centre coordinates
-        i0 = np.floor(x).astype(int)
-        w = x - i0
-        if periodic:
-            return i0 % n_src, (i0 + 1) % n_src, w
-        return i0, i0 + 1, w  # -1 and n_src are the walls (index into a padded array)
-
-    def interpolate(f: np.ndarray, wall_value: float | None) -> np.ndarray:
-        for axis, (n_src, n_dst, periodic) in enumerate(((sz, nz, False), (sy, ny, True),
-                                                         (sx, nx, True))):
-            a, b, w = along(n_src, n_dst, periodic)
-            if not periodic:  # pad with the wall value (no slip) or the nearest cell
-                first = np.take(f, [0], axis) * 0 + wall_value if wall_value is not None \
-                    else np.take(f, [0], axis)
-                last = np.take(f, [-1], axis) * 0 + wall_value if wall_value is not None \
-                    else np.take(f, [-1], axis)
-                f = np.concatenate([first, f, last], axis=axis)
-                a, b = a + 1, b + 1
-            shape = [1] * f.ndim
-            shape[axis] = len(w)
-            w = w.reshape(shape)
-            f = np.take(f, a, axis) * (1 - w) + np.take(f, b, axis) * w
-        return f
-
-    u_new = interpolate(u, 0.0)
-    u_new *= u[..., 0].mean() / u_new[..., 0].mean()
-    p_new = interpolate(p, None)
-    new_meta = {**meta, "nx": nx, "ny": ny, "nz": nz, "lx": lx, "ly": ly, "lz": lz,
-                "dx": lx / nx, "resampled_from": {k: meta[k] for k in
-                                                  ("nx", "ny", "nz", "lx", "ly", "lz")}}
-    np.savez_compressed(out, U=u_new.reshape(-1, 3).astype(np.float32),
-                        p=p_new.reshape(-1).astype(np.float32), meta=json.dumps(new_meta))
-    return new_meta
-
-
-def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
-    """Load a state saved by :func:`save_state` onto the scene's mesh.
-
-    The state must have the scene's box and grid; or, for a scene with a plate, the box and grid
-    of the channel above the plate (a rigid-wall state then starts the flow over the plate, and
-    the plate's cells start at rest).
-    """
-    with np.load(path) as data:
-        meta = json.loads(str(data["meta"]))
-        u, p = data["U"], data["p"]
-    d = scene["domain"]
-    layers = round(plate_top(scene) / scene.cell_size)
-    top_layers = round((d["lz"] - fluid_top(scene)) / scene.cell_size)
-    above = {**d, "nz": d["nz"] - layers - top_layers,
-             "lz": fluid_top(scene) - plate_top(scene)}
-    for target, shift in ((d, 0), (above, layers)):
-        if all(np.isclose(meta[k], target[k]) for k in ("nx", "ny", "nz", "lx", "ly", "lz")):
-            break
-    else:
-        raise SceneError(
-            f"[flow] initial_state = {path.name}: its mesh ({meta['nx']} x {meta['ny']} x "
-            f"{meta['nz']} cells, box {meta['lx']} x {meta['ly']} x {meta['lz']}) fits neither "
-            f"the scene's ({d['nx']} x {d['ny']} x {d['nz']}) nor the channel above its plate"
-        )
-    per_layer = d["nx"] * d["ny"]
-    u_full = np.zeros((scene.ncells, 3), dtype=u.dtype)
-    p_full = np.zeros(scene.ncells, dtype=p.dtype)
-    top = top_layers if shift else 0  # the top plate's cells start at rest too
-    end = scene.ncells - top * per_layer
-    u_full[shift * per_layer:end] = u
-    p_full[shift * per_layer:end] = p
-    p_full[:shift * per_layer] = np.tile(p[:per_layer], shift) if shift else p_full[:0]
-    if top:
-        p_full[end:] = np.tile(p[-per_layer:], top)
-    return {"U": u_full, "p": p_full, "meta": meta}
 
 
 def _get(d: Any, dotted: str) -> Any:
@@ -478,23 +330,6 @@ def _write_scripts(case_dir: Path) -> None:
         if not path.exists():
             path.write_text(text)
             path.chmod(path.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
-
-
-def case_scene(case_dir: Path) -> Scene:
-    """The validated scene a case was written from (as recorded in ``erosim_case.json``)."""
-    from coupler.scene import scene_from_dict
-
-    info = read_case_info(case_dir)
-    source = Path(info["scene_file"]) if info.get("scene_file") else None
-    return scene_from_dict(info["scene"], source=source, check_files=False)
-
-
-def read_case_info(case_dir: Path) -> dict[str, Any]:
-    """The erosim record of a case (``erosim_case.json``)."""
-    path = Path(case_dir) / CASE_INFO
-    if not path.is_file():
-        raise FileNotFoundError(f"{case_dir} is not an erosim case: {CASE_INFO} is missing")
-    return json.loads(path.read_text())
 
 
 def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,

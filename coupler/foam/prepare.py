@@ -21,7 +21,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from coupler.foam.case import CASE_INFO, read_case_info, write_case
+from coupler.foam.case import write_case
+from coupler.foam.case_info import CASE_INFO, read_case_info
 from coupler.scene import Scene, SceneError
 
 __all__ = ["RESTART_FROZEN", "apply_restart_changes", "case_is_up_to_date", "frozen_changes",

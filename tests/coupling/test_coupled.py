@@ -316,7 +316,7 @@ def test_bad_coupled_scenes_are_refused_with_the_key():
 
 
 def test_a_restart_takes_coupling_changes_and_refuses_material_changes(tmp_path, capsys):
-    from coupler.foam.case import read_case_info
+    from coupler.foam.case_info import read_case_info
     from coupler.foam.prepare import apply_restart_changes
 
     case = tmp_path / "case"

@@ -18,7 +18,8 @@ from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.plate import plate_from_scene
-from coupler.foam.case import load_state, write_case
+from coupler.foam.case import write_case
+from coupler.foam.flow_state import load_state
 from coupler.scene import scene_from_dict
 
 SCENE = SCENES / "channel_erosion_reduced.toml"

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 from conftest import SCENES
 
-from coupler.foam.case import cell_centres, write_case
+from coupler.foam.case import write_case
 from coupler.foam.fields import read_internal_field, read_scalar_entry
+from coupler.foam.flow_state import cell_centres
 from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
 from coupler.scene import load_scene

@@ -1,4 +1,4 @@
-"""Resampling a saved flow state onto another channel mesh (coupler.foam.case.resample_state)."""
+"""Resampling a saved flow state onto another channel mesh (coupler.foam.flow_state.resample_state)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from coupler.foam.case import resample_state
+from coupler.foam.flow_state import resample_state
 
 LX, LY, LZ = 1.2, 0.6, 1.0
 

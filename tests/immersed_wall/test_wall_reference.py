@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from coupler.channel.errors import StatsError
-from coupler.foam.case import case_scene, write_case
+from coupler.foam.case import write_case
+from coupler.foam.case_info import case_scene
 from coupler.foam.run import run_case
 from coupler.immersed_wall.gradient import gradient_ratio, gradient_statistics, interior_layers
 from coupler.immersed_wall.pair import check_wall_pair

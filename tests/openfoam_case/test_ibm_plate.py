@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from coupler.channel import mean_pressure_gradient
-from coupler.foam.case import cell_centres, write_case
+from coupler.foam.case import write_case
 from coupler.foam.fields import read_internal_field, read_scalar_entry
+from coupler.foam.flow_state import cell_centres
 from coupler.foam.records import (
     IBM_TIMING_COLUMNS,
     read_ibm_base_drag,
