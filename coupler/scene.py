@@ -2,7 +2,7 @@
 
 A scene is a TOML file with the sections below. Every key has a default set here, so a scene
 names only what differs; ``base = "other.toml"`` at the top starts from another scene and
-states what differs from it (``peridynamics.scene`` says how bases merge). Loading validates
+states what differs from it (``peridynamics.schema`` says how bases merge). Loading validates
 everything in one pass before anything runs; an error names the file, the section and key, the
 value found and what was expected. The key table of ``docs/scenes.md`` is made from ``SCHEMA``
 (``python -m coupler.scene_doc``).
@@ -23,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 from coupler.scaling import damping_from_number
-from peridynamics.scene import (
+from peridynamics.scene import SOLID_KEYS
+from peridynamics.schema import (
     NUMBER,
-    SOLID_KEYS,
     Key,
     SceneError,
     merge_base,
@@ -342,7 +342,7 @@ def _damping_from_number(values: dict[str, dict[str, Any]], raw: dict[str, Any])
     """``[solid] damping_number`` (Phic) sets ``damping`` (c in SI, :mod:`coupler.scaling`).
 
     A file that states one of the two replaces its bases' statement of the other
-    (``peridynamics.scene.ALTERNATIVE_KEYS``); both in one file are refused, unless they agree
+    (``peridynamics.schema.ALTERNATIVE_KEYS``); both in one file are refused, unless they agree
     (a scene read back from its case holds both, the one derived from the other).
     """
     solid = values["solid"]

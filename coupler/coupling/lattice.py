@@ -24,7 +24,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from peridynamics.scene import SceneError
+from peridynamics.schema import SceneError
 
 __all__ = ["PlateLattice", "plate_lattice"]
 
