@@ -10,7 +10,7 @@ from pathlib import Path
 from conftest import ROOT
 
 MAX_LINES = 600  # "no file over about 600 lines" (the project's style)
-README_LINES = 250  # README is the entry point; the rest lives in docs/
+README_LINES = 200  # README is the entry point; the rest lives in docs/
 
 
 def tracked(*patterns: str) -> list[Path]:
