@@ -41,9 +41,10 @@ particles of a fluid cell, so no shorter wave reaches the fluid, and the lattice
 travel at a speed: omega ~ 1 / wavelength). Measured with little damping (0.001-0.007 e-folds
 a window): the reduced erosion scene on the fluid's lattice (its form until 2026-12-18) 1.2
 unstable, 0.24 stable; the thesis's lattice under the 40-cell fluid (ds / dx = 1 / 2.4, the
-unbreakable E = 50 Pa plate, docs/coupling.md) 0.24, 0.36, 0.48 and 0.60 (2-5 steps) held
-190-475 coupled windows, 0.73 (6 steps) lost an intact particle to the lag after 68, and the
-E = 500 Pa plate 0.40 held 800 windows where 0.79 tore locally."""
+unbreakable E = 50 Pa plate) 0.24, 0.36, 0.48 and 0.60 (2-5 steps) held 190-475 coupled
+windows, 0.73 (6 steps) lost an intact particle to the lag after 68, and the E = 500 Pa plate
+0.40 held 800 windows where 0.79 tore locally
+(docs/investigations/2026-12-18-thesis-lattice-under-the-reduced-fluid.md)."""
 
 
 COMING_APART = "while the plate comes apart"

@@ -264,7 +264,8 @@ def test_the_window_warning_counts_the_fastest_motion_the_markers_show():
     dt = 0.0086  # T0: the 40-cell fluid's step at Courant 0.5
     phase = {steps: omega * steps * dt * t0 for steps in (4, 5, 6)}
     # 4-step windows (0.48) carried the unbreakable plate for 290 windows, 6-step ones (0.73)
-    # lost an intact particle to the lag (docs/coupling.md): the limit lies between
+    # lost an intact particle to the lag (docs/investigations/2026-12-18-thesis-lattice-under-
+    # the-reduced-fluid.md): the limit lies between
     assert phase[4] < WINDOW_PHASE_LIMIT < phase[6]
     assert window_phase_warning(plate, solid, 4 * dt) is None
     warning = window_phase_warning(plate, solid, 6 * dt)
