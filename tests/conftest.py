@@ -30,6 +30,14 @@ def shipped_raw(name: str, **sections: dict) -> dict:
     return raw
 
 
+def in_3d(raw: dict, width: float, cells: int) -> dict:
+    """A plane-strain scene dict made 3D: ``cells`` fluid cells across a span of ``width``, and
+    the solid 3D (in place; returned)."""
+    raw["domain"].update(ly=width, ny=cells)
+    raw["solid"]["dimension"] = "3d"
+    return raw
+
+
 @pytest.fixture(scope="session")
 def shipped():
     """:func:`shipped_raw`, for tests and fixtures that take it as a fixture."""

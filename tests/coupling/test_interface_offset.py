@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SCENES, shipped_raw
+from conftest import SCENES, in_3d, shipped_raw
 
 from coupler.coupling.plate import plate_from_scene
 from coupler.foam.rigid_plate import plate_markers
@@ -20,10 +20,7 @@ def coupled_raw(offset: float | None = None, dimension: str = "plane_strain") ->
     raw = shipped_raw(SCENE.name)
     if offset is not None:
         raw["plate"]["interface_offset"] = offset
-    if dimension == "3d":
-        raw["domain"].update(ly=0.125, ny=4)
-        raw["solid"]["dimension"] = "3d"
-    return raw
+    return in_3d(raw, 0.125, 4) if dimension == "3d" else raw
 
 
 def rigid_of(raw: dict) -> dict:

@@ -7,7 +7,7 @@ import tomllib
 
 import numpy as np
 import pytest
-from conftest import SCENES, shipped_raw
+from conftest import SCENES, in_3d, shipped_raw
 
 from coupler.coupling.loads import with_base_drag
 from coupler.coupling.plate import plate_from_scene
@@ -28,10 +28,7 @@ def raw_scene(layers: int | None, dimension: str = "plane_strain") -> dict:
     raw["plate"]["height"] = 0.15625
     if layers is not None:
         raw["plate"]["solid_layers"] = layers
-    if dimension == "3d":
-        raw["domain"].update(ly=0.3125, ny=10)
-        raw["solid"]["dimension"] = "3d"
-    return raw
+    return in_3d(raw, 0.3125, 10) if dimension == "3d" else raw
 
 
 def plate_of(layers: int | None, dimension: str = "plane_strain"):
