@@ -5,7 +5,7 @@ names only what differs; ``base = "other.toml"`` at the top starts from another 
 states what differs from it (``peridynamics.schema`` says how bases merge). Loading validates
 everything in one pass before anything runs; an error names the file, the section and key, the
 value found and what was expected. The key table of ``docs/scenes.md`` is made from ``SCHEMA``
-(``python -m coupler.scene_doc``).
+(``python -m coupler.scene_doc docs/scenes.md``).
 
 The ``[solid]`` section is the standalone solid scenes' ``[solid]`` (``peridynamics.scene``):
 one set of keys and defaults for both.

@@ -1,11 +1,11 @@
-"""``docs/scenes.md``: the scene key tables, made from the scene schemas.
+"""The scene key tables of ``docs/scenes.md``, made from the scene schemas.
 
-Usage::
+Usage (the page's path is given: the package knows nothing of the repository's docs)::
 
-    python -m coupler.scene_doc           # rewrite docs/scenes.md
-    python -m coupler.scene_doc --check   # exit status 1 if docs/scenes.md is out of date
+    python -m coupler.scene_doc docs/scenes.md           # rewrite the page
+    python -m coupler.scene_doc docs/scenes.md --check   # exit status 1 if it is out of date
 
-The text of ``docs/scenes.md`` above its ``MARKER`` line is hand-written and kept as it is;
+The page's text above its ``MARKER`` line is hand-written and kept as it is;
 everything below the marker is made here from ``coupler.scene.SCHEMA`` (coupled scenes) and
 ``peridynamics.scene.SCHEMA`` (standalone solid scenes), so a key's documentation lives in one
 place, next to its default and its check.
@@ -21,12 +21,10 @@ from peridynamics.scene import SCHEMA as SOLID_SCENE_SCHEMA
 
 from .scene import SCHEMA, schema_markdown
 
-__all__ = ["DOC", "MARKER", "REGENERATE", "generated_tables", "scene_doc"]
+__all__ = ["MARKER", "REGENERATE", "generated_tables", "scene_doc"]
 
-#: the generated file
-DOC = Path(__file__).resolve().parents[1] / "docs" / "scenes.md"
-#: the command that rewrites it
-REGENERATE = "python -m coupler.scene_doc"
+#: the command that rewrites the page, from the repository's root
+REGENERATE = "python -m coupler.scene_doc docs/scenes.md"
 #: the line between the hand-written introduction and the generated tables
 MARKER = f"<!-- Generated below from the scene schemas by `{REGENERATE}`: edit the schemas. -->"
 
@@ -50,31 +48,33 @@ of the table above: the same keys with the same defaults. The other sections:
 
 
 def scene_doc(current: str) -> str:
-    """The whole of ``docs/scenes.md``: ``current``'s text above the marker, then the tables."""
+    """The whole page: ``current``'s text above the marker, then the tables."""
     intro, found, _ = current.partition(MARKER)
     if not found:
-        raise ValueError(f"{DOC} has no line '{MARKER}': put it under the introduction")
+        raise ValueError(f"the page has no line '{MARKER}': put it under the introduction")
     return f"{intro}{MARKER}\n\n{generated_tables()}"
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Rewrite (or with ``--check`` compare) ``docs/scenes.md``; returns the exit status."""
+    """Rewrite (or with ``--check`` compare) the page; returns the exit status."""
     parser = argparse.ArgumentParser(prog="python -m coupler.scene_doc",
                                      description=__doc__.split("\n")[0])
+    parser.add_argument("page", type=Path, help="the scenes page (docs/scenes.md)")
     parser.add_argument("--check", action="store_true",
                         help="only check that the file is up to date")
     args = parser.parse_args(argv)
-    current = DOC.read_text()
+    doc = args.page
+    current = doc.read_text()
     wanted = scene_doc(current)
     if args.check:
         if current != wanted:
-            print(f"{DOC} is out of date with the scene schemas: run {REGENERATE}",
+            print(f"{doc} is out of date with the scene schemas: run {REGENERATE}",
                   file=sys.stderr)
             return 1
         return 0
     if current != wanted:
-        DOC.write_text(wanted)
-        print(f"wrote {DOC}")
+        doc.write_text(wanted)
+        print(f"wrote {doc}")
     return 0
 
 

@@ -73,6 +73,19 @@ def test_no_function_is_over_100_lines():
     assert long == []
 
 
+def test_the_package_builds_no_path_into_the_benchmarks_or_the_docs():
+    # the installed package reads itself, what it is given and its installation (EROSIM_ROOT:
+    # workflows/env.sh, the shipped scenes and states, build/): a path into benchmarks/ or docs/
+    # is a result or a page it would depend on
+    found = []
+    for path in tracked("coupler/*.py", "peridynamics/*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and node.value in ("benchmarks", "docs"):
+                found.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.value!r}")
+    assert found == []
+
+
 def test_the_readme_is_an_entry_point():
     assert len((ROOT / "README.md").read_text().splitlines()) <= README_LINES
 

@@ -8,14 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SCENES
+from conftest import ROOT, SCENES
 
 from coupler.foam.case import write_case
 from coupler.foam.case_info import read_case_info
 from coupler.foam.fields import read_internal_field
 from coupler.foam.flow_state import cell_centres, initial_velocity
 from coupler.scene import SCHEMA, SceneError, load_scene, scene_from_dict
-from coupler.scene_doc import DOC, REGENERATE, scene_doc
+from coupler.scene_doc import REGENERATE, scene_doc
 from peridynamics.scene import SOLID_KEYS
 
 
@@ -123,8 +123,9 @@ def test_case_vertices_keep_every_digit_and_a_second_write_changes_nothing(tmp_p
 
 # -- docs ----------------------------------------------------------------------------------------
 def test_scene_docs_are_made_from_the_schema():
-    current = DOC.read_text()
-    assert current == scene_doc(current), f"{DOC} is out of date: run {REGENERATE}"
+    doc = ROOT / "docs" / "scenes.md"
+    current = doc.read_text()
+    assert current == scene_doc(current), f"{doc} is out of date: run {REGENERATE}"
 
 
 def test_coupled_and_standalone_scenes_share_one_solid_section():

@@ -1,7 +1,7 @@
 """Scene -> OpenFOAM case: mesh, transport, schemes, solver settings, driving force, initial field.
 
 The case is an ordinary OpenFOAM case with its own ``Allrun``/``Allclean``. erosim copies the
-template dictionaries (``openfoam_case/template``) once and then *edits* them with PyFoam: it
+template dictionaries (``coupler/foam/template``, package data) once and then *edits* them with PyFoam: it
 sets only the entries it owns (listed in :data:`OWNED_ENTRIES`), so every other entry a user
 edits by hand (schemes, extra solver settings, function objects) survives regeneration. The
 initial fields are written by Python (thesis eq. 4.18, or a saved turbulent state) the first
@@ -28,11 +28,9 @@ from PyFoam.RunDictionary.ParsedParameterFile import ParsedParameterFile
 from coupler import __version__
 from coupler.exchange.protocol import write_marker_file
 from coupler.foam.case_info import CASE_INFO
-from coupler.foam.flow_state import (
-    initial_velocity,
-    load_state,
-)
+from coupler.foam.flow_state import initial_velocity, load_state
 from coupler.foam.rigid_plate import fluid_top, plate_top, scene_markers
+from coupler.foam.run import project_root
 from coupler.foam.times import time_directories
 from coupler.scene import Scene, SceneError
 
@@ -51,7 +49,7 @@ __all__ = [
     "write_case",
 ]
 
-TEMPLATE_DIR = Path(__file__).resolve().parents[2] / "openfoam_case" / "template"
+TEMPLATE_DIR = Path(__file__).resolve().parent / "template"
 
 #: Entries erosim sets from the scene (file -> dotted keys); everything else is the user's.
 OWNED_ENTRIES: dict[str, list[str]] = {
@@ -325,7 +323,7 @@ done
 
 
 def _write_scripts(case_dir: Path) -> None:
-    for name, text in (("Allrun", _ALLRUN.format(root=TEMPLATE_DIR.parents[1])), ("Allclean", _ALLCLEAN)):
+    for name, text in (("Allrun", _ALLRUN.format(root=project_root())), ("Allclean", _ALLCLEAN)):
         path = case_dir / name
         if not path.exists():
             path.write_text(text)
