@@ -1,0 +1,139 @@
+"""docs/results.md's tables, made from their records in benchmarks/results/*.json.
+
+The page's prose is written by hand. A table that a record holds is a block of the page between
+``<!-- results: NAME -->`` and ``<!-- /results -->``; this script writes each block from its
+record (:data:`BLOCKS`: the JSON file and the function that renders it), the table followed by
+the command that wrote the record, so a number on the page is the one in its JSON. A test
+(tests/benchmarks/test_results_page.py) fails when a block differs from its record.
+
+Usage::
+
+    python benchmarks/results_page.py           # rewrite the page's blocks
+    python benchmarks/results_page.py --check   # exit status 1 if a block is out of date
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+PAGE = ROOT / "docs" / "results.md"
+RESULTS = ROOT / "benchmarks" / "results"
+BLOCK = re.compile(r"(<!-- results: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results -->)",
+                   re.DOTALL)
+
+
+def _named(records: list[dict], name: str) -> dict:
+    for record in records:
+        if record.get("name") == name:
+            return record
+    raise KeyError(f"no record named {name!r} (there are {[r.get('name') for r in records]})")
+
+
+def _written_by(command: str) -> str:
+    return f"Written by `{command}`."
+
+
+def ladder(name: str) -> Callable[[dict], str]:
+    """A flow-speed ladder of ``erosion_law.json`` (``ladders``): its runs as a table."""
+    def render(data: dict) -> str:
+        from erosion_study import ladder_table
+
+        record = _named(data["ladders"], name)
+        return f"{ladder_table(record)}\n\n{_written_by(record['command'])}"
+
+    return render
+
+
+def wall_reference(name: str) -> Callable[[dict], str]:
+    """A comparison of ``wall_reference.json``: each run's G with its statistics and cost, and
+    the ratio."""
+    def render(data: dict) -> str:
+        record = data["records"][name]
+        rows = ["| run | span [T0] | G | sd / G | integral time [T0] | standard error | "
+                "core-hours |", "|---|---|---|---|---|---|---|"]
+        for key, label in (("immersed", "two immersed plates"),
+                           ("body_fitted", "body-fitted walls")):
+            r = record["runs"][key]
+            rows.append(f"| {label} (`{Path(r['scene']).name}`) | {r['span'][0]:.0f}-"
+                        f"{r['span'][1]:.0f} | {r['mean']:.5f} | {r['sd'] / r['mean']:.1%} | "
+                        f"{r['integral_time']:.2f} | {r['relative_error']:.2%} | "
+                        f"{r['core_hours']:.2f} |")
+        rows.append(f"| **ratio** | | **{record['ratio']:.4f} +- {record['standard_error']:.4f}**"
+                    f" | | | {record['standard_error'] / record['ratio']:.2%} | |")
+        commands = [record["runs"][k]["command"] for k in ("immersed", "body_fitted")]
+        text = "\n".join(rows)
+        layers = record.get("interior_layers")
+        if layers:
+            text += ("\n\nInside the plates, the plane-mean u / U_b of each cell layer from the "
+                     f"faces down ({len(layers['times'])} written times): " + ", ".join(
+                         f"{m:+.4f} +- {e:.4f}" for m, e in zip(layers["mean"],
+                                                                 layers["standard_error"])))
+        runs = "; ".join(f"`{c}`" for c in commands)
+        return (f"{text}\n\nThe runs: {runs}. "
+                + _written_by(f"python benchmarks/wall_reference.py compare "
+                              f"{record['runs']['immersed']['case']} "
+                              f"{record['runs']['body_fitted']['case']} --from "
+                              f"{record['from_T0']:g} --name {name}"))
+
+    return render
+
+
+#: block name -> (record file in benchmarks/results/, renderer)
+BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
+    "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
+    "ladder-56": ("erosion_law.json", ladder("law_scene_56")),
+    "wall-reference-as-coupled-40": ("wall_reference.json", wall_reference("as_coupled_40")),
+}
+
+
+def rendered(page: str) -> str:
+    """The page with every block written from its record.
+
+    Raises
+    ------
+    KeyError
+        A block whose name is not in :data:`BLOCKS`.
+    """
+    cache: dict[str, dict] = {}
+
+    def block(match: re.Match) -> str:
+        name = match["name"]
+        if name not in BLOCKS:
+            raise KeyError(f"{PAGE.name}: block {name!r} is not one of {sorted(BLOCKS)}")
+        file, render = BLOCKS[name]
+        if file not in cache:
+            cache[file] = json.loads((RESULTS / file).read_text())
+        return f"{match[1]}{render(cache[file])}\n{match[4]}"
+
+    return BLOCK.sub(block, page)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--check", action="store_true", help="only check that the page is current")
+    args = ap.parse_args(argv)
+    current = PAGE.read_text()
+    wanted = rendered(current)
+    if args.check:
+        if current != wanted:
+            print(f"{PAGE} has tables out of date with their records: run python "
+                  "benchmarks/results_page.py", file=sys.stderr)
+            return 1
+        return 0
+    if current != wanted:
+        PAGE.write_text(wanted)
+        print(f"wrote {PAGE}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
