@@ -58,8 +58,9 @@ def wall_reference(name: str) -> Callable[[dict], str]:
     the ratio."""
     def render(data: dict) -> str:
         record = data["records"][name]
-        rows = ["| run | span [T0] | G | sd / G | integral time [T0] | standard error | "
-                "core-hours |", "|---|---|---|---|---|---|---|"]
+        header = ("| run | span [T0] | G | sd / G | integral time [T0] | standard error | "
+                  "core-hours |")
+        rows = [header, "|---|---|---|---|---|---|---|"]
         for key, label in (("immersed", "two immersed plates"),
                            ("body_fitted", "body-fitted walls")):
             r = record["runs"][key]
