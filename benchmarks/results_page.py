@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 from collections.abc import Callable
@@ -88,8 +89,42 @@ def wall_reference(name: str) -> Callable[[dict], str]:
     return render
 
 
+def creep_sweep(damping: float, spacing_m: float) -> Callable[[dict], str]:
+    """The plate alone under a steady stress (``creep_erosion.json``): the cases of one damping
+    and lattice as columns of stress; the stresses that broke nothing in a case's time as one
+    column."""
+    def render(data: dict) -> str:
+        cases = [c for c in data["cases"] if math.isclose(c["damping"], damping)
+                 and math.isclose(c["spacing_m"], spacing_m)]
+        intact = [c for c in cases if c["first_broken_bond_s"] is None]
+        broken = [c for c in cases if c["first_broken_bond_s"] is not None]
+        heads, bond, layer, v, ratio = [], [], [], [], []
+        if intact:
+            low, high = intact[0]["tau_Pa"], intact[-1]["tau_Pa"]
+            heads.append(f"{low:g}-{high:g}" if low != high else f"{low:g}")
+            bond.append(f"none in {max(c['t_max_s'] for c in intact):g} s")
+            layer.append("-")
+            v.append("0")
+            ratio.append("-")
+        for c in broken:
+            heads.append(f"{c['tau_Pa']:g}")
+            bond.append(f"{c['first_broken_bond_s']:.2f}")
+            layer.append(f"{c['layer_gone_s'][0]:.3g}" if c["layer_gone_s"] else "-")
+            v.append(f"{c['v_m_s'] * 1e4:.2f}" if "v_m_s" in c else "-")
+            ratio.append(f"{c['v_over_tau'] * 1e4:.2f}" if "v_over_tau" in c else "-")
+        rows = ["| tau [Pa] | " + " | ".join(heads) + " |", "|---|" + "---|" * len(heads),
+                "| first bond [s] | " + " | ".join(bond) + " |",
+                "| first layer gone [s] | " + " | ".join(layer) + " |",
+                "| v [1e-4 m/s] | " + " | ".join(v) + " |",
+                "| v / tau [1e-4 m^2 s/kg] | " + " | ".join(ratio) + " |"]
+        return "\n".join(rows) + f"\n\n{_written_by(data['command'])}"
+
+    return render
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
+    "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
     "ladder-56": ("erosion_law.json", ladder("law_scene_56")),
     "wall-reference-as-coupled-40": ("wall_reference.json", wall_reference("as_coupled_40")),
