@@ -66,7 +66,7 @@ def wall_reference(name: str) -> Callable[[dict], str]:
                            ("body_fitted", "body-fitted walls")):
             r = record["runs"][key]
             rows.append(f"| {label} (`{Path(r['scene']).name}`) | {r['span'][0]:.0f}-"
-                        f"{r['span'][1]:.0f} | {r['mean']:.5f} | {r['sd'] / r['mean']:.1%} | "
+                        f"{r['span'][1]:.0f} | {r['mean']:.5g} | {r['sd'] / r['mean']:.1%} | "
                         f"{r['integral_time']:.2f} | {r['relative_error']:.2%} | "
                         f"{r['core_hours']:.2f} |")
         rows.append(f"| **ratio** | | **{record['ratio']:.4f} +- {record['standard_error']:.4f}**"
@@ -128,6 +128,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
     "ladder-56": ("erosion_law.json", ladder("law_scene_56")),
     "wall-reference-as-coupled-40": ("wall_reference.json", wall_reference("as_coupled_40")),
+    "wall-reference-offset050-40": ("wall_reference.json", wall_reference("offset050_40")),
 }
 
 

@@ -62,17 +62,18 @@ def _wall_seconds(case: Path) -> float:
     return total
 
 
-def compare(immersed: Path, body_fitted: Path, t_from: float, name: str, ranks: int) -> dict:
+def compare(immersed: Path, body_fitted: Path, t_from: float, name: str) -> dict:
     out = gradient_ratio(immersed, body_fitted, t_from)
     record = {"ratio": out["ratio"], "standard_error": out["standard_error"],
               "from_T0": t_from, "target_standard_error": TARGET, "runs": {}}
     for key, case in (("immersed", immersed), ("body_fitted", body_fitted)):
         stats = out[key]
         info = json.loads((case / "erosim_case.json").read_text())
-        seconds = _wall_seconds(case)
+        seconds, ranks = _wall_seconds(case), int(info.get("ranks") or 1)
+        scene = f"workflows/scenes/{Path(info['scene_file']).name}"
         record["runs"][key] = {
-            **stats, "scene": info.get("scene_file"),
-            "command": f"erosim run {info.get('scene_file')} -o {case} --np {ranks}",
+            **stats, "scene": scene, "ranks": ranks,
+            "command": f"erosim run {scene} -o {case} --np {ranks}",
             "wall_s": seconds, "core_hours": seconds * ranks / 3600.0}
         print(f"{key}: G = {stats['mean']:.5g} +- {stats['standard_error']:.2g} "
               f"({100 * stats['relative_error']:.2f} %) over {stats['span'][0]:.4g}-"
@@ -111,7 +112,6 @@ def main(argv: list[str] | None = None) -> int:
     cmp_.add_argument("--from", dest="t_from", type=float, default=20.0,
                       help="T0 from which the averages start (default 20)")
     cmp_.add_argument("--name", default="plates_40")
-    cmp_.add_argument("--np", dest="ranks", type=int, default=2, help="ranks the runs used")
     lay = sub.add_parser("layers", help="the fluid inside a two-plate run's plates, per layer")
     lay.add_argument("case", type=Path)
     lay.add_argument("--from", dest="t_from", type=float, default=20.0)
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.what == "layers":
         layers(args.case, args.t_from)
         return 0
-    compare(args.immersed, args.body_fitted, args.t_from, args.name, args.ranks)
+    compare(args.immersed, args.body_fitted, args.t_from, args.name)
     return 0
 
 
