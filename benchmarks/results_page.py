@@ -122,10 +122,22 @@ def creep_sweep(damping: float, spacing_m: float) -> Callable[[dict], str]:
     return render
 
 
+def quasi_static_solvers(data: dict) -> str:
+    """The linear solves of the quasi-static plate (``quasi_static_solvers.json``): each
+    solver's iterations, wall time and residual from zero and warm."""
+    rows = ["| solver | loads | iterations | wall [s] | residual |", "|---|---|---|---|---|"]
+    for name, solver in data["solvers"].items():
+        for run in solver["runs"]:
+            rows.append(f"| {name} | {run['case']} | {run['iterations']} | "
+                        f"{run['wall_s']:.2f} | {run['residual']:.1e} |")
+    return "\n".join(rows) + f"\n\n{_written_by(data['command'])}"
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
+    "quasi-static-solvers": ("quasi_static_solvers.json", quasi_static_solvers),
     "ladder-56": ("erosion_law.json", ladder("law_scene_56")),
     "wall-reference-as-coupled-40": ("wall_reference.json", wall_reference("as_coupled_40")),
     "wall-reference-offset050-40": ("wall_reference.json", wall_reference("offset050_40")),
