@@ -133,9 +133,18 @@ def quasi_static_solvers(data: dict) -> str:
     return "\n".join(rows) + f"\n\n{_written_by(data['command'])}"
 
 
+def damping_regimes(data: dict) -> str:
+    """The damping's regimes side by side (``erosion_regimes.json``), as the script prints
+    them."""
+    from erosion_regimes import table
+
+    return f"{table(data)}\n\n{_written_by(data['command'])}"
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
+    "damping-regimes": ("erosion_regimes.json", damping_regimes),
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
     "quasi-static-solvers": ("quasi_static_solvers.json", quasi_static_solvers),
     "ladder-56": ("erosion_law.json", ladder("law_scene_56")),
