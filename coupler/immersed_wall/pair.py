@@ -141,9 +141,11 @@ def check_wall_pair(scene: Scene, case: Path, duration: float, average_from: flo
     case = Path(case)
     runs = dict(zip(("two_plates", "body_fitted"),
                     pair_scenes(scene, duration, write_every, case / FLUID_STATE)))
+    labels = {"two_plates": "its fluid between two such plates",
+              "body_fitted": "its fluid between body-fitted walls"}
     for name, run in runs.items():
-        say(f"[erosim] '{scene.name}': the {name.replace('_', ' ')} channel of its fluid for "
-            f"{duration:g} T0; log: {case / name / 'log.pimpleFoam'}")
+        say(f"[erosim] '{scene.name}': {labels[name]} for {duration:g} T0; log: "
+            f"{case / name / 'log.pimpleFoam'}")
         prepare_case(run, case / name, nranks, restart=restart, say=say)
         run_case(case / name, nranks=nranks)
     out = gradient_ratio(case / "two_plates", case / "body_fitted", average_from)
