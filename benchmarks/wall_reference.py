@@ -52,14 +52,18 @@ def make_state(source: Path = SOURCE, out: Path = STATE) -> dict:
     return fluid_above_plate(source, PLATE_LAYERS, out)
 
 
-def _wall_seconds(case: Path) -> float:
-    """The solver's wall time over the case's logs (OpenFOAM's last ClockTime of each)."""
-    total = 0.0
+def _solver_seconds(case: Path) -> tuple[float, float]:
+    """(wall, CPU) seconds of the solver over the case's logs: OpenFOAM's last ClockTime and
+    ExecutionTime (the master rank's CPU time) of each. The CPU time times the ranks is the
+    cost: it does not count the time the run waited for cores it shared or was paused."""
+    wall = cpu = 0.0
     for _, log in solver_logs(case):
-        clock = re.findall(r"^ExecutionTime = \S+ s\s+ClockTime = (\S+) s",
+        times = re.findall(r"^ExecutionTime = (\S+) s\s+ClockTime = (\S+) s",
                            log.read_text(errors="replace"), re.MULTILINE)
-        total += float(clock[-1]) if clock else 0.0
-    return total
+        if times:
+            cpu += float(times[-1][0])
+            wall += float(times[-1][1])
+    return wall, cpu
 
 
 def compare(immersed: Path, body_fitted: Path, t_from: float, name: str) -> dict:
@@ -69,17 +73,17 @@ def compare(immersed: Path, body_fitted: Path, t_from: float, name: str) -> dict
     for key, case in (("immersed", immersed), ("body_fitted", body_fitted)):
         stats = out[key]
         info = json.loads((case / "erosim_case.json").read_text())
-        seconds, ranks = _wall_seconds(case), int(info.get("ranks") or 1)
+        (wall, cpu), ranks = _solver_seconds(case), int(info.get("ranks") or 1)
         scene = f"workflows/scenes/{Path(info['scene_file']).name}"
         record["runs"][key] = {
             **stats, "scene": scene, "ranks": ranks,
             "command": f"erosim run {scene} -o {case} --np {ranks}",
-            "wall_s": seconds, "core_hours": seconds * ranks / 3600.0}
+            "wall_s": wall, "cpu_s": cpu, "core_hours": cpu * ranks / 3600.0}
         print(f"{key}: G = {stats['mean']:.5g} +- {stats['standard_error']:.2g} "
               f"({100 * stats['relative_error']:.2f} %) over {stats['span'][0]:.4g}-"
               f"{stats['span'][1]:.4g} T0; sd {100 * stats['sd'] / stats['mean']:.1f} %, "
               f"integral time {stats['integral_time']:.3g} T0, {100 * TARGET:g} % in "
-              f"{stats['time_for_target']:.0f} T0; {seconds * ranks / 3600:.2f} core-hours")
+              f"{stats['time_for_target']:.0f} T0; {cpu * ranks / 3600:.2f} core-hours")
     print(f"G immersed / G body-fitted = {out['ratio']:.4f} +- {out['standard_error']:.4f}")
     try:
         record["interior_layers"] = layers(immersed, t_from)
