@@ -74,7 +74,9 @@ def compare(immersed: Path, body_fitted: Path, t_from: float, name: str) -> dict
         stats = out[key]
         info = json.loads((case / "erosim_case.json").read_text())
         (wall, cpu), ranks = _solver_seconds(case), int(info.get("ranks") or 1)
-        scene = f"workflows/scenes/{Path(info['scene_file']).name}"
+        # a case written from a dict (a test, erosim wall --reference) names no scene file
+        scene = (f"workflows/scenes/{Path(info['scene_file']).name}" if info.get("scene_file")
+                 else info["scene_name"])
         record["runs"][key] = {
             **stats, "scene": scene, "ranks": ranks,
             "command": f"erosim run {scene} -o {case} --np {ranks}",
