@@ -22,11 +22,23 @@ Commands:
   where the immersed run kept 4 or more written times after ``--from``, the fluid's plane-mean
   velocity per cell layer inside its plates (``interior_layers``).
 - ``python benchmarks/wall_reference.py layers RUN --from 20``: prints that last alone.
+
+Runs longer than a sitting go in pieces kept in the repository
+(``benchmarks/results/wall_series/``, :mod:`coupler.immersed_wall.series`), since a run's folder
+does not outlive its machine:
+
+- ``keep RUN --name NAME``: the run's G (sampled every 0.05 T0) as ``NAME.npz`` and its latest
+  written state as ``NAME_state.npz``;
+- ``continue NAME -o RUN2 --to T [--np N]``: the next piece, the run's scene from the kept
+  state to T0 = T of the whole series; then ``keep RUN2 --name NAME --continues`` joins it on;
+- ``compare`` takes a kept series wherever it takes a run, and ``record:NAME`` for the
+  body-fitted run of an earlier record (its statistics as recorded).
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import re
 import sys
@@ -37,13 +49,16 @@ sys.path.insert(0, str(ROOT))
 
 from coupler.channel.errors import StatsError
 from coupler.foam.records import solver_logs
-from coupler.immersed_wall.gradient import TARGET, gradient_ratio, interior_layers
+from coupler.immersed_wall.gradient import (TARGET, gradient_statistics, interior_layers,
+                                             ratio_of)
 from coupler.immersed_wall.pair import fluid_above_plate
+from coupler.immersed_wall.series import keep_piece, load_piece, state_path
 
 STATES = ROOT / "workflows" / "states"
 SOURCE = STATES / "channel_re4500_plate_reduced.npz"
 STATE = STATES / "channel_re4500_above_plate.npz"
 OUT = ROOT / "benchmarks" / "results" / "wall_reference.json"
+SERIES = ROOT / "benchmarks" / "results" / "wall_series"  # runs kept in pieces
 PLATE_LAYERS = 5  # the reduced plate: 0.125 in cells of 0.025
 
 
@@ -66,31 +81,60 @@ def _solver_seconds(case: Path) -> tuple[float, float]:
     return wall, cpu
 
 
-def compare(immersed: Path, body_fitted: Path, t_from: float, name: str) -> dict:
-    out = gradient_ratio(immersed, body_fitted, t_from)
-    record = {"ratio": out["ratio"], "standard_error": out["standard_error"],
-              "from_T0": t_from, "target_standard_error": TARGET, "runs": {}}
-    for key, case in (("immersed", immersed), ("body_fitted", body_fitted)):
-        stats = out[key]
-        info = json.loads((case / "erosim_case.json").read_text())
-        (wall, cpu), ranks = _solver_seconds(case), int(info.get("ranks") or 1)
-        # a case written from a dict (a test, erosim wall --reference) names no scene file
-        scene = (f"workflows/scenes/{Path(info['scene_file']).name}" if info.get("scene_file")
-                 else info["scene_name"])
-        record["runs"][key] = {
-            **stats, "scene": scene, "ranks": ranks,
-            "command": f"erosim run {scene} -o {case} --np {ranks}",
+def _run_record(source: Path) -> dict:
+    """What a record says of a run: its scene, ranks, command(s) and cost, from its case
+    folder or from the pieces of its kept series."""
+    if source.suffix == ".npz":
+        pieces = load_piece(source)[2]["pieces"]
+        cpu = sum(p["cpu_s"] * p["ranks"] for p in pieces)
+        return {"scene": pieces[0]["scene"], "ranks": pieces[-1]["ranks"], "kept": str(source),
+                "command": "; ".join(p["command"] for p in pieces), "pieces": pieces,
+                "wall_s": sum(p["wall_s"] for p in pieces), "cpu_s": cpu / pieces[-1]["ranks"],
+                "core_hours": cpu / 3600.0}
+    info = json.loads((source / "erosim_case.json").read_text())
+    (wall, cpu), ranks = _solver_seconds(source), int(info.get("ranks") or 1)
+    # a case written from a dict (a test, erosim wall --reference) names no scene file
+    scene = (f"workflows/scenes/{Path(info['scene_file']).name}" if info.get("scene_file")
+             else info["scene_name"])
+    return {"scene": scene, "ranks": ranks, "command": f"erosim run {scene} -o {source} --np {ranks}",
             "wall_s": wall, "cpu_s": cpu, "core_hours": cpu * ranks / 3600.0}
-        print(f"{key}: G = {stats['mean']:.5g} +- {stats['standard_error']:.2g} "
-              f"({100 * stats['relative_error']:.2f} %) over {stats['span'][0]:.4g}-"
-              f"{stats['span'][1]:.4g} T0; sd {100 * stats['sd'] / stats['mean']:.1f} %, "
-              f"integral time {stats['integral_time']:.3g} T0, {100 * TARGET:g} % in "
-              f"{stats['time_for_target']:.0f} T0; {cpu * ranks / 3600:.2f} core-hours")
+
+
+def _recorded(reference: str) -> dict:
+    """The body-fitted run of the record ``record:NAME`` in wall_reference.json."""
+    name = reference.split(":", 1)[1]
+    records = json.loads(OUT.read_text())["records"]
+    if name not in records:
+        raise SystemExit(f"{reference}: no record {name!r} in {OUT} (there: {', '.join(records)})")
+    return {**records[name]["runs"]["body_fitted"], "recorded_in": name}
+
+
+def compare(immersed: Path, body_fitted: str, t_from: float, name: str) -> dict:
+    """G of ``immersed`` (a run or a kept series) over G of ``body_fitted`` (a run, a kept
+    series, or ``record:NAME``, the body-fitted run of an earlier record), the record ``name``."""
+    a = gradient_statistics(immersed, t_from)
+    if body_fitted.startswith("record:"):
+        b = _recorded(body_fitted)
+        runs = {"immersed": {**a, **_run_record(immersed)}, "body_fitted": b}
+    else:
+        b = gradient_statistics(Path(body_fitted), t_from)
+        runs = {"immersed": {**a, **_run_record(immersed)},
+                "body_fitted": {**b, **_run_record(Path(body_fitted))}}
+    out = ratio_of(a, b)
+    record = {"ratio": out["ratio"], "standard_error": out["standard_error"],
+              "from_T0": t_from, "target_standard_error": TARGET, "runs": runs}
+    for key, run in runs.items():
+        print(f"{key}: G = {run['mean']:.5g} +- {run['standard_error']:.2g} "
+              f"({100 * run['relative_error']:.2f} %) over {run['span'][0]:.4g}-"
+              f"{run['span'][1]:.4g} T0; sd {100 * run['sd'] / run['mean']:.1f} %, "
+              f"integral time {run['integral_time']:.3g} T0, {100 * TARGET:g} % in "
+              f"{run['time_for_target']:.0f} T0; {run['core_hours']:.2f} core-hours")
     print(f"G immersed / G body-fitted = {out['ratio']:.4f} +- {out['standard_error']:.4f}")
-    try:
-        record["interior_layers"] = layers(immersed, t_from)
-    except StatsError as error:
-        print(f"no interior layers: {error}")
+    if immersed.is_dir():
+        try:
+            record["interior_layers"] = layers(immersed, t_from)
+        except StatsError as error:
+            print(f"no interior layers: {error}")
     store = json.loads(OUT.read_text()) if OUT.is_file() else {
         "what": "the immersed walls' stress over the body-fitted walls' through G",
         "records": {}}
@@ -98,6 +142,56 @@ def compare(immersed: Path, body_fitted: Path, t_from: float, name: str) -> dict
     OUT.write_text(json.dumps(store, indent=1) + "\n")
     print(f"wrote {OUT} ({name})")
     return record
+
+
+def keep(case: Path, name: str, continues: bool) -> dict:
+    """Keep the run ``case`` as SERIES/NAME.npz and its latest state (``continues``: after
+    the series already kept under that name, which the run continued)."""
+    out = SERIES / f"{name}.npz"
+    if continues and not out.is_file():
+        raise SystemExit(f"--continues: no kept series {out} to continue")
+    if not continues and out.is_file():
+        raise SystemExit(f"{out} exists: --continues if {case} continued it, or another --name")
+    run = _run_record(case)
+    if continues:  # the piece ran from the kept state (wall_reference.py continue)
+        end = json.loads((case / "erosim_case.json").read_text())["scene"]["time"]["end_time"]
+        run["command"] = (f"python benchmarks/wall_reference.py continue {name} -o {case} "
+                          f"--to {load_piece(out)[2]['state_time'] + end:g} "
+                          f"--np {run['ranks']}")
+    meta = keep_piece(case, out, run, after=out if continues else None)
+    print(f"kept {case} as {out} ({meta['pieces'][-1]['span'][0]:.4g}-"
+          f"{meta['pieces'][-1]['span'][1]:.4g} T0, {len(meta['pieces'])} piece(s)) and its "
+          f"state at t = {meta['state_time']:.4g} as {state_path(out)}")
+    return meta
+
+
+def continue_run(name: str, case: Path, until: float, nranks: int) -> None:
+    """Run the next piece of the series kept as ``name`` in ``case``: its scene from the kept
+    state, to ``until`` T0 of the whole series."""
+    from coupler.foam.prepare import prepare_case
+    from coupler.foam.run import run_case
+    from coupler.scene import load_scene, scene_from_dict
+
+    series = SERIES / f"{name}.npz"
+    meta = load_piece(series)[2]
+    scene = load_scene(ROOT / meta["scene"])
+    if until <= meta["state_time"]:
+        raise SystemExit(f"--to {until:g}: the kept state is at {meta['state_time']:.4g} already")
+    every = scene["time"]["write_interval"]
+    steps = (until - meta["state_time"]) / every
+    if abs(steps - round(steps)) > 1e-6:
+        raise SystemExit(f"--to {until:g}: the piece from t = {meta['state_time']:.4g} would end "
+                         f"between two written times (every {every:g}): its end could not be "
+                         "kept")
+    values = copy.deepcopy(scene.values)
+    values["flow"].update(initial="state", initial_state=str(state_path(series).resolve()))
+    values["time"]["end_time"] = until - meta["state_time"]
+    piece = scene_from_dict(values, source=scene.source)
+    print(f"{name}: {scene.name} from its state at t = {meta['state_time']:.4g} to {until:g} "
+          f"in {case}; then: python benchmarks/wall_reference.py keep {case} --name {name} "
+          "--continues")
+    prepare_case(piece, case, nranks)
+    run_case(case, nranks=nranks)
 
 
 def layers(case: Path, t_from: float) -> dict:
@@ -113,24 +207,39 @@ def main(argv: list[str] | None = None) -> int:
     sub = ap.add_subparsers(dest="what", required=True)
     sub.add_parser("state", help="write the runs' start state")
     cmp_ = sub.add_parser("compare", help="G of the two runs, their ratio, the record")
-    cmp_.add_argument("immersed", type=Path)
-    cmp_.add_argument("body_fitted", type=Path)
+    cmp_.add_argument("immersed", type=Path, help="the two-plate run, or its kept series")
+    cmp_.add_argument("body_fitted", help="the body-fitted run, its kept series, or "
+                      "record:NAME (the body-fitted run of an earlier record)")
     cmp_.add_argument("--from", dest="t_from", type=float, default=20.0,
                       help="T0 from which the averages start (default 20)")
     cmp_.add_argument("--name", default="plates_40")
     lay = sub.add_parser("layers", help="the fluid inside a two-plate run's plates, per layer")
     lay.add_argument("case", type=Path)
     lay.add_argument("--from", dest="t_from", type=float, default=20.0)
+    kp = sub.add_parser("keep", help="keep a run's G and latest state in the repository")
+    kp.add_argument("case", type=Path)
+    kp.add_argument("--name", required=True)
+    kp.add_argument("--continues", action="store_true",
+                    help="the run continued the series kept under --name")
+    cont = sub.add_parser("continue", help="run the next piece of a kept series")
+    cont.add_argument("name")
+    cont.add_argument("-o", "--output", type=Path, required=True, help="the piece's case")
+    cont.add_argument("--to", dest="until", type=float, required=True,
+                      help="the series' time [T0] the piece runs to")
+    cont.add_argument("--np", dest="nranks", type=int, default=1)
     args = ap.parse_args(argv)
     if args.what == "state":
         meta = make_state()
         print(f"wrote {STATE}: {meta['nx']} x {meta['ny']} x {meta['nz']} cells, "
               f"{meta['lx']} x {meta['ly']} x {meta['lz']}")
-        return 0
-    if args.what == "layers":
+    elif args.what == "layers":
         layers(args.case, args.t_from)
-        return 0
-    compare(args.immersed, args.body_fitted, args.t_from, args.name)
+    elif args.what == "keep":
+        keep(args.case, args.name, args.continues)
+    elif args.what == "continue":
+        continue_run(args.name, args.output, args.until, args.nranks)
+    else:
+        compare(args.immersed, args.body_fitted, args.t_from, args.name)
     return 0
 
 

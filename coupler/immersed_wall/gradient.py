@@ -30,17 +30,19 @@ from coupler.channel.geometry import load_channel_geometry
 from coupler.foam.records import pressure_gradient_series
 from coupler.foam.times import time_directories
 from coupler.immersed_wall.budget import averaging_time, plate_layers
+from coupler.immersed_wall.series import SAMPLE, load_piece
 from coupler.timeseries import mean_with_error
 
-__all__ = ["gradient_ratio", "gradient_statistics", "interior_layers"]
+__all__ = ["gradient_ratio", "gradient_statistics", "interior_layers", "ratio_of"]
 
 #: the standard error a ratio is sized for: 1.5 % (3 % at two standard errors)
 TARGET = 0.015
 
 
 def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = None,
-                        sample: float = 0.05) -> dict:
-    """G over t_from < t <= t_to (default: the run's end) of one run: ``mean``, ``sd``,
+                        sample: float = SAMPLE) -> dict:
+    """G over t_from < t <= t_to (default: the run's end) of one run (its case folder, or its
+    series kept by :func:`coupler.immersed_wall.series.keep_piece`): ``mean``, ``sd``,
     ``integral_time``, ``standard_error`` (absolute), ``relative_error``, ``span`` [T0],
     ``fluid_height`` and ``time_for_target``: the averaging time [T0] for a standard error of
     :data:`TARGET` of G (2 T_int sd^2 / (TARGET G)^2).
@@ -51,8 +53,13 @@ def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = No
         When the logs hold no steps in the span, or fewer than 4 samples of ``sample``.
     """
     case = Path(case)
-    geometry = load_channel_geometry(case)
-    t, g = pressure_gradient_series(case)
+    if case.suffix == ".npz":  # a run kept as its series (coupler.immersed_wall.series)
+        t, g, meta = load_piece(case)
+        height = meta["fluid_height"]
+    else:
+        geometry = load_channel_geometry(case)
+        height = float(geometry.top_z - geometry.bottom_z)
+        t, g = pressure_gradient_series(case)
     end = (t[-1] if t.size else -math.inf) if t_to is None else t_to
     sel = (t > t_from + 1e-9) & (t <= end + 1e-9)
     if sel.sum() < 2:
@@ -66,7 +73,7 @@ def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = No
     series = mean_with_error(np.interp(grid, t, g), sample)
     mean = series["mean"]
     return {"case": str(case), "span": [float(t[0]), float(t[-1])],
-            "fluid_height": float(geometry.top_z - geometry.bottom_z),
+            "fluid_height": height,
             "mean": mean, "sd": series["sd"], "integral_time": series["integral_time"],
             "standard_error": series["standard_error"],
             "relative_error": series["standard_error"] / abs(mean),
@@ -86,11 +93,17 @@ def gradient_ratio(immersed: str | Path, body_fitted: str | Path, t_from: float,
         When the two runs' fluid heights differ (the comparison holds the flow's height), or
         as :func:`gradient_statistics`.
     """
-    a = gradient_statistics(immersed, t_from, t_to)
-    b = gradient_statistics(body_fitted, t_from, t_to)
+    return ratio_of(gradient_statistics(immersed, t_from, t_to),
+                    gradient_statistics(body_fitted, t_from, t_to))
+
+
+def ratio_of(a: dict, b: dict) -> dict:
+    """:func:`gradient_ratio` from the two runs' :func:`gradient_statistics` (``b`` may be a
+    recorded run's: the keys ``mean``, ``relative_error``, ``time_for_target`` and
+    ``fluid_height`` are read)."""
     if not math.isclose(a["fluid_height"], b["fluid_height"], rel_tol=1e-9):
-        raise StatsError(f"{immersed} holds a fluid {a['fluid_height']:g} high between its "
-                         f"walls, {body_fitted} {b['fluid_height']:g}: compare channels of "
+        raise StatsError(f"{a.get('case')} holds a fluid {a['fluid_height']:g} high between its "
+                         f"walls, {b.get('case')} {b['fluid_height']:g}: compare channels of "
                          "one fluid height")
     ratio = a["mean"] / b["mean"]
     # each relative variance is time_for_target TARGET^2 / T: both runs averaged over the sum
