@@ -49,8 +49,7 @@ sys.path.insert(0, str(ROOT))
 
 from coupler.channel.errors import StatsError
 from coupler.foam.records import solver_logs
-from coupler.immersed_wall.gradient import (TARGET, gradient_statistics, interior_layers,
-                                             ratio_of)
+from coupler.immersed_wall.gradient import TARGET, gradient_statistics, interior_layers, ratio_of
 from coupler.immersed_wall.pair import fluid_above_plate
 from coupler.immersed_wall.series import keep_piece, load_piece, state_path
 
