@@ -12,7 +12,8 @@ Commands:
 - ``python benchmarks/wall_reference.py state``: writes the runs' start,
   ``workflows/states/channel_re4500_above_plate.npz``, the 40 cell layers above the plate of
   ``channel_re4500_plate_reduced.npz`` (the developed flow over the plate at rest), a state of
-  the fluid alone that both runs take.
+  the fluid alone that both runs take; and its 56-cell twin ``channel_re4500_above_plate_56.npz``
+  (from ``channel_re4500_plate_reduced_56.npz``) for the ``_56`` scenes.
 - ``erosim run workflows/scenes/channel_re4500_plate_box.toml -o runs/plate_box --np 2`` and
   ``erosim run workflows/scenes/channel_re4500_two_plates.toml -o runs/two_plates --np 2``;
   both continue from their latest written time when run again (in pieces).
@@ -56,14 +57,17 @@ from coupler.immersed_wall.series import keep_piece, load_piece, state_path
 STATES = ROOT / "workflows" / "states"
 SOURCE = STATES / "channel_re4500_plate_reduced.npz"
 STATE = STATES / "channel_re4500_above_plate.npz"
+#: the same on the 56-cell scenes' grid (their plate: 7 cells)
+SOURCE_56, STATE_56 = (STATES / "channel_re4500_plate_reduced_56.npz",
+                       STATES / "channel_re4500_above_plate_56.npz")
 OUT = ROOT / "benchmarks" / "results" / "wall_reference.json"
 SERIES = ROOT / "benchmarks" / "results" / "wall_series"  # runs kept in pieces
 PLATE_LAYERS = 5  # the reduced plate: 0.125 in cells of 0.025
 
 
-def make_state(source: Path = SOURCE, out: Path = STATE) -> dict:
+def make_state(source: Path = SOURCE, out: Path = STATE, layers: int = PLATE_LAYERS) -> dict:
     """The cell layers of ``source`` above its plate as a state of the fluid alone."""
-    return fluid_above_plate(source, PLATE_LAYERS, out)
+    return fluid_above_plate(source, layers, out)
 
 
 def _solver_seconds(case: Path) -> tuple[float, float]:
@@ -169,24 +173,23 @@ def continue_run(name: str, case: Path, until: float, nranks: int) -> None:
     state, to ``until`` T0 of the whole series."""
     from coupler.foam.prepare import prepare_case
     from coupler.foam.run import run_case
-    from coupler.scene import load_scene, scene_from_dict
+    from coupler.scene import scene_from_dict
 
     series = SERIES / f"{name}.npz"
     meta = load_piece(series)[2]
-    scene = load_scene(ROOT / meta["scene"])
+    values = copy.deepcopy(meta["scene_values"])
     if until <= meta["state_time"]:
         raise SystemExit(f"--to {until:g}: the kept state is at {meta['state_time']:.4g} already")
-    every = scene["time"]["write_interval"]
+    every = values["time"]["write_interval"]
     steps = (until - meta["state_time"]) / every
     if abs(steps - round(steps)) > 1e-6:
         raise SystemExit(f"--to {until:g}: the piece from t = {meta['state_time']:.4g} would end "
                          f"between two written times (every {every:g}): its end could not be "
                          "kept")
-    values = copy.deepcopy(scene.values)
     values["flow"].update(initial="state", initial_state=str(state_path(series).resolve()))
     values["time"]["end_time"] = until - meta["state_time"]
-    piece = scene_from_dict(values, source=scene.source)
-    print(f"{name}: {scene.name} from its state at t = {meta['state_time']:.4g} to {until:g} "
+    piece = scene_from_dict(values, source=ROOT / "workflows" / "scenes" / "kept.toml")
+    print(f"{name}: {piece.name} from its state at t = {meta['state_time']:.4g} to {until:g} "
           f"in {case}; then: python benchmarks/wall_reference.py keep {case} --name {name} "
           "--continues")
     prepare_case(piece, case, nranks)
@@ -228,9 +231,10 @@ def main(argv: list[str] | None = None) -> int:
     cont.add_argument("--np", dest="nranks", type=int, default=1)
     args = ap.parse_args(argv)
     if args.what == "state":
-        meta = make_state()
-        print(f"wrote {STATE}: {meta['nx']} x {meta['ny']} x {meta['nz']} cells, "
-              f"{meta['lx']} x {meta['ly']} x {meta['lz']}")
+        for source, out, layers in ((SOURCE, STATE, PLATE_LAYERS), (SOURCE_56, STATE_56, 7)):
+            meta = make_state(source, out, layers)
+            print(f"wrote {out}: {meta['nx']} x {meta['ny']} x {meta['nz']} cells, "
+                  f"{meta['lx']} x {meta['ly']} x {meta['lz']}")
     elif args.what == "layers":
         layers(args.case, args.t_from)
     elif args.what == "keep":

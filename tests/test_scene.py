@@ -351,15 +351,17 @@ def test_the_law_scenes_put_the_plate_on_the_fluid_s_lattice_at_one_strength():
         assert 50.0 * material.critical_stretch / 3 == pytest.approx(0.553, rel=2e-3), name
 
 
-def test_the_shipped_wall_pair_is_what_erosim_wall_derives_from_the_coupled_scenes(tmp_path):
-    # erosim wall --reference body-fitted on the law's scene runs the shipped pair's two
-    # channels: the same box, grid, fluid, plate forcing and start
+@pytest.mark.parametrize("grid", ["", "_56"])
+def test_the_shipped_wall_pair_is_what_erosim_wall_derives_from_the_coupled_scenes(tmp_path,
+                                                                                  grid):
+    # erosim wall --reference body-fitted on the law's scene (40 and 56 cells per height) runs
+    # the shipped pair's two channels: the same box, grid, fluid, plate forcing and start
     from coupler.immersed_wall.pair import pair_scenes
 
-    law = load_scene(SCENES / "channel_erosion_law.toml")
+    law = load_scene(SCENES / f"channel_erosion_law{grid}.toml")
     plates, fitted = pair_scenes(law, 700.0, 10.0, tmp_path / "fluid.npz")
-    shipped = {"plates": load_scene(SCENES / "channel_re4500_two_plates_as_coupled.toml"),
-               "fitted": load_scene(SCENES / "channel_re4500_plate_box.toml")}
+    shipped = {"plates": load_scene(SCENES / f"channel_re4500_two_plates_as_coupled{grid}.toml"),
+               "fitted": load_scene(SCENES / f"channel_re4500_plate_box{grid}.toml")}
     for derived, name in ((plates, "plates"), (fitted, "fitted")):
         assert derived["domain"] == shipped[name]["domain"], name
         assert derived["flow"]["reynolds_bulk"] == shipped[name]["flow"]["reynolds_bulk"]

@@ -6,8 +6,8 @@ from one machine to the next. :func:`keep_piece` writes what the statistics need
 continuation starts from, a few hundred kB and one state:
 
 - ``NAME.npz``: G on an even sampling of :data:`SAMPLE` T0 (``t``, ``g``), joined after the
-  pieces kept before it, with a ``meta`` record (the scene file, the fluid height, each
-  piece's span, command and cost);
+  pieces kept before it, with a ``meta`` record (the scene, its values as its first case
+  recorded them, the fluid height, each piece's span, command and cost);
 - ``NAME_state.npz``: the flow at the piece's latest written time
   (:func:`coupler.foam.flow_state.save_state`), the next piece's ``[flow] initial_state``.
 
@@ -103,7 +103,10 @@ def keep_piece(case: str | Path, out: str | Path, run: dict, after: str | Path |
     span = [float(t[0]) if not pieces else pieces[-1]["span"][1], float(t[-1])]
     pieces = pieces + [{**run, "span": span, "shift": float(shift)}]
     meta = {"fluid_height": height, "sample": sample, "pieces": pieces,
-            "scene": run.get("scene", pieces[0].get("scene"))}
+            "scene": pieces[0].get("scene"),
+            # the scene as the first piece's case recorded it: the next piece's, from the state
+            "scene_values": (meta0["scene_values"] if after is not None else
+                             json.loads((case / "erosim_case.json").read_text())["scene"])}
     out.parent.mkdir(parents=True, exist_ok=True)
     state = save_state(case, written[-1][1].name, state_path(out))
     meta["state_time"] = float(written[-1][0]) + shift
