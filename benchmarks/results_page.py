@@ -80,11 +80,10 @@ def wall_reference(name: str) -> Callable[[dict], str]:
                          f"{m:+.4f} +- {e:.4f}" for m, e in zip(layers["mean"],
                                                                  layers["standard_error"])))
         runs = "; ".join(f"`{c}`" for c in commands)
-        return (f"{text}\n\nThe runs: {runs}. "
-                + _written_by(f"python benchmarks/wall_reference.py compare "
-                              f"{record['runs']['immersed']['case']} "
-                              f"{record['runs']['body_fitted']['case']} --from "
-                              f"{record['from_T0']:g} --name {name}"))
+        command = record.get("command") or (  # the first records named no command
+            f"python benchmarks/wall_reference.py compare {record['runs']['immersed']['case']} "
+            f"{record['runs']['body_fitted']['case']} --from {record['from_T0']:g} --name {name}")
+        return f"{text}\n\nThe runs: {runs}. " + _written_by(command)
 
     return render
 
@@ -141,9 +140,25 @@ def damping_regimes(data: dict) -> str:
     return f"{table(data)}\n\n{_written_by(data['command'])}"
 
 
+def multidirect(data: dict) -> str:
+    """The no-slip residual and cost per multidirect iteration count (``ibm.json``,
+    ``multidirect``)."""
+    part = data["multidirect"]
+    rows = part["rows"]
+    lines = ["| N_s | " + " | ".join(str(r["iterations"]) for r in rows) + " |",
+             "|---|" + "---|" * len(rows),
+             "| residual / U_b | " + " | ".join(f"{r['residual']:.1e}" for r in rows) + " |",
+             "| force on the plate | " + " | ".join(f"{r['force_x']:.5f}" for r in rows) + " |",
+             f"| CPU per step ({part['scene']}) | "
+             + " | ".join(f"{1e3 * r['cpu_s_per_step']:.1f} ms" for r in rows) + " |"]
+    return "\n".join(lines) + "\n\n" + _written_by("python benchmarks/bench_ibm.py --parts "
+                                                    "multidirect")
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
+    "ibm-multidirect": ("ibm.json", multidirect),
     "damping-regimes": ("erosion_regimes.json", damping_regimes),
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
     "quasi-static-solvers": ("quasi_static_solvers.json", quasi_static_solvers),

@@ -103,6 +103,15 @@ def _run_record(source: Path) -> dict:
             "wall_s": wall, "cpu_s": cpu, "core_hours": cpu * ranks / 3600.0}
 
 
+def _relative(path: str | Path) -> str:
+    """``path`` relative to the repository where it lies in it (a kept series), else as given."""
+    path = Path(path)
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
 def _recorded(reference: str) -> dict:
     """The body-fitted run of the record ``record:NAME`` in wall_reference.json."""
     name = reference.split(":", 1)[1]
@@ -124,8 +133,13 @@ def compare(immersed: Path, body_fitted: str, t_from: float, name: str) -> dict:
         runs = {"immersed": {**a, **_run_record(immersed)},
                 "body_fitted": {**b, **_run_record(Path(body_fitted))}}
     out = ratio_of(a, b)
+    for run in runs.values():
+        run["case"] = _relative(run["case"])
     record = {"ratio": out["ratio"], "standard_error": out["standard_error"],
-              "from_T0": t_from, "target_standard_error": TARGET, "runs": runs}
+              "from_T0": t_from, "target_standard_error": TARGET, "runs": runs,
+              "command": f"python benchmarks/wall_reference.py compare {_relative(immersed)} "
+                         f"{body_fitted if body_fitted.startswith('record:') else _relative(body_fitted)} "
+                         f"--from {t_from:g} --name {name}"}
     for key, run in runs.items():
         print(f"{key}: G = {run['mean']:.5g} +- {run['standard_error']:.2g} "
               f"({100 * run['relative_error']:.2f} %) over {run['span'][0]:.4g}-"
