@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from coupler.scaling import damping_from_number
 from peridynamics.scene import SOLID_KEYS
 from peridynamics.schema import (
@@ -35,11 +37,15 @@ from peridynamics.schema import (
 )
 
 __all__ = ["SCHEMA", "Key", "Scene", "SceneError", "load_scene", "scene_from_dict",
-           "schema_markdown"]
+           "schema_markdown", "z_faces"]
 
 
 def _positive(v: Any) -> bool:
     return v > 0
+
+
+def _at_least_one(v: Any) -> bool:
+    return v >= 1
 
 
 def _positive_int(v: Any) -> bool:
@@ -62,6 +68,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "nx": Key(int, 8, "cells in x", _positive_int, "an integer >= 1"),
         "ny": Key(int, 4, "cells in y", _positive_int, "an integer >= 1"),
         "nz": Key(int, 8, "cells in z", _positive_int, "an integer >= 1"),
+        "wall_grading": Key(_NUM, 1.0, "a body-fitted channel's cells in z graded towards both "
+                            "walls: the middle cells' height over the wall cells' (1: uniform "
+                            "cubes; > 1: the wall-resolved reference of a channel, no plate; "
+                            "its G only, erosim stats needs uniform cells)", _at_least_one,
+                            ">= 1"),
     },
     "flow": {
         "reynolds_bulk": Key(_NUM, 100.0, "bulk Reynolds number U0 h_c / nu (thesis: 4500)",
@@ -289,6 +300,14 @@ class Scene:
         return d["lx"] / d["nx"]
 
     @property
+    def z_faces(self) -> np.ndarray:
+        """The nz + 1 cell faces' heights: uniform, or graded towards both walls
+        (``[domain] wall_grading``, blockMesh's two halves of geometric growth)."""
+
+        d = self.values["domain"]
+        return z_faces(d["lz"], d["nz"], d["wall_grading"])
+
+    @property
     def ncells(self) -> int:
         d = self.values["domain"]
         return d["nx"] * d["ny"] * d["nz"]
@@ -359,12 +378,30 @@ def _damping_from_number(values: dict[str, dict[str, Any]], raw: dict[str, Any])
     solid["damping"] = derived
 
 
+def z_faces(lz: float, nz: int, grading: float = 1.0) -> np.ndarray:
+    """Heights of the nz + 1 faces of a channel lz high: uniform for ``grading`` 1, else as
+    blockMesh grades ``((0.5 0.5 grading) (0.5 0.5 1/grading))``: each half's nz/2 cells grow
+    geometrically from the wall, the last ``grading`` times the first."""
+    if grading == 1.0:
+        return np.linspace(0.0, lz, nz + 1)
+    half = nz // 2
+    sizes = grading ** (np.arange(half) / (half - 1)) if half > 1 else np.ones(1)
+    lower = np.concatenate([[0.0], np.cumsum(sizes)]) * (0.5 * lz / sizes.sum())
+    return np.concatenate([lower, lz - lower[-2::-1]])
+
+
 def _check_consistency(scene: Scene, check_files: bool = True) -> None:
     d = scene["domain"]
     dx, dy, dz = d["lx"] / d["nx"], d["ly"] / d["ny"], d["lz"] / d["nz"]
     # 1e-9 relative: the grid spacings are ratios of user decimals, so equal spacings agree to
     # round-off; anything larger is a real non-cubic cell.
-    if not (math.isclose(dx, dy, rel_tol=1e-9) and math.isclose(dx, dz, rel_tol=1e-9)):
+    graded = d["wall_grading"] != 1.0
+    if graded and (scene["plate"]["enabled"] or scene["coupling"]["enabled"] or d["nz"] % 2):
+        raise SceneError(f"[domain] wall_grading = {d['wall_grading']:g} grades a body-fitted "
+                         "channel: it needs [plate] enabled = false, [coupling] enabled = false "
+                         f"and an even nz (found nz = {d['nz']}); the immersed boundary needs "
+                         "uniform cubes")
+    if not (math.isclose(dx, dy, rel_tol=1e-9) and (graded or math.isclose(dx, dz, rel_tol=1e-9))):
         raise SceneError(
             f"[domain] cells must be uniform cubes (dx = dy = dz), found dx = lx/nx = {dx:.6g}, "
             f"dy = ly/ny = {dy:.6g}, dz = lz/nz = {dz:.6g}; change nx, ny or nz "

@@ -20,7 +20,7 @@ import numpy as np
 
 from coupler.channel.errors import StatsError
 
-__all__ = ["CASE_FILE", "ChannelGeometry", "load_channel_geometry"]
+__all__ = ["CASE_FILE", "ChannelGeometry", "fluid_height", "load_channel_geometry"]
 
 #: The case's metadata file, written by ``erosim case``.
 CASE_FILE = "erosim_case.json"
@@ -86,6 +86,18 @@ def _require(table: dict, key: str, kind: type, path: Path) -> Any:
     return kind(value)
 
 
+def fluid_height(case_dir: str | Path) -> float:
+    """The height between a case's walls (its plates' faces, where it has plates), from
+    ``erosim_case.json``; any grid, graded in z too."""
+    path = Path(case_dir) / CASE_FILE
+    if not path.is_file():
+        raise StatsError(f"{path}: not found; is {case_dir} a case written by 'erosim case'?")
+    meta = json.loads(path.read_text())
+    lz = _require(meta.get("mesh", {}), "lz", float, path)
+    walls = meta.get("walls", {"bottom_z": 0.0, "top_z": lz})
+    return _require(walls, "top_z", float, path) - _require(walls, "bottom_z", float, path)
+
+
 def load_channel_geometry(case_dir: str | Path) -> ChannelGeometry:
     """Read the channel geometry from ``<case_dir>/erosim_case.json``.
 
@@ -114,6 +126,11 @@ def load_channel_geometry(case_dir: str | Path) -> ChannelGeometry:
     mesh = meta.get("mesh")
     if not isinstance(mesh, dict):
         raise StatsError(f"{path}: missing table 'mesh'")
+    if mesh.get("wall_grading", 1.0) != 1.0:
+        raise StatsError(f"{path}: the cells are graded in z (wall_grading = "
+                         f"{mesh['wall_grading']:g}); the plane statistics need uniform cubes "
+                         "(the graded channel is a reference through its G: "
+                         "coupler.immersed_wall.gradient)")
     counts = {key: _require(mesh, key, int, path) for key in ("nx", "ny", "nz")}
     lengths = {key: _require(mesh, key, float, path) for key in ("lx", "ly", "lz", "dx")}
     nu = _require(meta, "nu", float, path)

@@ -149,7 +149,7 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
         "system/blockMeshDict": {
             "vertices": vertices,
             "blocks": ["hex", list(range(8)), Vector(d["nx"], d["ny"], d["nz"]), "simpleGrading",
-                       Vector(1, 1, 1)],
+                       _grading(d["wall_grading"])],
         },
         "system/fvSolution": {
             "solvers.p": p_solver,
@@ -165,6 +165,14 @@ def _owned_values(scene: Scene, nranks: int) -> dict[str, dict[str, Any]]:
         "constant/transportProperties": {"nu": scene.nu},
         "constant/fvOptions": {"momentumSource.Ubar": Vector(1, 0, 0), **selection},
     }
+
+
+def _grading(wall_grading: float) -> Any:
+    """blockMesh's simpleGrading: uniform, or z graded towards both walls (the two halves of
+    :func:`coupler.scene.z_faces`)."""
+    if wall_grading == 1.0:
+        return Vector(1, 1, 1)
+    return [1, 1, [[0.5, 0.5, wall_grading], [0.5, 0.5, 1.0 / wall_grading]]]
 
 
 def _topo_actions(box: str) -> list[dict[str, Any]]:
@@ -385,7 +393,8 @@ def write_case(scene: Scene, case_dir: str | Path, nranks: int | None = None,
         "scene_file": str(scene.source) if scene.source else None,
         "scene_digest": scene.digest(),
         "scene": scene.values,
-        "mesh": {**{k: d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz")}, "dx": scene.cell_size},
+        "mesh": {**{k: d[k] for k in ("nx", "ny", "nz", "lx", "ly", "lz")}, "dx": scene.cell_size,
+                 **({"wall_grading": d["wall_grading"]} if d["wall_grading"] != 1.0 else {})},
         "reynolds_bulk": scene["flow"]["reynolds_bulk"],
         "nu": scene.nu,
         "bulk_velocity": 1.0,

@@ -26,7 +26,8 @@ def cell_centres(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     d = scene["domain"]
     dx = scene.cell_size
     k, j, i = np.meshgrid(np.arange(d["nz"]), np.arange(d["ny"]), np.arange(d["nx"]), indexing="ij")
-    return ((i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx, (k.ravel() + 0.5) * dx)
+    faces = scene.z_faces
+    return ((i.ravel() + 0.5) * dx, (j.ravel() + 0.5) * dx, 0.5 * (faces[:-1] + faces[1:])[k.ravel()])
 
 
 def initial_velocity(scene: Scene) -> np.ndarray:
@@ -140,6 +141,8 @@ def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
         meta = json.loads(str(data["meta"]))
         u, p = data["U"], data["p"]
     d = scene["domain"]
+    if d["wall_grading"] != 1.0:
+        return _onto_graded(path.name, meta, u, p, scene)
     layers = round(plate_top(scene) / scene.cell_size)
     top_layers = round((d["lz"] - fluid_top(scene)) / scene.cell_size)
     above = {**d, "nz": d["nz"] - layers - top_layers,
@@ -164,3 +167,32 @@ def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
     if top:
         p_full[end:] = np.tile(p[-per_layer:], top)
     return {"U": u_full, "p": p_full, "meta": meta}
+
+
+def _onto_graded(name: str, meta: dict, u: np.ndarray, p: np.ndarray,
+                 scene: Scene) -> dict[str, np.ndarray]:
+    """A uniform state of the scene's box and plane grid onto its wall-graded cells: each
+    column interpolated in z, the velocity to zero at the walls, the pressure held at its
+    wall cells' values."""
+    d = scene["domain"]
+    if not all(np.isclose(meta[k], d[k]) for k in ("nx", "ny", "lx", "ly", "lz")):
+        raise SceneError(
+            f"[flow] initial_state = {name}: its box {meta['lx']} x {meta['ly']} x {meta['lz']} "
+            f"and plane grid {meta['nx']} x {meta['ny']} differ from the graded scene's "
+            f"({d['lx']} x {d['ly']} x {d['lz']}, {d['nx']} x {d['ny']})")
+    plane, nz = d["nx"] * d["ny"], meta["nz"]
+    z_state = (np.arange(nz) + 0.5) * meta["lz"] / nz
+    faces = scene.z_faces
+    z_cells = 0.5 * (faces[:-1] + faces[1:])
+    z_u = np.concatenate([[0.0], z_state, [meta["lz"]]])
+    u_cols = u.reshape(nz, plane, 3)
+    u_cols = np.concatenate([np.zeros((1, plane, 3)), u_cols, np.zeros((1, plane, 3))])
+    weights = np.interp(z_cells, z_u, np.arange(z_u.size))  # fractional index per cell
+    lo = np.minimum(np.floor(weights).astype(int), z_u.size - 2)
+    f = (weights - lo)[:, None, None]
+    u_new = (1 - f) * u_cols[lo] + f * u_cols[lo + 1]
+    p_cols = p.reshape(nz, plane)
+    p_cols = np.concatenate([p_cols[:1], p_cols, p_cols[-1:]])
+    p_new = (1 - f[:, :, 0]) * p_cols[lo] + f[:, :, 0] * p_cols[lo + 1]
+    return {"U": u_new.reshape(-1, 3).astype(u.dtype), "p": p_new.ravel().astype(p.dtype),
+            "meta": meta}

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from coupler.channel.errors import StatsError
-from coupler.channel.geometry import load_channel_geometry
+from coupler.channel.geometry import fluid_height, load_channel_geometry
 from coupler.foam.records import pressure_gradient_series
 from coupler.foam.times import time_directories
 from coupler.immersed_wall.budget import averaging_time, plate_layers
@@ -57,8 +57,7 @@ def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = No
         t, g, meta = load_piece(case)
         height = meta["fluid_height"]
     else:
-        geometry = load_channel_geometry(case)
-        height = float(geometry.top_z - geometry.bottom_z)
+        height = fluid_height(case)
         t, g = pressure_gradient_series(case)
     end = (t[-1] if t.size else -math.inf) if t_to is None else t_to
     sel = (t > t_from + 1e-9) & (t <= end + 1e-9)

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from coupler.channel.errors import StatsError
-from coupler.channel.geometry import load_channel_geometry
+from coupler.channel.geometry import fluid_height
 from coupler.foam.records import pressure_gradient_series
 from coupler.foam.times import time_directories
 
@@ -85,8 +85,7 @@ def keep_piece(case: str | Path, out: str | Path, run: dict, after: str | Path |
     t, g = sampled_gradient(case, sample)
     # the series ends at the kept state, where the next piece starts
     t, g = t[t <= written[-1][0] + 1e-9], g[t <= written[-1][0] + 1e-9]
-    height = load_channel_geometry(case)
-    height = float(height.top_z - height.bottom_z)
+    height = fluid_height(case)
     pieces = []
     if after is not None:
         t0, g0, meta0 = load_piece(after)
