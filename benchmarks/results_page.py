@@ -88,6 +88,31 @@ def wall_reference(name: str) -> Callable[[dict], str]:
     return render
 
 
+def body_fitted_grids(name: str) -> Callable[[dict], str]:
+    """Body-fitted channels of one fluid on several grids (``wall_reference.json``,
+    ``body_fitted``): each G against the resolved wall's."""
+    def render(data: dict) -> str:
+        record = data["body_fitted"][name]
+        dns = record["dns"]
+        rows = ["| run | wall cell [wall units] | span [T0] | G | standard error | "
+                "G / resolved wall's | core-hours |", "|---|---|---|---|---|---|---|"]
+        for r in record["runs"]:
+            rows.append(f"| `{Path(r['scene']).name}` | {r['wall_cell_plus']:.1f} | "
+                        f"{r['span'][0]:.0f}-{r['span'][1]:.0f} | {r['mean']:.5g} | "
+                        f"{r['relative_error']:.2%} | {r['over_dns']:.3f} | "
+                        f"{r['core_hours']:.2f} |")
+        anchor = dns["anchor"]
+        text = "\n".join(rows) + (
+            f"\n\nThe resolved wall: Re_tau {dns['re_tau']:.1f} at Re_b "
+            f"{dns['reynolds_bulk']:g}, G = {dns['G']:.5g}, from Moser, Kim & Mansour's Re_tau "
+            f"{anchor['re_tau']:g} at the Re_b {anchor['reynolds_bulk']:.0f} of their mean "
+            f"profile scaled as Re_b^0.88 (Pope's fit gives Re_tau {dns['pope_fit_re_tau']:.1f}).")
+        runs = "; ".join(f"`{r['command']}`" for r in record["runs"])
+        return f"{text}\n\nThe runs: {runs}. " + _written_by(record["command"])
+
+    return render
+
+
 def creep_sweep(damping: float, spacing_m: float) -> Callable[[dict], str]:
     """The plate alone under a steady stress (``creep_erosion.json``): the cases of one damping
     and lattice as columns of stress; the stresses that broke nothing in a case's time as one
@@ -165,6 +190,8 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "ladder-56": ("erosion_law.json", ladder("law_scene_56")),
     "wall-reference-as-coupled-40": ("wall_reference.json", wall_reference("as_coupled_40")),
     "wall-reference-offset050-40": ("wall_reference.json", wall_reference("offset050_40")),
+    "wall-reference-every-layer-40": ("wall_reference.json", wall_reference("every_layer_40")),
+    "wall-reference-held2-40": ("wall_reference.json", wall_reference("held2_40")),
 }
 
 

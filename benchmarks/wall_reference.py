@@ -210,6 +210,83 @@ def continue_run(name: str, case: Path, until: float, nranks: int) -> None:
     run_case(case, nranks=nranks)
 
 
+#: the exponent of Re_tau ~ Re_b^0.88 in plane channels (Pope 2000, Turbulent Flows, sec. 7.1:
+#: Re_tau = 0.09 Re^0.88, Re on the full height and the bulk velocity, fitted to DNS and
+#: experiments)
+RE_TAU_EXPONENT = 0.88
+
+
+def dns_gradient(reynolds_bulk: float) -> dict:
+    """G of the resolved channel at ``reynolds_bulk`` (on the full height): Re_tau from
+    Moser, Kim & Mansour's chan180 (Re_tau 178.12 at the Re_b its mean profile integrates to)
+    scaled as Re_b^0.88; G = 2 tau_w / H = 8 Re_tau^2 / Re_b^2 (U_b = H = 1)."""
+    import numpy as np
+
+    from coupler.channel.reference import load_mkm_chan180
+
+    mkm = load_mkm_chan180()
+    zeta = mkm.z_plus / mkm.re_tau  # y / h, wall to centreline
+    u_bulk = np.trapezoid(mkm.u_plus, zeta) / zeta[-1]
+    re_b_mkm = 2 * mkm.re_tau * u_bulk
+    re_tau = mkm.re_tau * (reynolds_bulk / re_b_mkm) ** RE_TAU_EXPONENT
+    return {"reynolds_bulk": reynolds_bulk, "re_tau": re_tau, "G": 8 * re_tau**2 / reynolds_bulk**2,
+            "anchor": {"re_tau": mkm.re_tau, "reynolds_bulk": re_b_mkm},
+            "pope_fit_re_tau": 0.09 * reynolds_bulk**RE_TAU_EXPONENT}
+
+
+def _scene_of(source: Path):
+    """The scene of a run (its case folder) or of a kept series."""
+    from coupler.scene import scene_from_dict
+
+    values = (load_piece(source)[2]["scene_values"] if source.suffix == ".npz" else
+              json.loads((source / "erosim_case.json").read_text())["scene"])
+    return scene_from_dict(values, check_files=False)
+
+
+def wall_cell_plus(scene, g: float) -> float:
+    """The wall cell's height in wall units of G (u_tau^2 = G H / 2)."""
+    import math
+
+    faces = scene.z_faces
+    return float((faces[1] - faces[0]) * math.sqrt(g * (faces[-1] - faces[0]) / 2) / scene.nu)
+
+
+def gradients(cases: list[Path], t_from: float, name: str) -> dict:
+    """G of body-fitted channels of one fluid on several grids against the resolved wall's
+    (:func:`dns_gradient`): the record ``name`` of wall_reference.json's ``body_fitted``."""
+    rows = []
+    for case in cases:
+        if str(case).startswith("record:"):
+            stats = _recorded(str(case))
+        else:
+            stats = {**gradient_statistics(case, t_from), **_run_record(case)}
+            stats["case"] = _relative(stats["case"])
+        rows.append(stats)
+    from coupler.scene import load_scene
+
+    scenes = [load_scene(ROOT / row["scene"]) if str(c).startswith("record:") else _scene_of(c)
+              for c, row in zip(cases, rows)]
+    reynolds = {s["flow"]["reynolds_bulk"] for s in scenes}
+    if len(reynolds) != 1:
+        raise SystemExit(f"gradients: give runs of one bulk Re (found {sorted(reynolds)})")
+    dns = dns_gradient(reynolds.pop())
+    for row, scene in zip(rows, scenes):
+        row["over_dns"] = row["mean"] / dns["G"]
+        row["wall_cell_plus"] = wall_cell_plus(scene, row["mean"])
+        print(f"{row['scene']}: G = {row['mean']:.5g} +- {100 * row['relative_error']:.2f} % "
+              f"over {row['span'][0]:.4g}-{row['span'][1]:.4g} T0, {row['over_dns']:.3f} of the "
+              f"resolved wall's {dns['G']:.5g} (Re_tau {dns['re_tau']:.1f})")
+    record = {"dns": dns, "runs": rows, "from_T0": t_from,
+              "command": "python benchmarks/wall_reference.py gradients "
+                         + " ".join(str(c) if str(c).startswith("record:") else _relative(c)
+                                    for c in cases) + f" --from {t_from:g} --name {name}"}
+    store = json.loads(OUT.read_text())
+    store.setdefault("body_fitted", {})[name] = record
+    OUT.write_text(json.dumps(store, indent=1) + "\n")
+    print(f"wrote {OUT} (body_fitted.{name})")
+    return record
+
+
 def layers(case: Path, t_from: float) -> dict:
     out = interior_layers(case, t_from)
     print(f"{case}: plane-mean u / U_b inside the plates at {len(out['times'])} written times, "
@@ -237,6 +314,11 @@ def main(argv: list[str] | None = None) -> int:
     kp.add_argument("--name", required=True)
     kp.add_argument("--continues", action="store_true",
                     help="the run continued the series kept under --name")
+    grads = sub.add_parser("gradients", help="body-fitted channels' G against the resolved "
+                           "wall's (Moser, Kim & Mansour's Re_tau scaled as Re^0.88)")
+    grads.add_argument("cases", nargs="+", help="runs, kept series or record:NAME")
+    grads.add_argument("--from", dest="t_from", type=float, default=20.0)
+    grads.add_argument("--name", default="grids_40_56_graded")
     cont = sub.add_parser("continue", help="run the next piece of a kept series")
     cont.add_argument("name")
     cont.add_argument("-o", "--output", type=Path, required=True, help="the piece's case")
@@ -253,6 +335,9 @@ def main(argv: list[str] | None = None) -> int:
         layers(args.case, args.t_from)
     elif args.what == "keep":
         keep(args.case, args.name, args.continues)
+    elif args.what == "gradients":
+        gradients([c if c.startswith("record:") else Path(c) for c in args.cases], args.t_from,
+                  args.name)
     elif args.what == "continue":
         continue_run(args.name, args.output, args.until, args.nranks)
     else:
