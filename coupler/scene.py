@@ -401,6 +401,14 @@ def _check_consistency(scene: Scene, check_files: bool = True) -> None:
                          "channel: it needs [plate] enabled = false, [coupling] enabled = false "
                          f"and an even nz (found nz = {d['nz']}); the immersed boundary needs "
                          "uniform cubes")
+    if graded:
+        wall = float(z_faces(d["lz"], d["nz"], d["wall_grading"])[1])
+        if dx / wall > 4.0:
+            raise SceneError(
+                f"[domain] wall_grading = {d['wall_grading']:g} makes the wall cells {wall:.4g} "
+                f"high, {dx / wall:.2g} times flatter than wide (dx = {dx:.4g}): above 4 the "
+                "solver's G drifts from step to step (docs/running.md); raise nz or lower "
+                "wall_grading")
     if not (math.isclose(dx, dy, rel_tol=1e-9) and (graded or math.isclose(dx, dz, rel_tol=1e-9))):
         raise SceneError(
             f"[domain] cells must be uniform cubes (dx = dy = dz), found dx = lx/nx = {dx:.6g}, "

@@ -90,3 +90,9 @@ def test_grading_is_for_a_body_fitted_channel():
                                     "nz": 15, "wall_grading": 4.0}})
     with pytest.raises(SceneError, match="wall_grading"):
         scene_from_dict(channel("less", 16, 0.5))
+    # the laminar channel's G drifted at dx / dz = 4.3 and 8.7 (docs/running.md)
+    with pytest.raises(SceneError, match="times flatter than wide"):
+        scene_from_dict({**channel("flat", 64, 4.0),
+                         "domain": {"lx": 0.25, "ly": 0.125, "lz": 1.0, "nx": 8, "ny": 4,
+                                    "nz": 64, "wall_grading": 4.0}})
+    assert scene_from_dict(channel("fine", 64, 4.0)).z_faces[1] == pytest.approx(0.0072, rel=0.01)
