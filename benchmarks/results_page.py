@@ -94,8 +94,8 @@ def body_fitted_grids(name: str) -> Callable[[dict], str]:
     def render(data: dict) -> str:
         record = data["body_fitted"][name]
         dns = record["dns"]
-        rows = ["| run | wall cell [wall units] | span [T0] | G | standard error | "
-                "G / resolved wall's | core-hours |", "|---|---|---|---|---|---|---|"]
+        rows = [("| run | wall cell [wall units] | span [T0] | G | standard error | "
+                 "G / resolved wall's | core-hours |"), "|---|---|---|---|---|---|---|"]
         for r in record["runs"]:
             rows.append(f"| `{Path(r['scene']).name}` | {r['wall_cell_plus']:.1f} | "
                         f"{r['span'][0]:.0f}-{r['span'][1]:.0f} | {r['mean']:.5g} | "
@@ -109,6 +109,57 @@ def body_fitted_grids(name: str) -> Callable[[dict], str]:
             f"profile scaled as Re_b^0.88 (Pope's fit gives Re_tau {dns['pope_fit_re_tau']:.1f}).")
         runs = "; ".join(f"`{r['command']}`" for r in record["runs"])
         return f"{text}\n\nThe runs: {runs}. " + _written_by(record["command"])
+
+    return render
+
+
+#: the forcings of the plate at rest on 40 cells (ibm.json keys) and their columns' labels
+AT_REST_40 = (("top_layer", "top layer (the coupled scenes')"),
+              ("top_layer_long", "top layer, 2nd run"), ("every_layer", "every layer"),
+              ("held_interior_2", "held interior from 2"),
+              ("held_interior_3", "held interior from 3"),
+              ("held_interior_2_tangential", "from 2, tangential only"),
+              ("slip_base", "top layer, slip base"))
+
+
+def wall_at_rest(forcings: tuple[tuple[str, str], ...], cells: int) -> Callable[[dict], str]:
+    """The plate at rest under its flow, one column per forcing (``ibm.json``,
+    ``budget_thesis_lattice_<KEY>_at_rest_<cells>``): the stress ratios per step and at the
+    written times, the bottom wall's share, the interior's flow per layer."""
+    def render(data: dict) -> str:
+        runs = [data[f"budget_thesis_lattice_{key}_at_rest_{cells}"] for key, _ in forcings]
+
+        def row(label: str, cell: Callable[[dict], str]) -> str:
+            return f"| {label} | " + " | ".join(cell(r) for r in runs) + " |"
+
+        def share(r: dict) -> str:
+            return ("0 (no shear)" if abs(r["bottom_share"]) < 1e-9
+                    else f"{100 * r['bottom_share']:+.2g} %")
+
+        lines = ["| quantity | " + " | ".join(label for _, label in forcings) + " |",
+                 "|---|" + "---|" * len(forcings),
+                 row("span averaged [T0]", lambda r: f"{r['averaged_from']:g}-"
+                     f"{r['stress_ratio']['window'][1]:.3g}"),
+                 row("plate / top wall, per step (G h - tau_plate for the top wall, so the "
+                     "bottom wall counted with it)", lambda r: f"{r['stress_ratio']['ratio']:.3f}"
+                     f" +- {r['stress_ratio']['standard_error']:.3f}"),
+                 row("plate / top wall, written times", lambda r:
+                     f"{r['snapshot_plate_over_top']:.3f} +- {r['snapshot_plate_over_top_se']:.3f}"
+                     f" ({r['snapshots']})"),
+                 row("lower boundary (plate + bottom wall) / top wall, written times", lambda r:
+                     f"{r['snapshot_lower_over_top']:.3f} +- "
+                     f"{r['snapshot_lower_over_top_se']:.3f}"),
+                 row("bottom wall's share of the lower boundary's stress", share),
+                 row("plane-mean u in the plate's cell layers, bottom first (the top one holds "
+                     "the surface markers) [U_b]", lambda r: ", ".join(
+                         f"{u:.3f}" for u in r["interior_u_per_layer_bottom_first"]))]
+        keys = ", ".join(f"`{key}`" for key, _ in forcings)
+        return ("\n".join(lines) + f"\n\nKeys {keys} (`budget_thesis_lattice_<KEY>_at_rest_"
+                f"{cells}`); the interior velocities' errors are "
+                f"{min(min(r['interior_u_se']) for r in runs):.0e} to "
+                f"{max(max(r['interior_u_se']) for r in runs):.0e} U_b. "
+                + 'Written by `python benchmarks/bench_ibm.py --parts "" --budget CASE '
+                '--average-from T --budget-name KEY`, one per column.')
 
     return render
 
@@ -184,6 +235,7 @@ def multidirect(data: dict) -> str:
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
     "ibm-multidirect": ("ibm.json", multidirect),
+    "wall-at-rest-40": ("ibm.json", wall_at_rest(AT_REST_40, 40)),
     "damping-regimes": ("erosion_regimes.json", damping_regimes),
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
     "quasi-static-solvers": ("quasi_static_solvers.json", quasi_static_solvers),
