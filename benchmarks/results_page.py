@@ -164,6 +164,29 @@ def wall_at_rest(forcings: tuple[tuple[str, str], ...], cells: int) -> Callable[
     return render
 
 
+#: the interface offsets of the rigid plate on 40 cells (ibm.json keys) and their rows' labels
+OFFSETS_40 = (("turbulent_offset_0", "0"), ("turbulent_offset_-0.25", "-0.25"),
+              ("turbulent_offset_-0.5", "-0.5 (the markers on the plate's top face)"),
+              ("turbulent_offset_0_co_0.25", ("0, Courant number 0.25 (`--max-courant 0.25`, "
+                                              "key `turbulent_offset_0_co_0.25`)")))
+
+
+def interface_offsets(data: dict) -> str:
+    """The rigid plate's stress over the top wall's per interface offset (``ibm.json``,
+    ``turbulent_offset_*``)."""
+    lines = ["| offset | tau_plate | tau_top | ratio +- standard error | integral time |",
+             "|---|---|---|---|---|"]
+    for key, label in OFFSETS_40:
+        r = data[key]
+        ratio = r["ratio_statistics"]
+        lines.append(f"| {label} | {r['tau_w_ibm_from_force']:.3e} | "
+                     f"{r['tau_w_top_from_balance']:.3e} | {r['ibm_over_top_wall']:.3f} +- "
+                     f"{ratio['standard_error']:.3f} | {ratio['integral_time']:.1f} |")
+    return "\n".join(lines) + "\n\n" + _written_by(
+        'python benchmarks/bench_ibm.py --parts "" --turbulent --interface-offset O '
+        "--end-time 60 --average-from 15 --run-dir runs/ibm_turb_oO")
+
+
 def creep_sweep(damping: float, spacing_m: float) -> Callable[[dict], str]:
     """The plate alone under a steady stress (``creep_erosion.json``): the cases of one damping
     and lattice as columns of stress; the stresses that broke nothing in a case's time as one
@@ -236,6 +259,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
     "ibm-multidirect": ("ibm.json", multidirect),
     "wall-at-rest-40": ("ibm.json", wall_at_rest(AT_REST_40, 40)),
+    "interface-offsets-40": ("ibm.json", interface_offsets),
     "damping-regimes": ("erosion_regimes.json", damping_regimes),
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
     "quasi-static-solvers": ("quasi_static_solvers.json", quasi_static_solvers),
