@@ -164,6 +164,35 @@ def wall_at_rest(forcings: tuple[tuple[str, str], ...], cells: int) -> Callable[
     return render
 
 
+def ibm_grids(data: dict) -> str:
+    """The rigid plate's stress over the same run's top wall on 40, 56 and 64 cells, and the
+    rigid channel's own two walls (``ibm.json``, ``turbulent``, ``turbulent_56``,
+    ``turbulent_64``, ``rigid_control``)."""
+    lines = [("| cells per height | dx+ | averaged over | tau_plate | tau_top | ratio +- "
+              "standard error | integral time | u+ max deviation, z+ <= 30: laminar / thesis / "
+              "fitted origin |"), "|---|---|---|---|---|---|---|---|"]
+    for key in ("turbulent", "turbulent_56", "turbulent_64"):
+        r = data[key]
+        ratio = r["ratio_statistics"]
+        n = r["cells_per_height"]
+        dx_plus = math.sqrt(r["tau_w_top_from_balance"]) / n * r["statistics"]["reynolds_bulk"]
+        deviations = " / ".join(f"{100 * r[k]['max_abs_deviation']:.2g} %" for k in (
+            "u_plus_ibm_vs_top", "u_plus_thesis_origin", "u_plus_virtual_origin"))
+        lines.append(f"| {n} | {dx_plus:.1f} | t = {ratio['window'][0]:.0f}-"
+                     f"{ratio['window'][1]:.0f} | {r['tau_w_ibm_from_force']:.3e} | "
+                     f"{r['tau_w_top_from_balance']:.3e} | {r['ibm_over_top_wall']:.3f} +- "
+                     f"{ratio['standard_error']:.3f} | {ratio['integral_time']:.1f} | "
+                     f"{deviations} |")
+    c = data["rigid_control"]
+    lines.append(f"| control: the two rigid walls of the rigid channel (40 cells, snapshots) | "
+                 f"| t = {c['window'][0]:.0f}-{c['window'][1]:.0f} | | | "
+                 f"{c['ratio_bottom_over_top']:.3f} +- {c['standard_error']:.3f} (bottom / top) "
+                 f"| {c['integral_time']:.1f} | |")
+    return "\n".join(lines) + (
+        '\n\nWritten by `python benchmarks/bench_ibm.py --parts "" --turbulent --cells-per-height '
+        "N --run-dir runs/ibm_re4500_N --end-time T --average-from T0`, one per grid.")
+
+
 #: the interface offsets of the rigid plate on 40 cells (ibm.json keys) and their rows' labels
 OFFSETS_40 = (("turbulent_offset_0", "0"), ("turbulent_offset_-0.25", "-0.25"),
               ("turbulent_offset_-0.5", "-0.5 (the markers on the plate's top face)"),
@@ -260,6 +289,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "ibm-multidirect": ("ibm.json", multidirect),
     "wall-at-rest-40": ("ibm.json", wall_at_rest(AT_REST_40, 40)),
     "interface-offsets-40": ("ibm.json", interface_offsets),
+    "ibm-grids": ("ibm.json", ibm_grids),
     "damping-regimes": ("erosion_regimes.json", damping_regimes),
     "ladder-40": ("erosion_law.json", ladder("law_scene_40")),
     "quasi-static-solvers": ("quasi_static_solvers.json", quasi_static_solvers),
