@@ -88,6 +88,26 @@ def wall_reference(name: str) -> Callable[[dict], str]:
     return render
 
 
+def wall_ratios(names: tuple[str, ...]) -> Callable[[dict], str]:
+    """Several comparisons of ``wall_reference.json`` in one table: each immersed run's G over
+    its reference's, with the spans and the command of each record."""
+    def render(data: dict) -> str:
+        rows = [("| immersed walls | span [T0] | reference | span [T0] | G ratio | from 1 "
+                 "[standard errors] |"), "|---|---|---|---|---|---|"]
+        commands = []
+        for name in names:
+            record = data["records"][name]
+            a, b = record["runs"]["immersed"], record["runs"]["body_fitted"]
+            rows.append(f"| `{Path(a['scene']).name}` | {a['span'][0]:.0f}-{a['span'][1]:.0f} | "
+                        f"`{Path(b['scene']).name}` | {b['span'][0]:.0f}-{b['span'][1]:.0f} | "
+                        f"{record['ratio']:.3f} +- {record['standard_error']:.3f} | "
+                        f"{(record['ratio'] - 1) / record['standard_error']:+.1f} |")
+            commands.append(f"`{record['command']}`")
+        return "\n".join(rows) + "\n\nWritten by " + "; ".join(commands) + "."
+
+    return render
+
+
 def body_fitted_grids(name: str) -> Callable[[dict], str]:
     """Body-fitted channels of one fluid on several grids (``wall_reference.json``,
     ``body_fitted``): each G against the resolved wall's."""

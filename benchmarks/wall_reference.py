@@ -112,34 +112,39 @@ def _relative(path: str | Path) -> str:
         return str(path)
 
 
-def _recorded(reference: str) -> dict:
-    """The body-fitted run of the record ``record:NAME`` in wall_reference.json."""
+def _recorded(reference: str, key: str = "body_fitted") -> dict:
+    """The ``key`` run (body_fitted or immersed) of the record ``record:NAME`` in
+    wall_reference.json."""
     name = reference.split(":", 1)[1]
     records = json.loads(OUT.read_text())["records"]
     if name not in records:
         raise SystemExit(f"{reference}: no record {name!r} in {OUT} (there: {', '.join(records)})")
-    return {**records[name]["runs"]["body_fitted"], "recorded_in": name}
+    return {**records[name]["runs"][key], "recorded_in": name}
 
 
-def compare(immersed: Path, body_fitted: str, t_from: float, name: str) -> dict:
-    """G of ``immersed`` (a run or a kept series) over G of ``body_fitted`` (a run, a kept
-    series, or ``record:NAME``, the body-fitted run of an earlier record), the record ``name``."""
-    a = gradient_statistics(immersed, t_from)
-    if body_fitted.startswith("record:"):
-        b = _recorded(body_fitted)
-        runs = {"immersed": {**a, **_run_record(immersed)}, "body_fitted": b}
-    else:
-        b = gradient_statistics(Path(body_fitted), t_from)
-        runs = {"immersed": {**a, **_run_record(immersed)},
-                "body_fitted": {**b, **_run_record(Path(body_fitted))}}
+def _run(source: str, key: str, t_from: float) -> dict:
+    """A run's G statistics and record from its case, its kept series or ``record:NAME``."""
+    if source.startswith("record:"):
+        return _recorded(source, key)
+    return {**gradient_statistics(Path(source), t_from), **_run_record(Path(source))}
+
+
+def compare(immersed: str, body_fitted: str, t_from: float, name: str) -> dict:
+    """G of ``immersed`` over G of ``body_fitted`` (each a run, a kept series, or
+    ``record:NAME``, that run of an earlier record), the record ``name``."""
+    runs = {"immersed": _run(str(immersed), "immersed", t_from),
+            "body_fitted": _run(body_fitted, "body_fitted", t_from)}
+    a, b = runs["immersed"], runs["body_fitted"]
+    immersed = Path(immersed)
     out = ratio_of(a, b)
     for run in runs.values():
         run["case"] = _relative(run["case"])
     record = {"ratio": out["ratio"], "standard_error": out["standard_error"],
               "from_T0": t_from, "target_standard_error": TARGET, "runs": runs,
-              "command": f"python benchmarks/wall_reference.py compare {_relative(immersed)} "
-                         f"{body_fitted if body_fitted.startswith('record:') else _relative(body_fitted)} "
-                         f"--from {t_from:g} --name {name}"}
+              "command": "python benchmarks/wall_reference.py compare "
+                         + " ".join(s if s.startswith("record:") else _relative(s)
+                                    for s in (str(immersed), body_fitted))
+                         + f" --from {t_from:g} --name {name}"}
     for key, run in runs.items():
         print(f"{key}: G = {run['mean']:.5g} +- {run['standard_error']:.2g} "
               f"({100 * run['relative_error']:.2f} %) over {run['span'][0]:.4g}-"
@@ -300,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = ap.add_subparsers(dest="what", required=True)
     sub.add_parser("state", help="write the runs' start state")
     cmp_ = sub.add_parser("compare", help="G of the two runs, their ratio, the record")
-    cmp_.add_argument("immersed", type=Path, help="the two-plate run, or its kept series")
+    cmp_.add_argument("immersed", help="the two-plate run, its kept series, or record:NAME")
     cmp_.add_argument("body_fitted", help="the body-fitted run, its kept series, or "
                       "record:NAME (the body-fitted run of an earlier record)")
     cmp_.add_argument("--from", dest="t_from", type=float, default=20.0,
