@@ -292,6 +292,47 @@ def gradients(cases: list[Path], t_from: float, name: str) -> dict:
     return record
 
 
+def figure(grids: str, immersed: list[str], out: Path) -> Path:
+    """G over the resolved wall's against the grid: the body-fitted channels of the record
+    ``body_fitted.<grids>`` by their wall cell, the immersed walls of the records ``immersed``
+    by their cell, in wall units of the resolved wall (u_tau from its G)."""
+    import math
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    store = json.loads(OUT.read_text())
+    record = store["body_fitted"][grids]
+    dns = record["dns"]
+    plus = math.sqrt(dns["G"] / 2) * dns["reynolds_bulk"]  # one length unit in wall units
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.axhspan(0.98, 1.02, color="0.9", label="resolved wall (MKM, Re^0.88), +- 2 %")
+    ax.axhline(1.0, color="0.5", lw=0.8)
+    rows = record["runs"]
+    ax.errorbar([r["wall_cell_plus"] * plus / math.sqrt(r["mean"] / 2) / dns["reynolds_bulk"]
+                 for r in rows], [r["over_dns"] for r in rows],
+                yerr=[r["over_dns"] * r["relative_error"] for r in rows], fmt="s-",
+                color="tab:blue", capsize=3, label="body-fitted walls (wall cell)")
+    for name in immersed:
+        r = store["records"][name]["runs"]["immersed"]
+        from coupler.scene import load_scene
+
+        ax.errorbar([load_scene(ROOT / r["scene"]).cell_size * plus], [r["mean"] / dns["G"]],
+                    yerr=[r["mean"] / dns["G"] * r["relative_error"]], fmt="o", capsize=3,
+                    label=f"immersed: {name}")
+    ax.set_xlabel("cell height at the wall, in wall units of the resolved wall")
+    ax.set_ylabel("G / G of the resolved wall (bulk Re 4500)")
+    ax.legend(fontsize=7)
+    ax.set_title("two walls' stress through G against the grid", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    print(f"wrote {out}")
+    return out
+
+
 def layers(case: Path, t_from: float) -> dict:
     out = interior_layers(case, t_from)
     print(f"{case}: plane-mean u / U_b inside the plates at {len(out['times'])} written times, "
@@ -324,6 +365,12 @@ def main(argv: list[str] | None = None) -> int:
     grads.add_argument("cases", nargs="+", help="runs, kept series or record:NAME")
     grads.add_argument("--from", dest="t_from", type=float, default=20.0)
     grads.add_argument("--name", default="grids_40_56_graded")
+    fig = sub.add_parser("figure", help="G over the resolved wall's against the grid (PNG)")
+    fig.add_argument("--grids", default="grids_40_56_graded", help="a gradients record")
+    fig.add_argument("--immersed", nargs="+", default=["as_coupled_40"],
+                     help="compare records whose immersed walls to draw")
+    fig.add_argument("-o", "--output", type=Path,
+                     default=ROOT / "benchmarks" / "results" / "wall_reference_grids.png")
     cont = sub.add_parser("continue", help="run the next piece of a kept series")
     cont.add_argument("name")
     cont.add_argument("-o", "--output", type=Path, required=True, help="the piece's case")
@@ -343,6 +390,8 @@ def main(argv: list[str] | None = None) -> int:
     elif args.what == "gradients":
         gradients([c if c.startswith("record:") else Path(c) for c in args.cases], args.t_from,
                   args.name)
+    elif args.what == "figure":
+        figure(args.grids, args.immersed, args.output)
     elif args.what == "continue":
         continue_run(args.name, args.output, args.until, args.nranks)
     else:
