@@ -318,6 +318,10 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "wall-reference-offset050-40": ("wall_reference.json", wall_reference("offset050_40")),
     "wall-reference-every-layer-40": ("wall_reference.json", wall_reference("every_layer_40")),
     "wall-reference-held2-40": ("wall_reference.json", wall_reference("held2_40")),
+    "wall-reference-as-coupled-56": ("wall_reference.json", wall_reference("as_coupled_56")),
+    "body-fitted-grids": ("wall_reference.json", body_fitted_grids("grids_40_56_graded")),
+    "wall-ratios-resolved": ("wall_reference.json", wall_ratios(
+        ("as_coupled_40_graded", "as_coupled_56_graded", "as_coupled_56"))),
 }
 
 
