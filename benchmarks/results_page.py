@@ -303,6 +303,48 @@ def multidirect(data: dict) -> str:
                                                     "multidirect")
 
 
+#: the configurations of ``cost.json`` and their rows' labels
+COST_CONFIGURATIONS = (("bare", "bare"), ("option_file", "option, markers from a file"),
+                       ("at_rest", "coupled spin-up, markers at rest"),
+                       ("serial", "serial-explicit"), ("parallel", "parallel-explicit"))
+
+
+def coupled_cost(mesh: str, per_round: bool) -> Callable[[dict], str]:
+    """A coupled step's cost against a bare one on one mesh of ``cost.json`` (``meshes.<mesh>``):
+    per configuration the median core-us per cell-step, the ratio to bare (each round's, or
+    the median) and the coupled window's split."""
+    def render(data: dict) -> str:
+        m = data["meshes"][mesh]
+        configurations = m["configurations"]
+        steps = next(c["rounds"][0]["window_steps"] for c in configurations.values()
+                     if "window_split_s" in c)
+        if per_round:
+            head = ("core-us per cell-step (median) | x bare, rounds "
+                    + " / ".join(str(i + 1) for i in range(m["rounds"])))
+        else:
+            head = "core-us per cell-step | x bare"
+        rows = [(f"| configuration | {head} | window split [ms per {steps}-step window]: "
+                 "solver / forcing / predictor / exchange / waiting / solid / coupler |"),
+                "|---|---|---|---|"]
+        for key, label in COST_CONFIGURATIONS:
+            c = configurations[key]
+            if key == "bare":
+                ratio = "1"
+            elif per_round:
+                ratio = " / ".join(f"{r['ratio_to_bare']:.2f}" for r in c["rounds"])
+            else:
+                ratio = f"{c['ratio_to_bare']:.2f}"
+            split = c.get("window_split_s")
+            parts = " / ".join(f"{1e3 * split[k]:.1f}" for k in (
+                "fluid_solver", "option_forcing", "option_predictor", "exchange", "waiting",
+                "solid", "coupler")) if split else "-"
+            rows.append(f"| {label} | {c['core_us_per_cell_step']:.2f} | {ratio} | {parts} |")
+        command = m.get("measured_by", {}).get("command", data["command"])
+        return "\n".join(rows) + f"\n\n{_written_by(command)}"
+
+    return render
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
@@ -322,6 +364,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "body-fitted-grids": ("wall_reference.json", body_fitted_grids("grids_40_56_graded")),
     "wall-ratios-resolved": ("wall_reference.json", wall_ratios(
         ("as_coupled_40_graded", "as_coupled_56_graded", "as_coupled_56"))),
+    "cost-reduced": ("cost.json", coupled_cost("reduced", per_round=True)),
 }
 
 
