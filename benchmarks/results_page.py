@@ -365,6 +365,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "wall-ratios-resolved": ("wall_reference.json", wall_ratios(
         ("as_coupled_40_graded", "as_coupled_56_graded", "as_coupled_56"))),
     "cost-reduced": ("cost.json", coupled_cost("reduced", per_round=True)),
+    "cost-thesis": ("cost.json", coupled_cost("thesis", per_round=False)),
 }
 
 
