@@ -345,6 +345,45 @@ def coupled_cost(mesh: str, per_round: bool) -> Callable[[dict], str]:
     return render
 
 
+def _short(x: float) -> str:
+    """Two significant digits, the exponent without its padding: 2.6e-8, 4.3e-2, 0.25, 2.5."""
+    if x == 0 or 0.1 <= abs(x) < 1000:
+        return f"{x:.2g}"
+    mantissa, exponent = f"{x:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+#: the settings of ``solver_settings.json`` (``settings``), their rows' labels and what the row
+#: adds to its accuracy and its iterations
+SOLVER_SETTINGS = (
+    ("before", ("earlier: pFinal relTol 0, U 1e-9, a residual check per sweep, corrected "
+                "Laplacians"), "", ""),
+    ("u_tol_1e-6", "U to 1e-6", "", ""),
+    ("p_final_reltol_0.05", "last pressure corrector to relTol 0.05", "", ""),
+    ("orthogonal", "orthogonal Laplacians alone",
+     " (the same field as the earlier: the same discretisation)", ""),
+    ("template", "both, two sweeps per residual check, orthogonal Laplacians (the template now)",
+     "", " (in pairs)"),
+    ("no_momentum_predictor", "no momentum predictor", "", ""))
+
+
+def solver_settings(data: dict) -> str:
+    """The fluid's linear-solver settings against the earlier template's
+    (``solver_settings.json``, ``settings``): accuracy against the converged run, over the
+    time-step error, and the iterations per step."""
+    rows = [("| setting (from the earlier template) | rms dU / U_b | / time-step error | "
+             "p cycles, U sweeps per step |"), "|---|---|---|---|"]
+    for key, label, note, sweeps_note in SOLVER_SETTINGS:
+        r = data["settings"][key]
+        its = r["iterations_per_step"]
+        u = [its[c] for c in ("Ux", "Uy", "Uz") if c in its]
+        sweeps = f"{sum(u):.1f}" if u else "-"
+        rows.append(f"| {label} | {_short(r['rms_difference_to_reference'])}{note} | "
+                    f"{_short(r['difference_over_time_step_error'])} | {its['p']:.1f}, "
+                    f"{sweeps}{sweeps_note} |")
+    return "\n".join(rows) + f"\n\n{_written_by(data['command'])}"
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
@@ -366,6 +405,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
         ("as_coupled_40_graded", "as_coupled_56_graded", "as_coupled_56"))),
     "cost-reduced": ("cost.json", coupled_cost("reduced", per_round=True)),
     "cost-thesis": ("cost.json", coupled_cost("thesis", per_round=False)),
+    "solver-settings": ("solver_settings.json", solver_settings),
 }
 
 
