@@ -384,6 +384,34 @@ def solver_settings(data: dict) -> str:
     return "\n".join(rows) + f"\n\n{_written_by(data['command'])}"
 
 
+#: the plates of ``stretch_by_depth.json`` (each record's ``label``), their rows' labels (with
+#: the record's s0 and solid time filled in) and their free (unanchored) layers
+STRETCH_PLATES = (
+    ("channel_erosion_reduced.toml (Phic = 1000, 40 cells), window 1900",
+     "the thesis's lattice, 12 + 2 layers (2.4 per fluid cell), thesis G0, at {t:.1f} s", 12),
+    (("channel_erosion_reduced.toml with solid_layers = 5 (the fluid's lattice, Phic = 1000, "
+      "40 cells), window 650"),
+     "the fluid's lattice, 5 + 2 layers, thesis G0 (s0 = {s0:.4f}), at {t:.1f} s", 5))
+
+
+def stretch_by_depth(data: dict) -> str:
+    """The largest bond stretch over s0 per lattice layer, 0 = top (``stretch_by_depth.json``,
+    ``records``): layers 0-5, then the range over the free layers below them."""
+    shown = 6
+    rows = ["| plate | layer 0 | " + " | ".join(str(n) for n in range(1, shown))
+            + " | deeper |", "|---|" + "---|" * (shown + 1)]
+    commands = []
+    for label, row, free in STRETCH_PLATES:
+        r = next(r for r in data["records"] if r["label"] == label)
+        largest = [layer["max"] for layer in r["layers"]]
+        below = largest[shown:free]
+        deeper = f"{min(below):.2f}-{max(below):.2f}" if below else "(anchored)"
+        rows.append(f"| {row.format(t=r['t_solid_s'], s0=r['critical_stretch'])} | "
+                    + " | ".join(f"{x:.2f}" for x in largest[:shown]) + f" | {deeper} |")
+        commands.append(f"`{r['command']}`")
+    return "\n".join(rows) + "\n\nWritten by " + "; ".join(commands) + "."
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
@@ -406,6 +434,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "cost-reduced": ("cost.json", coupled_cost("reduced", per_round=True)),
     "cost-thesis": ("cost.json", coupled_cost("thesis", per_round=False)),
     "solver-settings": ("solver_settings.json", solver_settings),
+    "stretch-by-depth": ("stretch_by_depth.json", stretch_by_depth),
 }
 
 
