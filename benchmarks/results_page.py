@@ -412,6 +412,54 @@ def stretch_by_depth(data: dict) -> str:
     return "\n".join(rows) + "\n\nWritten by " + "; ".join(commands) + "."
 
 
+#: the one-factor variants of the 40-cell case (``erosion_study.json`` records' names), their
+#: rows' labels, whether the stress ratio shows its span, and what the row adds to the ratio
+ONE_FACTOR = (
+    ("thesis_w4", "none (4-step windows, sudden)", False, ""),
+    ("fix_thesis_w2", "2-step windows", False, ""),
+    ("thesis_w5", "5-step windows", False, ""),
+    ("fix_thesis_w6", "6-step windows", False, ""),
+    ("thesis40_w4_ramp", "loads ramped over 4 T0 (`coupling.load_ramp_windows=115`)", True, ""),
+    ("fix_thesis_w2_ramp", "the same, 2-step windows (230 windows)", True, ""),
+    ("thesis40_w4_m2", "two forcing layers (`coupling.marker_layers=2`)", False, " (see below)"),
+    ("fix_thesis_w6_c1e5", "damping c = 1e5 (6-step windows)", False, ""),
+    ("e500_tau_w1", ("E = 500 Pa, G0 = 1.32e-4 (tau* = E s0 / 3 kept, below the wave's "
+                     "threshold; 1-step windows)"), False, ""))
+
+
+def one_factor(data: dict) -> str:
+    """The erosion onset of the 40-cell case, one change at a time (``erosion_study.json``,
+    ``records``): milestones [s since the solid started], the intact stress ratio, the layers
+    the first 100 detached particles came from."""
+    def seconds(x: float | None) -> str:
+        return "-" if x is None else f"{x:.2f}"
+
+    rows = [("| change | first broken bond [s] | first detachment [s] | to 1000 eroded [s] | "
+             "stress ratio, intact | first 100 detached, layers 1-4 from the top |"),
+            "|---|---|---|---|---|---|"]
+    for name, label, span, note in ONE_FACTOR:
+        r = next(r for r in data["records"] if r["name"].split("/")[0] == name)
+        intact = r["stress_ratio"]["coupled_before_first_broken_bond"]
+        ratio = "-" if intact is None else (
+            f"{intact['ratio']:.3f} +- {intact['standard_error']:.3f}"
+            + (f" ({intact['span_T0']:.1f} T0)" if span else "") + note)
+        first = r["first_100_detached"]
+        layers = "/".join(str(n) for n in first["by_layer_from_top"][:4])
+        if first["particles"] < 100:
+            layers = f"{first['particles']} detached"
+        elif first["mean_depth_spacings"] > 2:  # through the depth: say where from
+            free = int(r["case"]["solid_layers"].split("+")[0])
+            layers += (f": through its depth (mean {first['mean_depth_spacings']:.1f} spacings, "
+                       f"{sum(first['by_layer_from_top'][free - 2:free])} from the anchors' "
+                       "layers)")
+        rows.append(f"| {label} | {seconds(r['first_broken_bond_s'])} | "
+                    f"{seconds(r['first_detachment_s'])} | "
+                    f"{seconds(r['first_detachment_to_1000_eroded_s'])} | {ratio} | {layers} |")
+    records = ", ".join(f"`{name}`" for name, *_ in ONE_FACTOR)
+    return "\n".join(rows) + (f"\n\nWritten by `{data['command'].split(':')[0]}`, one record "
+                              f"per run (records {records}).")
+
+
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", creep_sweep(2.5e7, 2.5e-3)),
@@ -435,6 +483,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "cost-thesis": ("cost.json", coupled_cost("thesis", per_round=False)),
     "solver-settings": ("solver_settings.json", solver_settings),
     "stretch-by-depth": ("stretch_by_depth.json", stretch_by_depth),
+    "erosion-one-factor": ("erosion_study.json", one_factor),
 }
 
 
