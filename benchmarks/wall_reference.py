@@ -129,7 +129,8 @@ def _run(source: str, key: str, t_from: float) -> dict:
     return {**gradient_statistics(Path(source), t_from), **_run_record(Path(source))}
 
 
-def compare(immersed: str, body_fitted: str, t_from: float, name: str) -> dict:
+def compare(immersed: str, body_fitted: str, t_from: float, name: str,
+            layers_from: Path | None = None) -> dict:
     """G of ``immersed`` over G of ``body_fitted`` (each a run, a kept series, or
     ``record:NAME``, that run of an earlier record), the record ``name``."""
     runs = {"immersed": _run(str(immersed), "immersed", t_from),
@@ -144,7 +145,8 @@ def compare(immersed: str, body_fitted: str, t_from: float, name: str) -> dict:
               "command": "python benchmarks/wall_reference.py compare "
                          + " ".join(s if s.startswith("record:") else _relative(s)
                                     for s in (str(immersed), body_fitted))
-                         + f" --from {t_from:g} --name {name}"}
+                         + f" --from {t_from:g} --name {name}"
+                         + (f" --layers {layers_from}" if layers_from else "")}
     for key, run in runs.items():
         print(f"{key}: G = {run['mean']:.5g} +- {run['standard_error']:.2g} "
               f"({100 * run['relative_error']:.2f} %) over {run['span'][0]:.4g}-"
@@ -152,9 +154,10 @@ def compare(immersed: str, body_fitted: str, t_from: float, name: str) -> dict:
               f"integral time {run['integral_time']:.3g} T0, {100 * TARGET:g} % in "
               f"{run['time_for_target']:.0f} T0; {run['core_hours']:.2f} core-hours")
     print(f"G immersed / G body-fitted = {out['ratio']:.4f} +- {out['standard_error']:.4f}")
-    if immersed.is_dir():
+    inside = layers_from or (immersed if immersed.is_dir() else None)
+    if inside is not None:
         try:
-            record["interior_layers"] = layers(immersed, t_from)
+            record["interior_layers"] = layers(inside, t_from)
         except StatsError as error:
             print(f"no interior layers: {error}")
     store = json.loads(OUT.read_text()) if OUT.is_file() else {
@@ -352,6 +355,9 @@ def main(argv: list[str] | None = None) -> int:
     cmp_.add_argument("--from", dest="t_from", type=float, default=20.0,
                       help="T0 from which the averages start (default 20)")
     cmp_.add_argument("--name", default="plates_40")
+    cmp_.add_argument("--layers", type=Path, default=None,
+                      help="the two-plate case whose interior to record (default: the "
+                      "immersed run where it is a case)")
     lay = sub.add_parser("layers", help="the fluid inside a two-plate run's plates, per layer")
     lay.add_argument("case", type=Path)
     lay.add_argument("--from", dest="t_from", type=float, default=20.0)
@@ -395,7 +401,7 @@ def main(argv: list[str] | None = None) -> int:
     elif args.what == "continue":
         continue_run(args.name, args.output, args.until, args.nranks)
     else:
-        compare(args.immersed, args.body_fitted, args.t_from, args.name)
+        compare(args.immersed, args.body_fitted, args.t_from, args.name, args.layers)
     return 0
 
 
