@@ -322,10 +322,12 @@ def figure(grids: str, immersed: list[str], out: Path) -> Path:
         r = store["records"][name]["runs"]["immersed"]
         from coupler.scene import load_scene
 
-        ax.errorbar([load_scene(ROOT / r["scene"]).cell_size * plus], [r["mean"] / dns["G"]],
+        # drawn 0.08 to the right of their cell, clear of a body-fitted point on it
+        ax.errorbar([load_scene(ROOT / r["scene"]).cell_size * plus + 0.08],
+                    [r["mean"] / dns["G"]],
                     yerr=[r["mean"] / dns["G"] * r["relative_error"]], fmt="o", capsize=3,
                     label=f"immersed: {name}")
-    ax.set_xlabel("cell height at the wall, in wall units of the resolved wall")
+    ax.set_xlabel("cell height at the wall, in wall units of the resolved wall (u_tau from its G)")
     ax.set_ylabel("G / G of the resolved wall (bulk Re 4500)")
     ax.legend(fontsize=7)
     ax.set_title("two walls' stress through G against the grid", fontsize=9)
