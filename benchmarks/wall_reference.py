@@ -41,18 +41,23 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import math
 import re
 import sys
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from coupler.channel.errors import StatsError
+from coupler.channel.reference import load_mkm_chan180
 from coupler.foam.records import solver_logs
 from coupler.immersed_wall.gradient import TARGET, gradient_statistics, interior_layers, ratio_of
 from coupler.immersed_wall.pair import fluid_above_plate
 from coupler.immersed_wall.series import keep_piece, load_piece, state_path
+from coupler.scene import load_scene, scene_from_dict
 
 STATES = ROOT / "workflows" / "states"
 SOURCE = STATES / "channel_re4500_plate_reduced.npz"
@@ -195,7 +200,6 @@ def continue_run(name: str, case: Path, until: float, nranks: int) -> None:
     state, to ``until`` T0 of the whole series."""
     from coupler.foam.prepare import prepare_case
     from coupler.foam.run import run_case
-    from coupler.scene import scene_from_dict
 
     series = SERIES / f"{name}.npz"
     meta = load_piece(series)[2]
@@ -228,10 +232,6 @@ def dns_gradient(reynolds_bulk: float) -> dict:
     """G of the resolved channel at ``reynolds_bulk`` (on the full height): Re_tau from
     Moser, Kim & Mansour's chan180 (Re_tau 178.12 at the Re_b its mean profile integrates to)
     scaled as Re_b^0.88; G = 2 tau_w / H = 8 Re_tau^2 / Re_b^2 (U_b = H = 1)."""
-    import numpy as np
-
-    from coupler.channel.reference import load_mkm_chan180
-
     mkm = load_mkm_chan180()
     zeta = mkm.z_plus / mkm.re_tau  # y / h, wall to centreline
     u_bulk = np.trapezoid(mkm.u_plus, zeta) / zeta[-1]
@@ -244,8 +244,6 @@ def dns_gradient(reynolds_bulk: float) -> dict:
 
 def _scene_of(source: Path):
     """The scene of a run (its case folder) or of a kept series."""
-    from coupler.scene import scene_from_dict
-
     values = (load_piece(source)[2]["scene_values"] if source.suffix == ".npz" else
               json.loads((source / "erosim_case.json").read_text())["scene"])
     return scene_from_dict(values, check_files=False)
@@ -253,8 +251,6 @@ def _scene_of(source: Path):
 
 def wall_cell_plus(scene, g: float) -> float:
     """The wall cell's height in wall units of G (u_tau^2 = G H / 2)."""
-    import math
-
     faces = scene.z_faces
     return float((faces[1] - faces[0]) * math.sqrt(g * (faces[-1] - faces[0]) / 2) / scene.nu)
 
@@ -270,8 +266,6 @@ def gradients(cases: list[Path], t_from: float, name: str) -> dict:
             stats = {**gradient_statistics(case, t_from), **_run_record(case)}
             stats["case"] = _relative(stats["case"])
         rows.append(stats)
-    from coupler.scene import load_scene
-
     scenes = [load_scene(ROOT / row["scene"]) if str(c).startswith("record:") else _scene_of(c)
               for c, row in zip(cases, rows)]
     reynolds = {s["flow"]["reynolds_bulk"] for s in scenes}
@@ -299,8 +293,6 @@ def figure(grids: str, immersed: list[str], out: Path) -> Path:
     """G over the resolved wall's against the grid: the body-fitted channels of the record
     ``body_fitted.<grids>`` by their wall cell, the immersed walls of the records ``immersed``
     by their cell, in wall units of the resolved wall (u_tau from its G)."""
-    import math
-
     import matplotlib
 
     matplotlib.use("Agg")
@@ -320,8 +312,6 @@ def figure(grids: str, immersed: list[str], out: Path) -> Path:
                 color="tab:blue", capsize=3, label="body-fitted walls (wall cell)")
     for name in immersed:
         r = store["records"][name]["runs"]["immersed"]
-        from coupler.scene import load_scene
-
         # drawn 0.08 to the right of their cell, clear of a body-fitted point on it
         ax.errorbar([load_scene(ROOT / r["scene"]).cell_size * plus + 0.08],
                     [r["mean"] / dns["G"]],

@@ -84,7 +84,8 @@ def keep_piece(case: str | Path, out: str | Path, run: dict, after: str | Path |
         raise StatsError(f"{case}: no written time after the start to keep as its state")
     t, g = sampled_gradient(case, sample)
     # the series ends at the kept state, where the next piece starts
-    t, g = t[t <= written[-1][0] + 1e-9], g[t <= written[-1][0] + 1e-9]
+    upto = t <= written[-1][0] + 1e-9
+    t, g = t[upto], g[upto]
     height = fluid_height(case)
     pieces = []
     if after is not None:
@@ -107,8 +108,7 @@ def keep_piece(case: str | Path, out: str | Path, run: dict, after: str | Path |
             "scene_values": (meta0["scene_values"] if after is not None else
                              json.loads((case / "erosim_case.json").read_text())["scene"])}
     out.parent.mkdir(parents=True, exist_ok=True)
-    state = save_state(case, written[-1][1].name, state_path(out))
+    save_state(case, written[-1][1].name, state_path(out))
     meta["state_time"] = float(written[-1][0]) + shift
-    meta["state_cells"] = [state["nx"], state["ny"], state["nz"]]
     np.savez_compressed(out, t=t, g=g, meta=json.dumps(meta))
     return meta
