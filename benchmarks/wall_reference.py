@@ -34,6 +34,11 @@ does not outlive its machine:
   state to T0 = T of the whole series; then ``keep RUN2 --name NAME --continues`` joins it on;
 - ``compare`` takes a kept series wherever it takes a run, and ``record:NAME`` for the
   body-fitted run of an earlier record (its statistics as recorded).
+
+``compare RUN resolved`` takes the resolved wall's G for the reference (:func:`coupler.channel.reference.resolved_wall_gradient`:
+the DNS's wall stress at the run's bulk Re, no statistical error): the immersed walls' stress
+over a rigid wall's without the body-fitted grid's own error. The record keeps the reference's
+systematic uncertainty, the difference to Pope's fit of Re_tau(Re_b).
 """
 
 from __future__ import annotations
@@ -46,15 +51,19 @@ import re
 import sys
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from coupler.channel.errors import StatsError
-from coupler.channel.reference import load_mkm_chan180
+from coupler.channel.reference import resolved_wall_gradient
 from coupler.foam.records import solver_logs
-from coupler.immersed_wall.gradient import TARGET, gradient_statistics, interior_layers, ratio_of
+from coupler.immersed_wall.gradient import (
+    TARGET,
+    gradient_statistics,
+    interior_layers,
+    ratio_of,
+    resolved_wall_statistics,
+)
 from coupler.immersed_wall.pair import fluid_above_plate
 from coupler.immersed_wall.series import keep_piece, load_piece, state_path
 from coupler.scene import load_scene, scene_from_dict
@@ -127,6 +136,10 @@ def _recorded(reference: str, key: str = "body_fitted") -> dict:
     return {**records[name]["runs"][key], "recorded_in": name}
 
 
+#: compare's reference for the resolved wall's G (the DNS's, :func:`coupler.channel.reference.resolved_wall_gradient`)
+RESOLVED = "resolved"
+
+
 def _run(source: str, key: str, t_from: float) -> dict:
     """A run's G statistics and record from its case, its kept series or ``record:NAME``."""
     if source.startswith("record:"):
@@ -134,12 +147,24 @@ def _run(source: str, key: str, t_from: float) -> dict:
     return {**gradient_statistics(Path(source), t_from), **_run_record(Path(source))}
 
 
+def _resolved_run(immersed: dict, source: str) -> dict:
+    """The resolved wall as compare's reference run, at the immersed run's bulk Re."""
+    scene = (load_scene(ROOT / immersed["scene"]) if source.startswith("record:")
+             else _scene_of(Path(source)))
+    try:
+        return resolved_wall_statistics(scene["flow"]["reynolds_bulk"], immersed["fluid_height"])
+    except StatsError as error:
+        raise SystemExit(f"{source}: {error}") from None
+
+
 def compare(immersed: str, body_fitted: str, t_from: float, name: str,
             layers_from: Path | None = None) -> dict:
     """G of ``immersed`` over G of ``body_fitted`` (each a run, a kept series, or
     ``record:NAME``, that run of an earlier record), the record ``name``."""
-    runs = {"immersed": _run(str(immersed), "immersed", t_from),
-            "body_fitted": _run(body_fitted, "body_fitted", t_from)}
+    runs = {"immersed": _run(str(immersed), "immersed", t_from)}
+    runs["body_fitted"] = (_resolved_run(runs["immersed"], str(immersed))
+                           if body_fitted == RESOLVED else
+                           _run(body_fitted, "body_fitted", t_from))
     a, b = runs["immersed"], runs["body_fitted"]
     immersed = Path(immersed)
     out = ratio_of(a, b)
@@ -148,17 +173,23 @@ def compare(immersed: str, body_fitted: str, t_from: float, name: str,
     record = {"ratio": out["ratio"], "standard_error": out["standard_error"],
               "from_T0": t_from, "target_standard_error": TARGET, "runs": runs,
               "command": "python benchmarks/wall_reference.py compare "
-                         + " ".join(s if s.startswith("record:") else _relative(s)
+                         + " ".join(s if s.startswith("record:") or s == RESOLVED
+                                    else _relative(s)
                                     for s in (str(immersed), body_fitted))
                          + f" --from {t_from:g} --name {name}"
                          + (f" --layers {layers_from}" if layers_from else "")}
     for key, run in runs.items():
+        if run["span"] is None:
+            print(f"{key}: G = {run['mean']:.5g}, {run['scene']}; systematic "
+                  f"{100 * run['systematic']:+.2f} % (Pope's fit)")
+            continue
         print(f"{key}: G = {run['mean']:.5g} +- {run['standard_error']:.2g} "
               f"({100 * run['relative_error']:.2f} %) over {run['span'][0]:.4g}-"
               f"{run['span'][1]:.4g} T0; sd {100 * run['sd'] / run['mean']:.1f} %, "
               f"integral time {run['integral_time']:.3g} T0, {100 * TARGET:g} % in "
               f"{run['time_for_target']:.0f} T0; {run['core_hours']:.2f} core-hours")
-    print(f"G immersed / G body-fitted = {out['ratio']:.4f} +- {out['standard_error']:.4f}")
+    print(f"G immersed / G {'resolved wall' if body_fitted == RESOLVED else 'body-fitted'} = "
+          f"{out['ratio']:.4f} +- {out['standard_error']:.4f}")
     inside = layers_from or (immersed if immersed.is_dir() else None)
     if inside is not None:
         try:
@@ -222,26 +253,6 @@ def continue_run(name: str, case: Path, until: float, nranks: int) -> None:
     run_case(case, nranks=nranks)
 
 
-#: the exponent of Re_tau ~ Re_b^0.88 in plane channels (Pope 2000, Turbulent Flows, sec. 7.1:
-#: Re_tau = 0.09 Re^0.88, Re on the full height and the bulk velocity, fitted to DNS and
-#: experiments)
-RE_TAU_EXPONENT = 0.88
-
-
-def dns_gradient(reynolds_bulk: float) -> dict:
-    """G of the resolved channel at ``reynolds_bulk`` (on the full height): Re_tau from
-    Moser, Kim & Mansour's chan180 (Re_tau 178.12 at the Re_b its mean profile integrates to)
-    scaled as Re_b^0.88; G = 2 tau_w / H = 8 Re_tau^2 / Re_b^2 (U_b = H = 1)."""
-    mkm = load_mkm_chan180()
-    zeta = mkm.z_plus / mkm.re_tau  # y / h, wall to centreline
-    u_bulk = np.trapezoid(mkm.u_plus, zeta) / zeta[-1]
-    re_b_mkm = 2 * mkm.re_tau * u_bulk
-    re_tau = mkm.re_tau * (reynolds_bulk / re_b_mkm) ** RE_TAU_EXPONENT
-    return {"reynolds_bulk": reynolds_bulk, "re_tau": re_tau, "G": 8 * re_tau**2 / reynolds_bulk**2,
-            "anchor": {"re_tau": mkm.re_tau, "reynolds_bulk": re_b_mkm},
-            "pope_fit_re_tau": 0.09 * reynolds_bulk**RE_TAU_EXPONENT}
-
-
 def _scene_of(source: Path):
     """The scene of a run (its case folder) or of a kept series."""
     values = (load_piece(source)[2]["scene_values"] if source.suffix == ".npz" else
@@ -257,7 +268,7 @@ def wall_cell_plus(scene, g: float) -> float:
 
 def gradients(cases: list[Path], t_from: float, name: str) -> dict:
     """G of body-fitted channels of one fluid on several grids against the resolved wall's
-    (:func:`dns_gradient`): the record ``name`` of wall_reference.json's ``body_fitted``."""
+    (:func:`coupler.channel.reference.resolved_wall_gradient`): the record ``name`` of wall_reference.json's ``body_fitted``."""
     rows = []
     for case in cases:
         if str(case).startswith("record:"):
@@ -271,7 +282,7 @@ def gradients(cases: list[Path], t_from: float, name: str) -> dict:
     reynolds = {s["flow"]["reynolds_bulk"] for s in scenes}
     if len(reynolds) != 1:
         raise SystemExit(f"gradients: give runs of one bulk Re (found {sorted(reynolds)})")
-    dns = dns_gradient(reynolds.pop())
+    dns = resolved_wall_gradient(reynolds.pop())
     for row, scene in zip(rows, scenes):
         row["over_dns"] = row["mean"] / dns["G"]
         row["wall_cell_plus"] = wall_cell_plus(scene, row["mean"])
@@ -342,8 +353,9 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("state", help="write the runs' start state")
     cmp_ = sub.add_parser("compare", help="G of the two runs, their ratio, the record")
     cmp_.add_argument("immersed", help="the two-plate run, its kept series, or record:NAME")
-    cmp_.add_argument("body_fitted", help="the body-fitted run, its kept series, or "
-                      "record:NAME (the body-fitted run of an earlier record)")
+    cmp_.add_argument("body_fitted", help="the body-fitted run, its kept series, "
+                      "record:NAME (the body-fitted run of an earlier record), or 'resolved' "
+                      "(the resolved wall's G from the DNS)")
     cmp_.add_argument("--from", dest="t_from", type=float, default=20.0,
                       help="T0 from which the averages start (default 20)")
     cmp_.add_argument("--name", default="plates_40")

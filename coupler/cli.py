@@ -206,12 +206,12 @@ def _cmd_wall(args: argparse.Namespace) -> int:
     from .scene import load_scene
 
     scene = load_scene(args.scene)
-    if args.reference == "body-fitted":
+    if args.reference in ("body-fitted", "resolved"):
         from coupler.immersed_wall.pair import check_wall_pair
 
         check_wall_pair(scene, Path(args.output), args.time, args.average_from,
                         args.write_every or 10.0, args.np or scene["parallel"]["ranks"],
-                        restart=args.restart)
+                        restart=args.restart, reference=args.reference)
         return 0
     check_wall(scene, Path(args.output), args.time, args.average_from, args.write_every or 1.5,
                args.np or scene["parallel"]["ranks"], restart=args.restart)
@@ -275,12 +275,16 @@ def _parser_wall(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--write-every", type=float, default=None,
                    help="T0 between written times (default 1.5; 10 with --reference "
                    "body-fitted)")
-    p.add_argument("--reference", choices=("top-wall", "body-fitted"), default="top-wall",
+    p.add_argument("--reference", choices=("top-wall", "body-fitted", "resolved"),
+                   default="top-wall",
                    help="what the plate's wall is compared with: the same run's rigid top wall "
-                   "(default; the two walls' stresses wander apart for tens of T0), or "
+                   "(default; the two walls' stresses wander apart for tens of T0); "
                    "body-fitted walls through G: the scene's fluid between two such plates "
                    "against the same fluid between body-fitted walls, two runs in DIR/"
-                   "two_plates and DIR/body_fitted (G's 1.5 %% takes several hundred T0)")
+                   "two_plates and DIR/body_fitted (G's 1.5 %% takes several hundred T0); or "
+                   "'resolved': the two-plate run alone against the resolved wall's G (Moser, "
+                   "Kim & Mansour's DNS scaled to the scene's bulk Re), free of the "
+                   "body-fitted grid's own error")
     p.add_argument("--np", type=int, default=None, help="MPI ranks (default: [parallel] ranks)")
     p.add_argument("--restart", action="store_true",
                    help="continue the wall run in DIR from its latest checkpoint to a longer "

@@ -27,13 +27,15 @@ import numpy as np
 
 from coupler.channel.errors import StatsError
 from coupler.channel.geometry import fluid_height, load_channel_geometry
+from coupler.channel.reference import RE_TAU_EXPONENT, resolved_wall_gradient
 from coupler.foam.records import pressure_gradient_series
 from coupler.foam.times import time_directories
 from coupler.immersed_wall.budget import averaging_time, plate_layers
 from coupler.immersed_wall.series import SAMPLE, load_piece
 from coupler.timeseries import mean_with_error
 
-__all__ = ["gradient_ratio", "gradient_statistics", "interior_layers", "ratio_of"]
+__all__ = ["gradient_ratio", "gradient_statistics", "interior_layers", "ratio_of",
+           "resolved_wall_statistics"]
 
 #: the standard error a ratio is sized for: 1.5 % (3 % at two standard errors)
 TARGET = 0.015
@@ -77,6 +79,28 @@ def gradient_statistics(case: str | Path, t_from: float, t_to: float | None = No
             "standard_error": series["standard_error"],
             "relative_error": series["standard_error"] / abs(mean),
             "time_for_target": averaging_time(series, TARGET, mean)}
+
+
+def resolved_wall_statistics(reynolds_bulk: float, height: float) -> dict:
+    """The resolved wall as a reference run of :func:`ratio_of`: G of
+    :func:`coupler.channel.reference.resolved_wall_gradient` at ``reynolds_bulk``, with no
+    statistical error (``span`` None) and its ``systematic`` one; ``height`` is the compared
+    run's fluid height, which must be 1 (G is in units of U_b and the fluid's height).
+
+    Raises
+    ------
+    StatsError
+        When ``height`` is not 1.
+    """
+    if not math.isclose(height, 1.0, rel_tol=1e-9):
+        raise StatsError(f"the fluid is {height:g} high: the resolved wall's G is for a fluid "
+                         "1 high at U_b = 1")
+    dns = resolved_wall_gradient(reynolds_bulk)
+    return {"scene": f"resolved wall (Moser, Kim & Mansour's Re_tau {dns['anchor']['re_tau']:g}"
+                     f" scaled as Re_b^{RE_TAU_EXPONENT:g})", "case": "", "span": None,
+            "fluid_height": 1.0, "mean": dns["G"], "sd": 0.0, "integral_time": 0.0,
+            "standard_error": 0.0, "relative_error": 0.0, "time_for_target": 0.0,
+            "core_hours": 0.0, "command": None, "dns": dns, "systematic": dns["systematic"]}
 
 
 def gradient_ratio(immersed: str | Path, body_fitted: str | Path, t_from: float,

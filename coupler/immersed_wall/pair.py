@@ -27,7 +27,13 @@ from pathlib import Path
 import numpy as np
 
 from coupler.channel.errors import StatsError
-from coupler.immersed_wall.gradient import gradient_ratio, interior_layers
+from coupler.channel.reference import resolved_wall_gradient
+from coupler.immersed_wall.gradient import (
+    gradient_statistics,
+    interior_layers,
+    ratio_of,
+    resolved_wall_statistics,
+)
 from coupler.scene import Scene, SceneError, scene_from_dict
 
 __all__ = ["check_wall_pair", "fluid_above_plate", "pair_scenes"]
@@ -121,26 +127,39 @@ def pair_scenes(scene: Scene, duration: float, write_every: float,
 
 
 def check_wall_pair(scene: Scene, case: Path, duration: float, average_from: float,
-                    write_every: float, nranks: int, restart: bool = False, say=print) -> dict:
+                    write_every: float, nranks: int, restart: bool = False, say=print,
+                    reference: str = "body-fitted") -> dict:
     """Run :func:`pair_scenes` in ``case/two_plates`` and ``case/body_fitted`` (``restart``:
     continue both from their latest written times to the longer ``duration``) and return (and
     write to ``case/wall.json``) G's ratio from ``average_from`` on, each G's statistics and
     the interior's flow per layer (where 4 written times follow ``average_from``).
+    ``reference = "resolved"`` runs the two-plate channel alone and takes the resolved wall's
+    G for the reference (:func:`coupler.immersed_wall.gradient.resolved_wall_statistics`).
 
     Raises
     ------
     FileNotFoundError
-        ``restart`` without the two runs in ``case``.
+        ``restart`` without the runs in ``case``.
     """
     if not 0 <= average_from < duration:
         raise SceneError(f"erosim wall: --average-from {average_from:g}: expected in "
                          f"[0, {duration:g}) (the run's time)")
+    if reference not in ("body-fitted", "resolved"):
+        raise SceneError(f"erosim wall: --reference {reference!r}: expected 'body-fitted' or "
+                         "'resolved'")
+    if reference == "resolved":  # refused before the run where the DNS does not apply
+        try:
+            resolved_wall_gradient(scene["flow"]["reynolds_bulk"])
+        except StatsError as error:
+            raise SceneError(f"erosim wall --reference resolved: {error}") from None
     from coupler.foam.prepare import prepare_case
     from coupler.foam.run import run_case
 
     case = Path(case)
     runs = dict(zip(("two_plates", "body_fitted"),
                     pair_scenes(scene, duration, write_every, case / FLUID_STATE)))
+    if reference == "resolved":
+        del runs["body_fitted"]
     labels = {"two_plates": "its fluid between two such plates",
               "body_fitted": "its fluid between body-fitted walls"}
     for name, run in runs.items():
@@ -148,8 +167,12 @@ def check_wall_pair(scene: Scene, case: Path, duration: float, average_from: flo
             f"{case / name / 'log.pimpleFoam'}")
         prepare_case(run, case / name, nranks, restart=restart, say=say)
         run_case(case / name, nranks=nranks)
-    out = gradient_ratio(case / "two_plates", case / "body_fitted", average_from)
-    out.update(scene=scene.name, duration=duration, reference="body-fitted")
+    immersed = gradient_statistics(case / "two_plates", average_from)
+    against = (resolved_wall_statistics(scene["flow"]["reynolds_bulk"], immersed["fluid_height"])
+               if reference == "resolved" else
+               gradient_statistics(case / "body_fitted", average_from))
+    out = ratio_of(immersed, against)
+    out.update(scene=scene.name, duration=duration, reference=reference)
     try:
         out["interior_layers"] = interior_layers(case / "two_plates", average_from)
     except StatsError as error:
@@ -163,9 +186,12 @@ def check_wall_pair(scene: Scene, case: Path, duration: float, average_from: flo
 def describe_wall_pair(out: dict) -> str:
     """One line of :func:`check_wall_pair`'s result."""
     a = out["immersed"]
-    line = (f"G between the immersed plates / G between body-fitted walls = {out['ratio']:.4f} "
-            f"+- {out['standard_error']:.4f} over t = {a['span'][0]:.4g}-{a['span'][1]:.4g}; "
-            f"(1.5 % needs {out['time_for_target']:.0f} T0 of each run)")
+    resolved = out.get("reference") == "resolved"
+    line = (f"G between the immersed plates / G between "
+            f"{'resolved walls (DNS)' if resolved else 'body-fitted walls'} = "
+            f"{out['ratio']:.4f} +- {out['standard_error']:.4f} over t = {a['span'][0]:.4g}-"
+            f"{a['span'][1]:.4g}; (1.5 % needs {out['time_for_target']:.0f} T0 of "
+            f"{'the run' if resolved else 'each run'})")
     if "interior_layers" in out:
         line += "; interior u from the faces down " + " ".join(
             f"{m:+.4f}" for m in out["interior_layers"]["mean"])

@@ -389,3 +389,31 @@ def test_mkm_comparison_in_the_momentum_balances_wall_units(tmp_path: Path) -> N
                  - 1).max()
     assert result["u_plus_max_rel_dev"] == pytest.approx(fit, rel=1e-9)
     assert result["u_plus_max_rel_dev"] > 0.05
+
+
+def test_the_resolved_walls_gradient_agrees_with_the_channel_correlations() -> None:
+    # coupler.channel.reference.resolved_wall_gradient scales MKM's chan180 to a bulk Re as
+    # Re_b^0.88. At MKM's own Re_b (the bulk velocity their mean profile integrates to, 2 U_b h
+    # / nu = 5600 +- 1 % in their paper) it is MKM's Re_tau and G = 2 tau_w / H; at the plate
+    # scenes' Re_b 4500 its Re_tau lies within 1 % of Pope's fit 0.09 Re_b^0.88 (Turbulent
+    # Flows, 7.1) and within 3 % of Dean's (1978) C_f = 0.073 Re_b^-1/4, which runs about 2 %
+    # high at these Re (182 at MKM's Re_b).
+    from coupler.channel.reference import resolved_wall_gradient
+    from coupler.immersed_wall.gradient import resolved_wall_statistics
+
+    mkm = resolved_wall_gradient(5600.0)
+    anchor = mkm["anchor"]
+    assert anchor["reynolds_bulk"] == pytest.approx(5600.0, rel=0.01)
+    own = resolved_wall_gradient(anchor["reynolds_bulk"])
+    assert own["re_tau"] == pytest.approx(178.12, rel=1e-12)
+    assert own["G"] == pytest.approx(8 * 178.12**2 / anchor["reynolds_bulk"] ** 2, rel=1e-12)
+    plates = resolved_wall_gradient(4500.0)
+    assert plates["re_tau"] == pytest.approx(plates["pope_fit_re_tau"], rel=0.01)
+    assert abs(plates["systematic"]) < 0.02
+    dean = math.sqrt(0.073 * 4500.0**-0.25 / 2) * 4500.0 / 2
+    assert plates["re_tau"] == pytest.approx(dean, rel=0.03) and plates["re_tau"] < dean
+    # as compare's reference: the DNS's G with no statistical error, for a fluid 1 high
+    ref = resolved_wall_statistics(4500.0, 1.0)
+    assert (ref["mean"], ref["relative_error"], ref["span"]) == (plates["G"], 0.0, None)
+    with pytest.raises(StatsError, match="1 high"):
+        resolved_wall_statistics(4500.0, 1.25)

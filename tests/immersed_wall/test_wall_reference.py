@@ -14,7 +14,7 @@ from coupler.foam.case_info import case_scene
 from coupler.foam.run import run_case
 from coupler.immersed_wall.gradient import gradient_ratio, gradient_statistics, interior_layers
 from coupler.immersed_wall.pair import check_wall_pair
-from coupler.scene import scene_from_dict
+from coupler.scene import SceneError, scene_from_dict
 
 pytestmark = pytest.mark.openfoam
 
@@ -94,3 +94,8 @@ def test_g_compares_two_immersed_walls_with_the_body_fitted_ones(tmp_path):
         gradient_ratio(tmp_path / "two_plates", tmp_path / "taller", 20.0)
     with pytest.raises(StatsError, match="run it longer"):
         gradient_statistics(tmp_path / "body_fitted", 40.0)
+    # --reference resolved needs a turbulent Re (the DNS's G): this laminar one is refused
+    # before any run, with what to use instead
+    with pytest.raises(SceneError, match="Re 20: .*body-fitted walls instead"):
+        check_wall_pair(scene, tmp_path / "resolved", 30.0, 20.0, 5.0, 1, reference="resolved")
+    assert not (tmp_path / "resolved").exists()
