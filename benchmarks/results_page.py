@@ -63,6 +63,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "cost-thesis": ("cost.json", cost.coupled_cost("thesis", per_round=False)),
     "solver-settings": ("solver_settings.json", cost.solver_settings),
     "stretch-by-depth": ("stretch_by_depth.json", solid.stretch_by_depth),
+    "onset-resolution": ("erosion_study.json", erosion.onset_resolution),
     "erosion-one-factor": ("erosion_study.json", erosion.one_factor),
 }
 

@@ -100,3 +100,69 @@ def one_factor(data: dict) -> str:
     records = ", ".join(f"`{name}`" for name, *_ in ONE_FACTOR)
     return "\n".join(rows) + (f"\n\nWritten by `{data['command'].split(':')[0]}`, one record "
                               f"per run (records {records}).")
+
+
+#: the resolution-and-lattice runs of the onset study (``erosion_study.json`` records' names),
+#: in the table's order after the thesis's row
+RESOLUTION = ("thesis_w4", "match40_w4", "thesis56_w4", "match56_w4", "thesis96_w4")
+#: the plate's height [L0] and the time scale L0 / U0 [s] of the study's scenes (L0 = 0.1 m,
+#: U0 = 0.5 m/s): a run's particle layers per fluid cell, its end in seconds since the solid
+#: started
+PLATE_HEIGHT_L0, T0_S = 0.125, 0.2
+
+
+def onset_resolution(data: dict) -> str:
+    """The erosion onset against the fluid's resolution and the solid's lattice
+    (``erosion_study.json``, ``thesis`` and ``records``): milestones [s since the solid
+    started], the intact stress ratio, the layers the first 100 detached particles came from,
+    the wall time."""
+    runs = [next(r for r in data["records"] if r["name"].split("/")[0] == name)
+            for name in RESOLUTION]
+    thesis_g0 = runs[0]["case"]["fracture_energy_J_m2"]  # the thesis's material
+
+    def lattice(case: dict) -> str:
+        free = int(case["solid_layers"].split("+")[0])
+        if case.get("solid_lattice") != "the fluid's":
+            per_cell = free / (PLATE_HEIGHT_L0 * case["cells_per_height"])
+            return f"{case['solid_layers']} ({per_cell:.2g} per cell)"
+        if case["fracture_energy_J_m2"] == thesis_g0:
+            return f"{case['solid_layers']}, the fluid's"
+        mantissa, exponent = f"{case['fracture_energy_J_m2']:.2e}".split("e")
+        return (f"{case['solid_layers']}, the fluid's (G0 {mantissa}e{int(exponent)}: the "
+                "thesis's s0)")
+
+    def row(cells: list[str]) -> str:
+        return "|" + "".join(f" {c} |" if c else " |" for c in cells)
+
+    thesis = data["thesis"]
+    rows = [("| fluid cells per height | solid lattice | first broken bond [s] | first "
+             "detachment [s] | to 1000 eroded [s] | stress ratio, intact | first 100 detached, "
+             "layers 1-4 from the top | wall time |"), "|---|" + "---|" * 7,
+            row(["thesis (Table 4.1 scene)", f"{thesis['solid_layers']}, the fluid's",
+                 f"~{thesis['first_broken_bond_s']:g}", f"{thesis['first_detachment_s']:g}",
+                 f"{thesis['first_detachment_to_1000_eroded_s']:g}",
+                 f"{thesis['stress_ratio_before_rupture']:g}", thesis["where"].split(",")[0],
+                 ""])]
+    for r in runs:
+        cells = r["case"]["cells_per_height"]
+        if r["first_detachment_s"] is None:  # the span before it is the whole run
+            end = (r["ended"]["fluid_time_T0"] - r["coupling_began_T0"]) * T0_S
+            detached = f"not reached (run to {end:.2f} s: {r['ended']['bonds_broken']} bonds)"
+            to_1000, layers = "", ""
+            intact = r["stress_ratio"]["coupled_before_first_detachment"]
+            span = f"{intact['span_T0']:.1f} T0, to the run's end"
+        else:
+            detached = f"{r['first_detachment_s']:.2f}"
+            k1000 = r["first_detachment_to_1000_eroded_s"]
+            to_1000 = (f"{k1000:.2f}" if k1000 is not None
+                       else f"- (ended at {r['ended']['eroded']} eroded, see below)")
+            layers = "/".join(str(n) for n in r["first_100_detached"]["by_layer_from_top"][:4])
+            intact = r["stress_ratio"]["coupled_before_first_broken_bond"]
+            span = f"{intact['span_T0']:.1f} T0"
+        label = f"{cells} (the thesis's dx)" if cells == thesis["cells_per_height"] else str(cells)
+        ratio = f"{intact['ratio']:.3f} +- {intact['standard_error']:.3f} ({span})"
+        rows.append(row([label, lattice(r["case"]), f"{r['first_broken_bond_s']:.2f}", detached,
+                         to_1000, ratio, layers, f"{r['wall_s']:.0f} s"]))
+    records = ", ".join(f"`{name}`" for name in RESOLUTION)
+    return "\n".join(rows) + (f"\n\nWritten by `{data['command'].split(':')[0]}`, one record "
+                              f"per run (records {records}; the thesis's row its `thesis`).")
