@@ -57,6 +57,7 @@ sys.path.insert(0, str(ROOT))
 from coupler.channel.errors import StatsError
 from coupler.channel.reference import resolved_wall_gradient
 from coupler.foam.records import solver_logs
+from coupler.foam.times import time_directories
 from coupler.immersed_wall.gradient import (
     TARGET,
     gradient_statistics,
@@ -215,7 +216,8 @@ def keep(case: Path, name: str, continues: bool) -> dict:
         raise SystemExit(f"{out} exists: --continues if {case} continued it, or another --name")
     run = _run_record(case)
     if continues:  # the piece ran from the kept state (wall_reference.py continue)
-        end = json.loads((case / "erosim_case.json").read_text())["scene"]["time"]["end_time"]
+        # to its latest written time, where it is kept (a piece stopped early says so)
+        end = time_directories(case)[-1][0]
         run["command"] = (f"python benchmarks/wall_reference.py continue {name} -o {case} "
                           f"--to {load_piece(out)[2]['state_time'] + end:g} "
                           f"--np {run['ranks']}")

@@ -86,3 +86,31 @@ def body_fitted_grids(name: str) -> Callable[[dict], str]:
         return f"{text}\n\nThe runs: {runs}. " + written_by(record["command"])
 
     return render
+
+
+def resolved_ratios(names: tuple[str, ...]) -> Callable[[dict], str]:
+    """Comparisons of ``wall_reference.json`` against the resolved wall (``compare RUN
+    resolved``): each run's G over the resolved wall's, which has no statistical error, and the
+    scaling's systematic difference from Pope's fit."""
+    def render(data: dict) -> str:
+        rows = [("| walls | run | span [T0] | G | standard error | G / resolved wall's | from 1 "
+                 "[standard errors] | core-hours |"), "|---|---|---|---|---|---|---|---|"]
+        commands, dns = [], None
+        for name in names:
+            record = data["records"][name]
+            a, dns = record["runs"]["immersed"], record["runs"]["body_fitted"]["dns"]
+            rows.append(f"| {name} | `{Path(a['scene']).name}` | {a['span'][0]:.0f}-"
+                        f"{a['span'][1]:.0f} | {a['mean']:.5g} | {a['relative_error']:.2%} | "
+                        f"{record['ratio']:.3f} +- {record['standard_error']:.3f} | "
+                        f"{(record['ratio'] - 1) / record['standard_error']:+.1f} | "
+                        f"{a['core_hours']:.2f} |")
+            commands.append(f"`{record['command']}`")
+        text = "\n".join(rows) + (
+            f"\n\nThe resolved wall: G = {dns['G']:.5g} (Re_tau {dns['re_tau']:.1f} at Re_b "
+            f"{dns['reynolds_bulk']:g}, Moser, Kim & Mansour's {dns['anchor']['re_tau']:g} at "
+            f"Re_b {dns['anchor']['reynolds_bulk']:.0f} scaled as Re_b^0.88); Pope's fit "
+            f"0.09 Re_b^0.88 gives a G {dns['systematic']:+.2%} from it.")
+        runs = "; ".join(f"`{data['records'][n]['runs']['immersed']['command']}`" for n in names)
+        return f"{text}\n\nThe runs: {runs}.\n\nWritten by " + "; ".join(commands) + "."
+
+    return render
