@@ -1,15 +1,16 @@
-"""docs/results.md's tables, made from their records in benchmarks/results/*.json.
+"""docs/results.md's tables, and those of the investigations' pages (docs/investigations/), made
+from their records in benchmarks/results/*.json.
 
-The page's prose is written by hand. A table that a record holds is a block of the page between
+A page's prose is written by hand. A table that a record holds is a block of the page between
 ``<!-- results: NAME -->`` and ``<!-- /results -->``; this script writes each block from its
 record (:data:`BLOCKS`: the JSON file and the function that renders it, from the subject's
 module of benchmarks/results_blocks/), the table followed by the command that wrote the record,
 so a number on the page is the one in its JSON. A test
-(tests/benchmarks/test_results_page.py) fails when a block differs from its record.
+(tests/benchmarks/test_results_page.py) fails when a block of any page differs from its record.
 
 Usage::
 
-    python benchmarks/results_page.py           # rewrite the page's blocks
+    python benchmarks/results_page.py           # rewrite the pages' blocks
     python benchmarks/results_page.py --check   # exit status 1 if a block is out of date
 """
 
@@ -29,6 +30,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from results_blocks import cost, erosion, immersed_wall, reference_walls, solid
 
 PAGE = ROOT / "docs" / "results.md"
+INVESTIGATIONS = ROOT / "docs" / "investigations"
 RESULTS = ROOT / "benchmarks" / "results"
 BLOCK = re.compile(r"(<!-- results: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results -->)",
                    re.DOTALL)
@@ -68,8 +70,13 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
 }
 
 
-def rendered(page: str) -> str:
-    """The page with every block written from its record.
+def pages() -> list[Path]:
+    """The pages whose blocks this script writes: the results page and each investigation."""
+    return [PAGE, *sorted(INVESTIGATIONS.glob("*.md"))]
+
+
+def rendered(page: str, name: str = PAGE.name) -> str:
+    """The page (its text; ``name`` for messages) with every block written from its record.
 
     Raises
     ------
@@ -77,11 +84,12 @@ def rendered(page: str) -> str:
         A block whose name is not in :data:`BLOCKS`.
     """
     cache: dict[str, dict] = {}
+    page_name = name
 
     def block(match: re.Match) -> str:
         name = match["name"]
         if name not in BLOCKS:
-            raise KeyError(f"{PAGE.name}: block {name!r} is not one of {sorted(BLOCKS)}")
+            raise KeyError(f"{page_name}: block {name!r} is not one of {sorted(BLOCKS)}")
         file, render = BLOCKS[name]
         if file not in cache:
             cache[file] = json.loads((RESULTS / file).read_text())
@@ -94,17 +102,21 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--check", action="store_true", help="only check that the page is current")
     args = ap.parse_args(argv)
-    current = PAGE.read_text()
-    wanted = rendered(current)
-    if args.check:
-        if current != wanted:
-            print(f"{PAGE} has tables out of date with their records: run python "
-                  "benchmarks/results_page.py", file=sys.stderr)
-            return 1
-        return 0
-    if current != wanted:
-        PAGE.write_text(wanted)
-        print(f"wrote {PAGE}")
+    stale = []
+    for path in pages():
+        current = path.read_text()
+        wanted = rendered(current, path.name)
+        if current == wanted:
+            continue
+        if args.check:
+            stale.append(path)
+        else:
+            path.write_text(wanted)
+            print(f"wrote {path}")
+    if stale:
+        print(f"{', '.join(map(str, stale))}: tables out of date with their records: run "
+              "python benchmarks/results_page.py", file=sys.stderr)
+        return 1
     return 0
 
 

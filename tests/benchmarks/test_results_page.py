@@ -22,6 +22,10 @@ def test_the_results_page_tables_are_their_records():
     assert page.BLOCK.search(current), "the page holds no generated table"
     assert page.rendered(current) == current, \
         "docs/results.md is out of date with its records: run python benchmarks/results_page.py"
+    for path in page.pages()[1:]:  # the investigations' pages, where they hold blocks
+        text = path.read_text()
+        assert page.rendered(text, path.name) == text, \
+            f"{path} is out of date with its records: run python benchmarks/results_page.py"
 
 
 def test_a_table_edited_by_hand_or_unknown_is_found():
