@@ -67,6 +67,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "stretch-by-depth": ("stretch_by_depth.json", solid.stretch_by_depth),
     "onset-resolution": ("erosion_study.json", erosion.onset_resolution),
     "erosion-one-factor": ("erosion_study.json", erosion.one_factor),
+    "peridynamics-checks": ("solid_checks.json", solid.peridynamics_checks),
 }
 
 

@@ -1,0 +1,419 @@
+"""The peridynamics checks of docs/results.md, measured: the figures its tests assert on.
+
+Each check runs the case of its test (tests/peridynamics/) with the same library functions:
+the case builders of :mod:`peridynamics.cases` where the test uses them, and where a test's
+set-up lives only inside the test, the same case written here with a comment naming the test.
+The checks' numbers go to benchmarks/results/solid_checks.json, each with what it is and its
+wall time; docs/results.md's "peridynamics-checks" block is rendered from it
+(benchmarks/results_blocks/solid.py). Not measured here, read by the block from their own
+records: the stability limits and the thesis plate's bond rate (peridynamics_stability.json,
+peridynamics.json: ``python benchmarks/bench_peridynamics.py [--stability]``) and the coupled
+window with either bond pass (nonmatching_kernels.json).
+
+Usage::
+
+    python benchmarks/solid_checks.py    # every check, one line each; writes the record
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from peridynamics import kernels as K
+from peridynamics.body import Body
+from peridynamics.cases import (
+    relax_shear_plate,
+    separation_work,
+    shear_chain_displacement,
+    thesis_material,
+)
+from peridynamics.material import (
+    PMBMaterial,
+    lattice_energy_ratios,
+    lattice_offsets,
+    partial_volume_factor,
+)
+from peridynamics.neighbours import build_bonds
+from peridynamics.output import load_state, save_state
+from peridynamics.solid import Solid
+from peridynamics.stencil import StencilBonds
+
+OUT = Path(__file__).resolve().parent / "results" / "solid_checks.json"
+COMMAND = "python benchmarks/solid_checks.py"
+STRETCH = 1e-4  # test_peridynamics_elasticity.py's STRETCH, far below s0
+TAU = 0.01  # Pa, test_peridynamics_elasticity.py's TAU: shear strain 5e-4, linear response
+DIMENSIONS = ("3d", "plane_stress", "plane_strain")
+
+
+def lattice_ratios() -> dict:
+    """test_peridynamics_material.py: the lattice-sum / continuum ratios, 3D, m = 2, 3, 4."""
+    ratios = {m: lattice_energy_ratios(m, "3d") for m in (2, 3, 4)}
+    return {"what": "lattice-sum / continuum energy of the 3D lattice (bulk and fracture) at "
+                    "m = 2, 3, 4 (material.lattice_energy_ratios)",
+            "m": list(ratios), "bulk": [b for b, _ in ratios.values()],
+            "fracture": [f for _, f in ratios.values()]}
+
+
+def _centre_block(mat) -> tuple[Solid, int]:
+    """test_peridynamics_elasticity.py's ``_block``: an anchored block whose centre particle
+    has a complete family, and that particle."""
+    n = 2 * math.floor(mat.horizon_ratio + 0.5) + 1 + 2
+    shape = (n, n, n) if mat.dimension == "3d" else (n, n)
+    body = Body.box(shape, mat.spacing)
+    body.anchored[:] = True
+    solid = Solid(body, mat)
+    centre = np.flatnonzero((body.lattice_index[:, :2] == n // 2).all(axis=1)
+                            & (body.lattice_index[:, 2] == (n // 2 if mat.dimension == "3d"
+                                                            else 0)))
+    return solid, int(centre[0])
+
+
+def _energy_density_at_centre(mat, strain) -> float:
+    """test_peridynamics_elasticity.py's ``_energy_density_at_centre``: W of a homogeneous
+    strain at the centre particle."""
+    solid, c = _centre_block(mat)
+    solid.set_state(displacement=solid.reference_positions @ np.asarray(strain).T)
+    return float(solid.strain_energy_density()[c])
+
+
+def _lattice_sum_energy(mat, s) -> float:
+    """test_peridynamics_elasticity.py's ``_lattice_sum_energy``: (3.7) summed on the lattice."""
+    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float)
+    r = np.sqrt((n * n).sum(axis=1)) * mat.spacing
+    beta = partial_volume_factor(r, mat.horizon, mat.spacing)
+    return float(0.25 * mat.micromodulus * s**2 * (r * beta).sum() * mat.particle_volume)
+
+
+def _continuum_energy(mat, s) -> float:
+    """test_peridynamics_elasticity.py's ``_continuum_energy``: 9 k s^2 / 2 and its 2D forms."""
+    E = mat.youngs_modulus
+    return {"3d": 4.5 * mat.bulk_modulus, "plane_stress": 1.5 * E,
+            "plane_strain": 1.6 * E}[mat.dimension] * s**2
+
+
+def isotropic_stretch() -> dict:
+    """Mirrors test_isotropic_stretch_energy_matches_lattice_sum_and_9ks2_over_2: W at the
+    centre against the lattice sum (both calibrations) and, lattice calibration, 9 k s^2 / 2."""
+    off_sum, lattice_over_continuum = [], []
+    for dimension in DIMENSIONS:
+        for calibration in ("lattice", "continuum"):
+            mat = thesis_material(2, dimension, calibration)
+            strain = np.eye(3) * STRETCH
+            if dimension != "3d":
+                strain[2, 2] = 0.0
+            w = _energy_density_at_centre(mat, strain)
+            off_sum.append(abs(w / _lattice_sum_energy(mat, STRETCH) - 1.0))
+            if calibration == "lattice":
+                lattice_over_continuum.append(w / _continuum_energy(mat, STRETCH))
+    return {"what": "isotropic stretch 1e-4, m = 2, 3D / plane stress / plane strain: largest "
+                    "|W / lattice sum - 1| over both calibrations, and W / (9 k s^2 / 2) (its 2D "
+                    "forms) with the lattice calibration",
+            "dimensions": list(DIMENSIONS), "max_relative_off_lattice_sum": max(off_sum),
+            "lattice_calibration_over_continuum": lattice_over_continuum}
+
+
+def _lattice_poisson(mat) -> float:
+    """test_peridynamics_elasticity.py's ``_lattice_poisson``: nu from the cubic C11, C12."""
+    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float)
+    r = np.sqrt((n * n).sum(axis=1))
+    w = partial_volume_factor(r, mat.horizon_ratio, 1.0) / r**3
+    c11, c12 = (w * n[:, 0] ** 4).sum(), (w * n[:, 0] ** 2 * n[:, 1] ** 2).sum()
+    return float(c12 / (c11 + c12) if mat.dimension == "3d" else c12 / c11)
+
+
+def poisson_ratio() -> dict:
+    """Mirrors test_uniaxial_stretch_gives_the_pmb_poisson_ratio (3D, m = 2 and 4): the lateral
+    strain minimising W at a fixed axial stretch, the vertex of a parabola through three W."""
+    nus, lattice = [], []
+    for m in (2, 4):
+        mat = thesis_material(m, "3d")
+        h = 0.3 * STRETCH
+
+        def w(el, mat=mat):
+            strain = np.diag([STRETCH, el, el])
+            return _energy_density_at_centre(mat, strain)
+
+        w0, wp, wm = w(0.0), w(h), w(-h)
+        nus.append(h * (wp - wm) / (2.0 * (wp - 2.0 * w0 + wm)) / STRETCH)
+        lattice.append(_lattice_poisson(mat))
+    return {"what": "Poisson ratio under uniaxial stress 1e-4 along a lattice axis, 3D, m = 2 "
+                    "and 4 (the continuum PMB value 1/4), and the lattice sum's C12 / (C11 + C12)",
+            "m": [2, 4], "poisson_ratio": nus, "lattice_sum": lattice, "continuum": 0.25}
+
+
+def _lattice_shear_modulus(mat) -> float:
+    """test_peridynamics_elasticity.py's ``_lattice_shear_modulus``: C44 of the lattice [Pa]."""
+    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float) * mat.spacing
+    r = np.sqrt((n * n).sum(axis=1))
+    beta = partial_volume_factor(r, mat.horizon, mat.spacing)
+    e = n / r[:, None]
+    return float(0.5 * mat.micromodulus * mat.particle_volume
+                 * (beta * r * e[:, 0] ** 2 * e[:, 1] ** 2).sum())
+
+
+#: the shear plates of the tests (dimension, m, free layers): the 5 % configurations of
+#: test_shear_plate_reaches_tau_h_over_g_within_5_percent and the thesis's m = 2 of
+#: test_shear_plate_at_m2_follows_the_lattice_shear_modulus
+SHEAR_PLATES = (("3d", 3, 24), ("plane_stress", 4, 48), ("3d", 2, 12), ("plane_stress", 2, 12))
+
+
+def shear_plates() -> dict:
+    """The relaxed shear plate (cases.relax_shear_plate, the tests' tolerance 1e-9) with both
+    calibrations: u_top / (tau h / G); the lattice's C44 / G; the linearised chain's u_top."""
+    plates = []
+    for dimension, m, layers in SHEAR_PLATES:
+        plate = {"dimension": dimension, "m": m, "free_layers": layers}
+        for calibration in ("lattice", "continuum"):
+            mat = thesis_material(m, dimension, calibration)
+            ref = TAU * layers * mat.spacing / mat.shear_modulus
+            u_top, _ = relax_shear_plate(mat, TAU, layers, tolerance=1e-9)
+            plate[calibration] = u_top / ref
+            plate[f"{calibration}_chain"] = float(
+                shear_chain_displacement(mat, TAU, layers)[-1] / ref)
+        lattice = thesis_material(m, dimension)
+        plate["c44_over_g"] = _lattice_shear_modulus(lattice) / lattice.shear_modulus
+        plate["bulk_ratio"] = lattice.lattice_ratios[0]
+        plates.append(plate)
+    return {"what": "shear plate, 2 anchored layers under free ones, traction 0.01 Pa on the "
+                    "top: u_top / (tau h / G) relaxed (lattice and continuum calibration), the "
+                    "linearised chain's, the lattice's C44 / G and the lattice-sum bulk ratio",
+            "plates": plates}
+
+
+def separation() -> dict:
+    """test_separation_work_is_g0_times_area: cases.separation_work over G0 A, m = 2."""
+    runs = []
+    for dimension in DIMENSIONS:
+        run = {"dimension": dimension}
+        for calibration in ("lattice", "continuum"):
+            mat = thesis_material(2, dimension, calibration)
+            work, area, _ = separation_work(mat)
+            run[calibration] = work / (mat.fracture_energy * area)
+        run["fracture_ratio"] = thesis_material(2, dimension).lattice_ratios[1]
+        runs.append(run)
+    return {"what": "work to separate two halves of a block / (G0 A), m = 2, 4000 increments, "
+                    "lattice and continuum calibration; the lattice-sum fracture ratio",
+            "runs": runs}
+
+
+def _periodic(shape, mat) -> Body:
+    """test_peridynamics_dynamics.py's ``_periodic``."""
+    return Body.box(shape, mat.spacing, periodic=(True, True, True))
+
+
+def momentum_energy() -> dict:
+    """Mirrors test_linear_momentum_is_conserved_to_round_off (both integrators) and
+    test_total_energy_is_conserved_over_1000_steps_at_half_the_stable_step (Verlet)."""
+    mat = thesis_material(2)
+    momentum = {}
+    for integrator in ("verlet", "rk3"):
+        body = _periodic((6, 6, 6), mat)
+        probe = Solid(body, mat, integrator=integrator)
+        solid = Solid(body, mat, integrator=integrator, time_step=0.5 * probe.critical_time_step)
+        rng = np.random.default_rng(1)
+        v = 1e-3 * mat.wave_speed * rng.standard_normal((body.n_particles, 3))
+        v += 0.1 * mat.wave_speed
+        solid.set_state(velocity=v)
+        p0 = solid.momentum()
+        scale = (mat.density * solid.volume[:, None] * np.abs(v)).sum()
+        for _ in range(1000):
+            solid.step()
+        momentum[integrator] = float(np.abs(solid.momentum() - p0).max() / scale)
+    body = _periodic((96, 5, 5), mat)
+    solid = Solid(body, mat, time_step=0.5 * Solid(body, mat).critical_time_step)
+    length = 96 * mat.spacing
+    u = np.zeros((body.n_particles, 3))
+    u[:, 0] = 1e-4 * length / (2 * math.pi) * np.sin(
+        2 * math.pi * solid.reference_positions[:, 0] / length)
+    solid.set_state(displacement=u)
+    e0, worst = solid.initial_energy, 0.0
+    for _ in range(1000):
+        solid.step()
+        worst = max(worst, abs(solid.kinetic_energy() + solid.strain_energy - e0) / e0)
+    return {"what": "1000 steps at half the stable step, m = 2: momentum change over the sum "
+                    "of |momentum| (periodic 6^3 block, random velocities and a drift), and the "
+                    "largest relative change of the total energy (Verlet, a 96 dx longitudinal "
+                    "wave at strain 1e-4, no damping)",
+            "momentum_change_over_scale": momentum, "energy_worst_relative": worst}
+
+
+def restart() -> dict:
+    """Mirrors test_restart_from_hdf5_reproduces_the_uninterrupted_run_exactly: 60 steps, save,
+    60 more against the state read back; the fields compared for equality."""
+    mat = thesis_material(2)
+    body = Body.box((6, 6, 10), mat.spacing, periodic=(True, True, False), anchored_layers=2)
+    same, broken = {}, {}
+    for integrator in ("verlet", "rk3"):
+        a = Solid(body, mat, integrator=integrator, damping=1000.0)
+        loads = np.zeros((body.n_particles, 3))
+        loads[body.layer(-1)] = (4.0 / mat.spacing, 0.0, -1.0 / mat.spacing)
+        a.set_loads(loads)
+        for _ in range(60):
+            a.step()
+        with tempfile.TemporaryDirectory() as tmp:
+            save_state(a, Path(tmp) / "state.h5")
+            a.advance(60 * a.time_step)
+            b = load_state(Path(tmp) / "state.h5")
+        b.advance(60 * b.time_step)
+        fields = ("displacement", "velocity", "acceleration", "damage", "eroded")
+        same[integrator] = (all(np.array_equal(getattr(a, f), getattr(b, f)) for f in fields)
+                            and np.array_equal(a.bonds.bond, b.bonds.bond)
+                            and (a.time, a.step_count) == (b.time, b.step_count))
+        broken[integrator] = int(a.bonds_broken)
+    return {"what": "restart from HDF5 after 60 of 120 steps (6 x 6 x 10 plate, a load that "
+                    "breaks bonds): every field, bond state, time and step count equal to the "
+                    "uninterrupted run's",
+            "bit_for_bit": same, "bonds_broken": broken}
+
+
+DX = 1.0e-3  # test_peridynamics_stencil.py's lattice spacing
+#: test_peridynamics_stencil.py's ``_body`` lattices: (shape, periodic); "holes" drops 15 %
+STENCIL_LATTICES = {"free": ((9, 8, 7), (False, False, False)),
+                    "xy": ((9, 8, 7), (True, True, False)),
+                    "xz": ((7, 6, 8), (True, False, True)),
+                    "xyz": ((6, 7, 5), (True, True, True)),
+                    "2d": ((12, 9), (True, False, False)), "holes": ((9, 8, 7), None)}
+
+
+def _stencil_pass(case: str) -> dict:
+    """Mirrors test_stencil_pass_equals_the_csr_pass (its ``_both_passes``): one CSR pass and
+    one stencil pass on the same random state at 0.7 of the critical stretch."""
+    shape, periodic = STENCIL_LATTICES[case]
+    if periodic is None:
+        mask = np.random.default_rng(3).random(shape) > 0.15
+        body = Body.from_mask(mask, DX, periodic=(True, False, False))
+    else:
+        body = Body.box(shape, DX, periodic=periodic)
+    dimension = "3d" if len(shape) == 3 else "plane_strain"
+    mat = PMBMaterial(youngs_modulus=50.0, density=5000.0, fracture_energy=1.32e-3, spacing=DX,
+                      horizon_ratio=2.0, dimension=dimension)
+    bonds = build_bonds(body, mat)
+    n, s0 = body.n_particles, mat.critical_stretch
+    rng = np.random.default_rng(0)
+    u = rng.normal(size=(n, 3)) * DX * s0 * 0.7
+    v = rng.normal(size=(n, 3))
+    if dimension != "3d":
+        u[:, 2] = v[:, 2] = 0.0
+    vol = mat.particle_volume * (1.0 + 0.1 * rng.random(n))
+    cbeta = mat.micromodulus * bonds.beta
+    stencil = StencilBonds(body, bonds, mat.horizon_ratio, DX, cbeta, vol)
+    before = bonds.intact.copy()
+    nchunk = len(bonds.chunk_start) - 1
+    force, vsum = np.zeros((n, 3)), np.zeros((n, 3))
+    energy, broken, released = np.zeros(nchunk), np.zeros(nchunk, np.int64), np.zeros(nchunk)
+    K.bond_forces(u, vol, bonds.indptr, bonds.partner, bonds.bond, bonds.chunk_start,
+                  bonds.bond_length, bonds.inverse_length, cbeta, DX, s0, force, energy,
+                  broken, released, v, bonds.beta, vsum, True)
+    csr_broken = np.flatnonzero(before & ~bonds.intact)
+    st_force, st_vsum = np.zeros((n, 3)), np.zeros((n, 3))
+    st_energy, _, st_new = stencil.bond_forces(u, v, s0, st_force, st_vsum, True)
+    expect = np.zeros(n)
+    K.intact_family_volume(vol, bonds.indptr, bonds.partner, bonds.bond, bonds.chunk_start,
+                           bonds.beta, expect)
+    got = np.full(n, -1.0)
+    stencil.intact_volume(stencil.touched, got)
+    t = stencil.touched
+    return {"lattice": case, "bonds_broken": int(broken.sum()),
+            "force_off_over_largest": float(np.abs(st_force - force).max() / np.abs(force).max()),
+            "same_breaks": bool(st_new == broken.sum()
+                                and np.array_equal(np.sort(stencil.broken_csr), csr_broken)),
+            "energy_relative_off": float(abs(st_energy / energy.sum() - 1.0)),
+            "intact_volume_relative_off": float(np.abs(got[t] / expect[t] - 1.0).max())}
+
+
+def _stencil_bar() -> dict:
+    """Mirrors test_a_stretched_solid_breaks_and_detaches_the_same_with_either_kernel: a bar
+    pulled apart, 400 steps with each bond pass."""
+    runs = {}
+    for kernel in ("stencil", "csr"):
+        mat = PMBMaterial(youngs_modulus=50.0, density=5000.0, fracture_energy=1.32e-3,
+                          spacing=DX, horizon_ratio=2.0)
+        body = Body.box((14, 5, 5), DX, periodic=(False, True, True))
+        body.anchored[body.lattice_index[:, 0] < 2] = True
+        solid = Solid(body, mat, damping=1000.0, bond_kernel=kernel)
+        loads = np.zeros((body.n_particles, 3))
+        loads[body.lattice_index[:, 0] >= 12, 0] = (40.0 * mat.youngs_modulus
+                                                     * mat.critical_stretch / DX)
+        solid.set_loads(loads)
+        for _ in range(400):
+            solid.step()
+        runs[kernel] = solid
+    a, b = runs["stencil"], runs["csr"]
+    return {"bonds_broken": int(b.bonds_broken),
+            "same_breaks": bool(a.bonds_broken == b.bonds_broken
+                                and np.array_equal(a.bonds.bond, b.bonds.bond)),
+            "same_eroded": bool(np.array_equal(a.eroded, b.eroded)),
+            "displacement_off_over_largest": float(np.abs(a.displacement - b.displacement).max()
+                                                   / np.abs(b.displacement).max()),
+            "damage_off": float(np.abs(a.damage - b.damage).max())}
+
+
+def stencil_csr() -> dict:
+    """The stencil bond pass against the CSR pass (test_peridynamics_stencil.py)."""
+    passes = [_stencil_pass(case) for case in STENCIL_LATTICES]
+    return {"what": "one bond pass each on six lattices (free, periodic x-y, x-z, x-y-z, 2D, "
+                    "holes) at 0.7 s0: forces' largest difference over the largest force, the "
+                    "same bonds broken, energy and intact family volume; and a bar pulled apart "
+                    "over 400 steps with each pass",
+            "passes": passes, "bar": _stencil_bar()}
+
+
+#: the checks in the table's order: name -> (function, its one printed line from its result)
+CHECKS: dict[str, tuple[Callable[[], dict], Callable[[dict], str]]] = {
+    "lattice_ratios": (lattice_ratios, lambda r: "bulk " + ", ".join(
+        f"{x:.4f}" for x in r["bulk"]) + "; fracture " + ", ".join(
+        f"{x:.4f}" for x in r["fracture"])),
+    "isotropic_stretch": (isotropic_stretch, lambda r: (
+        f"off the lattice sum {r['max_relative_off_lattice_sum']:.1e}; over 9ks^2/2 "
+        + ", ".join(f"{x:.4f}" for x in r["lattice_calibration_over_continuum"]))),
+    "poisson_ratio": (poisson_ratio, lambda r: " / ".join(
+        f"{x:.4f}" for x in r["poisson_ratio"])),
+    "shear_plates": (shear_plates, lambda r: "; ".join(
+        f"{p['dimension']} m={p['m']} {p['free_layers']}: {p['lattice']:.4f} / "
+        f"{p['continuum']:.4f}" for p in r["plates"])),
+    "separation_work": (separation, lambda r: "; ".join(
+        f"{p['dimension']}: {p['lattice']:.4f} / {p['continuum']:.4f}" for p in r["runs"])),
+    "momentum_energy": (momentum_energy, lambda r: (
+        "momentum " + ", ".join(f"{k} {v:.1e}" for k, v in
+                                r["momentum_change_over_scale"].items())
+        + f"; energy {r['energy_worst_relative']:.1e}")),
+    "restart": (restart, lambda r: ", ".join(f"{k} {'bit-for-bit' if v else 'DIFFERS'}"
+                                             for k, v in r["bit_for_bit"].items())),
+    "stencil_csr": (stencil_csr, lambda r: (
+        f"forces off {max(p['force_off_over_largest'] for p in r['passes']):.1e}, breaks "
+        f"{'same' if all(p['same_breaks'] for p in r['passes']) else 'DIFFER'}; bar damage off "
+        f"{r['bar']['damage_off']:.1e}")),
+}
+
+
+def main() -> int:
+    checks = {}
+    for name, (measure, line) in CHECKS.items():
+        start = time.perf_counter()
+        result = measure()
+        result["wall_s"] = time.perf_counter() - start
+        checks[name] = result
+        print(f"{name}: {line(result)} ({result['wall_s']:.1f} s)", flush=True)
+    record = {"what": "the peridynamics checks of the tests (tests/peridynamics/), measured",
+              "command": COMMAND,
+              "machine": {"cpu": platform.processor() or platform.machine(),
+                          "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
+                          "load_average_at_end": os.getloadavg()},
+              "checks": checks}
+    OUT.write_text(json.dumps(record, indent=1) + "\n")
+    print(f"wrote {OUT}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
