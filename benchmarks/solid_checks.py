@@ -1,14 +1,17 @@
-"""The peridynamics checks of docs/results.md, measured: the figures its tests assert on.
+"""The peridynamics and split-damping checks of docs/results.md, measured: the figures its
+tests assert on.
 
 Each check runs the case of its test (tests/peridynamics/) with the same library functions:
 the case builders of :mod:`peridynamics.cases` where the test uses them, and where a test's
 set-up lives only inside the test, the same case written here with a comment naming the test.
 The checks' numbers go to benchmarks/results/solid_checks.json, each with what it is and its
-wall time; docs/results.md's "peridynamics-checks" block is rendered from it
-(benchmarks/results_blocks/solid.py). Not measured here, read by the block from their own
-records: the stability limits and the thesis plate's bond rate (peridynamics_stability.json,
-peridynamics.json: ``python benchmarks/bench_peridynamics.py [--stability]``) and the coupled
-window with either bond pass (nonmatching_kernels.json).
+wall time; docs/results.md's "peridynamics-checks" and "split-damping-checks" blocks are
+rendered from it (benchmarks/results_blocks/solid.py, damping.py). Not measured here, read by
+the blocks from their own records: the stability limits and the thesis plate's bond rate
+(peridynamics_stability.json, peridynamics.json: ``python benchmarks/bench_peridynamics.py
+[--stability]``), the coupled window with either bond pass (nonmatching_kernels.json), and the
+split damping's cost, order and damping map (damping_cost.json, damping_order.json,
+bench/damping/bench.json).
 
 Usage::
 
@@ -45,7 +48,7 @@ from peridynamics.material import (
 )
 from peridynamics.neighbours import build_bonds
 from peridynamics.output import load_state, save_state
-from peridynamics.solid import Solid
+from peridynamics.solid import InstabilityError, Solid
 from peridynamics.stencil import StencilBonds
 
 OUT = Path(__file__).resolve().parent / "results" / "solid_checks.json"
@@ -368,6 +371,110 @@ def stencil_csr() -> dict:
             "passes": passes, "bar": _stencil_bar()}
 
 
+SPLIT_DX, SPLIT_RHO = 1.04e-3, 5000.0  # test_split_damping.py's DX and RHO
+#: test_split_damping.py's THESIS_PHIC_DAMPING: Phic = 1000 at L0 = 0.1 m, U0 = 0.5 m/s, in SI
+PHIC_1000 = 1000.0 * SPLIT_RHO * 0.5 / 0.1
+
+
+def _split_material(youngs_modulus: float = 50.0) -> PMBMaterial:
+    """test_split_damping.py's ``material``."""
+    return PMBMaterial(youngs_modulus=youngs_modulus, density=SPLIT_RHO, fracture_energy=1e3,
+                       spacing=SPLIT_DX, horizon_ratio=2.0)
+
+
+def _split_plate(c: float, scheme: str, dt: float | None = None, cb: float = 0.0) -> Solid:
+    """test_split_damping.py's ``plate``: 6 x 6 x 14, periodic in x and y, 2 anchored layers."""
+    body = Body.box((6, 6, 14), SPLIT_DX, periodic=(True, True, False), anchored_layers=2)
+    return Solid(body, _split_material(), damping=c, background_damping=cb,
+                 damping_scheme=scheme, time_step=dt, force_time_step=dt is not None,
+                 threads=1)
+
+
+def _decayed(c: float, dt: float, steps: int, length: int = 16) -> tuple[float, float]:
+    """test_split_damping.py's ``_decayed``: v_y = sin(2 pi x / L) on a periodic length x 6 x 6
+    block (E = 1e-6 Pa), damped alone (split) for ``steps`` steps: (its decay factor, the exact
+    exp(-c lambda t / rho_s), lambda = 1 - the family mean of the wave)."""
+    body = Body.box((length, 6, 6), SPLIT_DX, periodic=(True, True, True))
+    solid = Solid(body, _split_material(1e-6), damping=c, damping_scheme="split", time_step=dt,
+                  force_time_step=True, threads=1)
+    x = solid.reference_positions[:, 0]
+    v = np.zeros((solid.n_particles, 3))
+    v[:, 1] = np.sin(2 * np.pi * x / (length * SPLIT_DX))
+    b, vsum = solid.bonds, np.zeros_like(v)
+    K.family_velocity_sum(v, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta,
+                          vsum)
+    at = int(np.argmax(v[:, 1]))
+    lam = 1.0 - vsum[at, 1] / solid.intact_volume[at] / v[at, 1]
+    solid.set_state(velocity=v)
+    solid.advance(steps * dt)
+    factor = float(solid.velocity[:, 1] @ v[:, 1] / (v[:, 1] @ v[:, 1]))
+    return factor, float(np.exp(-c * lam * steps * dt / SPLIT_RHO))
+
+
+def split_wave() -> dict:
+    """Mirrors test_a_long_wave_of_relative_motion_decays_at_its_exact_rate_at_any_step: the
+    16-spacing wave at c h / rho_s = 5 a step (10 steps, and 20 of half the step for the
+    order), the 80-spacing wave at Phic = 1000 and the 10.8 ms step (10 steps)."""
+    waves = []
+    for length, c, dt, steps in ((16, 2.5e6, 0.01, 10), (80, PHIC_1000, 0.0108, 10)):
+        factor, exact = _decayed(c, dt, steps, length)
+        wave = {"spacings": length, "damping": c, "time_step_s": dt, "steps": steps,
+                "c_h_over_rho": c * dt / SPLIT_RHO, "factor": factor, "exact": exact,
+                "relative_off": abs(factor / exact - 1.0)}
+        if length == 16:
+            fine, _ = _decayed(c, dt / 2, 2 * steps, length)
+            wave["half_step_factor"] = fine
+            wave["order"] = math.log2(abs(factor - exact) / abs(fine - exact))
+        waves.append(wave)
+    return {"what": "a wave of relative motion damped alone (split, E = 1e-6 Pa: the bonds' "
+                    "force out of it) on a periodic block: its decay factor against the exact "
+                    "exp(-c lambda t / rho_s), and the order from halving the step",
+            "waves": waves}
+
+
+def split_thesis_damping() -> dict:
+    """Mirrors test_the_thesis_damping_number_runs_at_the_undamped_step_and_keeps_the_static_shear:
+    Phic = 1000 split at its default step (0.9 x the undamped bound), the explicit damping at
+    that step, and 1 Pa of shear for 12 s against dynamic relaxation (c_b = 5e4)."""
+    explicit = _split_plate(PHIC_1000, "explicit")
+    split = _split_plate(PHIC_1000, "split")
+    undamped = _split_plate(0.0, "explicit").critical_time_step
+    fast = _split_plate(PHIC_1000, "explicit", dt=split.time_step)
+    rng = np.random.default_rng(1)  # test_split_damping.py's ``vibrating``
+    z = fast.reference_positions[:, 2]
+    v = np.zeros((fast.n_particles, 3))
+    v[:, 0] = 1e-3 * np.sin(np.pi * (z - z.min()) / (2 * (z.max() - z.min())))
+    v[:, 1] = 2e-4 * rng.standard_normal(fast.n_particles)
+    v[fast.anchored] = 0.0
+    fast.set_state(velocity=v)
+    try:
+        fast.advance(40 * split.time_step)
+        explicit_stopped = False
+    except InstabilityError:
+        explicit_stopped = True
+    top = np.isclose(split.reference_positions[:, 2], split.reference_positions[:, 2].max())
+    loads = np.zeros((split.n_particles, 3))
+    loads[top, 0] = 1.0 / SPLIT_DX  # 1 Pa of shear on the top layer
+    relaxed = _split_plate(0.0, "explicit", cb=5e4)
+    for s in (split, relaxed):
+        s.set_loads(loads)
+        s.advance(12.0)
+    static = relaxed.displacement[top, 0].mean()
+    expected = split.initial_energy + split.external_work + split.damping_work
+    return {"what": "Phic = 1000 split at 0.9 x the undamped bound on the 6 x 6 x 14 plate: the "
+                    "step over the explicit damped bound, whether the explicit damping at that "
+                    "step is stopped (40 steps), 1 Pa of shear for 12 s: the top's mean "
+                    "deflection against dynamic relaxation's (c_b = 5e4), the kinetic energy and "
+                    "the energy balance's miss over the loads' work",
+            "time_step_over_undamped_bound": split.time_step / undamped,
+            "time_step_over_explicit_bound": split.time_step / explicit.critical_time_step,
+            "explicit_stopped_at_that_step": explicit_stopped, "duration_s": 12.0,
+            "static_relative_off": float(abs(split.displacement[top, 0].mean() / static - 1.0)),
+            "kinetic_over_work": float(split.kinetic_energy() / split.external_work),
+            "balance_off_over_work": float(abs(split.kinetic_energy() + split.strain_energy
+                                               - expected) / split.external_work)}
+
+
 #: the checks in the table's order: name -> (function, its one printed line from its result)
 CHECKS: dict[str, tuple[Callable[[], dict], Callable[[dict], str]]] = {
     "lattice_ratios": (lattice_ratios, lambda r: "bulk " + ", ".join(
@@ -393,6 +500,13 @@ CHECKS: dict[str, tuple[Callable[[], dict], Callable[[dict], str]]] = {
         f"forces off {max(p['force_off_over_largest'] for p in r['passes']):.1e}, breaks "
         f"{'same' if all(p['same_breaks'] for p in r['passes']) else 'DIFFER'}; bar damage off "
         f"{r['bar']['damage_off']:.1e}")),
+    "split_wave": (split_wave, lambda r: "; ".join(
+        f"{w['spacings']} spacings: {w['factor']:.4f} against {w['exact']:.4f}"
+        + (f", order {w['order']:.2f}" if "order" in w else "") for w in r["waves"])),
+    "split_thesis_damping": (split_thesis_damping, lambda r: (
+        f"{r['time_step_over_explicit_bound']:.1f}x the explicit bound, explicit "
+        f"{'stopped' if r['explicit_stopped_at_that_step'] else 'NOT STOPPED'}; static off "
+        f"{r['static_relative_off']:.1e}, balance off {r['balance_off_over_work']:.1e}")),
 }
 
 
