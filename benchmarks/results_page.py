@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from results_blocks import cost, damping, erosion, immersed_wall, reference_walls, solid
+from results_blocks import bench, cost, damping, erosion, immersed_wall, reference_walls, solid
 
 PAGE = ROOT / "docs" / "results.md"
 INVESTIGATIONS = ROOT / "docs" / "investigations"
@@ -69,6 +69,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "erosion-one-factor": ("erosion_study.json", erosion.one_factor),
     "peridynamics-checks": ("solid_checks.json", solid.peridynamics_checks),
     "split-damping-checks": ("solid_checks.json", damping.split_damping_checks),
+    "stability-maps": ("bench/stability/bench.json", bench.stability_maps),
 }
 
 
