@@ -27,7 +27,16 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from results_blocks import bench, cost, damping, erosion, immersed_wall, reference_walls, solid
+from results_blocks import (
+    bench,
+    cost,
+    damping,
+    erosion,
+    immersed_wall,
+    reference_walls,
+    report,
+    solid,
+)
 
 PAGE = ROOT / "docs" / "results.md"
 INVESTIGATIONS = ROOT / "docs" / "investigations"
@@ -70,6 +79,8 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "peridynamics-checks": ("solid_checks.json", solid.peridynamics_checks),
     "split-damping-checks": ("solid_checks.json", damping.split_damping_checks),
     "stability-maps": ("bench/stability/bench.json", bench.stability_maps),
+    "erosion-reduced-si": ("report_erosion_reduced/report.json",
+                           report.erosion_reduced("erosion_reduced_s10")),
 }
 
 

@@ -7,8 +7,8 @@ scenes' (``workflows/scenes/thesis.toml``) and the schema's defaults.
 
 from __future__ import annotations
 
-__all__ = ["CELLS_PER_HEIGHT", "CRITICAL_STRETCH", "DETACHMENT_TO_1000_ERODED_S", "ERODED_BY_END", "FIRST_BROKEN_BOND_S",
-           "FIRST_DETACHMENT_S", "K_D", "PEAK_STRESS_RATIO", "SHEAR_STRENGTH_PA", "SOLID_LAYERS",
+__all__ = ["CELLS_PER_HEIGHT", "CRITICAL_STRETCH", "DETACHMENT_TO_1000_ERODED_S", "ERODED_BY_END", "FIRST_BONDS_DIRECTION",
+           "FIRST_BROKEN_BOND_S", "FIRST_DETACHMENT_S", "K_D", "PEAK_STRESS_RATIO", "SHEAR_STRENGTH_PA", "SOLID_LAYERS",
            "STRESS_RATIO_BEFORE_RUPTURE", "TAU_C", "WHERE_IT_ERODES"]
 
 #: tau_w of the elastic wall over the rigid wall's before rupture, (5.6) in 5.1.1
@@ -24,6 +24,9 @@ CRITICAL_STRETCH = 0.1028
 #: the first broken bonds [s after the solid started]: continuous damage from about 2.4 s,
 #: read from the damage curve of figure 5.8
 FIRST_BROKEN_BOND_S = 2.4
+#: the direction of the first broken bonds at the surface, erosion starting as shear fracture
+#: (5.1.3, figure 5.9)
+FIRST_BONDS_DIRECTION = "diagonal to the flow"
 #: the first rupture, a particle detached [s after the solid started] (5.1.3)
 FIRST_DETACHMENT_S = 4.72
 #: from the first detachment to 1000 eroded particles [s] (5.2.1)
