@@ -35,16 +35,27 @@ import numpy as np
 from peridynamics import kernels as K
 from peridynamics.body import Body
 from peridynamics.cases import (
+    DAMPING_PHIC_1000,
+    THESIS,
+    damping_plate,
+    relative_motion_decay,
     relax_shear_plate,
     separation_work,
     shear_chain_displacement,
     thesis_material,
+    vibrating,
+)
+from peridynamics.elastic_constants import (
+    continuum_energy,
+    energy_density_of_strain,
+    isotropic_stretch_energy,
+    lattice_poisson_ratio,
+    lattice_shear_modulus,
+    lattice_sum_energy,
 )
 from peridynamics.material import (
     PMBMaterial,
     lattice_energy_ratios,
-    lattice_offsets,
-    partial_volume_factor,
 )
 from peridynamics.neighbours import build_bonds
 from peridynamics.output import load_state, save_state
@@ -67,43 +78,6 @@ def lattice_ratios() -> dict:
             "fracture": [f for _, f in ratios.values()]}
 
 
-def _centre_block(mat) -> tuple[Solid, int]:
-    """test_peridynamics_elasticity.py's ``_block``: an anchored block whose centre particle
-    has a complete family, and that particle."""
-    n = 2 * math.floor(mat.horizon_ratio + 0.5) + 1 + 2
-    shape = (n, n, n) if mat.dimension == "3d" else (n, n)
-    body = Body.box(shape, mat.spacing)
-    body.anchored[:] = True
-    solid = Solid(body, mat)
-    centre = np.flatnonzero((body.lattice_index[:, :2] == n // 2).all(axis=1)
-                            & (body.lattice_index[:, 2] == (n // 2 if mat.dimension == "3d"
-                                                            else 0)))
-    return solid, int(centre[0])
-
-
-def _energy_density_at_centre(mat, strain) -> float:
-    """test_peridynamics_elasticity.py's ``_energy_density_at_centre``: W of a homogeneous
-    strain at the centre particle."""
-    solid, c = _centre_block(mat)
-    solid.set_state(displacement=solid.reference_positions @ np.asarray(strain).T)
-    return float(solid.strain_energy_density()[c])
-
-
-def _lattice_sum_energy(mat, s) -> float:
-    """test_peridynamics_elasticity.py's ``_lattice_sum_energy``: (3.7) summed on the lattice."""
-    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float)
-    r = np.sqrt((n * n).sum(axis=1)) * mat.spacing
-    beta = partial_volume_factor(r, mat.horizon, mat.spacing)
-    return float(0.25 * mat.micromodulus * s**2 * (r * beta).sum() * mat.particle_volume)
-
-
-def _continuum_energy(mat, s) -> float:
-    """test_peridynamics_elasticity.py's ``_continuum_energy``: 9 k s^2 / 2 and its 2D forms."""
-    E = mat.youngs_modulus
-    return {"3d": 4.5 * mat.bulk_modulus, "plane_stress": 1.5 * E,
-            "plane_strain": 1.6 * E}[mat.dimension] * s**2
-
-
 def isotropic_stretch() -> dict:
     """Mirrors test_isotropic_stretch_energy_matches_lattice_sum_and_9ks2_over_2: W at the
     centre against the lattice sum (both calibrations) and, lattice calibration, 9 k s^2 / 2."""
@@ -111,27 +85,15 @@ def isotropic_stretch() -> dict:
     for dimension in DIMENSIONS:
         for calibration in ("lattice", "continuum"):
             mat = thesis_material(2, dimension, calibration)
-            strain = np.eye(3) * STRETCH
-            if dimension != "3d":
-                strain[2, 2] = 0.0
-            w = _energy_density_at_centre(mat, strain)
-            off_sum.append(abs(w / _lattice_sum_energy(mat, STRETCH) - 1.0))
+            w = isotropic_stretch_energy(mat, STRETCH)
+            off_sum.append(abs(w / lattice_sum_energy(mat, STRETCH) - 1.0))
             if calibration == "lattice":
-                lattice_over_continuum.append(w / _continuum_energy(mat, STRETCH))
+                lattice_over_continuum.append(w / continuum_energy(mat, STRETCH))
     return {"what": "isotropic stretch 1e-4, m = 2, 3D / plane stress / plane strain: largest "
                     "|W / lattice sum - 1| over both calibrations, and W / (9 k s^2 / 2) (its 2D "
                     "forms) with the lattice calibration",
             "dimensions": list(DIMENSIONS), "max_relative_off_lattice_sum": max(off_sum),
             "lattice_calibration_over_continuum": lattice_over_continuum}
-
-
-def _lattice_poisson(mat) -> float:
-    """test_peridynamics_elasticity.py's ``_lattice_poisson``: nu from the cubic C11, C12."""
-    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float)
-    r = np.sqrt((n * n).sum(axis=1))
-    w = partial_volume_factor(r, mat.horizon_ratio, 1.0) / r**3
-    c11, c12 = (w * n[:, 0] ** 4).sum(), (w * n[:, 0] ** 2 * n[:, 1] ** 2).sum()
-    return float(c12 / (c11 + c12) if mat.dimension == "3d" else c12 / c11)
 
 
 def poisson_ratio() -> dict:
@@ -144,24 +106,14 @@ def poisson_ratio() -> dict:
 
         def w(el, mat=mat):
             strain = np.diag([STRETCH, el, el])
-            return _energy_density_at_centre(mat, strain)
+            return energy_density_of_strain(mat, strain)
 
         w0, wp, wm = w(0.0), w(h), w(-h)
         nus.append(h * (wp - wm) / (2.0 * (wp - 2.0 * w0 + wm)) / STRETCH)
-        lattice.append(_lattice_poisson(mat))
+        lattice.append(lattice_poisson_ratio(mat))
     return {"what": "Poisson ratio under uniaxial stress 1e-4 along a lattice axis, 3D, m = 2 "
                     "and 4 (the continuum PMB value 1/4), and the lattice sum's C12 / (C11 + C12)",
             "m": [2, 4], "poisson_ratio": nus, "lattice_sum": lattice, "continuum": 0.25}
-
-
-def _lattice_shear_modulus(mat) -> float:
-    """test_peridynamics_elasticity.py's ``_lattice_shear_modulus``: C44 of the lattice [Pa]."""
-    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float) * mat.spacing
-    r = np.sqrt((n * n).sum(axis=1))
-    beta = partial_volume_factor(r, mat.horizon, mat.spacing)
-    e = n / r[:, None]
-    return float(0.5 * mat.micromodulus * mat.particle_volume
-                 * (beta * r * e[:, 0] ** 2 * e[:, 1] ** 2).sum())
 
 
 #: the shear plates of the tests (dimension, m, free layers): the 5 % configurations of
@@ -184,7 +136,7 @@ def shear_plates() -> dict:
             plate[f"{calibration}_chain"] = float(
                 shear_chain_displacement(mat, TAU, layers)[-1] / ref)
         lattice = thesis_material(m, dimension)
-        plate["c44_over_g"] = _lattice_shear_modulus(lattice) / lattice.shear_modulus
+        plate["c44_over_g"] = lattice_shear_modulus(lattice) / lattice.shear_modulus
         plate["bulk_ratio"] = lattice.lattice_ratios[0]
         plates.append(plate)
     return {"what": "shear plate, 2 anchored layers under free ones, traction 0.01 Pa on the "
@@ -371,58 +323,18 @@ def stencil_csr() -> dict:
             "passes": passes, "bar": _stencil_bar()}
 
 
-SPLIT_DX, SPLIT_RHO = 1.04e-3, 5000.0  # test_split_damping.py's DX and RHO
-#: test_split_damping.py's THESIS_PHIC_DAMPING: Phic = 1000 at L0 = 0.1 m, U0 = 0.5 m/s, in SI
-PHIC_1000 = 1000.0 * SPLIT_RHO * 0.5 / 0.1
-
-
-def _split_material(youngs_modulus: float = 50.0) -> PMBMaterial:
-    """test_split_damping.py's ``material``."""
-    return PMBMaterial(youngs_modulus=youngs_modulus, density=SPLIT_RHO, fracture_energy=1e3,
-                       spacing=SPLIT_DX, horizon_ratio=2.0)
-
-
-def _split_plate(c: float, scheme: str, dt: float | None = None, cb: float = 0.0) -> Solid:
-    """test_split_damping.py's ``plate``: 6 x 6 x 14, periodic in x and y, 2 anchored layers."""
-    body = Body.box((6, 6, 14), SPLIT_DX, periodic=(True, True, False), anchored_layers=2)
-    return Solid(body, _split_material(), damping=c, background_damping=cb,
-                 damping_scheme=scheme, time_step=dt, force_time_step=dt is not None,
-                 threads=1)
-
-
-def _decayed(c: float, dt: float, steps: int, length: int = 16) -> tuple[float, float]:
-    """test_split_damping.py's ``_decayed``: v_y = sin(2 pi x / L) on a periodic length x 6 x 6
-    block (E = 1e-6 Pa), damped alone (split) for ``steps`` steps: (its decay factor, the exact
-    exp(-c lambda t / rho_s), lambda = 1 - the family mean of the wave)."""
-    body = Body.box((length, 6, 6), SPLIT_DX, periodic=(True, True, True))
-    solid = Solid(body, _split_material(1e-6), damping=c, damping_scheme="split", time_step=dt,
-                  force_time_step=True, threads=1)
-    x = solid.reference_positions[:, 0]
-    v = np.zeros((solid.n_particles, 3))
-    v[:, 1] = np.sin(2 * np.pi * x / (length * SPLIT_DX))
-    b, vsum = solid.bonds, np.zeros_like(v)
-    K.family_velocity_sum(v, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta,
-                          vsum)
-    at = int(np.argmax(v[:, 1]))
-    lam = 1.0 - vsum[at, 1] / solid.intact_volume[at] / v[at, 1]
-    solid.set_state(velocity=v)
-    solid.advance(steps * dt)
-    factor = float(solid.velocity[:, 1] @ v[:, 1] / (v[:, 1] @ v[:, 1]))
-    return factor, float(np.exp(-c * lam * steps * dt / SPLIT_RHO))
-
-
 def split_wave() -> dict:
     """Mirrors test_a_long_wave_of_relative_motion_decays_at_its_exact_rate_at_any_step: the
     16-spacing wave at c h / rho_s = 5 a step (10 steps, and 20 of half the step for the
     order), the 80-spacing wave at Phic = 1000 and the 10.8 ms step (10 steps)."""
     waves = []
-    for length, c, dt, steps in ((16, 2.5e6, 0.01, 10), (80, PHIC_1000, 0.0108, 10)):
-        factor, exact = _decayed(c, dt, steps, length)
+    for length, c, dt, steps in ((16, 2.5e6, 0.01, 10), (80, DAMPING_PHIC_1000, 0.0108, 10)):
+        factor, exact = relative_motion_decay(c, dt, steps, length)
         wave = {"spacings": length, "damping": c, "time_step_s": dt, "steps": steps,
-                "c_h_over_rho": c * dt / SPLIT_RHO, "factor": factor, "exact": exact,
+                "c_h_over_rho": c * dt / THESIS['density'], "factor": factor, "exact": exact,
                 "relative_off": abs(factor / exact - 1.0)}
         if length == 16:
-            fine, _ = _decayed(c, dt / 2, 2 * steps, length)
+            fine, _ = relative_motion_decay(c, dt / 2, 2 * steps, length)
             wave["half_step_factor"] = fine
             wave["order"] = math.log2(abs(factor - exact) / abs(fine - exact))
         waves.append(wave)
@@ -436,17 +348,11 @@ def split_thesis_damping() -> dict:
     """Mirrors test_the_thesis_damping_number_runs_at_the_undamped_step_and_keeps_the_static_shear:
     Phic = 1000 split at its default step (0.9 x the undamped bound), the explicit damping at
     that step, and 1 Pa of shear for 12 s against dynamic relaxation (c_b = 5e4)."""
-    explicit = _split_plate(PHIC_1000, "explicit")
-    split = _split_plate(PHIC_1000, "split")
-    undamped = _split_plate(0.0, "explicit").critical_time_step
-    fast = _split_plate(PHIC_1000, "explicit", dt=split.time_step)
-    rng = np.random.default_rng(1)  # test_split_damping.py's ``vibrating``
-    z = fast.reference_positions[:, 2]
-    v = np.zeros((fast.n_particles, 3))
-    v[:, 0] = 1e-3 * np.sin(np.pi * (z - z.min()) / (2 * (z.max() - z.min())))
-    v[:, 1] = 2e-4 * rng.standard_normal(fast.n_particles)
-    v[fast.anchored] = 0.0
-    fast.set_state(velocity=v)
+    explicit = damping_plate(DAMPING_PHIC_1000, "explicit")
+    split = damping_plate(DAMPING_PHIC_1000, "split")
+    undamped = damping_plate(0.0, "explicit").critical_time_step
+    fast = damping_plate(DAMPING_PHIC_1000, "explicit", dt=split.time_step)
+    fast.set_state(velocity=vibrating(fast))
     try:
         fast.advance(40 * split.time_step)
         explicit_stopped = False
@@ -454,8 +360,8 @@ def split_thesis_damping() -> dict:
         explicit_stopped = True
     top = np.isclose(split.reference_positions[:, 2], split.reference_positions[:, 2].max())
     loads = np.zeros((split.n_particles, 3))
-    loads[top, 0] = 1.0 / SPLIT_DX  # 1 Pa of shear on the top layer
-    relaxed = _split_plate(0.0, "explicit", cb=5e4)
+    loads[top, 0] = 1.0 / THESIS['spacing']  # 1 Pa of shear on the top layer
+    relaxed = damping_plate(0.0, "explicit", cb=5e4)
     for s in (split, relaxed):
         s.set_loads(loads)
         s.advance(12.0)

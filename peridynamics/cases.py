@@ -15,13 +15,18 @@ from .material import PMBMaterial, lattice_offsets, partial_volume_factor
 from .solid import InstabilityError, Solid
 
 __all__ = [
+    "DAMPING_PHIC_1000",
     "THESIS",
+    "damping_plate",
     "measure_stability_limit",
+    "relative_motion_decay",
     "relax_shear_plate",
     "separation_work",
     "shear_chain_displacement",
     "shear_plate",
     "thesis_material",
+    "thesis_plate_material",
+    "vibrating",
 ]
 
 #: Table 4.1 of the thesis (solid), with the lattice spacing 1.04e-2 L0, L0 = 0.1 m.
@@ -291,3 +296,62 @@ if __name__ == "__main__":  # python -m peridynamics.cases: the shear table of t
             f"({r['lattice_chain']:.4f}) | {r['continuum']:.4f} | ({r['continuum_chain']:.4f}) |",
             flush=True,
         )
+
+
+#: Phic = 1000 (c L0 / (rho_s U0)) at the thesis's scales L0 = 0.1 m, U0 = 0.5 m/s, in SI
+DAMPING_PHIC_1000 = 1000.0 * THESIS["density"] * 0.5 / 0.1
+
+
+def thesis_plate_material(youngs_modulus: float = THESIS["youngs_modulus"]) -> PMBMaterial:
+    """The thesis's material (rho_s, spacing) at m = 2 with a fracture energy no run reaches
+    (1e3 J/m^2): the damping's checks, where no bond may break."""
+    return PMBMaterial(youngs_modulus=youngs_modulus, density=THESIS["density"],
+                       fracture_energy=1e3, spacing=THESIS["spacing"], horizon_ratio=2.0)
+
+
+def damping_plate(c: float, scheme: str, dt: float | None = None, cb: float = 0.0,
+                  mat: PMBMaterial | None = None) -> Solid:
+    """The damping's plate: 6 x 6 x 14 of :func:`thesis_plate_material`, periodic in x and y,
+    2 anchored layers; damping ``c`` by ``scheme`` ('explicit' or 'split'), background damping
+    ``cb``, at the step ``dt`` (default: the solver's own)."""
+    body = Body.box((6, 6, 14), THESIS["spacing"], periodic=(True, True, False),
+                    anchored_layers=2)
+    return Solid(body, mat or thesis_plate_material(), damping=c, background_damping=cb,
+                 damping_scheme=scheme, time_step=dt, force_time_step=dt is not None,
+                 threads=1)
+
+
+def vibrating(solid: Solid) -> np.ndarray:
+    """A start for :func:`damping_plate`: a shear mode and a seeded rough field on top (every
+    wavelength), the anchored layers at rest."""
+    z = solid.reference_positions[:, 2]
+    v = np.zeros((solid.n_particles, 3))
+    v[:, 0] = 1e-3 * np.sin(np.pi * (z - z.min()) / (2 * (z.max() - z.min())))
+    v[:, 1] = 2e-4 * np.random.default_rng(1).standard_normal(solid.n_particles)
+    v[solid.anchored] = 0.0
+    return v
+
+
+def relative_motion_decay(c: float, dt: float, steps: int, length: int = 16) -> tuple[float, float]:
+    """A long wave of relative motion, v_y = sin(2 pi x / L) on a periodic ``length`` x 6 x 6
+    block (E = 1e-6 Pa: the bonds' force out of it), damped alone (split) for ``steps`` steps
+    of ``dt``: (its decay factor, the exact one exp(-c lambda t / rho_s)). W v = m v for this
+    wave on a uniform periodic lattice, the family mean m of cos(2 pi xi_x / L); lambda = 1 - m."""
+    from .kernels import family_velocity_sum
+
+    spacing, rho = THESIS["spacing"], THESIS["density"]
+    body = Body.box((length, 6, 6), spacing, periodic=(True, True, True))
+    solid = Solid(body, thesis_plate_material(1e-6), damping=c, damping_scheme="split",
+                  time_step=dt, force_time_step=True, threads=1)
+    x = solid.reference_positions[:, 0]
+    v = np.zeros((solid.n_particles, 3))
+    v[:, 1] = np.sin(2 * np.pi * x / (length * spacing))
+    b, vsum = solid.bonds, np.zeros_like(v)
+    family_velocity_sum(v, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta,
+                        vsum)
+    at = int(np.argmax(v[:, 1]))
+    lam = 1.0 - vsum[at, 1] / solid.intact_volume[at] / v[at, 1]
+    solid.set_state(velocity=v)
+    solid.advance(steps * dt)
+    factor = float(solid.velocity[:, 1] @ v[:, 1] / (v[:, 1] @ v[:, 1]))
+    return factor, float(np.exp(-c * lam * steps * dt / rho))

@@ -4,77 +4,28 @@ Homogeneous deformations are applied to a block and read at its centre particle,
 is complete: it sees exactly what every particle of a periodic block would see.
 """
 
-import math
 
 import numpy as np
 import pytest
 
-from peridynamics.body import Body
+from peridynamics import elastic_constants as constants
 from peridynamics.cases import relax_shear_plate, shear_chain_displacement, thesis_material
-from peridynamics.material import lattice_offsets, partial_volume_factor
-from peridynamics.solid import Solid
 
 STRETCH = 1e-4  # far below s0 (about 3e-3 for the thesis material at m = 2)
-
-
-def _block(mat):
-    n = 2 * math.floor(mat.horizon_ratio + 0.5) + 1 + 2  # centre particle plus a full family
-    shape = (n, n, n) if mat.dimension == "3d" else (n, n)
-    body = Body.box(shape, mat.spacing)
-    body.anchored[:] = True  # prescribed homogeneous field, no dynamics
-    solid = Solid(body, mat)
-    centre = np.flatnonzero(
-        (body.lattice_index[:, :2] == n // 2).all(axis=1)
-        & (body.lattice_index[:, 2] == (n // 2 if mat.dimension == "3d" else 0))
-    )
-    return solid, int(centre[0])
-
-
-def _energy_density_at_centre(mat, strain):
-    solid, c = _block(mat)
-    solid.set_state(displacement=solid.reference_positions @ np.asarray(strain).T)
-    return solid.strain_energy_density()[c]
-
-
-def _lattice_sum_energy(mat, s):
-    """W = (1/2) sum_j (c0 s^2 |xi| / 2) beta V over the full family (3.7 on the lattice)."""
-    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float)
-    r = np.sqrt((n * n).sum(axis=1)) * mat.spacing
-    beta = partial_volume_factor(r, mat.horizon, mat.spacing)
-    return 0.25 * mat.micromodulus * s**2 * (r * beta).sum() * mat.particle_volume
-
-
-def _continuum_energy(mat, s):
-    E = mat.youngs_modulus
-    return {"3d": 4.5 * mat.bulk_modulus, "plane_stress": 1.5 * E, "plane_strain": 1.6 * E}[
-        mat.dimension
-    ] * s**2  # 9 k s^2/2; 2D equibiaxial: E/(1-nu) s^2, 2(lambda+mu) s^2
 
 
 @pytest.mark.parametrize("dimension", ["3d", "plane_stress", "plane_strain"])
 def test_isotropic_stretch_energy_matches_lattice_sum_and_9ks2_over_2(dimension):
     for calibration in ("lattice", "continuum"):
         mat = thesis_material(2, dimension, calibration)
-        strain = np.eye(3) * STRETCH
-        if dimension != "3d":
-            strain[2, 2] = 0.0
-        w = _energy_density_at_centre(mat, strain)
+        w = constants.isotropic_stretch_energy(mat, STRETCH)
         # round-off: the stretch |y|/|xi| - 1 carries ~1e-16/s relative error, s = 1e-4
-        assert w == pytest.approx(_lattice_sum_energy(mat, STRETCH), rel=1e-9)
-        ratio = w / _continuum_energy(mat, STRETCH)
+        assert w == pytest.approx(constants.lattice_sum_energy(mat, STRETCH), rel=1e-9)
+        ratio = w / constants.continuum_energy(mat, STRETCH)
         if calibration == "lattice":
             assert ratio == pytest.approx(1.0, abs=0.01)  # the issue's 1 %
         else:
             assert ratio == pytest.approx(mat.lattice_ratios[0], rel=1e-9)  # 1.13 at m = 2
-
-
-def _lattice_poisson(mat):
-    """nu of uniaxial stress along a lattice axis from the cubic constants C11, C12 (lattice sum)."""
-    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float)
-    r = np.sqrt((n * n).sum(axis=1))
-    w = partial_volume_factor(r, mat.horizon_ratio, 1.0) / r**3
-    c11, c12 = (w * n[:, 0] ** 4).sum(), (w * n[:, 0] ** 2 * n[:, 1] ** 2).sum()
-    return c12 / (c11 + c12) if mat.dimension == "3d" else c12 / c11
 
 
 @pytest.mark.parametrize("dimension, m", [("3d", 2), ("3d", 4), ("plane_stress", 2)])
@@ -89,32 +40,18 @@ def test_uniaxial_stretch_gives_the_pmb_poisson_ratio(dimension, m):
         strain[0, 0] = ex
         for a in lateral:
             strain[a, a] = el
-        return _energy_density_at_centre(mat, strain)
+        return constants.energy_density_of_strain(mat, strain)
 
     h = 0.3 * ex
     w0, wp, wm = w(0.0), w(h), w(-h)
     el = -h * (wp - wm) / (2.0 * (wp - 2.0 * w0 + wm))  # vertex of the parabola
     nu = -el / ex
     # geometric nonlinearity is O(stretch) = 1e-4 relative
-    assert nu == pytest.approx(_lattice_poisson(mat), rel=1e-3)
+    assert nu == pytest.approx(constants.lattice_poisson_ratio(mat), rel=1e-3)
     # the continuum PMB value: 1/4 (3D), 1/3 in-plane (2D); the cubic lattice with beta at m = 2
     # gives 0.235 (3D) and 0.309 (2D), converging with m (0.2497 at m = 4)
     target = 0.25 if dimension == "3d" else 1.0 / 3.0
     assert nu == pytest.approx(target, abs=0.03 if m == 2 else 0.002)
-
-
-def _lattice_shear_modulus(mat):
-    """C44 = C12 of the lattice (Cauchy relation), from the lattice sum, in Pa."""
-    n = lattice_offsets(mat.horizon_ratio, mat.dimension).astype(float) * mat.spacing
-    r = np.sqrt((n * n).sum(axis=1))
-    beta = partial_volume_factor(r, mat.horizon, mat.spacing)
-    e = n / r[:, None]
-    return (
-        0.5
-        * mat.micromodulus
-        * mat.particle_volume
-        * (beta * r * e[:, 0] ** 2 * e[:, 1] ** 2).sum()
-    )
 
 
 def _layer_displacements(solid):
@@ -162,7 +99,7 @@ def test_shear_plate_reaches_tau_h_over_g_within_5_percent(dimension):
 
 
 @pytest.mark.parametrize("dimension", ["3d", "plane_stress", "plane_strain"])
-def test_shear_plate_at_m2_follows_the_lattice_shear_modulus(dimension):
+def test_shear_plate_at_m2_follows_thelattice_shear_modulus(dimension):
     """The thesis's m = 2 on its plate (12 free layers on 2 anchored ones) misses 5 %.
 
     Measured: u_top / (tau h / G) = 1.0605 (3D), 1.0713 (2D) with the lattice calibration;
@@ -178,7 +115,7 @@ def test_shear_plate_at_m2_follows_the_lattice_shear_modulus(dimension):
         mat = thesis_material(2, dimension, calibration)
         u_top, solid = relax_shear_plate(mat, TAU, layers, tolerance=1e-9)
         h = layers * mat.spacing
-        c44 = _lattice_shear_modulus(mat)
+        c44 = constants.lattice_shear_modulus(mat)
         gamma = TAU / mat.shear_modulus
         # the prediction tau h / C44 with the surface-layer correction: the exact static
         # solution of the linearised layered lattice; they differ by the geometric
@@ -197,7 +134,7 @@ def test_shear_plate_at_m2_follows_the_lattice_shear_modulus(dimension):
     # the lattice's C44 alone is more than 5 % soft at m = 2 in 3D and 2D: the issue's 5 % is
     # out of reach on this lattice (it is met at m = 3 / 4 above)
     lattice = thesis_material(2, dimension, "lattice")
-    assert lattice.shear_modulus / _lattice_shear_modulus(lattice) > 1.05
+    assert lattice.shear_modulus / constants.lattice_shear_modulus(lattice) > 1.05
     # continuum c0 = lattice c0 x bulk ratio (1.129 in 3D, 1.097 in 2D), linear response: the
     # continuum plate is stiffer by exactly that ratio, which outweighs the soft C44 and surface
     bulk = lattice.lattice_ratios[0]

@@ -13,36 +13,21 @@ import numpy as np
 import pytest
 
 from peridynamics.body import Body
+from peridynamics.cases import (
+    DAMPING_PHIC_1000,
+    THESIS,
+    damping_plate,
+    relative_motion_decay,
+    thesis_plate_material,
+    vibrating,
+)
 from peridynamics.material import PMBMaterial
 from peridynamics.solid import InstabilityError, Solid
 
-DX = 1.04e-3
-RHO = 5000.0
-#: Phic = 1000 (c L0 / (rho_s U0)) of the thesis's scales L0 = 0.1 m, U0 = 0.5 m/s, in SI
-THESIS_PHIC_DAMPING = 1000.0 * RHO * 0.5 / 0.1
-
-
-def material(youngs_modulus: float = 50.0) -> PMBMaterial:
-    return PMBMaterial(youngs_modulus=youngs_modulus, density=RHO, fracture_energy=1e3,
-                       spacing=DX, horizon_ratio=2.0)
-
-
-def plate(c: float, scheme: str, dt: float | None = None, cb: float = 0.0,
-          mat: PMBMaterial | None = None) -> Solid:
-    body = Body.box((6, 6, 14), DX, periodic=(True, True, False), anchored_layers=2)
-    return Solid(body, mat or material(), damping=c, background_damping=cb,
-                 damping_scheme=scheme, time_step=dt, force_time_step=dt is not None,
-                 threads=1)
-
-
-def vibrating(solid: Solid) -> np.ndarray:
-    """A shear mode of the plate and a seeded rough field on top (every wavelength)."""
-    z = solid.reference_positions[:, 2]
-    v = np.zeros((solid.n_particles, 3))
-    v[:, 0] = 1e-3 * np.sin(np.pi * (z - z.min()) / (2 * (z.max() - z.min())))
-    v[:, 1] = 2e-4 * np.random.default_rng(1).standard_normal(solid.n_particles)
-    v[solid.anchored] = 0.0
-    return v
+DX = THESIS["spacing"]
+RHO = THESIS["density"]
+THESIS_PHIC_DAMPING = DAMPING_PHIC_1000
+material, plate = thesis_plate_material, damping_plate
 
 
 def test_split_damping_converges_at_second_order_where_the_explicit_step_is_stable():
@@ -70,44 +55,20 @@ def test_split_damping_converges_at_second_order_where_the_explicit_step_is_stab
     assert np.abs(finals["split"] - finals["explicit"]).max() / scale < 2 * 5.4e-3
 
 
-def _decayed(c: float, dt: float, steps: int, length: int = 16) -> tuple[float, float]:
-    """A long wave of relative motion, v_y = sin(2 pi x / L) on a periodic ``length`` x 6 x 6 block
-    (E = 1e-6 Pa: the bonds' force out of it), damped alone for ``steps`` steps: (its decay
-    factor, the exact one exp(-c lambda t / rho_s)). W v = m v for this wave on a uniform
-    periodic lattice, the family mean m of cos(2 pi xi_x / L); lambda = 1 - m."""
-    from peridynamics import kernels as K
-
-    body = Body.box((length, 6, 6), DX, periodic=(True, True, True))
-    solid = Solid(body, material(1e-6), damping=c, damping_scheme="split", time_step=dt,
-                  force_time_step=True, threads=1)
-    x = solid.reference_positions[:, 0]
-    v = np.zeros((solid.n_particles, 3))
-    v[:, 1] = np.sin(2 * np.pi * x / (length * DX))
-    b, vsum = solid.bonds, np.zeros_like(v)
-    K.family_velocity_sum(v, solid.volume, b.indptr, b.partner, b.bond, b.chunk_start, b.beta,
-                          vsum)
-    at = int(np.argmax(v[:, 1]))
-    lam = 1.0 - vsum[at, 1] / solid.intact_volume[at] / v[at, 1]
-    solid.set_state(velocity=v)
-    solid.advance(steps * dt)
-    factor = float(solid.velocity[:, 1] @ v[:, 1] / (v[:, 1] @ v[:, 1]))
-    return factor, float(np.exp(-c * lam * steps * dt / RHO))
-
-
 def test_a_long_wave_of_relative_motion_decays_at_its_exact_rate_at_any_step():
     # A wave of 16 spacings (lambda = 0.0715) at c h / rho_s = 5 a step (the explicit step
     # would be 10x shorter): its own rate c lambda / rho_s = 36 / s gives 0.028 over 10 steps.
     # Holding the family means over each half step (the first split of 2026-12-22) capped the
     # decay at 1 - lambda a half step, 0.25 over the same span; the Runge-Kutta-Legendre step
     # moves the means with its stages: within 1.1 %, and second order.
-    factor, exact = _decayed(2.5e6, 0.01, 10)
+    factor, exact = relative_motion_decay(2.5e6, 0.01, 10)
     assert exact == pytest.approx(0.028, rel=0.02)
     assert factor == pytest.approx(exact, rel=0.011)
-    fine, _ = _decayed(2.5e6, 0.005, 20)
+    fine, _ = relative_motion_decay(2.5e6, 0.005, 20)
     assert abs(fine - exact) < 0.35 * abs(factor - exact)
     # Phic = 1000 at the undamped step (c h / rho_s = 54): a wave of 80 spacings (the length of
     # the reduced scene's surface wave, 0.83 L0) decays at its rate, 0.204 in 10 steps
-    factor, exact = _decayed(THESIS_PHIC_DAMPING, 0.0108, 10, length=80)
+    factor, exact = relative_motion_decay(THESIS_PHIC_DAMPING, 0.0108, 10, length=80)
     assert exact == pytest.approx(0.204, rel=0.01)
     assert factor == pytest.approx(exact, rel=0.01)
 
