@@ -34,15 +34,18 @@ def _cost_row(cost: dict) -> tuple[str, str]:
     split = next(r for r in runs if r["setting"] == "Phic = 1000, split")
     explicit = next(r for r in runs if r["setting"] == "Phic = 1000, explicit")
     mean = sum(r["wall_per_window_s"] for r in si) / len(si)
-    steps = split["solid_time_step_s"] / explicit["solid_time_step_s"]
+    # the split takes one step a coupled window (its step, the undamped bound, is longer than
+    # a window and is cut to it), so the explicit run's steps over the split's are its steps
+    # a window
+    steps = explicit["solid_steps_total"] / split["solid_steps_total"]
     return ((f"cost of a coupled window of the reduced erosion scene ({si[0]['windows_timed']} "
              f"windows timed per run, {len(runs)} runs in one command)"),
             (f"c = 1000 SI {si[0]['wall_per_window_s']:.3f} and {si[-1]['wall_per_window_s']:.3f}"
              f" s (first and last run, {100 * cost['si_runs_spread']:.1f} % apart); Phic = 1000 "
              f"split {split['wall_per_window_s']:.3f} s "
              f"({split['wall_per_window_s'] / mean:.2f}x their mean; solid "
-             f"{split['parts_s']['solid']:.3f} s, around one "
-             f"{1e3 * split['solid_time_step_s']:.1f} ms step a window); Phic = 1000 explicit "
+             f"{split['parts_s']['solid']:.3f} s, one step a window, at most "
+             f"{1e3 * split['solid_time_step_s']:.1f} ms); Phic = 1000 explicit "
              f"{explicit['wall_per_window_s']:.3f} s ({explicit['wall_per_window_s'] / mean:.2f}x;"
              f" {steps:.0f} steps of {1e3 * explicit['solid_time_step_s']:.2f} ms a window, "
              f"solid {explicit['parts_s']['solid']:.2f} s)"))
