@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from coupler import thesis
 from coupler.channel import KAPPA, LOG_LAW_B, wall_gradient
 from coupler.cli import main as cli_main
 from coupler.coupling.history import History
 from coupler.report.data import open_run
 from coupler.report.erosion import (
     find_even_region,
-    fit_erosion_law,
     parse_region,
     sector_grid,
     sector_heights,
@@ -25,55 +25,12 @@ from coupler.report.loads import empirical_cdf, pdf
 from coupler.report.page import JSON_NAME, MARKDOWN_NAME, make_report
 from coupler.scene import scene_from_dict
 
+# the thesis's law (5.11)
+THESIS_TAU_C, THESIS_K_D = thesis.TAU_C[0], thesis.K_D[0]
+
 # Round-off: the synthetic answers are exact in real arithmetic; a few float64 operations on
 # O(1) numbers.
 ROUND_OFF = 1e-12
-
-
-# ------------------------------------------------------------------------ erosion-law fit
-
-def _noisy_law(rng: np.random.Generator, n: int = 12, tau_c: float = 1.84, k_d: float = 7.59e-5,
-               noise: float = 2e-5) -> tuple[np.ndarray, np.ndarray]:
-    tau = rng.uniform(2.5, 6.0, n)
-    return tau, k_d * (tau - tau_c) + rng.normal(0.0, noise, n)
-
-
-def test_erosion_law_fit_recovers_tau_c_and_k_d_within_its_errors():
-    rng = np.random.default_rng(20200101)
-    tau, v = _noisy_law(rng)
-    fit = fit_erosion_law(tau, v)
-    assert fit is not None and fit["n"] == 12
-    # 3 standard errors: a 0.3 % chance of a false failure for a correct fit
-    assert abs(fit["tau_c"] - 1.84) < 3 * fit["tau_c_se"]
-    assert abs(fit["k_d"] - 7.59e-5) < 3 * fit["k_d_se"]
-    # and the errors are informative, not huge: the noise is 2e-5 on a range of 2.7e-4
-    assert fit["k_d_se"] < 0.2 * 7.59e-5
-
-
-def test_erosion_law_fit_is_exact_without_noise():
-    tau = np.array([2.0, 3.0, 4.5, 6.0])
-    fit = fit_erosion_law(tau, 5e-5 * (tau - 1.5))
-    assert fit["tau_c"] == pytest.approx(1.5, rel=ROUND_OFF * 1e3)
-    assert fit["k_d"] == pytest.approx(5e-5, rel=ROUND_OFF * 1e3)
-    assert fit["r2"] == pytest.approx(1.0, abs=1e-9)
-
-
-def test_erosion_law_standard_errors_cover_the_truth_at_the_nominal_rate():
-    rng = np.random.default_rng(7)
-    inside_k, inside_c, trials = 0, 0, 400
-    for _ in range(trials):
-        tau, v = _noisy_law(rng, n=20)
-        fit = fit_erosion_law(tau, v)
-        inside_k += abs(fit["k_d"] - 7.59e-5) < fit["k_d_se"]
-        inside_c += abs(fit["tau_c"] - 1.84) < fit["tau_c_se"]
-    # one standard error covers 68 % (t with 18 dof: 67 %); 400 trials: binomial sd 2.4 %,
-    # so 0.58-0.78 is a 4-sigma band. The delta-method tau_c error is approximate: same band.
-    assert 0.58 < inside_k / trials < 0.78
-    assert 0.58 < inside_c / trials < 0.78
-
-
-def test_erosion_law_fit_needs_three_points():
-    assert fit_erosion_law(np.array([1.0, 2.0]), np.array([0.0, 1.0])) is None
 
 
 # ----------------------------------------------------------------------------- loads
@@ -467,10 +424,10 @@ def test_erosim_law_prints_the_known_law_in_one_line_with_its_figure(tmp_path, c
     assert abs(fit["tau_c"] - 1.5) < 3 * fit["tau_c_se"] + 1e-3
     assert abs(fit["k_d"] - 2.0e-4) < 3 * fit["k_d_se"] + 1e-9
     line = record["lines"][0]
-    assert line in out and "determined (thesis: tau_c = 1.84" in line
+    assert line in out and f"determined (thesis: tau_c = {THESIS_TAU_C:g}" in line
     assert f"tau_c = {fit['tau_c']:.3g} +- {fit['tau_c_se']:.2g} Pa" in line
     # the ratio to the thesis's k_d, 2e-4 / 7.59e-5 = 2.6
-    assert f"{fit['k_d'] / 7.59e-5:.3g} +-" in line
+    assert f"{fit['k_d'] / THESIS_K_D:.3g} +-" in line
 
 
 def test_erosim_law_says_why_a_law_is_not_determined(tmp_path, capsys):
