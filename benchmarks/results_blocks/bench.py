@@ -16,7 +16,7 @@ MAPS = {"stability_solid_step": "solid step over its bound",
         "stability_courant": "fluid Courant number",
         "window": "coupling window and scheme",
         "stability_density": "density ratio and added mass"}
-#: the commands that wrote the two records (the bench's record does not name its command)
+#: the commands that wrote the two records (those records predate erosim bench's ``command``)
 STABILITY_COMMAND = ("erosim bench --parts stability_solid_step,stability_damping,"
                      "stability_courant,stability_density,window -o "
                      "benchmarks/results/bench/stability")
@@ -47,5 +47,7 @@ def stability_maps(data: dict) -> str:
             cell += (f"; split from the step ({damping['meta']['date'].split()[0]}, "
                      f"`benchmarks/results/bench/damping/`) {_counts(split)} more")
         rows.append(f"| {label} | {cell} |")
-    return "\n".join(rows) + (f"\n\nWritten by `{STABILITY_COMMAND}`; the split damping's runs "
-                              f"by `{DAMPING_COMMAND}`.")
+    # records written since erosim bench names its command carry it in their meta
+    command = data["meta"].get("command", STABILITY_COMMAND)
+    return "\n".join(rows) + (f"\n\nWritten by `{command}`; the split damping's runs "
+                              f"by `{damping['meta'].get('command', DAMPING_COMMAND)}`.")

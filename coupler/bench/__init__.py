@@ -95,7 +95,11 @@ def run_bench(output: Path, quick: bool = False, parts: list[str] | None = None,
         if not keep:
             shutil.rmtree(work, ignore_errors=True)
     total = time.perf_counter() - wall0
-    meta = {"quick": quick, "total_wall_s": total, "part_wall_s": timings,
+    command = " ".join(["erosim bench", *(["--quick"] if quick else []),
+                        *(["--parts", ",".join(parts)] if parts else []),
+                        *(["--channel-record", str(channel_record)] if channel_record else []),
+                        "-o", str(output)])
+    meta = {"command": command, "quick": quick, "total_wall_s": total, "part_wall_s": timings,
             "cores": os.cpu_count(), "load_average_at_end": list(os.getloadavg()),
             "date": time.strftime("%Y-%m-%d %H:%M"),
             "cost_unit": "core-seconds per unit simulated time (T0 = L0/U0 for the fluid and "
