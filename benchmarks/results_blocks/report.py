@@ -70,7 +70,8 @@ def _rows(report: dict, law: dict) -> list[tuple[str, str, str]]:
         ("mean tau_x of the intact top layer; 99.9th percentile elastic / rigid",
          (f"{loads['elastic']['tau_x']['mean']:.2f} Pa; "
           f"{loads['tau_x_p99.9_ratio_elastic_rigid']:.2f}"),
-         f"; about {thesis.PEAK_STRESS_RATIO:g}"),
+         (f"mean {thesis.STRESS_RATIO_BEFORE_RUPTURE:g} of the rigid wall's; rare events \"almost "
+          f"doubled\" (about {thesis.PEAK_STRESS_RATIO:g})")),
         ((f"erosion law on the region found ({_region(region['region'])}, {region['bins']} "
           "time bins)"),
          f"{'determined' if fit['determined'] else 'not determined'}: {law_text}",
