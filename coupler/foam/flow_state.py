@@ -173,8 +173,13 @@ def _onto_graded(name: str, meta: dict, u: np.ndarray, p: np.ndarray,
                  scene: Scene) -> dict[str, np.ndarray]:
     """A uniform state of the scene's box and plane grid onto its wall-graded cells: each
     column interpolated in z, the velocity to zero at the walls, the pressure held at its
-    wall cells' values."""
+    wall cells' values. A state of the scene's own graded cells is returned as it is."""
     d = scene["domain"]
+    # a state written by a case of this very grading (a run continued in pieces) is already
+    # on these cells: taken as it is
+    if (np.isclose(meta.get("wall_grading", 1.0), d["wall_grading"])
+            and all(np.isclose(meta[k], d[k]) for k in ("nx", "ny", "nz", "lx", "ly", "lz"))):
+        return {"U": u, "p": p, "meta": meta}
     if not all(np.isclose(meta[k], d[k]) for k in ("nx", "ny", "lx", "ly", "lz")):
         raise SceneError(
             f"[flow] initial_state = {name}: its box {meta['lx']} x {meta['ly']} x {meta['lz']} "

@@ -78,6 +78,16 @@ def test_a_graded_channel_converges_at_second_order(tmp_path):
     assert abs(errors[32]) < 3e-3
     with pytest.raises(StatsError, match="graded in z"):
         load_channel_geometry(tmp_path / "graded32")
+    # a state of the graded case itself (a run continued in pieces) starts the next case on
+    # the same cells as it is, not interpolated again as if its cells were uniform
+    graded = tmp_path / "graded32.npz"
+    save_state(tmp_path / "graded32", time_directories(tmp_path / "graded32")[-1][1].name, graded)
+    again = scene_from_dict(channel("again32", 32, 2.0, initial="state",
+                                    initial_state=str(graded)))
+    write_case(again, tmp_path / "again32")
+    with np.load(graded) as kept:
+        start = read_internal_field(tmp_path / "again32" / "0" / "U", again.ncells)
+        assert np.array_equal(start.astype(np.float32), kept["U"])
 
 
 def test_grading_is_for_a_body_fitted_channel():
