@@ -70,6 +70,8 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
                          reference_walls.body_fitted_grids("grids_40_56_graded")),
     "wall-ratios-resolved": ("wall_reference.json", reference_walls.wall_ratios(
         ("as_coupled_40_graded", "as_coupled_56_graded", "as_coupled_56"))),
+    "wall-ratios-dns": ("wall_reference.json", reference_walls.resolved_ratios(
+        ("as_coupled_40_resolved", "as_coupled_56_resolved"))),
     "cost-reduced": ("cost.json", cost.coupled_cost("reduced", per_round=True)),
     "cost-thesis": ("cost.json", cost.coupled_cost("thesis", per_round=False)),
     "solver-settings": ("solver_settings.json", cost.solver_settings),
