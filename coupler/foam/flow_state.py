@@ -141,8 +141,15 @@ def load_state(path: Path, scene: Scene) -> dict[str, np.ndarray]:
         meta = json.loads(str(data["meta"]))
         u, p = data["U"], data["p"]
     d = scene["domain"]
-    if d["wall_grading"] != 1.0:
+    state_grading = meta.get("wall_grading", 1.0)
+    if not np.isclose(state_grading, d["wall_grading"]):
+        if state_grading != 1.0:
+            raise SceneError(f"[flow] initial_state = {path.name}: its cells are graded "
+                             f"{state_grading:g}:1 towards the walls, the scene's "
+                             f"{d['wall_grading']:g}:1; start from a uniform state or one of "
+                             "this grading")
         return _onto_graded(path.name, meta, u, p, scene)
+    # a state of the scene's own cells (uniform, or a graded run's kept in pieces) as it is
     layers = round(plate_top(scene) / scene.cell_size)
     top_layers = round((d["lz"] - fluid_top(scene)) / scene.cell_size)
     above = {**d, "nz": d["nz"] - layers - top_layers,
@@ -173,13 +180,8 @@ def _onto_graded(name: str, meta: dict, u: np.ndarray, p: np.ndarray,
                  scene: Scene) -> dict[str, np.ndarray]:
     """A uniform state of the scene's box and plane grid onto its wall-graded cells: each
     column interpolated in z, the velocity to zero at the walls, the pressure held at its
-    wall cells' values. A state of the scene's own graded cells is returned as it is."""
+    wall cells' values."""
     d = scene["domain"]
-    # a state written by a case of this very grading (a run continued in pieces) is already
-    # on these cells: taken as it is
-    if (np.isclose(meta.get("wall_grading", 1.0), d["wall_grading"])
-            and all(np.isclose(meta[k], d[k]) for k in ("nx", "ny", "nz", "lx", "ly", "lz"))):
-        return {"U": u, "p": p, "meta": meta}
     if not all(np.isclose(meta[k], d[k]) for k in ("nx", "ny", "lx", "ly", "lz")):
         raise SceneError(
             f"[flow] initial_state = {name}: its box {meta['lx']} x {meta['ly']} x {meta['lz']} "

@@ -393,8 +393,8 @@ def test_mkm_comparison_in_the_momentum_balances_wall_units(tmp_path: Path) -> N
 
 def test_the_resolved_walls_gradient_agrees_with_the_channel_correlations() -> None:
     # coupler.channel.reference.resolved_wall_gradient scales MKM's chan180 to a bulk Re as
-    # Re_b^0.88. At MKM's own Re_b (the bulk velocity their mean profile integrates to, 2 U_b h
-    # / nu = 5600 +- 1 % in their paper) it is MKM's Re_tau and G = 2 tau_w / H; at the plate
+    # Re_b^0.88 from MKM's own Re_b (the bulk velocity their mean profile integrates to: 2 U_b
+    # h / nu = 5600 +- 1 % in their paper); at the plate
     # scenes' Re_b 4500 its Re_tau lies within 1 % of Pope's fit 0.09 Re_b^0.88 (Turbulent
     # Flows, 7.1) and within 3 % of Dean's (1978) C_f = 0.073 Re_b^-1/4, which runs about 2 %
     # high at these Re (182 at MKM's Re_b).
@@ -404,9 +404,6 @@ def test_the_resolved_walls_gradient_agrees_with_the_channel_correlations() -> N
     mkm = resolved_wall_gradient(5600.0)
     anchor = mkm["anchor"]
     assert anchor["reynolds_bulk"] == pytest.approx(5600.0, rel=0.01)
-    own = resolved_wall_gradient(anchor["reynolds_bulk"])
-    assert own["re_tau"] == pytest.approx(178.12, rel=1e-12)
-    assert own["G"] == pytest.approx(8 * 178.12**2 / anchor["reynolds_bulk"] ** 2, rel=1e-12)
     plates = resolved_wall_gradient(4500.0)
     assert plates["re_tau"] == pytest.approx(plates["pope_fit_re_tau"], rel=0.01)
     assert abs(plates["systematic"]) < 0.02

@@ -88,6 +88,11 @@ def test_a_graded_channel_converges_at_second_order(tmp_path):
     with np.load(graded) as kept:
         start = read_internal_field(tmp_path / "again32" / "0" / "U", again.ncells)
         assert np.array_equal(start.astype(np.float32), kept["U"])
+    # and one of another grading is refused, not read as if its cells were uniform
+    other = scene_from_dict(channel("other32", 32, 1.5, initial="state",
+                                    initial_state=str(graded)))
+    with pytest.raises(SceneError, match="graded 2:1 towards the walls, the scene's 1.5:1"):
+        write_case(other, tmp_path / "other32")
 
 
 def test_grading_is_for_a_body_fitted_channel():
