@@ -78,6 +78,7 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "stretch-by-depth": ("stretch_by_depth.json", solid.stretch_by_depth),
     "onset-resolution": ("erosion_study.json", erosion.onset_resolution),
     "erosion-one-factor": ("erosion_study.json", erosion.one_factor),
+    "law-runs": ("erosion_study.json", erosion.law_runs),
     "peridynamics-checks": ("solid_checks.json", solid.peridynamics_checks),
     "split-damping-checks": ("solid_checks.json", damping.split_damping_checks),
     "stability-maps": ("bench/stability/bench.json", bench.stability_maps),

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from results_blocks.common import named, written_by
+from results_blocks.common import named, short, written_by
 
 
 def ladder(name: str) -> Callable[[dict], str]:
@@ -166,3 +166,36 @@ def onset_resolution(data: dict) -> str:
     records = ", ".join(f"`{name}`" for name in RESOLUTION)
     return "\n".join(rows) + (f"\n\nWritten by `{data['command'].split(':')[0]}`, one record "
                               f"per run (records {records}; the thesis's row its `thesis`).")
+
+
+#: the runs that chose the law scene's strength and lattice (``erosion_study.json`` records'
+#: names) and their rows' labels: the thesis's material (G0 = 1.32e-3 J/m^2) and lattice, then
+#: weaker, then the fluid's lattice (``channel_erosion_law.toml``)
+LAW_RUNS = (
+    ("phic1000_13s", "thesis G0, the thesis's lattice (`channel_erosion_reduced.toml`)"),
+    ("thesis_lattice_g0_quarter", "G0 / 4, the thesis's lattice"),
+    ("thesis_lattice_g0_0176", "G0 x 0.176, the thesis's lattice"),
+    ("erosion_law", "**G0 / 4, the fluid's lattice: `channel_erosion_law.toml`**"))
+
+
+def law_runs(data: dict) -> str:
+    """The runs that chose the law scene (``erosion_study.json``, ``records``): the material
+    and lattice, milestones [s since the solid started], where the run ended, what it eroded."""
+    def seconds(x: float | None) -> str:
+        return "-" if x is None else f"{x:.2f}"
+
+    rows = [("| run | G0 [J/m^2] | solid layers | first broken bond [s] | first detachment [s] "
+             "| first detachment to 1000 eroded [s] | run's end [s] | eroded | bonds broken |"),
+            "|---|" + "---|" * 8]
+    for name, label in LAW_RUNS:
+        r = named(data["records"], name)
+        case, ended = r["case"], r["ended"]
+        end_s = (ended["fluid_time_T0"] - r["coupling_began_T0"]) * T0_S
+        rows.append(f"| {label} | {short(case['fracture_energy_J_m2'])} | "
+                    f"{case['solid_layers']} | {seconds(r['first_broken_bond_s'])} | "
+                    f"{seconds(r['first_detachment_s'])} | "
+                    f"{seconds(r['first_detachment_to_1000_eroded_s'])} | {end_s:.1f} | "
+                    f"{ended['eroded']} | {ended['bonds_broken']} |")
+    records = ", ".join(f"`{name}`" for name, _ in LAW_RUNS)
+    return "\n".join(rows) + (f"\n\nWritten by `{data['command'].split(':')[0]}`, one record "
+                              f"per run (records {records}).")
