@@ -10,15 +10,25 @@ from typing import Any
 
 import numpy as np
 
+from ..scene import SCHEMA
 from . import charts
 from .analysis import DETECTED, STABLE, UNDETECTED, recommend
 
 __all__ = ["STABILITY_PARTS", "outcome_counts", "recommendations", "write_outputs"]
 
-#: the scene defaults the recommendations are compared with (coupler/scene.py)
-DEFAULTS = {"cells per channel height": "scene-specific", "multidirect iterations": 3,
-            "window": "10 steps, serial-explicit", "solid step": "verlet, safety_factor 0.9",
-            "horizon ratio": "m = 2, continuum"}
+def scene_defaults() -> dict[str, Any]:
+    """The scene defaults the recommendations are compared with, read from the scene schema
+    (:data:`coupler.scene.SCHEMA`), so a changed default shows in the next bench record."""
+    plate, coupling, solid = (SCHEMA[s] for s in ("plate", "coupling", "solid"))
+    return {"cells per channel height": "scene-specific",
+            "multidirect iterations": plate["iterations"].default,
+            "window": f"{coupling['window_steps'].default} steps, {coupling['scheme'].default}",
+            "solid step": (f"{solid['integrator'].default}, safety_factor "
+                           f"{solid['safety_factor'].default:g}"),
+            "horizon ratio": (f"m = {solid['horizon_ratio'].default:g}, "
+                              f"{solid['calibration'].default}")}
+
+
 # the horizon ratio's cost is that of a 3D plate at the same step fraction
 
 
@@ -75,7 +85,7 @@ def scaling_figure(results: dict[str, Any], path: Path) -> Path | None:
 
 def recommendations(results: dict[str, Any]) -> list[dict[str, Any]]:
     """For each knob and requested accuracy, the cheapest measured setting (or none)."""
-    rows = []
+    rows, defaults = [], scene_defaults()
 
     def add(knob: str, measure: str, points: list[dict], targets: tuple[float, ...],
             describe, error_key: str = "error") -> None:
@@ -83,7 +93,7 @@ def recommendations(results: dict[str, Any]) -> list[dict[str, Any]]:
             best = recommend(points, target, error_key=error_key)
             rows.append({"knob": knob, "measure": measure, "target": target,
                          "setting": describe(best) if best else "none measured reaches it",
-                         "cost": best["cost"] if best else None, "default": DEFAULTS[knob]})
+                         "cost": best["cost"] if best else None, "default": defaults[knob]})
 
     if r := results.get("resolution"):
         add("cells per channel height", "laminar profile error / u_c", r["points"],
