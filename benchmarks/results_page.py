@@ -32,6 +32,7 @@ from results_blocks import (
     cost,
     damping,
     erosion,
+    fluid_checks,
     immersed_wall,
     reference_walls,
     report,
@@ -48,6 +49,11 @@ BLOCK = re.compile(r"(<!-- results: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /r
 #: block name -> (record file in benchmarks/results/, renderer)
 BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "creep-c25e6-2_5mm": ("creep_erosion.json", erosion.creep_sweep(2.5e7, 2.5e-3)),
+    "fluid-laminar-channel": ("fluid_checks.json", fluid_checks.laminar_channel),
+    "fluid-turbulent-channel": ("channel_re4500.json", fluid_checks.turbulent_channel),
+    "ibm-laminar-plate": ("fluid_checks.json", fluid_checks.laminar_plate),
+    "ibm-exchange-cost": ("ibm.json", fluid_checks.exchange_and_cost),
+    "ibm-laminar-budget": ("fluid_checks.json", fluid_checks.laminar_budget),
     "ibm-multidirect": ("ibm.json", immersed_wall.multidirect),
     "wall-at-rest-40": ("ibm.json", immersed_wall.wall_at_rest(immersed_wall.AT_REST_40, 40)),
     "interface-offsets-40": ("ibm.json", immersed_wall.interface_offsets),

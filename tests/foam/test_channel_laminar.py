@@ -7,15 +7,12 @@ centreline velocity is 1.5 and the driving pressure gradient is 12 / Re.
 from __future__ import annotations
 
 import shutil
-from pathlib import Path
 
-import numpy as np
 import pytest
 from conftest import SCENES
 
 from coupler.foam.case import write_case
-from coupler.foam.fields import read_internal_field, read_scalar_entry
-from coupler.foam.flow_state import cell_centres
+from coupler.foam.poiseuille import poiseuille_errors, run_difference
 from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
 from coupler.scene import load_scene
@@ -23,17 +20,9 @@ from coupler.scene import load_scene
 pytestmark = pytest.mark.openfoam
 
 
-
 @pytest.fixture(scope="module")
 def laminar_scene():
     return load_scene(SCENES / "laminar_channel.toml")
-
-
-def _final(case: Path, n: int) -> tuple[np.ndarray, float]:
-    last = time_directories(case)[-1][1]
-    u = read_internal_field(last / "U", n)
-    gradient = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
-    return u, gradient
 
 
 @pytest.fixture(scope="module")
@@ -45,19 +34,17 @@ def serial_run(laminar_scene, tmp_path_factory):
 
 
 def test_laminar_channel_reaches_poiseuille_parabola(laminar_scene, serial_run):
-    u, _ = _final(serial_run, laminar_scene.ncells)
-    _, _, z = cell_centres(laminar_scene)
-    exact = 6.0 * z * (1.0 - z)
+    r = poiseuille_errors(laminar_scene, serial_run)
     # Issue requirement: max error below 0.5% of the centreline velocity (1.5) at 32 cells.
-    error = np.max(np.abs(u[:, 0] - exact)) / 1.5
+    error = r["profile_error"]
     assert error < 5e-3, f"max |u - u_exact| / u_c = {error:.3e}"
     # The flow is one-dimensional: the cross-stream components vanish. They start at zero and
     # no term creates them on this mesh, so they stay at round-off whatever the U tolerance.
-    assert np.max(np.abs(u[:, 1:])) < 1e-6
+    assert r["cross_stream"] < 1e-6
 
 
 def test_laminar_channel_pressure_gradient_is_12_over_re(laminar_scene, serial_run):
-    _, gradient = _final(serial_run, laminar_scene.ncells)
+    gradient = poiseuille_errors(laminar_scene, serial_run)["gradient"]
     expected = 12.0 / laminar_scene["flow"]["reynolds_bulk"]
     # Issue requirement: within 1% (second-order FV with 32 cells gives about 0.2%).
     assert gradient == pytest.approx(expected, rel=1e-2)
@@ -70,12 +57,12 @@ def test_two_rank_mpi_run_matches_serial(laminar_scene, serial_run, tmp_path):
     run_case(case, nranks=2, stream=None)
     # the parallel run was reconstructed: its times are in the case root
     assert [t for t, _ in time_directories(case)][-1] == pytest.approx(25.0)
-    u_par, g_par = _final(case, laminar_scene.ncells)
-    u_ser, g_ser = _final(serial_run, laminar_scene.ncells)
+    off = run_difference(laminar_scene, case, serial_run)
     # Both runs converge to the same discrete steady state; they differ only by the linear
     # solvers' tolerances (U, p 1e-6 absolute): 1e-5 of the centreline velocity bounds that.
-    assert np.max(np.abs(u_par - u_ser)) / 1.5 < 1e-5
-    assert g_par == pytest.approx(g_ser, rel=1e-5)
+    assert off["velocity_off_over_u_c"] < 1e-5
+    # |G_mpi / G_serial - 1|: pytest.approx(g_ser, rel=1e-5) as a ratio
+    assert off["gradient_relative_off"] <= 1e-5
 
 
 def test_hand_edits_survive_regeneration(laminar_scene, tmp_path):

@@ -17,12 +17,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL, write_marker_file
-from coupler.foam.case import MARKER_FILE, write_case
+from coupler.exchange.protocol import HOLDS_ALL, HOLDS_TANGENTIAL
 from coupler.foam.fields import read_internal_field
 from coupler.foam.records import read_ibm_base_drag
-from coupler.foam.rigid_plate import plate_markers
-from coupler.foam.run import run_case
 from coupler.foam.times import time_directories
 from coupler.immersed_wall.budget import (
     marker_layer_forces,
@@ -31,47 +28,28 @@ from coupler.immersed_wall.budget import (
     plate_stress_ratio,
     wall_shear_stresses,
 )
-from coupler.scene import scene_from_dict
+from coupler.immersed_wall.budget_plate import (
+    DX,
+    H_P,
+    LAYERS,
+    LZ,
+    RE,
+    interior_from_top,
+    layer_force_shares,
+    run_forcing,
+)
 
 pytestmark = pytest.mark.openfoam
 
-RE = 20.0
-CELLS = 32  # per channel height above the plate
-LAYERS = 6
-DX = 1.0 / CELLS
-H_P = LAYERS * DX
-LZ = 1.0 + H_P
 #: the Roma kernel's alternation below a forced layer: the root of 1/6 + 2/3 r + 1/6 r^2 = 0
 #: (interpolated velocity zero at every marker layer, cells one dx apart) that decays downward
 KERNEL_RATIO = np.sqrt(3.0) - 2.0
 
 
-def plate_scene(offset: float = 0.0, base: str = "no_slip"):
-    return scene_from_dict({
-        "scene": {"name": "ibm-budget-laminar"},
-        "domain": {"lx": 0.25, "ly": 0.125, "lz": LZ, "nx": 8, "ny": 4, "nz": CELLS + LAYERS},
-        "flow": {"reynolds_bulk": RE, "initial": "laminar"},
-        # viscous decay time 1 / (pi^2 nu) = 2: t = 20 leaves e^-10 of the start's error
-        "time": {"end_time": 20.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
-        # The budget is checked to 1e-6 (measured 1e-10): in a steady run that takes the
-        # solver's own momentum solve from the previous U, which converges each step afresh.
-        # Started from u* + du ("predicted", the default) the step keeps the option's predictor
-        # solve's residual (below the U tolerance) and the budget closes to 2.6e-5 only
-        # (tests/openfoam_case/test_ibm_initial_guess.py: the same step to the solver's tolerance).
-        "plate": {"enabled": True, "height": H_P, "iterations": 16, "interface_offset": offset,
-                  "initial_guess": "previous", "base": base},
-    })
-
-
 def run(tmp_path_factory, name: str, layers: int | None, offset: float = 0.0,
         interior_from: int = 0, base: str = "no_slip", interior_holds: str = "all"):
-    scene = plate_scene(offset, base)
     case = tmp_path_factory.mktemp(name)
-    write_case(scene, case)
-    write_marker_file(case / MARKER_FILE,
-                      plate_markers(scene, layers, interior_from, interior_holds))
-    run_case(case, stream=None)
-    return scene, case
+    return run_forcing(case, layers, offset, interior_from, base, interior_holds), case
 
 
 @pytest.fixture(scope="module")
@@ -200,9 +178,7 @@ def test_a_plate_forced_at_its_top_layer_leaks_momentum_to_the_bottom_wall(top_l
 
 def test_a_plate_forced_at_every_layer_holds_its_interior(every_layer, top_layer):
     _, case = every_layer
-    p = plate_layers(case)
-    top = p.plate_layers - 1  # the top marker layer's cells
-    u = p.mean[: top + 1, 0][::-1]  # from the top marker layer down
+    u = interior_from_top(case)  # from the top marker layer's cells down
     print("u / U_b from the top marker layer down:", " ".join(f"{v:+.2e}" for v in u))
     # The kernel's interpolation is zero at every marker layer, which forces the plane means
     # to alternate below the surface, each layer (sqrt 3 - 2) times the one above: the top
@@ -219,7 +195,7 @@ def test_a_plate_forced_at_every_layer_holds_its_interior(every_layer, top_layer
     # with the top layer forced alone
     every, alone = momentum_balance(case), momentum_balance(top_layer[1])
     assert abs(every.bottom_share) < abs(alone.bottom_share) / 4
-    u_alone = plate_layers(top_layer[1]).mean[: top + 1, 0][::-1]
+    u_alone = interior_from_top(top_layer[1])
     print("the top layer forced alone:", " ".join(f"{v:+.2e}" for v in u_alone))
     assert np.abs(u_alone[3:]).max() > 1e-3  # its interior flows
 
@@ -265,8 +241,8 @@ def test_marker_layer_forces_add_up_to_the_plate_force(every_layer, top_layer):
     for name, (_, case) in (("every layer", every_layer), ("top layer", top_layer)):
         z, fx, active = marker_layer_forces(case)
         b = momentum_balance(case)
-        print(f"{name}: force per marker layer / F_plate, lowest first:",
-              " ".join(f"{f / b.plate_force:+.4f}" for f in fx), "active", active)
+        print(f"{name}: force per marker layer / F_plate, top first:",
+              " ".join(f"{f:+.4f}" for f in layer_force_shares(case)), "active", active)
         assert fx.sum() == pytest.approx(b.plate_force, rel=1e-6)
     z, fx, active = marker_layer_forces(every_layer[1])
     assert len(z) == LAYERS and np.all(active == active[0])
@@ -285,9 +261,7 @@ def test_the_held_interior_stops_the_leak_and_keeps_the_laminar_wall(held_interi
     stress within 0.1 % of it and within 2 % of the analytic 6 nu U_b / H."""
     _scene, case = held_interior
     b = momentum_balance(case)
-    p = plate_layers(case)
-    top = p.plate_layers - 1
-    u = p.mean[: top + 1, 0][::-1]
+    u = interior_from_top(case)
     print("held interior: u / U_b from the top marker layer down:",
           " ".join(f"{v:+.2e}" for v in u), f"bottom share {b.bottom_share:+.3%}")
     assert np.abs(u[3:]).max() < 1e-3
@@ -322,8 +296,7 @@ def test_a_slip_base_gives_the_plate_the_whole_stress_and_frees_the_interior(sli
     assert b.lower_stress == pytest.approx(alone.lower_stress, rel=1e-3)
     assert b.plate_stress == pytest.approx(6.0 / RE, rel=0.02)
     assert profile_error(case, scene) < 0.02  # measured 0.8 %
-    p = plate_layers(case)
-    u = p.mean[: p.plate_layers, 0][::-1]
+    u = interior_from_top(case)
     print("slip base: u / U_b from the top marker layer down:", " ".join(f"{v:+.2e}" for v in u))
     assert np.ptp(u[2:]) < 1e-3 * np.abs(u[2:]).max() and abs(u[2]) > 1e-3
 

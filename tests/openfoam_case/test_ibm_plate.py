@@ -12,7 +12,6 @@ import pytest
 
 from coupler.channel import mean_pressure_gradient
 from coupler.foam.case import write_case
-from coupler.foam.fields import read_internal_field, read_scalar_entry
 from coupler.foam.flow_state import cell_centres
 from coupler.foam.records import (
     IBM_TIMING_COLUMNS,
@@ -21,38 +20,19 @@ from coupler.foam.records import (
     read_ibm_timings,
 )
 from coupler.foam.run import FoamError, run_case
-from coupler.foam.times import time_directories
+from coupler.immersed_wall.laminar_plate import (
+    H_P,
+    couette_poiseuille,
+    final_state,
+    plate_momentum_balance,
+    plate_scene,
+    poiseuille_over_plate,
+    profile,
+    rpb_kernel,
+)
 from coupler.scene import scene_from_dict
 
 pytestmark = pytest.mark.openfoam
-
-NU_RE = 20.0
-H_P = 0.125
-LZ = 1.125
-
-
-def plate_scene(lz=LZ, nz=36, name="ibm-plate-laminar", **plate):
-    return scene_from_dict({
-        "scene": {"name": name},
-        "domain": {"lx": 0.25, "ly": 0.125, "lz": lz, "nx": 8, "ny": 4, "nz": nz},
-        "flow": {"reynolds_bulk": NU_RE, "initial": "laminar"},
-        # Viscous decay time (lz - h_p)^2 / (pi^2 nu) = 2: t = 30 leaves e^-15 of the start.
-        "time": {"end_time": 30.0, "max_courant": 0.9, "max_dt": 0.05, "write_interval": 10.0},
-        # the momentum balance to 1e-6 in the steady state: the solver's own momentum solve
-        # from the previous U (tests/immersed_wall/test_ibm_budget.py says why)
-        "plate": {"enabled": True, "height": H_P, "iterations": 16,
-                  "initial_guess": "previous", **plate},
-    })
-
-
-def rpb_kernel(r: float) -> float:
-    """Roma, Peskin & Berger (1999, J. Comput. Phys. 153) three-point regularized delta kernel."""
-    a = abs(r)
-    if a <= 0.5:
-        return (1 + np.sqrt(1 - 3 * a * a)) / 3
-    if a <= 1.5:
-        return (5 - 3 * a - np.sqrt(max(0.0, 1 - 3 * (1 - a) ** 2))) / 6
-    return 0.0
 
 
 def test_rpb_kernel_partition_of_unity_and_first_moment():
@@ -66,29 +46,6 @@ def test_rpb_kernel_partition_of_unity_and_first_moment():
         assert (phi**2).sum() == pytest.approx(0.5, abs=1e-12)
 
 
-def final_state(case, scene):
-    last = time_directories(case)[-1][1]
-    u = read_internal_field(last / "U", scene.ncells)
-    g = read_scalar_entry(last / "uniform" / "momentumSourceProperties", "gradient")
-    forces = read_ibm_forces(case)
-    return u, g, forces
-
-
-def profile(u, scene):
-    d = scene["domain"]
-    ux = u[:, 0].reshape(d["nz"], d["ny"] * d["nx"]).mean(axis=1)
-    z = (np.arange(d["nz"]) + 0.5) * scene.cell_size
-    return z, ux
-
-
-def fit_wall(z, ux, g, nu, z_from):
-    """Least-squares effective wall z_w of u = g/(2 nu) (z - z_w)(lz - z) on z >= z_from."""
-    sel = z >= z_from
-    a = g / (2 * nu) * (LZ - z[sel])
-    # u = a z - a z_w: linear in z_w
-    return float(np.sum(a * (a * z[sel] - ux[sel])) / np.sum(a * a))
-
-
 @pytest.fixture(scope="module")
 def rigid_plate(tmp_path_factory):
     scene = plate_scene()
@@ -100,18 +57,10 @@ def rigid_plate(tmp_path_factory):
 
 def test_ibm_plate_poiseuille_profile_above_effective_wall(rigid_plate):
     scene, case = rigid_plate
-    u, g, forces = final_state(case, scene)
-    dx = scene.cell_size
-    z, ux = profile(u, scene)
-    # Fit above the kernel's reach (1.5 dx beyond the top marker at h_p - dx/2).
-    z_w = fit_wall(z, ux, g, scene.nu, H_P + dx)
-    exact = np.where(z > z_w, g / (2 * scene.nu) * (z - z_w) * (LZ - z), 0.0)
-    u_c = g / (2 * scene.nu) * ((LZ - z_w) / 2) ** 2
-    above = z >= H_P + dx
-    error = np.max(np.abs(ux[above] - exact[above])) / u_c
-    shift = (z_w - (H_P - dx / 2)) / dx
-    print(f"effective wall z_w = {z_w:.5f}: {shift:+.3f} dx from the top marker layer; "
-          f"profile error {error:.2e} of u_c; residual {forces[-1, 4]:.2e}")
+    r = poiseuille_over_plate(scene, case)
+    error, shift = r["profile_error"], r["wall_shift_dx"]
+    print(f"effective wall z_w = {r['z_w']:.5f}: {shift:+.3f} dx from the top marker layer; "
+          f"profile error {error:.2e} of u_c; residual {r['residual']:.2e}")
     # Issue requirement: within 2% of the centreline velocity.
     assert error < 0.02
     # The effective wall lies within half a cell of the top marker layer (the thesis finds
@@ -119,57 +68,39 @@ def test_ibm_plate_poiseuille_profile_above_effective_wall(rigid_plate):
     assert abs(shift) < 0.5
     # Issue requirement: no-slip residual after the multidirect iterations (16 here) below
     # 1e-3 of the bulk velocity.
-    assert forces[-1, 4] < 1e-3
+    assert r["residual"] < 1e-3
 
 
 def test_ibm_plate_momentum_balance(rigid_plate):
     scene, case = rigid_plate
-    u, g, forces = final_state(case, scene)
-    d = scene["domain"]
-    dx, area = scene.cell_size, d["lx"] * d["ly"]
-    ux = u[:, 0].reshape(d["nz"], -1)
-    # Wall shear as OpenFOAM's discretisation applies it: nu (U_1 - 0) / (dx/2) per face.
-    top = scene.nu * ux[-1].mean() / (dx / 2) * area
-    bottom = scene.nu * ux[0].mean() / (dx / 2) * area
-    driving = g * area * (LZ - H_P)  # meanVelocityForce acts on the fluid zone z > h_p
-    body = forces[-1, 1]
-    imbalance = (body + top + bottom - driving) / driving
-    print(f"IBM force {body:.6g} + walls {top + bottom:.6g} vs driving {driving:.6g}: "
+    b = plate_momentum_balance(scene, case)
+    body, imbalance = b["plate_force"], b["imbalance"]
+    print(f"IBM force {body:.6g} + walls {b['walls']:.6g} vs driving {b['driving']:.6g}: "
           f"{imbalance:+.2e}")
     # Issue requirement: within 0.5% in the steady state.
     assert abs(imbalance) < 5e-3
     # The plate holds the fluid back: the force on it points downstream; y and z vanish.
     assert body > 0
-    assert abs(forces[-1, 2]) < 1e-9 and abs(forces[-1, 3]) < 1e-6 * body
+    assert abs(b["force_y"]) < 1e-9 and abs(b["force_z"]) < 1e-6 * body
 
 
 def test_translating_plate_gives_couette_poiseuille(rigid_plate, tmp_path):
     scene0, case0 = rigid_plate
-    u0, g0, _ = final_state(case0, scene0)
-    z, ux0 = profile(u0, scene0)
-    dx = scene0.cell_size
-    z_w = fit_wall(z, ux0, g0, scene0.nu, H_P + dx)
+    z_w = poiseuille_over_plate(scene0, case0)["z_w"]
     u_p = 0.5
     scene = plate_scene(velocity=[u_p, 0.0, 0.0])
     write_case(scene, tmp_path)
     run_case(tmp_path, stream=None)
-    u, g, forces = final_state(tmp_path, scene)
-    z, ux = profile(u, scene)
-    exact = u_p * (LZ - z) / (LZ - z_w) + g / (2 * scene.nu) * (z - z_w) * (LZ - z)
-    above = z >= H_P + dx
-    error = np.max(np.abs(ux[above] - exact[above])) / np.max(ux)
-    print(f"Couette-Poiseuille error {error:.2e} of the maximum velocity")
-    assert error < 0.02  # as for the rigid plate
+    r = couette_poiseuille(scene, tmp_path, z_w, u_p)
+    print(f"Couette-Poiseuille error {r['profile_error']:.2e} of the maximum velocity")
+    assert r["profile_error"] < 0.02  # as for the rigid plate
     # The markers move with the plate: the velocity interpolated to each marker layer with the
     # Roma-Peskin-Berger kernel (cells below z = 0 do not exist) is u_p within 1% (the resting
     # wall half a cell below the plate drags its bottom layer every step, so the residual is
     # larger than for the rigid plate: ~2e-3). Cell values may oscillate: the kernel does not
     # see the checkerboard.
-    print(f"multidirect residual {forces[-1, 4]:.2e}")
-    layers = round(H_P / dx)
-    for k in range(layers):
-        weights = np.array([rpb_kernel(j - k) for j in range(len(z))])
-        at_marker = weights @ ux
+    print(f"multidirect residual {r['residual']:.2e}")
+    for k, at_marker in enumerate(r["marker_velocity"]):
         assert at_marker == pytest.approx(u_p, rel=1e-2), f"marker layer {k}: {at_marker}"
 
 
