@@ -10,4 +10,7 @@
   plates per layer;
 - :mod:`~coupler.immersed_wall.pair`: ``erosim wall --reference body-fitted``, the two channels
   derived from a scene and run.
+- :mod:`~coupler.immersed_wall.laminar_plate`, :mod:`~coupler.immersed_wall.budget_plate`: the
+  laminar verification cases of a rigid plate and of each forcing's budget, shared by their
+  tests and ``benchmarks/fluid_checks.py``.
 """
