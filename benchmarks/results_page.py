@@ -30,6 +30,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from results_blocks import (
     bench,
     cost,
+    coupled_checks,
     damping,
     erosion,
     fluid_checks,
@@ -55,6 +56,9 @@ BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "ibm-exchange-cost": ("ibm.json", fluid_checks.exchange_and_cost),
     "ibm-laminar-budget": ("fluid_checks.json", fluid_checks.laminar_budget),
     "ibm-multidirect": ("ibm.json", immersed_wall.multidirect),
+    "coupled-checks": ("coupled_checks.json", coupled_checks.coupled_checks),
+    "kill-restart": ("kill_restart.json", coupled_checks.kill_restart),
+    "fuzz-exchange": ("fuzz_exchange.json", coupled_checks.fuzz_exchange),
     "wall-at-rest-40": ("ibm.json", immersed_wall.wall_at_rest(immersed_wall.AT_REST_40, 40)),
     "interface-offsets-40": ("ibm.json", immersed_wall.interface_offsets),
     "ibm-grids": ("ibm.json", immersed_wall.ibm_grids),

@@ -10,7 +10,9 @@
 - :mod:`~coupler.coupling.checkpoint`: the coupler's state, its checkpoints, and restarts;
 - :mod:`~coupler.coupling.recorder`, :mod:`~coupler.coupling.history`: the run's history;
 - :mod:`~coupler.coupling.plate`: the plate (body, material, markers, loads);
-- :mod:`~coupler.coupling.solid_process`: the solid process itself (its own program).
+- :mod:`~coupler.coupling.solid_process`: the solid process itself (its own program);
+- :mod:`~coupler.coupling.laminar_cases`: the coupled laminar scene's verification cases,
+  shared by the tests and ``benchmarks/coupled_checks.py``.
 
 The public names below are imported on first use, so that the programs of this package
 (``python -m coupler.coupling.solid_process``, ``python -m coupler.coupling.checkpoint``) start

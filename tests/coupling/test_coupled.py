@@ -18,6 +18,15 @@ from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import latest_checkpoint
+from coupler.coupling.laminar_cases import (
+    RESTART_COMPARED,
+    history_rows,
+    nondimensional_history,
+    similar_scene,
+    static_deflection,
+    straight_and_resumed,
+    window_loads,
+)
 from coupler.coupling.schemes import parallel_explicit, scheme_named, serial_explicit
 from coupler.foam.case import write_case
 from coupler.scene import SceneError, scene_from_dict
@@ -41,18 +50,10 @@ def steady(tmp_path_factory):
 
 def test_laminar_plate_reaches_static_shear_deflection(steady):
     case, summary = steady
-    raw = raw_scene()
     assert summary.ended_by == "end time"
-    with h5py.File(case / "history.h5") as h:
-        force = h["windows/force"][-1]
-        u_top = h["surface_displacement"][-1, :, 0].mean()
-        u_before = h["surface_displacement"][-20, :, 0].mean()
-        l0, u0, rho = h["static"].attrs["L0"], h["static"].attrs["U0"], h["static"].attrs["rho_f"]
-    d, s = raw["domain"], raw["solid"]
-    # tau_w from the flow's own momentum balance: the force on the plate per unit area.
-    tau_w = force[0] / (d["lx"] * d["ly"]) * rho * u0**2
-    shear_modulus = s["youngs_modulus"] / (2 * (1 + 0.25))  # PMB plane strain: nu = 1/4
-    expected = tau_w * raw["plate"]["height"] * l0 / shear_modulus
+    # tau_w from the flow's own momentum balance: the force on the plate per unit area; PMB
+    # plane strain: nu = 1/4
+    u_top, expected, u_before = static_deflection(case, raw_scene())
     print(f"top displacement {u_top:.5e} m, tau_w h_p / G = {expected:.5e} m: "
           f"{u_top / expected - 1:+.2%}")
     # Issue requirement: within 5% (the thesis's continuum calibration at m = 2 gives -1.8% on
@@ -63,9 +64,7 @@ def test_laminar_plate_reaches_static_shear_deflection(steady):
 
 def test_solid_receives_minus_what_the_fluid_receives(steady):
     case, _ = steady
-    with h5py.File(case / "history.h5") as h:
-        fluid_on_plate = h["windows/force_n"][:]
-        solid = h["windows/solid_load_n"][:]
+    fluid_on_plate, solid = window_loads(case)
     # Action and reaction after scaling, every window: round-off of the unit conversion. The
     # plate-mean normal load is removed by default ([coupling] remove_mean_normal_load: the
     # undetermined pressure level of the closed channel), so the solid's net normal load is 0.
@@ -119,22 +118,13 @@ def test_a_quasi_static_plate_under_a_fixed_wall_takes_the_same_static_deflectio
 
 def test_similar_scenes_give_the_same_nondimensional_history(tmp_path):
     a = raw_scene(time={"end_time": 2.0})
-    factor = 3.0  # U0 x 3: E and G0 x 9, damping x 3 keep Re, Phi2, Phi3, PhiG, Phic
-    b = raw_scene(time={"end_time": 2.0}, units={"velocity": a["units"]["velocity"] * factor},
-                  solid={"youngs_modulus": a["solid"]["youngs_modulus"] * factor**2,
-                         "fracture_energy": a["solid"]["fracture_energy"] * factor**2,
-                         "damping": a["solid"]["damping"] * factor,
-                         "background_damping": a["solid"]["background_damping"] * factor})
+    b = similar_scene(a, 3.0)  # U0 x 3: E and G0 x 9, damping x 3 keep Re, Phi2, Phi3, PhiG, Phic
     histories = []
     for name, raw in (("a", a), ("b", b)):
         case = tmp_path / name
         write_case(scene_from_dict(raw), case)
         CoupledRun(case, stream=None).run()
-        with h5py.File(case / "history.h5") as h:
-            l0 = h["static"].attrs["L0"]
-            histories.append({"force": h["windows/force"][:],
-                              "displacement": h["surface_displacement"][:] / l0,
-                              "time": h["windows/time"][:]})
+        histories.append(nondimensional_history(case))
     ha, hb = histories
     # The fluid is the same non-dimensional problem: its times agree to round-off (its adaptive
     # step sees the markers' velocities, which carry the solid's round-off).
@@ -151,17 +141,14 @@ def test_restart_matches_an_uninterrupted_run(tmp_path, quasi_static):
     raw = raw_scene(time={"end_time": 3.0}, coupling={"checkpoint_every": 5})
     if quasi_static:  # each window the plate's equilibrium, the fluid seeing it move
         raw["solid"]["dynamics"] = "quasi-static"
-    straight, resumed = tmp_path / "straight", tmp_path / "resumed"
-    write_case(scene_from_dict(raw), straight)
-    write_case(scene_from_dict(raw), resumed)
-    CoupledRun(straight, stream=None).run(max_windows=20)
-    CoupledRun(resumed, stream=None).run(max_windows=13)  # stopped after window 13
-    assert latest_checkpoint(resumed) == 10
-    CoupledRun(resumed, stream=None, restart=True).run(max_windows=10)  # windows 10..19
-    with h5py.File(straight / "history.h5") as h1, h5py.File(resumed / "history.h5") as h2:
-        assert h2["windows/index"][:].tolist() == list(range(20))
-        d1, d2 = h1["surface_displacement"][:], h2["surface_displacement"][:]
-        f1, f2 = h1["windows/force"][:], h2["windows/force"][:]
+    # 20 windows straight; stopped after window 13, restarted (windows 10..19)
+    straight, resumed, checkpoint = straight_and_resumed(raw, tmp_path, windows=20,
+                                                         stopped_after=13)
+    assert checkpoint == 10
+    h1, h2 = (history_rows(case, RESTART_COMPARED) for case in (straight, resumed))
+    assert h2["windows/index"].tolist() == list(range(20))
+    d1, d2 = h1["surface_displacement"], h2["surface_displacement"]
+    f1, f2 = h1["windows/force"], h2["windows/force"]
     # The same run, bit for bit: before the checkpoint the same records, after it the fluid
     # continues from fields, time and time step written with 17 digits and the solid from its
     # whole state (docs/coupling.md, "What a restart preserves").

@@ -19,7 +19,6 @@ the layers grow.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -27,7 +26,15 @@ import pytest
 from conftest import SCENES, shipped_raw
 
 from coupler.coupling import CoupledRun
-from coupler.coupling.checkpoint import latest_checkpoint
+from coupler.coupling.laminar_cases import (
+    FINER_PLATE_DX,
+    RESTART_COMPARED,
+    finer_plate_scene,
+    history_rows,
+    solid_checkpoint_state,
+    static_deflection,
+    straight_and_resumed,
+)
 from coupler.foam.case import write_case
 from coupler.report.data import open_run
 from coupler.scene import scene_from_dict
@@ -37,8 +44,7 @@ pytestmark = pytest.mark.openfoam
 
 SCENE = SCENES / "coupled_laminar_shear.toml"
 LAYERS = {1: 10, 2: 20, 2.4: 24}
-CELLS = 10
-DX = 0.03125
+DX = FINER_PLATE_DX
 
 
 def lattice_shear_ratio(horizon_ratio: float, dimension: str) -> float:
@@ -55,28 +61,11 @@ def lattice_shear_ratio(horizon_ratio: float, dimension: str) -> float:
 
 
 def raw_scene(ratio: float, dimension: str = "plane_strain", **overrides) -> dict:
-    raw = shipped_raw(SCENE.name)
-    raw["domain"].update(lx=10 * DX, nx=10)
-    raw["plate"].update(height=CELLS * DX, solid_layers=LAYERS[ratio])
-    if dimension == "3d":  # 5 x 5 cells: 12 x 12 particles at 2.4 per cell
-        raw["domain"].update(lx=5 * DX, nx=5, ly=5 * DX, ny=5)
-        raw["solid"]["dimension"] = "3d"
+    # 3D: 5 x 5 cells, 12 x 12 particles at 2.4 per cell
+    raw = finer_plate_scene(shipped_raw(SCENE.name), LAYERS[ratio], dimension)
     for section, values in overrides.items():
         raw.setdefault(section, {}).update(values)
     return raw
-
-
-def static_deflection(case: Path, raw: dict) -> tuple[float, float, float]:
-    """(top displacement, tau_w h_p / G, the top displacement 20 windows before) [m]."""
-    with h5py.File(case / "history.h5") as h:
-        force = h["windows/force"][-1]
-        u_top = float(h["surface_displacement"][-1, :, 0].mean())
-        u_before = float(h["surface_displacement"][-20, :, 0].mean())
-        l0, u0, rho = (h["static"].attrs[k] for k in ("L0", "U0", "rho_f"))
-    d, s = raw["domain"], raw["solid"]
-    tau_w = force[0] / (d["lx"] * d["ly"]) * rho * u0**2  # the flow's own momentum balance
-    shear_modulus = s["youngs_modulus"] / (2 * (1 + 0.25))  # PMB: nu = 1/4
-    return u_top, tau_w * raw["plate"]["height"] * l0 / shear_modulus, u_before
 
 
 @pytest.mark.parametrize(("ratio", "dimension"), [(1, "plane_strain"), (2, "plane_strain"),
@@ -123,23 +112,18 @@ def test_a_plate_finer_than_the_fluid_reaches_the_static_shear_deflection(tmp_pa
 
 def test_a_restarted_nonmatching_run_equals_the_uninterrupted_run(tmp_path):
     raw = raw_scene(2.4, time={"end_time": 3.0}, coupling={"checkpoint_every": 5})
-    straight, resumed = tmp_path / "straight", tmp_path / "resumed"
-    write_case(scene_from_dict(raw), straight)
-    write_case(scene_from_dict(raw), resumed)
-    CoupledRun(straight, stream=None).run(max_windows=20)
-    CoupledRun(resumed, stream=None).run(max_windows=13)
-    assert latest_checkpoint(resumed) == 10
-    CoupledRun(resumed, stream=None, restart=True).run(max_windows=10)
-    with h5py.File(straight / "history.h5") as h1, h5py.File(resumed / "history.h5") as h2:
-        assert h2["windows/index"][:].tolist() == list(range(20))
-        d1, d2 = h1["surface_displacement"][:], h2["surface_displacement"][:]
-        f1, f2 = h1["windows/force"][:], h2["windows/force"][:]
+    straight, resumed, checkpoint = straight_and_resumed(raw, tmp_path, windows=20,
+                                                         stopped_after=13)
+    assert checkpoint == 10
+    h1, h2 = (history_rows(case, RESTART_COMPARED) for case in (straight, resumed))
+    assert h2["windows/index"].tolist() == list(range(20))
+    d1, d2 = h1["surface_displacement"], h2["surface_displacement"]
+    f1, f2 = h1["windows/force"], h2["windows/force"]
     # the solid state the restart starts from is the uninterrupted run's, bit for bit
-    with h5py.File(straight / "checkpoints" / "solid_10.h5") as s1, \
-            h5py.File(resumed / "checkpoints" / "solid_10.h5") as s2:
-        assert set(s1["state"]) == set(s2["state"])
-        for name in s1["state"]:
-            np.testing.assert_array_equal(s1["state"][name][:], s2["state"][name][:], name)
+    s1, s2 = (solid_checkpoint_state(case, 10) for case in (straight, resumed))
+    assert set(s1) == set(s2)
+    for name in s1:
+        np.testing.assert_array_equal(s1[name], s2[name], name)
     # the same run, bit for bit, before the checkpoint and after it (as the matching plate)
     np.testing.assert_array_equal(d2, d1)
     np.testing.assert_array_equal(f2, f1)
