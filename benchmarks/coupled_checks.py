@@ -25,18 +25,17 @@ Usage (OpenFOAM's environment loaded: ``. workflows/env.sh``)::
 
 from __future__ import annotations
 
-import json
-import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 import tomllib
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
+from check_records import machine, measure_each, write_record
 
 from coupler.coupling import CoupledRun
 from coupler.coupling.history import TIMING
@@ -249,21 +248,13 @@ CHECKS: dict[str, tuple[Callable[[Path], dict], Callable[[dict], str]]] = {
 
 
 def main() -> int:
-    checks = {}
     with tempfile.TemporaryDirectory(prefix="coupled_checks_") as tmp:
-        for name, (measure, line) in CHECKS.items():
-            start = time.perf_counter()
-            result = measure(Path(tmp))
-            result["wall_s"] = time.perf_counter() - start
-            checks[name] = result
-            print(f"{name}: {line(result)} ({result['wall_s']:.1f} s)", flush=True)
-    record = {"what": "the coupled laminar scene's checks of the tests (tests/coupling/), "
-                      "measured", "scene": SCENE.name, "command": COMMAND,
-              "machine": {"cpu": platform.processor() or platform.machine(),
-                          "cores": os.cpu_count(), "load_average_at_end": os.getloadavg()},
-              "checks": checks}
-    OUT.write_text(json.dumps(record, indent=1) + "\n")
-    print(f"wrote {OUT}")
+        work = Path(tmp)
+        checks = measure_each({name: (partial(measure, work), line)
+                               for name, (measure, line) in CHECKS.items()})
+    write_record(OUT, {"what": "the coupled laminar scene's checks of the tests "
+                               "(tests/coupling/), measured", "scene": SCENE.name,
+                       "command": COMMAND, "machine": machine(), "checks": checks})
     return 0
 
 

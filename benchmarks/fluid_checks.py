@@ -27,13 +27,13 @@ Usage::
 
 from __future__ import annotations
 
-import json
-import os
-import platform
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+
+from check_records import machine, measure_each, write_record
 
 from coupler.foam.case import write_case
 from coupler.foam.poiseuille import poiseuille_errors, run_difference
@@ -229,25 +229,21 @@ def _line(result: dict) -> str:
 
 
 def main() -> int:
-    checks, cases = {}, {}
+    cases: dict = {}
     with tempfile.TemporaryDirectory(prefix="erosim_fluid_checks_") as tmp:
-        for name, measure in CHECKS.items():
-            start = time.perf_counter()
-            result = measure(Path(tmp), cases)
-            result["wall_s"] = time.perf_counter() - start
-            checks[name] = result
-            print(f"{name}: {_line(result)} ({result['wall_s']:.1f} s)", flush=True)
+        work = Path(tmp)
+        checks = measure_each({name: (partial(measure, work, cases), _line)
+                               for name, measure in CHECKS.items()})
     missed = [f"{name}.{key}" for name, r in checks.items() for key, f in r.items()
               if isinstance(f, dict) and f.get("met") is False]
-    record = {"what": ("the laminar fluid and immersed-boundary checks of the tests "
-                       "(tests/foam/test_channel_laminar.py, tests/openfoam_case/"
-                       "test_ibm_plate.py, tests/immersed_wall/test_ibm_budget.py), measured"),
-              "command": COMMAND, "date": time.strftime("%Y-%m-%d %H:%M"),
-              "machine": {"cpu": platform.processor() or platform.machine(),
-                          "cores": os.cpu_count(), "load_average_at_end": os.getloadavg()},
-              "missed": missed, "checks": checks}
-    OUT.write_text(json.dumps(record, indent=1) + "\n")
-    print(f"wrote {OUT}" + (f"; requirements missed: {', '.join(missed)}" if missed else ""))
+    write_record(OUT, {"what": ("the laminar fluid and immersed-boundary checks of the tests "
+                                "(tests/foam/test_channel_laminar.py, tests/openfoam_case/"
+                                "test_ibm_plate.py, tests/immersed_wall/test_ibm_budget.py), "
+                                "measured"),
+                       "command": COMMAND, "date": time.strftime("%Y-%m-%d %H:%M"),
+                       "machine": machine(), "missed": missed, "checks": checks})
+    if missed:
+        print(f"requirements missed: {', '.join(missed)}")
     return 1 if missed else 0
 
 

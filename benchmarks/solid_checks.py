@@ -20,17 +20,14 @@ Usage::
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import platform
 import tempfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numba
 import numpy as np
+from check_records import machine, measure_each, write_record
 
 from peridynamics import kernels as K
 from peridynamics.body import Body
@@ -417,21 +414,11 @@ CHECKS: dict[str, tuple[Callable[[], dict], Callable[[dict], str]]] = {
 
 
 def main() -> int:
-    checks = {}
-    for name, (measure, line) in CHECKS.items():
-        start = time.perf_counter()
-        result = measure()
-        result["wall_s"] = time.perf_counter() - start
-        checks[name] = result
-        print(f"{name}: {line(result)} ({result['wall_s']:.1f} s)", flush=True)
-    record = {"what": "the peridynamics checks of the tests (tests/peridynamics/), measured",
-              "command": COMMAND,
-              "machine": {"cpu": platform.processor() or platform.machine(),
-                          "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
-                          "load_average_at_end": os.getloadavg()},
-              "checks": checks}
-    OUT.write_text(json.dumps(record, indent=1) + "\n")
-    print(f"wrote {OUT}")
+    checks = measure_each(CHECKS)
+    write_record(OUT, {"what": "the peridynamics checks of the tests (tests/peridynamics/), "
+                               "measured", "command": COMMAND,
+                       "machine": machine(numba_threads=numba.get_num_threads()),
+                       "checks": checks})
     return 0
 
 
