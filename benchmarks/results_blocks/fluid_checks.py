@@ -9,6 +9,7 @@ import json
 import math
 from pathlib import Path
 
+from coupler import thesis
 from results_blocks.common import short, written_by
 
 RECORDS = Path(__file__).resolve().parents[1] / "results"
@@ -55,8 +56,6 @@ def laminar_channel(data: dict) -> str:
     return _table(rows, written_by(data["command"]))
 
 
-#: the thesis's grid in wall units (its dx+), against which the reduced box's is coarser
-THESIS_DX_PLUS = 3.1
 #: what the turbulent channel's mean profile and rms peak aim at (relative to MKM)
 PROFILE_AIM, RMS_AIM = 0.05, 0.10
 
@@ -76,10 +75,12 @@ def turbulent_channel(data: dict) -> str:
     scale = g["u_tau_from_G"] / s["nu"]  # 1 / (nu / u_tau)
     box, grid = data["box"], data["grid"]
     dx_plus = box[0] / grid[0] * scale
+    thesis_dx_plus = box[2] * scale / thesis.CELLS_PER_HEIGHT  # its cells at this flow's Re_tau
     walls = s["mkm_comparison"]["walls"]
     worst = max(g["u_plus_max_rel_dev_bottom"], g["u_plus_max_rel_dev_top"])
-    missed = (f"missed, the grid is {dx_plus / THESIS_DX_PLUS:.1f}x coarser than the thesis's "
-              f"(dx+ = {THESIS_DX_PLUS})" if worst > PROFILE_AIM else "met")
+    missed = (f"missed, the grid is {dx_plus / thesis_dx_plus:.1f}x coarser than the thesis's "
+              f"({thesis.CELLS_PER_HEIGHT} cells per height, dx+ = {thesis_dx_plus:.1f})"
+              if worst > PROFILE_AIM else "met")
     rows = [
         ((f"turbulent channel, Re_b {data['reynolds_bulk']:.0f}, box "
          f"{' x '.join(f'{x:g}' for x in box)} ("
