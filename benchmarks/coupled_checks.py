@@ -44,10 +44,10 @@ from coupler.coupling.laminar_cases import (
     finer_plate_scene,
     history_rows,
     nondimensional_history,
+    restarted_histories,
     similar_scene,
     solid_checkpoint_state,
     static_deflection,
-    straight_and_resumed,
     window_loads,
 )
 from coupler.coupling.plate import plate_from_scene
@@ -189,9 +189,7 @@ def _restart_case(work: Path, name: str, raw: dict, solid_state: bool) -> dict:
     """One restart check: 20 windows straight; stopped after 13, restarted from window 10 (in
     a folder of ``work`` named after ``name``: OpenFOAM refuses spaces and commas)."""
     folder = work / ("restart_" + "".join(ch if ch.isalnum() else "_" for ch in name))
-    straight, resumed, checkpoint = straight_and_resumed(raw, folder, windows=20,
-                                                         stopped_after=13)
-    h1, h2 = (history_rows(case, RESTART_COMPARED) for case in (straight, resumed))
+    straight, resumed, checkpoint, h1, h2 = restarted_histories(raw, folder)
     result = {"case": name, "checkpoint": checkpoint,
               "windows": h2["windows/index"].tolist() == list(range(20)),
               "moved_after_checkpoint": bool(np.abs(h1["surface_displacement"][10:]).max() > 0)}

@@ -114,6 +114,15 @@ def straight_and_resumed(raw: dict, root: Path, windows: int = 20,
     return straight, resumed, checkpoint
 
 
+def restarted_histories(raw: dict, root: Path, windows: int = 20, stopped_after: int = 13
+                        ) -> tuple[Path, Path, int, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """:func:`straight_and_resumed`, and the two runs' :data:`RESTART_COMPARED` datasets:
+    (straight case, resumed case, the checkpoint's window, straight rows, resumed rows)."""
+    straight, resumed, checkpoint = straight_and_resumed(raw, root, windows, stopped_after)
+    return (straight, resumed, checkpoint, history_rows(straight, RESTART_COMPARED),
+            history_rows(resumed, RESTART_COMPARED))
+
+
 def history_rows(case: Path, names: tuple[str, ...]) -> dict[str, np.ndarray]:
     """The datasets ``names`` of the run's ``history.h5``, whole."""
     with h5py.File(Path(case) / "history.h5") as h:

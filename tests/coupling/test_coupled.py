@@ -19,12 +19,10 @@ from conftest import SCENES, shipped_raw
 from coupler.coupling import CoupledRun
 from coupler.coupling.checkpoint import latest_checkpoint
 from coupler.coupling.laminar_cases import (
-    RESTART_COMPARED,
-    history_rows,
     nondimensional_history,
+    restarted_histories,
     similar_scene,
     static_deflection,
-    straight_and_resumed,
     window_loads,
 )
 from coupler.coupling.schemes import parallel_explicit, scheme_named, serial_explicit
@@ -142,10 +140,8 @@ def test_restart_matches_an_uninterrupted_run(tmp_path, quasi_static):
     if quasi_static:  # each window the plate's equilibrium, the fluid seeing it move
         raw["solid"]["dynamics"] = "quasi-static"
     # 20 windows straight; stopped after window 13, restarted (windows 10..19)
-    straight, resumed, checkpoint = straight_and_resumed(raw, tmp_path, windows=20,
-                                                         stopped_after=13)
+    _, resumed, checkpoint, h1, h2 = restarted_histories(raw, tmp_path)
     assert checkpoint == 10
-    h1, h2 = (history_rows(case, RESTART_COMPARED) for case in (straight, resumed))
     assert h2["windows/index"].tolist() == list(range(20))
     d1, d2 = h1["surface_displacement"], h2["surface_displacement"]
     f1, f2 = h1["windows/force"], h2["windows/force"]

@@ -28,12 +28,10 @@ from conftest import SCENES, shipped_raw
 from coupler.coupling import CoupledRun
 from coupler.coupling.laminar_cases import (
     FINER_PLATE_DX,
-    RESTART_COMPARED,
     finer_plate_scene,
-    history_rows,
+    restarted_histories,
     solid_checkpoint_state,
     static_deflection,
-    straight_and_resumed,
 )
 from coupler.foam.case import write_case
 from coupler.report.data import open_run
@@ -112,10 +110,8 @@ def test_a_plate_finer_than_the_fluid_reaches_the_static_shear_deflection(tmp_pa
 
 def test_a_restarted_nonmatching_run_equals_the_uninterrupted_run(tmp_path):
     raw = raw_scene(2.4, time={"end_time": 3.0}, coupling={"checkpoint_every": 5})
-    straight, resumed, checkpoint = straight_and_resumed(raw, tmp_path, windows=20,
-                                                         stopped_after=13)
+    straight, resumed, checkpoint, h1, h2 = restarted_histories(raw, tmp_path)
     assert checkpoint == 10
-    h1, h2 = (history_rows(case, RESTART_COMPARED) for case in (straight, resumed))
     assert h2["windows/index"].tolist() == list(range(20))
     d1, d2 = h1["surface_displacement"], h2["surface_displacement"]
     f1, f2 = h1["windows/force"], h2["windows/force"]
